@@ -1,0 +1,7 @@
+# The symbolic grid: a known true world with bump sensing, the agent starting with an unknown map.
+name: grid
+world: h:3:5        # h:ROW:OPENING, v:COLUMN:OPENING or empty (ignored when map_file is set)
+map_file: null      # ASCII map, top row first: '#' wall, '.' free
+shape: [10, 10]     # rows, columns (for world specs)
+start: [0, 0]       # x (column), y (row)
+goal: [9, 9]

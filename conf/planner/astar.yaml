@@ -1,0 +1,3 @@
+# A* replanning from scratch at every step on the knowledge map (unknown = free).
+name: astar
+tie: URDL

@@ -1,0 +1,246 @@
+"""Worlds and belief sets: the one data model for "the possible worlds".
+
+A world is a boolean wall grid ``walls[y, x]``. A belief set is an indexed family of worlds stored
+as one array ``bool[n_worlds, H, W]``, so "the worlds with a wall at cell c" is a single vectorised
+lookup ``walls[:, y, x]`` and a subset is an index array (or, inside search, a bitmask).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from ink.grid import FREE, WALL, Cell, GridMap
+from ink.search import UNREACHABLE, distance_field
+
+
+@dataclass(frozen=True)
+class Box:
+    """Axis-aligned inclusive cell box ``[x0, x1] x [y0, y1]``."""
+
+    x0: int
+    y0: int
+    x1: int
+    y1: int
+
+    @classmethod
+    def around(cls, cells: Iterable[Cell]) -> "Box":
+        xs, ys = zip(*cells)
+        return cls(min(xs), min(ys), max(xs), max(ys))
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (self.y1 - self.y0 + 1, self.x1 - self.x0 + 1)
+
+    def contains(self, cell: Cell) -> bool:
+        return self.x0 <= cell[0] <= self.x1 and self.y0 <= cell[1] <= self.y1
+
+    def to_local(self, cell: Cell) -> Cell:
+        return (cell[0] - self.x0, cell[1] - self.y0)
+
+    def to_global(self, cell: Cell) -> Cell:
+        return (cell[0] + self.x0, cell[1] + self.y0)
+
+    def crop(self, grid: np.ndarray) -> np.ndarray:
+        return grid[..., self.y0 : self.y1 + 1, self.x0 : self.x1 + 1]
+
+
+@dataclass(frozen=True)
+class BeliefSet:
+    """An indexed family of possible worlds, ``walls[i, y, x]``, with one label per world.
+
+    ``origin`` places the worlds in a larger map (non-zero for belief sets generated inside a
+    bounding box); cells given to the methods are in the worlds' own (local) coordinates.
+    """
+
+    walls: np.ndarray
+    labels: tuple[str, ...]
+    origin: Cell = (0, 0)
+    _flat: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        walls = np.ascontiguousarray(self.walls, dtype=bool)
+        if walls.ndim != 3:
+            raise ValueError(f"belief walls must have shape (n_worlds, H, W), got {walls.shape}")
+        if len(self.labels) != walls.shape[0]:
+            raise ValueError(f"{len(self.labels)} labels for {walls.shape[0]} worlds")
+        object.__setattr__(self, "walls", walls)
+        object.__setattr__(self, "_flat", walls.reshape(walls.shape[0], -1))
+
+    def __len__(self) -> int:
+        return int(self.walls.shape[0])
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (int(self.walls.shape[1]), int(self.walls.shape[2]))
+
+    def wall_at(self, cell: Cell) -> np.ndarray:
+        """``bool[n]``: which worlds have a wall at ``cell``."""
+        return self.walls[:, cell[1], cell[0]]
+
+    def split(self, cell: Cell, idx: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Partition the worlds ``idx`` (default: all) into (wall at ``cell``, free at ``cell``)."""
+        if idx is None:
+            idx = np.arange(len(self))
+        wall = self.walls[idx, cell[1], cell[0]]
+        return idx[wall], idx[~wall]
+
+    def subset(self, idx: np.ndarray | Sequence[int]) -> "BeliefSet":
+        idx = np.asarray(idx, dtype=np.int64)
+        return BeliefSet(self.walls[idx], tuple(self.labels[i] for i in idx), self.origin)
+
+    def consistent_with(self, knowledge: GridMap) -> np.ndarray:
+        """``bool[n]``: worlds that agree with every known cell of ``knowledge`` (same frame)."""
+        if knowledge.shape != self.shape:
+            raise ValueError(f"map shape {knowledge.shape} differs from belief shape {self.shape}")
+        known_wall = (knowledge.cells == WALL).reshape(-1)
+        known_free = (knowledge.cells == FREE).reshape(-1)
+        bad = (self._flat & known_free).any(1) | (~self._flat & known_wall).any(1)
+        return ~bad
+
+    def union(self, other: "BeliefSet") -> "BeliefSet":
+        if other.shape != self.shape or other.origin != self.origin:
+            raise ValueError("can only unite belief sets on the same grid")
+        return BeliefSet(np.concatenate([self.walls, other.walls]), self.labels + other.labels, self.origin)
+
+    def goal_distances(self, goal: Cell) -> np.ndarray:
+        """``int32[n, H, W]``: shortest distance to ``goal`` in each world (cached per goal)."""
+        cache = self.__dict__.setdefault("_dist_cache", {})
+        if goal not in cache:
+            cache[goal] = np.stack([distance_field(w, goal) for w in self.walls])
+        return cache[goal]
+
+    def check_solvable(self, start: Cell, goal: Cell) -> None:
+        """Raise a clear error if start or goal is a wall, or the goal is unreachable, in some world."""
+        for cell, what in ((start, "start"), (goal, "goal")):
+            bad = np.flatnonzero(self.wall_at(cell))
+            if bad.size:
+                raise ValueError(
+                    f"the {what} {cell} is a wall cell in {bad.size} world(s), e.g. {self.labels[bad[0]]!r}: "
+                    f"move the {what} or drop those worlds"
+                )
+        dist = self.goal_distances(goal)[:, start[1], start[0]]
+        bad = np.flatnonzero(dist >= UNREACHABLE)
+        if bad.size:
+            raise ValueError(
+                f"the goal {goal} is unreachable from {start} in {bad.size} world(s), e.g. {self.labels[bad[0]]!r}"
+            )
+
+
+# ----------------------------------------------------------------------------------------------
+# Builders
+# ----------------------------------------------------------------------------------------------
+
+
+def line_world(shape: tuple[int, int], orientation: str, line: int, opening: int) -> np.ndarray:
+    """A wall grid holding one full horizontal row (``"h"``) or vertical column (``"v"``) at index
+    ``line`` with a single free cell at ``opening`` along it."""
+    h, w = shape
+    walls = np.zeros(shape, dtype=bool)
+    if orientation == "h":
+        if not (0 <= line < h and 0 <= opening < w):
+            raise ValueError(f"horizontal wall row {line} / opening {opening} outside a {w}x{h} grid")
+        walls[line, :] = True
+        walls[line, opening] = False
+    elif orientation == "v":
+        if not (0 <= line < w and 0 <= opening < h):
+            raise ValueError(f"vertical wall column {line} / opening {opening} outside a {w}x{h} grid")
+        walls[:, line] = True
+        walls[opening, line] = False
+    else:
+        raise ValueError(f"wall orientation must be 'h' or 'v', got {orientation!r}")
+    return walls
+
+
+def one_wall_worlds(
+    orientation: str,
+    shape: tuple[int, int] = (10, 10),
+    start: Cell = (0, 0),
+    goal: Cell = (9, 9),
+) -> BeliefSet:
+    """The paper's W_h (``"h"``) or W_v (``"v"``): one full wall in each line 1..n-2, one opening.
+
+    Worlds in which the start or the goal would be a wall are rejected with a clear error.
+    """
+    h, w = shape
+    n_lines, n_open = (h, w) if orientation == "h" else (w, h)
+    walls, labels = [], []
+    for line in range(1, n_lines - 1):
+        for opening in range(n_open):
+            walls.append(line_world(shape, orientation, line, opening))
+            labels.append(f"{orientation}:{line}:{opening}")
+    belief = BeliefSet(np.stack(walls), tuple(labels))
+    belief.check_solvable(start, goal)
+    return belief
+
+
+def named_belief(name: str, shape: tuple[int, int] = (10, 10), start: Cell = (0, 0), goal: Cell = (9, 9)) -> BeliefSet:
+    """``"h"``, ``"v"`` or ``"hv"`` (W_h, W_v, W_h union W_v)."""
+    if name == "h" or name == "v":
+        return one_wall_worlds(name, shape, start, goal)
+    if name == "hv":
+        return one_wall_worlds("h", shape, start, goal).union(one_wall_worlds("v", shape, start, goal))
+    raise ValueError(f"unknown belief set {name!r}: choose one of 'h', 'v', 'hv'")
+
+
+def world_from_spec(spec: str, shape: tuple[int, int] = (10, 10)) -> np.ndarray:
+    """Parse a world description: ``"h:ROW:OPENING"``, ``"v:COL:OPENING"`` or ``"empty"``."""
+    if spec == "empty":
+        return np.zeros(shape, dtype=bool)
+    parts = spec.split(":")
+    if len(parts) != 3 or parts[0] not in ("h", "v") or not all(p.lstrip("-").isdigit() for p in parts[1:]):
+        raise ValueError(
+            f"world spec {spec!r} not understood: use 'h:ROW:OPENING', 'v:COLUMN:OPENING' or 'empty' "
+            "(or give env.map_file)"
+        )
+    return line_world(shape, parts[0], int(parts[1]), int(parts[2]))
+
+
+def generate(
+    knowledge: GridMap,
+    box: Box,
+    agent: Cell,
+    goal: Cell,
+    offsets: Sequence[int] = tuple(range(2, 9)),
+    sparse_beyond: int = 5,
+) -> BeliefSet:
+    """The paper's GenerateBeliefSet (Alg. 3) inside ``box``.
+
+    Returns the known map restricted to ``box`` (unknown cells free) plus every world made by adding
+    one horizontal wall ``d`` rows, or one vertical wall ``d`` columns, from the agent toward the goal
+    (``d`` in ``offsets``), spanning the box with a single opening. Walls farther than
+    ``sparse_beyond`` keep only every other opening. Worlds inconsistent with the knowledge map,
+    walling the agent or the goal, or cutting the goal off are dropped; duplicates are removed.
+    Coordinates of the result are local to the box (``origin`` = the box corner).
+    """
+    known = box.crop(knowledge.cells)
+    base = known == WALL
+    known_free = known == FREE
+    la, lg = box.to_local(agent), box.to_local(goal)
+    h, w = box.shape
+    worlds: list[np.ndarray] = [base]
+    labels: list[str] = ["known"]
+    for orientation, axis in (("h", 1), ("v", 0)):
+        direction = int(np.sign(lg[axis] - la[axis]))
+        if direction == 0:
+            continue
+        n_open = w if orientation == "h" else h
+        for d in offsets:
+            line = la[axis] + direction * d
+            if not (0 <= line < (h if orientation == "h" else w)):
+                continue
+            openings = range(0, n_open, 2) if d > sparse_beyond else range(n_open)
+            for opening in openings:
+                worlds.append(base | line_world((h, w), orientation, line, opening))
+                labels.append(f"{orientation}:{line}:{opening}")
+    stack = np.stack(worlds)
+    keep = ~(stack & known_free).any((1, 2))
+    keep &= ~stack[:, la[1], la[0]] & ~stack[:, lg[1], lg[0]]
+    stack, labels = stack[keep], [lab for lab, k in zip(labels, keep) if k]
+    _, first = np.unique(stack.reshape(len(stack), -1), axis=0, return_index=True)
+    first.sort()
+    stack, labels = stack[first], [labels[i] for i in first]
+    reach = np.array([distance_field(wd, lg)[la[1], la[0]] < UNREACHABLE for wd in stack])
+    return BeliefSet(stack[reach], tuple(lab for lab, r in zip(labels, reach) if r), (box.x0, box.y0))

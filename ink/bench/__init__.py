@@ -1,0 +1,1 @@
+"""Benchmarks that print tables against the paper's figures (``python -m ink.bench ...``)."""

@@ -1,0 +1,1 @@
+"""Low-level controllers that execute one subgoal (a neighbouring cell) in an environment."""

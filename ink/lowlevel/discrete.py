@@ -1,0 +1,27 @@
+"""The grid env's low level: a subgoal (a neighbouring cell) is one action."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ink.envs.grid import GridEnv
+from ink.grid import Cell, action_between
+from ink.monitor import Execution, MonitorEvent
+
+
+class DiscreteMove:
+    """Execute a subgoal in a :class:`GridEnv` with one step; a bump is the monitor's wall event."""
+
+    name = "discrete"
+
+    def execute(self, env: GridEnv, obs: np.ndarray, subgoal: Cell) -> tuple[np.ndarray, Execution]:
+        cell = env.cell_of(obs)
+        obs, _, _, _, info = env.step(action_between(cell, subgoal))
+        end = env.cell_of(obs)
+        if info["bumped"]:
+            event = MonitorEvent("bump", subgoal)
+            passed = []
+        else:
+            event = MonitorEvent("reached", subgoal)
+            passed = [end]
+        return obs, Execution(end, [event], [obs.astype(float)], 1, passed)

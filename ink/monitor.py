@@ -1,0 +1,50 @@
+"""The monitor: what execution reveals, as events, and the knowledge updates those events imply."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ink.grid import FREE, WALL, Cell
+
+#: Event kinds: the subgoal was reached; the agent bumped into a wall at ``cell``; no progress
+#: for K steps; the step budget ran out; the episode failed (step cap, no path).
+KINDS = ("reached", "bump", "stalled", "timeout", "failed")
+
+
+@dataclass
+class MonitorEvent:
+    kind: str
+    cell: Cell
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"unknown monitor event {self.kind!r}; expected one of {KINDS}")
+
+
+@dataclass
+class Execution:
+    """What one low-level execution toward a subgoal produced."""
+
+    cell: Cell  # the cell the agent ended in
+    events: list[MonitorEvent]
+    positions: list[np.ndarray] = field(default_factory=list)  # low-level states visited
+    samples: int = 0  # env steps used
+    passed: list[Cell] = field(default_factory=list)  # cells the agent stood in
+    extras: list[dict] = field(default_factory=list)  # per state: orientation / joints (the ant)
+
+    @property
+    def reached(self) -> bool:
+        return any(e.kind == "reached" for e in self.events)
+
+
+def observations(execution: Execution) -> list[tuple[Cell, int]]:
+    """Knowledge updates implied by an execution: cells passed through are free, bumps are walls.
+
+    A stall or timeout toward a subgoal is reported as a wall at the subgoal (the monitor cannot
+    get there), which is how the continuous low level learns walls it never touches.
+    """
+    obs: list[tuple[Cell, int]] = [(c, FREE) for c in dict.fromkeys(execution.passed)]
+    obs += [(e.cell, WALL) for e in execution.events if e.kind in ("bump", "stalled", "timeout")]
+    return obs

@@ -1,0 +1,124 @@
+"""Hydra entry point: one InK run, recorded as an MCAP trace.
+
+    python -m ink.run                          # D* on the default grid world
+    python -m ink.run planner=astar env.world=v:4:2
+
+The trace goes to the Hydra run directory and is copied to ``logs/run.mcap`` (the latest run),
+also when the run fails or is interrupted.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from importlib import metadata as importlib_metadata
+from pathlib import Path
+from typing import Any
+
+import hydra
+import numpy as np
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig, OmegaConf
+
+from ink.agent import Agent
+from ink.belief import world_from_spec
+from ink.envs.grid import GridEnv
+from ink.grid import GridMap, parse_ascii
+from ink.lowlevel.discrete import DiscreteMove
+from ink.planners import make_planner
+from ink.search import UNREACHABLE, distance_field
+from ink.trace import TraceWriter
+
+PACKAGES = ("ink", "numpy", "hydra-core", "mcap", "rerun-sdk", "mujoco", "gymnasium", "gymnasium-robotics",
+            "torch", "stable-baselines3")
+
+
+def run_metadata(cfg: DictConfig) -> dict[str, dict[str, str]]:
+    """Resolved config, package versions and git commit, for the trace's MCAP metadata."""
+    versions = {}
+    for p in PACKAGES:
+        try:
+            versions[p] = importlib_metadata.version(p)
+        except importlib_metadata.PackageNotFoundError:
+            versions[p] = "not installed"
+    try:
+        root = Path(__file__).resolve().parent.parent
+        rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=5)
+        commit = rev.stdout.strip() if rev.returncode == 0 else "unknown"
+        dirty = subprocess.run(["git", "status", "--porcelain"], cwd=root, capture_output=True, text=True,
+                               timeout=5).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        commit, dirty = "unknown", ""
+    return {
+        "config": {"yaml": OmegaConf.to_yaml(cfg, resolve=True)},
+        "versions": versions,
+        "git": {"commit": commit, "dirty": str(bool(dirty))},
+    }
+
+
+def grid_world(env_cfg: DictConfig) -> np.ndarray:
+    """The true wall grid of the grid env: from ``map_file`` or a world spec."""
+    if env_cfg.get("map_file"):
+        path = Path(hydra.utils.to_absolute_path(env_cfg.map_file))
+        if not path.is_file():
+            raise FileNotFoundError(f"env.map_file={env_cfg.map_file}: no such file")
+        return parse_ascii(path.read_text())
+    return world_from_spec(str(env_cfg.world), tuple(env_cfg.shape))
+
+
+def build_grid(env_cfg: DictConfig) -> tuple[GridEnv, tuple[int, int], tuple[int, int]]:
+    walls = grid_world(env_cfg)
+    start, goal = tuple(env_cfg.start), tuple(env_cfg.goal)
+    env = GridEnv(walls, start, goal)
+    if distance_field(walls, goal)[start[1], start[0]] >= UNREACHABLE:
+        raise ValueError(f"the goal {goal} is unreachable from the start {start} in this world: "
+                         "change env.world / env.map_file or the start and goal")
+    return env, start, goal
+
+
+def planner_kwargs(cfg: DictConfig) -> dict[str, Any]:
+    kw = OmegaConf.to_container(cfg.planner, resolve=True)
+    assert isinstance(kw, dict)
+    kw.pop("name")
+    return kw
+
+
+def execute(cfg: DictConfig, trace_path: Path) -> dict[str, Any]:
+    if cfg.env.name != "grid":
+        raise ValueError(f"env {cfg.env.name!r} is not available yet; use env=grid")
+    env, start, goal = build_grid(cfg.env)
+    planner = make_planner(cfg.planner.name, **planner_kwargs(cfg))
+    with TraceWriter(trace_path, run_metadata(cfg)) as trace:
+        agent = Agent(env, planner, DiscreteMove(), GridMap.unknown(env.grid_shape), trace.emit, cfg.step_cap)
+        obs, _ = env.reset(seed=cfg.seed, options={"start": start, "goal": goal})
+        _, result = agent.run_goal(obs, goal)
+    return {"outcome": result.outcome, "steps": result.steps, "samples": result.samples,
+            "seconds": round(result.seconds, 4)}
+
+
+def publish(trace_path: Path, logs_dir: Path) -> Path:
+    """Copy the trace to ``logs/run.mcap`` atomically (readers never see half a file)."""
+    logs_dir.mkdir(parents=True, exist_ok=True)
+    latest = logs_dir / "run.mcap"
+    tmp = logs_dir / ".run.mcap.tmp"
+    shutil.copyfile(trace_path, tmp)
+    os.replace(tmp, latest)
+    return latest
+
+
+@hydra.main(version_base=None, config_path="../conf", config_name="config")
+def main(cfg: DictConfig) -> None:
+    out_dir = Path(HydraConfig.get().runtime.output_dir)
+    trace_path = out_dir / cfg.trace_name
+    try:
+        summary = execute(cfg, trace_path)
+        print(f"{cfg.planner.name} on {cfg.env.name}: {summary}")
+    finally:
+        if trace_path.exists():
+            latest = publish(trace_path, Path(cfg.logs_dir))
+            print(f"trace: {trace_path} (latest: {latest})")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,26 @@
+"""A one-screen summary of a trace: channels, message counts, episodes (outcome, steps)."""
+
+from __future__ import annotations
+
+from ink.trace import EpisodeMsg, Trace
+
+
+def summarize(trace: Trace, path: str = "") -> str:
+    lines = [f"trace {path}" + ("  [TRUNCATED: recovered what precedes the break]" if trace.truncated else "")]
+    if trace.truncated:
+        lines.append(f"  reader stopped at: {trace.error}")
+    git = trace.metadata.get("git", {})
+    if git:
+        lines.append(f"  git commit {git.get('commit', '?')}{' (dirty)' if git.get('dirty') == 'True' else ''}")
+    lines.append("  channels:")
+    for ch, n in sorted(trace.counts().items()):
+        lines.append(f"    {ch:<24} {n:>7} messages")
+    episodes = [m for m in trace.on("/episode") if isinstance(m, EpisodeMsg) and m.outcome != "running"]
+    started = [m for m in trace.on("/episode") if isinstance(m, EpisodeMsg) and m.outcome == "running"]
+    lines.append(f"  episodes: {len(episodes)} finished of {len(started)} started")
+    for m in episodes:
+        lines.append(f"    goal {m.goal_index}: {tuple(m.start)} -> {tuple(m.goal)}  outcome={m.outcome}  "
+                     f"steps={m.steps}  samples={m.samples}  seconds={m.seconds:.3f}")
+    if len(started) > len(episodes):
+        lines.append("    (an episode has no end record: the run was interrupted or crashed)")
+    return "\n".join(lines)

@@ -1,0 +1,64 @@
+import numpy as np
+import pytest
+
+from ink.belief import Box, generate, named_belief, world_from_spec
+from ink.grid import FREE, WALL, GridMap
+
+
+@pytest.mark.parametrize("name,size", [("h", 80), ("v", 80), ("hv", 160)])
+def test_paper_belief_sizes(name, size):
+    b = named_belief(name)
+    assert len(b) == size
+    assert b.walls.shape == (size, 10, 10)
+    # every world: exactly one wall line of 9 cells
+    assert (b.walls.sum((1, 2)) == 9).all()
+    assert len(set(b.labels)) == size
+
+
+def test_wall_on_start_or_goal_is_rejected():
+    with pytest.raises(ValueError, match="start .* is a wall"):
+        named_belief("h", start=(0, 3))
+    with pytest.raises(ValueError, match="goal .* is a wall"):
+        named_belief("v", goal=(5, 9))
+
+
+def test_split_and_consistency_with_map():
+    b = named_belief("h")
+    wall, free = b.split((4, 3))
+    assert len(wall) == 9 and len(free) == 71  # row 3 with opening elsewhere than column 4
+    m = GridMap.unknown((10, 10))
+    m.set((4, 3), WALL)
+    ok = b.consistent_with(m)
+    assert ok.sum() == 9 and all(b.labels[i].startswith("h:3:") for i in np.flatnonzero(ok))
+    m.set((6, 3), FREE)
+    assert [b.labels[i] for i in np.flatnonzero(b.consistent_with(m))] == ["h:3:6"]
+
+
+def test_world_spec_errors():
+    assert world_from_spec("h:3:5")[3].sum() == 9
+    with pytest.raises(ValueError, match="not understood"):
+        world_from_spec("diag:1")
+
+
+def test_generate_belief_set_is_consistent_and_cropped():
+    m = GridMap.unknown((12, 12))
+    m.set((2, 2), FREE)
+    m.set((5, 4), FREE)
+    m.set((7, 8), WALL)
+    box = Box(1, 1, 10, 10)
+    b = generate(m, box, agent=(2, 2), goal=(10, 10))
+    assert b.shape == box.shape and b.origin == (1, 1)
+    assert b.labels[0] == "known"
+    local = GridMap(box.crop(m.cells).copy())
+    assert b.consistent_with(local).all(), "every generated world must agree with the knowledge map"
+    assert b.walls[:, 7, 6].all(), "the known wall (7, 8) is in every world"
+    # horizontal walls at offsets 2..8 from the agent's row: rows 4..10 (global), openings sparse past 5
+    rows = {lab for lab in b.labels if lab.startswith("h:")}
+    assert {int(lab.split(":")[1]) for lab in rows} <= set(range(3, 10))
+    dense = [lab for lab in b.labels if lab.startswith("h:4:")]  # local row 4 = offset 3: every opening
+    sparse = [lab for lab in b.labels if lab.startswith("h:8:")]  # local row 8 = offset 7: every other
+    assert len(dense) == 10 and 0 < len(sparse) <= 5
+    # local row 3 holds the known free cell (5, 4): only the world whose opening is there survives
+    assert [lab for lab in b.labels if lab.startswith("h:3:")] == ["h:3:4"]
+    reduced = generate(m, box, (2, 2), (10, 10), offsets=(1, 2, 5, 9))
+    assert len(reduced) < len(b)

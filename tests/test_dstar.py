@@ -1,0 +1,58 @@
+import numpy as np
+import pytest
+
+from ink.grid import WALL, GridMap
+from ink.planners.astar import AStarPlanner
+from ink.planners.dstar import DStarLite
+from ink.search import astar
+
+
+def astar_cost(m: GridMap, start, goal) -> float:
+    return astar(m.cells != WALL, start, goal).cost
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_dstar_cost_matches_fresh_astar_after_discoveries(seed):
+    rng = np.random.default_rng(seed)
+    h, w = 12, 15
+    m = GridMap.unknown((h, w))
+    start, goal = (0, 0), (w - 1, h - 1)
+    d = DStarLite()
+    d.reset(m, start, goal)
+    cell = start
+    for _ in range(40):
+        c = (int(rng.integers(w)), int(rng.integers(h)))
+        if c in (cell, goal):
+            continue
+        m.set(c, WALL)
+        expected = astar_cost(m, cell, goal)
+        if expected == float("inf"):
+            break
+        d.decide(m, cell)
+        assert d.path_cost() == expected
+        # move along D*'s choice sometimes, so that km and the moving start are exercised
+        if rng.random() < 0.5:
+            cell = d.next_cell(cell)
+            d.decide(m, cell)
+            assert d.path_cost() == astar_cost(m, cell, goal)
+
+
+def test_dstar_does_less_work_than_replanning_on_a_long_corridor():
+    # A 3 x 40 corridor; walls are discovered one by one near the agent as it walks.
+    h, w = 3, 40
+    m = GridMap.unknown((h, w))
+    start, goal = (0, 1), (w - 1, 1)
+    d, a = DStarLite(), AStarPlanner()
+    d.reset(m, start, goal)
+    a.reset(m, start, goal)
+    d_work, a_work = d.expanded, 0
+    cell = start
+    for x in range(2, w - 2, 3):
+        m.set((x, 0 if x % 2 else 2), WALL)
+        dd = d.decide(m, cell)
+        ad = a.decide(m, cell)
+        d_work += dd.stats["expanded"]
+        a_work += ad.stats["expanded"]
+        assert dd.stats["path_cost"] == ad.stats["path_cost"]
+        cell = dd.subgoal
+    assert d_work < a_work, (d_work, a_work)

@@ -1,0 +1,59 @@
+import numpy as np
+import pytest
+
+from ink.belief import named_belief
+from ink.evaluate import evaluate, run_world
+from ink.grid import Cell, GridMap
+from ink.planners import make_planner
+from ink.planners.base import Decision
+from ink.planners.dstar import DStarLite
+
+
+def test_dstar_up_first_on_wh_is_the_closed_form():
+    # Up first: climb column 0, bump, sweep right bumping once per column before the opening:
+    # 18 moves + opening column bumps -> mean 18 + 4.5.
+    ev = evaluate(DStarLite("URDL"), named_belief("h"))
+    assert ev.all_reached
+    assert ev.mean_steps == pytest.approx(22.5)
+    per = {w.label: w.steps for w in ev.worlds}
+    assert per["h:4:0"] == 18 and per["h:4:9"] == 27
+
+
+def test_right_first_tie_order_changes_the_figure():
+    ev = evaluate(DStarLite("RULD"), named_belief("h"))
+    assert ev.mean_steps == pytest.approx(31.5)
+
+
+def test_evaluator_per_world_and_mean():
+    b = named_belief("v").subset([0, 1, 2])
+    ev = evaluate(make_planner("astar"), b)
+    assert [w.label for w in ev.worlds] == list(b.labels)
+    assert ev.mean_steps == pytest.approx(np.mean([w.steps for w in ev.worlds]))
+
+
+class Stubborn:
+    """Always walks into the grid's edge: the episode must end at the step cap, not loop."""
+
+    name = "stubborn"
+
+    def reset(self, knowledge: GridMap, start: Cell, goal: Cell) -> None:
+        pass
+
+    def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
+        return Decision((cell[0] - 1, cell[1]))
+
+    def observe(self, cell, value) -> None:
+        pass
+
+
+def test_step_cap_ends_episode_as_failed():
+    walls = np.zeros((4, 4), dtype=bool)
+    steps, outcome, _ = run_world(Stubborn(), walls, (0, 0), (3, 3))
+    assert outcome == "step_cap" and steps == 10 * 16
+    steps, outcome, _ = run_world(Stubborn(), walls, (0, 0), (3, 3), step_cap=7)
+    assert (steps, outcome) == (7, "step_cap")
+
+
+def test_unknown_planner_lists_choices():
+    with pytest.raises(ValueError, match="choose one of"):
+        make_planner("nope")
