@@ -22,7 +22,7 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
 from ink.agent import Agent
-from ink.belief import world_from_spec
+from ink.belief import named_belief, world_from_spec
 from ink.envs.grid import GridEnv
 from ink.grid import GridMap, parse_ascii
 from ink.lowlevel.discrete import DiscreteMove
@@ -77,10 +77,13 @@ def build_grid(env_cfg: DictConfig) -> tuple[GridEnv, tuple[int, int], tuple[int
     return env, start, goal
 
 
-def planner_kwargs(cfg: DictConfig) -> dict[str, Any]:
+def planner_kwargs(cfg: DictConfig, shape: tuple[int, int]) -> dict[str, Any]:
+    """Planner options from the config; a ``belief`` name becomes the belief set on the grid's shape."""
     kw = OmegaConf.to_container(cfg.planner, resolve=True)
     assert isinstance(kw, dict)
     kw.pop("name")
+    if "belief" in kw:
+        kw["belief"] = named_belief(str(kw["belief"]), shape, tuple(cfg.env.start), tuple(cfg.env.goal))
     return kw
 
 
@@ -88,7 +91,7 @@ def execute(cfg: DictConfig, trace_path: Path) -> dict[str, Any]:
     if cfg.env.name != "grid":
         raise ValueError(f"env {cfg.env.name!r} is not available yet; use env=grid")
     env, start, goal = build_grid(cfg.env)
-    planner = make_planner(cfg.planner.name, **planner_kwargs(cfg))
+    planner = make_planner(cfg.planner.name, **planner_kwargs(cfg, env.grid_shape))
     with TraceWriter(trace_path, run_metadata(cfg)) as trace:
         agent = Agent(env, planner, DiscreteMove(), GridMap.unknown(env.grid_shape), trace.emit, cfg.step_cap)
         obs, _ = env.reset(seed=cfg.seed, options={"start": start, "goal": goal})

@@ -19,7 +19,25 @@ def _dstar(**kw: Any) -> Planner:
     return DStarLite(**kw)
 
 
-REGISTRY: dict[str, Callable[..., Planner]] = {"astar": _astar, "dstar": _dstar}
+def _bwts(**kw: Any) -> Planner:
+    from ink.planners.bwts import BWTSPlanner
+
+    return BWTSPlanner(**kw)
+
+
+def _exact(**kw: Any) -> Planner:
+    from ink.planners.exact import ExactPlanner
+
+    return ExactPlanner(**kw)
+
+
+def _bamcp(**kw: Any) -> Planner:
+    from ink.planners.bamcp import BAMCPPlanner
+
+    return BAMCPPlanner(**kw)
+
+
+REGISTRY: dict[str, Callable[..., Planner]] = {"astar": _astar, "dstar": _dstar, "bwts": _bwts, "exact": _exact, "bamcp": _bamcp}
 
 
 def make_planner(name: str, **kwargs: Any) -> Planner:

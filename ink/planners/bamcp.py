@@ -1,0 +1,129 @@
+"""BAMCP (Guez, Silver & Dayan): Bayes-adaptive MCTS with root sampling, the baseline.
+
+The prior treats every unknown cell independently: free with probability ``prior`` (1.0, 0.9
+and 0.6 in the paper) and a wall otherwise; a cell the agent has observed is certain. Each
+simulation samples one world from this posterior lazily (a cell is drawn the first time the
+simulation touches it), descends a UCT tree over action/observation histories, and finishes with
+a uniformly random rollout up to the horizon. An independent-cell prior cannot say "exactly one
+wall line with one opening", which is why this baseline loses to BWTS on W_h / W_v / W_hv.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+import time
+
+from ink.grid import DELTAS, WALL, Cell, GridMap
+from ink.planners.base import Decision, NoPathError
+
+
+class _Node:
+    __slots__ = ("visits", "n", "q", "kids")
+
+    def __init__(self) -> None:
+        self.visits = 0
+        self.n = [0, 0, 0, 0]
+        self.q = [0.0, 0.0, 0.0, 0.0]
+        self.kids: list[dict[int, _Node]] = [{}, {}, {}, {}]
+
+
+class BAMCPPlanner:
+    """BAMCP on the knowledge map; one search of ``simulations`` per decision (cost = steps)."""
+
+    name = "bamcp"
+
+    def __init__(self, prior: float = 0.6, simulations: int = 1000, exploration: float = 3.0,
+                 horizon: int = 60, seed: int = 0, belief: object | None = None) -> None:
+        if not 0.0 <= prior <= 1.0:
+            raise ValueError(f"prior is p(free) for an unknown cell and must be in [0, 1], got {prior}")
+        self.prior, self.simulations, self.c, self.horizon = float(prior), int(simulations), float(exploration), int(horizon)
+        self.rng = random.Random(seed)
+        # ``belief`` is accepted (and ignored) so the benchmark can build every planner alike:
+        # BAMCP's prior is per cell, it has no way to use a structured belief set.
+
+    def reset(self, knowledge: GridMap, start: Cell, goal: Cell) -> None:
+        self.h, self.w = knowledge.shape
+        self.goal = goal[1] * self.w + goal[0]
+        succ = []
+        for c in range(self.h * self.w):
+            x, y = c % self.w, c // self.w
+            row = []
+            for dx, dy in DELTAS:
+                nx, ny = x + int(dx), y + int(dy)
+                row.append(ny * self.w + nx if 0 <= nx < self.w and 0 <= ny < self.h else -1)
+            succ.append(row)
+        self.succ = succ
+
+    def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
+        t0 = time.perf_counter()
+        base = [(1 if v == WALL else 0 if v else -1) for v in knowledge.cells.reshape(-1).tolist()]
+        root = _Node()
+        v0 = cell[1] * self.w + cell[0]
+        if all(s < 0 or base[s] == 1 for s in self.succ[v0]):
+            raise NoPathError(f"every move from {cell} is blocked")
+        for _ in range(self.simulations):
+            world = base[:]
+            self._simulate(root, v0, world, 0)
+        # act greedily on the mean cost among tried actions that are not known to bump
+        choices = [a for a in range(4) if root.n[a] > 0 and self.succ[v0][a] >= 0 and base[self.succ[v0][a]] != 1]
+        if not choices:
+            choices = [a for a in range(4) if root.n[a] > 0]
+        a = min(choices, key=lambda i: root.q[i])
+        nxt = self.succ[v0][a]
+        return Decision((nxt % self.w, nxt // self.w), None,
+                        {"q": root.q[a], "simulations": self.simulations, "seconds": time.perf_counter() - t0})
+
+    def observe(self, cell: Cell, value: int) -> None:
+        pass
+
+    # -- one simulation -----------------------------------------------------------------------
+    def _wall(self, world: list[int], c: int) -> bool:
+        if c < 0:
+            return True
+        v = world[c]
+        if v < 0:
+            v = world[c] = 0 if self.rng.random() < self.prior else 1
+        return v == 1
+
+    def _simulate(self, node: _Node, v: int, world: list[int], depth: int) -> float:
+        if v == self.goal:
+            return 0.0
+        if depth >= self.horizon:
+            return float(self.horizon)
+        if node.visits == 0:
+            node.visits = 1
+            return self._rollout(v, world, depth)
+        node.visits += 1
+        log_n = math.log(node.visits)
+        best, best_score = 0, math.inf
+        for a in range(4):
+            if node.n[a] == 0:
+                best = a
+                break
+            score = node.q[a] - self.c * math.sqrt(log_n / node.n[a])
+            if score < best_score:
+                best, best_score = a, score
+        a = best
+        target = self.succ[v][a]
+        nxt = v if self._wall(world, target) else target
+        child = node.kids[a].get(nxt)
+        if child is None:
+            child = node.kids[a][nxt] = _Node()
+        cost = 1.0 + self._simulate(child, nxt, world, depth + 1)
+        node.n[a] += 1
+        node.q[a] += (cost - node.q[a]) / node.n[a]
+        return cost
+
+    def _rollout(self, v: int, world: list[int], depth: int) -> float:
+        """Uniformly random actions for up to ``horizon`` steps from the leaf; a rollout that does
+        not reach the goal costs the full horizon (so a deep leaf's failure is not cheaper)."""
+        rand = self.rng.random
+        succ, goal = self.succ, self.goal
+        for steps in range(self.horizon):
+            if v == goal:
+                return float(steps)
+            target = succ[v][int(rand() * 4)]
+            if not self._wall(world, target):
+                v = target
+        return float(self.horizon)

@@ -1,0 +1,352 @@
+"""BWTS (Belief World Tree Search, the paper's Alg. 1) and the BWTS planner.
+
+Decision nodes are (v, W) with W a subset of the belief set (a Python int bitmask over worlds,
+plus the index array); chance nodes (v, a, W) have two children: (v, W-) where the target cell
+v^a is a wall (the agent bumps and stays) and (v^a, W+) where it is free. Children with an empty
+belief are not created; a child that repeats an ancestor's (v, W) makes the action cost +inf
+(cycle avoidance). |W| = 1 nodes are leaves valued by the shortest path in that world.
+
+One iteration = selection (LCB at decision nodes, size-proportional sampling at chance nodes, or
+the paper's deterministic ``argmin N(child) |W \\ child|``) -> expansion of one random untried
+action -> strategic rollouts of the two new children (:mod:`ink.planners.rollouts`) ->
+backpropagation (chance Q = size-weighted mean, decision Q = min_a 1 + Q(a)). A decision node
+keeps its own rollout value as an option, so every Q is the cost of a policy that exists
+(tree moves, then a strategy). Search stops after ``iterations`` or when the tree is complete
+(every branch solved exactly).
+
+Planner policy: follow the tree's best action; when the agent reaches a node whose best option
+is still "follow a rollout strategy" (a part of the tree never expanded), search on from that
+(v, W) keeping its subtree (a rebuild of ``rebuild_iterations``); if the strategy is still best,
+execute it to the goal. So the policy's expected cost is the root's Q, never worse than the best
+strategy. Trees are cached by (v, W), so one policy serves every world of a belief set.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ink.belief import BeliefSet
+from ink.grid import DELTAS, Cell, GridMap
+from ink.planners.base import Decision, NoPathError
+from ink.planners.rollouts import RolloutTable
+
+INF = float("inf")
+
+
+class DNode:
+    """Decision node (v, W)."""
+
+    __slots__ = ("cell", "mask", "idx", "size", "visits", "rollout", "q", "children", "untried", "complete")
+
+    def __init__(self, cell: int, mask: int, idx: np.ndarray, rollout: float, complete: bool) -> None:
+        self.cell, self.mask, self.idx, self.size = cell, mask, idx, len(idx)
+        self.visits = 0
+        self.rollout = rollout
+        self.q = rollout
+        self.children: list[CNode] = []
+        self.untried: list[int] = [] if complete else [0, 1, 2, 3]
+        self.complete = complete
+
+
+class CNode:
+    """Chance node (v, a, W) with children minus = (v, W-) and plus = (v^a, W+)."""
+
+    __slots__ = ("action", "visits", "q", "minus", "plus", "complete")
+
+    def __init__(self, action: int, minus: DNode | None, plus: DNode | None, q: float, complete: bool) -> None:
+        self.action, self.minus, self.plus = action, minus, plus
+        self.visits = 0
+        self.q = q
+        self.complete = complete
+
+
+@dataclass
+class SearchStats:
+    iterations: int = 0
+    nodes: int = 0
+    complete: bool = False
+    seconds: float = 0.0
+
+
+class BWTS:
+    """One BWTS search over a belief set toward a goal; :meth:`search` grows the tree from a root."""
+
+    def __init__(self, belief: BeliefSet, goal: Cell, c_e: float = 1.5, chance_rule: str = "sample",
+                 seed: int = 0, rollouts: RolloutTable | None = None) -> None:
+        if chance_rule not in ("sample", "deterministic"):
+            raise ValueError(f"chance_rule must be 'sample' or 'deterministic', got {chance_rule!r}")
+        self.belief, self.goal = belief, goal
+        self.h, self.w = belief.shape
+        self.goal_index = goal[1] * self.w + goal[0]
+        self.c_e, self.chance_rule = c_e, chance_rule
+        self.rng = np.random.default_rng(seed)
+        self.rollouts = rollouts or RolloutTable(belief, goal)
+        n = len(belief)
+        flat = belief.walls.reshape(n, -1)
+        self.flat = flat
+        # wall_bits[c]: bitmask of the worlds with a wall at flat cell c
+        weights = [1 << i for i in range(n)]
+        self.wall_bits = [sum(weights[i] for i in np.flatnonzero(flat[:, c])) for c in range(self.h * self.w)]
+        self.dist = belief.goal_distances(goal).reshape(n, -1)
+        # successor of each flat cell per action (-1 off the grid)
+        succ = np.full((self.h * self.w, 4), -1, dtype=np.int64)
+        for c in range(self.h * self.w):
+            x, y = c % self.w, c // self.w
+            for a, (dx, dy) in enumerate(DELTAS):
+                nx, ny = x + int(dx), y + int(dy)
+                if 0 <= nx < self.w and 0 <= ny < self.h:
+                    succ[c, a] = ny * self.w + nx
+        self.succ = succ.tolist()
+        self.stats = SearchStats()
+
+    # -- nodes --------------------------------------------------------------------------------
+    def node(self, cell: int, mask: int, idx: np.ndarray) -> DNode:
+        if cell == self.goal_index:
+            return DNode(cell, mask, idx, 0.0, True)
+        if len(idx) == 1:
+            return DNode(cell, mask, idx, float(self.dist[idx[0], cell]), True)
+        return DNode(cell, mask, idx, self.rollouts.value(cell, idx), False)
+
+    def root(self, cell: Cell, idx: np.ndarray | None = None) -> DNode:
+        idx = np.arange(len(self.belief)) if idx is None else np.sort(np.asarray(idx, dtype=np.int64))
+        mask = sum(1 << int(i) for i in idx)
+        return self.node(cell[1] * self.w + cell[0], mask, idx)
+
+    # -- the four stages ----------------------------------------------------------------------
+    def search(self, root: DNode, iterations: int) -> SearchStats:
+        t0 = time.perf_counter()
+        stats = self.stats = SearchStats()
+        for _ in range(iterations):
+            if root.complete:
+                break
+            self._iterate(root)
+            stats.iterations += 1
+        stats.complete = root.complete
+        stats.seconds = time.perf_counter() - t0
+        return stats
+
+    def _iterate(self, root: DNode) -> None:
+        # 1. selection
+        path: list[tuple[DNode, CNode | None]] = []
+        on_path: set[tuple[int, int]] = set()
+        u = root
+        while True:
+            u.visits += 1
+            on_path.add((u.cell, u.mask))
+            if u.untried:
+                break
+            ch = self._select_action(u)
+            if ch is None:  # every action is solved: this node is complete
+                u.complete = True
+                path.append((u, None))
+                self._backpropagate(path)
+                return
+            ch.visits += 1
+            path.append((u, ch))
+            u = self._select_child(ch)
+        # 2. expansion
+        a = u.untried.pop(int(self.rng.integers(len(u.untried))))
+        ch = self._expand(u, a, on_path)
+        u.children.append(ch)
+        ch.visits += 1
+        path.append((u, ch))
+        # 3. rollouts happened when the children were created; 4. backpropagation
+        self._backpropagate(path)
+
+    def _select_action(self, u: DNode) -> CNode | None:
+        best, best_score = None, INF
+        log_n = math.log(u.visits)
+        for ch in u.children:
+            if ch.complete:
+                continue
+            score = ch.q - self.c_e * math.sqrt(log_n / ch.visits)
+            if score < best_score:
+                best, best_score = ch, score
+        if best is None:
+            # incomplete children with q = inf can only be cycles, which are complete; so all done
+            return None
+        return best
+
+    def _select_child(self, ch: CNode) -> DNode:
+        m, p = ch.minus, ch.plus
+        if m is None or m.complete:
+            return p  # type: ignore[return-value]
+        if p is None or p.complete:
+            return m
+        if self.chance_rule == "sample":
+            return m if self.rng.random() * (m.size + p.size) < m.size else p
+        # deterministic: argmin N(child) * |W \ child|
+        return m if m.visits * p.size <= p.visits * m.size else p
+
+    def _expand(self, u: DNode, a: int, on_path: set[tuple[int, int]]) -> CNode:
+        target = self.succ[u.cell][a]
+        if target < 0:  # off the grid: always a bump back to (v, W) itself
+            return CNode(a, None, None, INF, True)
+        wall = u.mask & self.wall_bits[target]
+        free = u.mask & ~self.wall_bits[target]
+        if (wall and (u.cell, wall) in on_path) or (free and (target, free) in on_path) or wall == u.mask:
+            return CNode(a, None, None, INF, True)  # cycle: never optimal
+        minus = plus = None
+        self.stats.nodes += 1
+        if wall:
+            widx = u.idx[self.flat[u.idx, target]]
+            minus = self.node(u.cell, wall, widx)
+        if free:
+            fidx = u.idx if not wall else u.idx[~self.flat[u.idx, target]]
+            plus = self.node(target, free, fidx)
+        ch = CNode(a, minus, plus, 0.0, False)
+        self._update_chance(ch, u.size)
+        return ch
+
+    @staticmethod
+    def _update_chance(ch: CNode, size: int) -> None:
+        q, complete = 0.0, True
+        for child in (ch.minus, ch.plus):
+            if child is not None:
+                q += child.size * child.q
+                complete &= child.complete
+        ch.q = q / size
+        ch.complete = complete
+
+    def _backpropagate(self, path: list[tuple[DNode, CNode | None]]) -> None:
+        for u, ch in reversed(path):
+            if ch is not None and ch.q != INF:
+                self._update_chance(ch, u.size)
+            best = u.rollout if u.untried or not all(c.complete for c in u.children) else INF
+            for c in u.children:
+                if 1.0 + c.q < best:
+                    best = 1.0 + c.q
+            u.q = best
+            if not u.untried and all(c.complete for c in u.children):
+                u.complete = True
+
+    # -- policy -------------------------------------------------------------------------------
+    @staticmethod
+    def best_action(u: DNode) -> CNode | None:
+        """The expanded action with the smallest Q, if it beats following a rollout strategy."""
+        best = min(u.children, key=lambda c: c.q, default=None)
+        if best is None or best.q == INF:
+            return None
+        if not u.complete and 1.0 + best.q > u.rollout:
+            return None
+        return best
+
+
+@dataclass
+class _StrategyRun:
+    """A rollout strategy being executed from ``node`` (see :func:`ink.planners.rollouts.simulate`)."""
+
+    node: DNode
+    strategy: int
+    actions: np.ndarray  # int8[n_worlds, T]
+    t: int = 0
+
+
+class BWTSPlanner:
+    """BWTS over a fixed prior belief set (the symbolic benchmark), as a planner.
+
+    ``iterations`` builds the root tree; ``rebuild_iterations`` (default: the same) is spent each
+    time the policy leaves the expanded tree.
+    """
+
+    name = "bwts"
+
+    def __init__(self, belief: BeliefSet, iterations: int = 200_000, c_e: float = 1.5, seed: int = 0,
+                 chance_rule: str = "sample", rebuild_iterations: int | None = None) -> None:
+        self.belief = belief
+        self.iterations = int(iterations)
+        self.rebuild_iterations = int(rebuild_iterations if rebuild_iterations is not None else iterations)
+        self.c_e, self.seed, self.chance_rule = c_e, seed, chance_rule
+        self.searches: dict[Cell, BWTS] = {}
+        self.trees: dict[tuple[int, int], DNode] = {}
+        self.total_iterations = 0
+        self.rebuilds = 0
+
+    def reset(self, knowledge: GridMap, start: Cell, goal: Cell) -> None:
+        if knowledge.shape != self.belief.shape:
+            raise ValueError(f"map shape {knowledge.shape} differs from the belief set's {self.belief.shape}")
+        self.goal = goal
+        if goal not in self.searches:
+            self.searches[goal] = BWTS(self.belief, goal, self.c_e, self.chance_rule, self.seed)
+        self.bwts = self.searches[goal]
+        self.node: DNode | None = None
+        self.pending: CNode | None = None
+        self.strategy: _StrategyRun | None = None
+
+    def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
+        bw = self.bwts
+        flat_cell = cell[1] * bw.w + cell[0]
+        stats: dict = {"iterations": 0}
+        if self.strategy is not None:
+            return self._strategy_step(knowledge, flat_cell, stats)
+        node = self._advance(flat_cell)
+        if node is None:
+            idx = np.flatnonzero(self.belief.consistent_with(knowledge))
+            if not len(idx):
+                raise NoPathError("no world of the belief set is consistent with the knowledge map")
+            node = self._tree(cell, idx, stats)
+        if node.size == 1:  # the world is known: walk its shortest path
+            self.node, self.pending = None, None
+            return Decision(self._shortest_step(flat_cell, int(node.idx[0])), 1, stats)
+        ch = bw.best_action(node)
+        if ch is None:  # the policy left the expanded tree: search on from here, keeping the subtree
+            self._search(node, self.rebuild_iterations, stats)
+            self.rebuilds += 1
+            ch = bw.best_action(node)
+        if ch is None:  # still no tree action beats the best strategy: follow that strategy
+            self.node = self.pending = None
+            best = bw.rollouts.best(node.cell, node.idx)
+            self.strategy = _StrategyRun(node, best, bw.rollouts.actions(node.cell, best))
+            return self._strategy_step(knowledge, flat_cell, stats)
+        self.node, self.pending = node, ch
+        nxt = bw.succ[flat_cell][ch.action]
+        stats["q"] = 1.0 + ch.q
+        return Decision((nxt % bw.w, nxt // bw.w), node.size, stats)
+
+    def _strategy_step(self, knowledge: GridMap, flat_cell: int, stats: dict) -> Decision:
+        run = self.strategy
+        assert run is not None
+        ok = self.belief.consistent_with(knowledge)[run.node.idx]
+        world = int(np.flatnonzero(ok)[0])
+        a = int(run.actions[run.node.idx[world], run.t])
+        run.t += 1
+        nxt = self.bwts.succ[flat_cell][a]
+        stats["strategy"] = run.strategy
+        return Decision((nxt % self.bwts.w, nxt // self.bwts.w), int(ok.sum()), stats)
+
+    def _shortest_step(self, flat_cell: int, world: int) -> Cell:
+        bw = self.bwts
+        d = bw.dist[world]
+        for nxt in bw.succ[flat_cell]:
+            if nxt >= 0 and d[nxt] == d[flat_cell] - 1:
+                return (nxt % bw.w, nxt // bw.w)
+        raise NoPathError(f"the goal is unreachable from {flat_cell} in world {self.belief.labels[world]!r}")
+
+    def _search(self, node: DNode, iterations: int, stats: dict) -> None:
+        st = self.bwts.search(node, iterations)
+        self.total_iterations += st.iterations
+        stats.update(iterations=stats["iterations"] + st.iterations, complete=st.complete, seconds=st.seconds)
+
+    def _advance(self, flat_cell: int) -> DNode | None:
+        """The tree node the last action led to (None at an episode's start or off the tree)."""
+        if self.pending is None or self.node is None:
+            return None
+        ch = self.pending
+        child = ch.minus if flat_cell == self.node.cell else ch.plus
+        return child if child is not None and child.cell == flat_cell else None
+
+    def _tree(self, cell: Cell, idx: np.ndarray, stats: dict) -> DNode:
+        """The cached tree rooted at (cell, W), searched with ``iterations`` when first built."""
+        root = self.bwts.root(cell, idx)
+        key = (root.cell, root.mask)
+        if key not in self.trees:
+            self.trees[key] = root
+            self._search(root, self.iterations, stats)
+        return self.trees[key]
+
+    def observe(self, cell: Cell, value: int) -> None:
+        pass

@@ -1,0 +1,214 @@
+"""Exact optimal expected cost C* over a belief set (our reference; the paper only proves convergence).
+
+AND-OR search over (cell, belief) with memoisation. Within one belief the moves through cells
+that are free in every world are deterministic, so a decision is "walk (shortest path over the
+certainly-free cells) to some cell u, then probe an uncertain neighbour c": that probe splits the
+belief into the worlds where c is a wall (the agent stays at u) and those where it is free (the
+agent is in c). Probes are tried in order of an admissible lower bound and cut off as soon as the
+bound reaches the best value found (depth-first branch and bound).
+
+The bound exploits the structure of line worlds: worlds that differ only in where the single
+opening of one wall line is (a *group*, e.g. the 10 worlds of one row in W_h) produce identical
+observations until the opening is probed, so any policy probes their candidate openings in one
+fixed order; if the agent must cross the line, the k remaining candidates cost at least
+0 + 1 + ... + (k-1) bumps in total. Hence, with d_w the shortest distance in world w,
+
+    h(v, W) = mean_{w in W} d_w(v) + sum_groups [line separates v from goal] * k (k - 1) / 2 / |W|.
+
+On W_h from (0, 0) to (9, 9) this bound is 18 + 4.5 = 22.5 = C*, which the search then confirms.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from ink.belief import BeliefSet
+from ink.grid import DELTAS, Cell, GridMap
+from ink.planners.base import Decision, NoPathError
+from ink.search import UNREACHABLE, distance_field
+
+
+class BudgetExceeded(RuntimeError):
+    """The exact search needed more nodes than its budget allows."""
+
+
+def line_groups(belief: BeliefSet) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Group worlds that are identical except for the opening of one full wall line.
+
+    Returns ``group_of[n]`` and, per group, the wall grid with the line completely closed.
+    Worlds labelled ``"h:LINE:OPENING"`` / ``"v:LINE:OPENING"`` (as every builder names them) are
+    grouped by (orientation, line) and checked to really differ only along that line; any other
+    world is a group of its own.
+    """
+    h, w = belief.shape
+    keys: dict[tuple, int] = {}
+    group_of = np.empty(len(belief), dtype=np.int64)
+    closed: list[np.ndarray] = []
+    for i, label in enumerate(belief.labels):
+        parts = label.split(":")
+        world = belief.walls[i]
+        key: tuple
+        if len(parts) == 3 and parts[0] in ("h", "v") and parts[1].isdigit():
+            line = int(parts[1])
+            full = world.copy()
+            if parts[0] == "h":
+                full[line, :] = True
+            else:
+                full[:, line] = True
+            key = (parts[0], line, full.tobytes())
+        else:
+            full, key = world, ("world", i)
+        if key not in keys:
+            keys[key] = len(closed)
+            closed.append(full)
+        group_of[i] = keys[key]
+    return group_of, closed
+
+
+@dataclass
+class _Choice:
+    value: float
+    target: Cell | None  # cell u to walk to (None: walk to the goal)
+    probe: Cell | None  # uncertain neighbour of u to step into
+
+
+class ExactSolver:
+    """Optimal expected cost and policy over a belief set, for one goal."""
+
+    def __init__(self, belief: BeliefSet, goal: Cell, node_budget: int = 2_000_000) -> None:
+        self.belief, self.goal, self.node_budget = belief, goal, node_budget
+        self.h, self.w = belief.shape
+        n = len(belief)
+        self.flat = belief.walls.reshape(n, -1)
+        self.dist = belief.goal_distances(goal).reshape(n, -1).astype(np.float64)
+        self.group_of, closed = line_groups(belief)
+        reach = np.stack([distance_field(c, goal).reshape(-1) < UNREACHABLE for c in closed])
+        self.must_cross = ~reach  # [group, cell]: the closed line cuts this cell off the goal
+        self.n_groups = len(closed)
+        self.memo: dict[tuple[int, bytes], _Choice] = {}
+        self.nodes = 0
+
+    # -- public API ---------------------------------------------------------------------------
+    def value(self, start: Cell, idx: np.ndarray | None = None) -> float:
+        """C*(start, W): the optimal expected number of steps (moves + bumps) to the goal."""
+        idx = np.arange(len(self.belief)) if idx is None else np.sort(np.asarray(idx))
+        return self._solve(start[1] * self.w + start[0], idx).value
+
+    def bound(self, cell: int, idx: np.ndarray) -> float:
+        """The admissible lower bound h(v, W) described in the module docstring."""
+        base = self.dist[idx, cell].mean()
+        counts = np.bincount(self.group_of[idx], minlength=self.n_groups)
+        bumps = (counts * (counts - 1) / 2.0 * self.must_cross[:, cell]).sum()
+        return float(base + bumps / len(idx))
+
+    def choice(self, cell: Cell, idx: np.ndarray) -> _Choice:
+        return self._solve(cell[1] * self.w + cell[0], np.sort(np.asarray(idx)))
+
+    # -- search -------------------------------------------------------------------------------
+    def _solve(self, v: int, idx: np.ndarray) -> _Choice:
+        key = (v, idx.tobytes())
+        hit = self.memo.get(key)
+        if hit is not None:
+            return hit
+        self.nodes += 1
+        if self.nodes > self.node_budget:
+            raise BudgetExceeded(
+                f"exact search exceeded its budget of {self.node_budget} nodes on a belief of "
+                f"{len(self.belief)} worlds; raise node_budget or use a smaller belief set"
+            )
+        goal = self.goal[1] * self.w + self.goal[0]
+        if v == goal:
+            result = _Choice(0.0, None, None)
+        elif len(idx) == 1:
+            result = _Choice(float(self.dist[idx[0], v]), None, None)
+        else:
+            result = self._search(v, idx, goal)
+        self.memo[key] = result
+        return result
+
+    def _search(self, v: int, idx: np.ndarray, goal: int) -> _Choice:
+        walls = self.flat[idx]
+        any_wall, all_wall = walls.any(0), walls.all(0)
+        free = ~any_wall
+        uncertain = any_wall & ~all_wall
+        d = self._bfs(v, free)
+        best = _Choice(float(d[goal]) if d[goal] < UNREACHABLE else float("inf"), None, None)
+        n = len(idx)
+        probes = []
+        for u in np.flatnonzero(d < UNREACHABLE):
+            ux, uy = int(u % self.w), int(u // self.w)
+            for dx, dy in DELTAS:
+                cx, cy = ux + int(dx), uy + int(dy)
+                if not (0 <= cx < self.w and 0 <= cy < self.h):
+                    continue
+                c = cy * self.w + cx
+                if not uncertain[c]:
+                    continue
+                wall = walls[:, c]
+                minus, plus = idx[wall], idx[~wall]
+                lb = d[u] + 1 + (len(minus) * self.bound(int(u), minus) + len(plus) * self.bound(c, plus)) / n
+                probes.append((lb, int(u), c, minus, plus))
+        probes.sort(key=lambda p: p[0])
+        for lb, u, c, minus, plus in probes:
+            if lb >= best.value - 1e-9:
+                break
+            value = d[u] + 1 + (len(minus) * self._solve(u, minus).value + len(plus) * self._solve(c, plus).value) / n
+            if value < best.value - 1e-12:
+                best = _Choice(float(value), (u % self.w, u // self.w), (c % self.w, c // self.w))
+        return best
+
+    def _bfs(self, v: int, free: np.ndarray) -> np.ndarray:
+        dist = np.full(self.h * self.w, UNREACHABLE, dtype=np.int64)
+        dist[v] = 0
+        queue = deque([v])
+        while queue:
+            u = queue.popleft()
+            ux, uy = u % self.w, u // self.w
+            for dx, dy in DELTAS:
+                cx, cy = ux + int(dx), uy + int(dy)
+                if 0 <= cx < self.w and 0 <= cy < self.h:
+                    c = cy * self.w + cx
+                    if free[c] and dist[c] == UNREACHABLE:
+                        dist[c] = dist[u] + 1
+                        queue.append(c)
+        return dist
+
+
+class ExactPlanner:
+    """Acts optimally on a belief set by following the exact solver's choices (small sets only)."""
+
+    name = "exact"
+
+    def __init__(self, belief: BeliefSet, seed: int = 0, node_budget: int = 2_000_000) -> None:
+        self.belief, self.node_budget = belief, node_budget
+        self.solvers: dict[Cell, ExactSolver] = {}
+
+    def reset(self, knowledge: GridMap, start: Cell, goal: Cell) -> None:
+        self.goal = goal
+        if goal not in self.solvers:
+            self.solvers[goal] = ExactSolver(self.belief, goal, self.node_budget)
+        self.solver = self.solvers[goal]
+
+    def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
+        idx = np.flatnonzero(self.belief.consistent_with(knowledge))
+        if not len(idx):
+            raise NoPathError("no world of the belief set is consistent with the knowledge map")
+        ch = self.solver.choice(cell, idx)
+        target = self.goal if ch.target is None else ch.target
+        if target == cell and ch.probe is not None:
+            return Decision(ch.probe, len(idx), {"value": ch.value})
+        walls = self.solver.flat[idx].any(0).reshape(self.belief.shape)
+        # walk over certainly-free cells toward the chosen cell
+        dist = distance_field(walls, target)
+        for dx, dy in DELTAS:
+            n = (cell[0] + int(dx), cell[1] + int(dy))
+            if 0 <= n[0] < self.solver.w and 0 <= n[1] < self.solver.h and dist[n[1], n[0]] == dist[cell[1], cell[0]] - 1:
+                return Decision(n, len(idx), {"value": ch.value})
+        raise NoPathError(f"exact policy has no move from {cell} toward {target}")
+
+    def observe(self, cell: Cell, value: int) -> None:
+        pass
+

@@ -1,0 +1,174 @@
+"""BWTS's strategic rollouts, simulated for all strategies x all worlds at once (numpy).
+
+A strategy = a primary target (the goal, or one of the 4 border midpoints and then the goal) x a
+sweep rule. The rule decides what the agent does with the knowledge it gathers by bumping:
+
+* ``"left"``: prefer vertical moves toward the target; when every move toward the target is a
+  known wall, sweep along the wall, first to the left along a horizontal wall (up along a
+  vertical one), turning back at the border or at a known wall, and try the blocked direction
+  again at every cell;
+* ``"right"``: prefer horizontal moves; sweep right along a horizontal wall (down along a vertical one).
+
+Each strategy starts with no knowledge of its own and learns walls by bumping, so its cost in a
+world depends only on (strategy, start cell, world): :class:`RolloutTable` computes the costs of
+every strategy in every world from a cell once, lazily, and BWTS evaluates a node (v, W) as
+``min over strategies of the mean over W`` with one fancy-indexing call.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ink.belief import BeliefSet
+from ink.grid import DELTAS, Cell
+
+SWEEPS = ("left", "right")
+TARGETS = ("goal", "left_mid", "right_mid", "bottom_mid", "top_mid")
+# direction indices into DELTAS: 0 up, 1 right, 2 down, 3 left
+
+
+def strategy_names() -> list[str]:
+    return [f"{t}/{s}" for t in TARGETS for s in SWEEPS]
+
+
+def _targets(shape: tuple[int, int], goal: Cell) -> np.ndarray:
+    h, w = shape
+    return np.array([goal, (0, h // 2), (w - 1, h // 2), (w // 2, 0), (w // 2, h - 1)], dtype=np.int64)
+
+
+def simulate(walls: np.ndarray, start: Cell, goal: Cell, max_steps: int | None = None,
+             record: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+    """Cost (moves + bumps) of every strategy in every world from ``start``: ``float[10, n]``.
+
+    With ``record``, also the actions taken, ``int8[10, n, max_steps]`` (-1 once at the goal),
+    which is how the BWTS planner executes a strategy: its next action depends only on what it
+    has observed, so every world still consistent with the observations agrees on it.
+
+    A strategy that has not reached the goal after ``max_steps`` (default 2 x cells) is charged
+    ``max_steps``; BWTS only ever uses the minimum over strategies, so such a failure just loses.
+    """
+    n, h, w = walls.shape
+    max_steps = max_steps or 2 * h * w
+    n_s = len(TARGETS) * len(SWEEPS)
+    B = n_s * n
+    flat = walls.reshape(n, h * w)
+    world = np.tile(np.arange(n), n_s)
+    strat = np.repeat(np.arange(n_s), n)
+    target_of = _targets((h, w), goal)[strat // len(SWEEPS)]
+    sweep = strat % len(SWEEPS)  # 0 "left", 1 "right"
+    x = np.full(B, start[0], dtype=np.int64)
+    y = np.full(B, start[1], dtype=np.int64)
+    phase = (strat // len(SWEEPS) == 0).astype(np.int64)  # 1 = heading for the goal
+    known = np.zeros((B, h * w), dtype=bool)
+    cost = np.zeros(B, dtype=np.float64)
+    sweeping = np.zeros(B, dtype=bool)
+    primary = np.zeros(B, dtype=np.int64)
+    sdir = np.zeros(B, dtype=np.int64)
+    active = np.arange(B)
+    gx, gy = goal
+    dxs, dys = DELTAS[:, 0], DELTAS[:, 1]
+
+    def blocked(bi: np.ndarray, d: np.ndarray) -> np.ndarray:
+        nx, ny = x[bi] + dxs[d], y[bi] + dys[d]
+        out = (nx < 0) | (nx >= w) | (ny < 0) | (ny >= h)
+        cell = np.clip(ny, 0, h - 1) * w + np.clip(nx, 0, w - 1)
+        return out | known[bi, cell]
+
+    actions = np.full((B, max_steps), -1, dtype=np.int8) if record else None
+    for t in range(max_steps):
+        at_goal = (x[active] == gx) & (y[active] == gy)
+        active = active[~at_goal]
+        if not len(active):
+            break
+        a = active
+        tx = np.where(phase[a] == 1, gx, target_of[a, 0])
+        ty = np.where(phase[a] == 1, gy, target_of[a, 1])
+        reached_mid = (x[a] == tx) & (y[a] == ty)
+        phase[a[reached_mid]] = 1
+        tx = np.where(phase[a] == 1, gx, tx)
+        ty = np.where(phase[a] == 1, gy, ty)
+        vdir = np.where(ty > y[a], 0, 2)  # up / down
+        hdir = np.where(tx > x[a], 1, 3)  # right / left
+        has_v, has_h = ty != y[a], tx != x[a]
+        first = np.where(sweep[a] == 0, vdir, hdir)
+        second = np.where(sweep[a] == 0, hdir, vdir)
+        has_first = np.where(sweep[a] == 0, has_v, has_h)
+        has_second = np.where(sweep[a] == 0, has_h, has_v)
+        # greedy choice among the moves toward the target that are not known walls
+        ok_first = has_first & ~blocked(a, first)
+        ok_second = has_second & ~blocked(a, second)
+        move = np.where(ok_first, first, second)
+        greedy = ok_first | ok_second
+        # sweeping: keep trying the blocked primary direction, else walk along the wall
+        sw = sweeping[a]
+        start_sweep = ~greedy & ~sw
+        if start_sweep.any():
+            s_idx = a[start_sweep]
+            p = np.where(has_first[start_sweep], first[start_sweep], second[start_sweep])
+            primary[s_idx] = p
+            vertical_p = (p == 0) | (p == 2)
+            # "left": left along a horizontal wall, up along a vertical; "right": right / down
+            sdir[s_idx] = np.where(vertical_p, np.where(sweep[s_idx] == 0, 3, 1), np.where(sweep[s_idx] == 0, 0, 2))
+            sweeping[s_idx] = True
+        sw = sweeping[a]
+        if sw.any():
+            s_idx = a[sw]
+            p_free = ~blocked(s_idx, primary[s_idx])
+            along_blocked = blocked(s_idx, sdir[s_idx])
+            flip = ~p_free & along_blocked
+            sdir[s_idx[flip]] = (sdir[s_idx[flip]] + 2) % 4
+            move_sw = np.where(p_free, primary[s_idx], sdir[s_idx])
+            move[sw] = move_sw
+        if actions is not None:
+            actions[a, t] = move
+        nx, ny = x[a] + dxs[move], y[a] + dys[move]
+        out = (nx < 0) | (nx >= w) | (ny < 0) | (ny >= h)
+        cell = np.clip(ny, 0, h - 1) * w + np.clip(nx, 0, w - 1)
+        hit = out | flat[world[a], cell]
+        cost[a] += 1
+        known[a[hit], cell[hit]] = True
+        moved = ~hit
+        x[a[moved]], y[a[moved]] = nx[moved], ny[moved]
+        # a sweeping agent that moves along its primary direction has passed the wall
+        done_sweep = sw & moved & (move == primary[a])
+        sweeping[a[done_sweep]] = False
+    cost[active] = max_steps
+    if actions is not None:
+        return cost.reshape(n_s, n), actions.reshape(n_s, n, max_steps)
+    return cost.reshape(n_s, n)
+
+
+class RolloutTable:
+    """Lazy cache of ``simulate`` per start cell for one (belief set, goal)."""
+
+    def __init__(self, belief: BeliefSet, goal: Cell) -> None:
+        self.belief, self.goal = belief, goal
+        self.h, self.w = belief.shape
+        self.table: dict[int, np.ndarray] = {}
+        self._actions: dict[int, np.ndarray] = {}
+        self.simulated = 0
+
+    def costs(self, cell: int) -> np.ndarray:
+        """``float[10, n]`` strategy x world costs from flat cell index ``cell``."""
+        got = self.table.get(cell)
+        if got is None:
+            got = simulate(self.belief.walls, (cell % self.w, cell // self.w), self.goal)
+            self.table[cell] = got
+            self.simulated += 1
+        return got
+
+    def value(self, cell: int, idx: np.ndarray) -> float:
+        """Eq. 4: min over strategies of the mean cost over the worlds ``idx``."""
+        return float(self.costs(cell)[:, idx].mean(1).min())
+
+    def best(self, cell: int, idx: np.ndarray) -> int:
+        """The strategy attaining :meth:`value`."""
+        return int(self.costs(cell)[:, idx].mean(1).argmin())
+
+    def actions(self, cell: int, strategy: int) -> np.ndarray:
+        """``int8[n, T]``: the actions of one strategy from ``cell`` in every world."""
+        acts = self._actions.get(cell)
+        if acts is None:
+            _, acts = simulate(self.belief.walls, (cell % self.w, cell // self.w), self.goal, record=True)
+            self._actions[cell] = acts
+        return acts[strategy]

@@ -1,0 +1,86 @@
+import numpy as np
+import pytest
+
+from ink.belief import BeliefSet, named_belief, one_wall_worlds
+from ink.evaluate import evaluate
+from ink.planners.bwts import BWTS, BWTSPlanner
+from ink.planners.dstar import DStarLite
+from ink.planners.exact import ExactSolver
+from ink.planners.rollouts import simulate, strategy_names
+from ink.search import distance_field
+
+
+def two_worlds() -> BeliefSet:
+    # 3 wide, 2 high; start (0,0), goal (2,0); world A has a wall at (1,0), world B has none.
+    a = np.zeros((2, 3), dtype=bool)
+    a[0, 1] = True
+    return BeliefSet(np.stack([a, np.zeros((2, 3), dtype=bool)]), ("A", "B"))
+
+
+def test_chance_and_decision_recursion_by_hand():
+    # right first: A bumps (1) then goes round (4), B arrives in 2: chance Q = (4 + 1)/2, decision 1 + 2.5
+    b = two_worlds()
+    bw = BWTS(b, (2, 0), seed=0)
+    root = bw.root((0, 0))
+    stats = bw.search(root, 10_000)
+    assert stats.complete and root.complete
+    right = next(c for c in root.children if c.action == 1)
+    assert right.minus.size == 1 and right.plus.size == 1
+    assert right.minus.q == 4.0 and right.plus.q == 1.0
+    assert right.q == pytest.approx(2.5)
+    assert root.q == pytest.approx(3.5) == ExactSolver(b, (2, 0)).value((0, 0))
+
+
+def test_single_world_gives_the_shortest_path():
+    b = named_belief("h").subset([13])
+    ev = evaluate(BWTSPlanner(b, iterations=50), b)
+    assert ev.worlds[0].steps == distance_field(b.walls[0], (9, 9))[0, 0]
+
+
+def hv(shape):
+    h, w = shape
+    goal = (w - 1, h - 1)
+    return one_wall_worlds("h", shape, (0, 0), goal).union(one_wall_worlds("v", shape, (0, 0), goal)), goal
+
+
+@pytest.mark.parametrize("shape", [(4, 4), (5, 5), (4, 5)])
+def test_bwts_reaches_cstar_on_small_grids(shape):
+    belief, goal = hv(shape)
+    cstar = ExactSolver(belief, goal).value((0, 0))
+    ev = evaluate(BWTSPlanner(belief, iterations=3000, seed=1), belief, (0, 0), goal)
+    assert ev.all_reached
+    assert ev.mean_steps == pytest.approx(cstar)
+
+
+@pytest.fixture(scope="module")
+def hv6():
+    belief, goal = hv((6, 6))
+    return belief, goal, ExactSolver(belief, goal).value((0, 0))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_bwts_never_beats_cstar_and_never_loses_to_dstar(seed, hv6):
+    belief, goal, cstar = hv6
+    ev = evaluate(BWTSPlanner(belief, iterations=300, seed=seed), belief, (0, 0), goal)
+    assert ev.all_reached and ev.mean_steps >= cstar - 1e-9
+    assert ev.mean_steps <= evaluate(DStarLite(), belief, (0, 0), goal).mean_steps + 1e-9
+
+
+def test_bwts_on_wh_is_optimal():
+    b = named_belief("h")
+    ev = evaluate(BWTSPlanner(b, iterations=500, seed=0), b)
+    assert ev.mean_steps == pytest.approx(22.5)
+
+
+def test_goal_left_rollout_is_the_up_first_sweep():
+    b = named_belief("h")
+    costs = simulate(b.walls, (0, 0), (9, 9))
+    row = costs[strategy_names().index("goal/left")]
+    openings = np.array([int(lab.split(":")[2]) for lab in b.labels])
+    assert np.array_equal(row, 18 + openings)
+    assert costs.shape == (10, 80) and (costs >= 18).all()
+
+
+def test_bad_chance_rule_is_rejected():
+    with pytest.raises(ValueError, match="chance_rule"):
+        BWTS(two_worlds(), (2, 0), chance_rule="greedy")

@@ -1,0 +1,98 @@
+import itertools
+
+import numpy as np
+import pytest
+
+from ink.belief import BeliefSet, named_belief, one_wall_worlds
+from ink.evaluate import evaluate
+from ink.planners.exact import BudgetExceeded, ExactPlanner, ExactSolver
+
+
+def hv(shape):
+    h, w = shape
+    goal = (w - 1, h - 1)
+    return one_wall_worlds("h", shape, (0, 0), goal).union(one_wall_worlds("v", shape, (0, 0), goal)), goal
+
+
+def test_cstar_on_paper_sets_is_22_5():
+    for name in ("h", "v"):
+        assert ExactSolver(named_belief(name), (9, 9)).value((0, 0)) == pytest.approx(22.5)
+
+
+@pytest.mark.parametrize("shape", [(5, 5), (6, 4), (4, 7), (7, 6)])
+def test_cstar_matches_closed_form_on_other_grids(shape):
+    # opposite corners: (H-1)+(W-1) moves plus (k-1)/2 expected bumps for k openings per line
+    h, w = shape
+    goal = (w - 1, h - 1)
+    assert ExactSolver(one_wall_worlds("h", shape, (0, 0), goal), goal).value((0, 0)) == pytest.approx(h + w - 2 + (w - 1) / 2)
+    assert ExactSolver(one_wall_worlds("v", shape, (0, 0), goal), goal).value((0, 0)) == pytest.approx(h + w - 2 + (h - 1) / 2)
+    # mirrored start and goal give the same optimum
+    mirrored = one_wall_worlds("h", shape, (w - 1, 0), (0, h - 1))
+    assert ExactSolver(mirrored, (0, h - 1)).value((w - 1, 0)) == pytest.approx(h + w - 2 + (w - 1) / 2)
+
+
+def value_iteration(belief: BeliefSet, start, goal) -> float:
+    """Independent check: enumerate every reachable (cell, belief) and iterate the Bellman equation."""
+    h, w = belief.shape
+    n = len(belief)
+    full = frozenset(range(n))
+    dist = belief.goal_distances(goal)
+    states, frontier = {(start, full)}, [(start, full)]
+    while frontier:
+        v, W = frontier.pop()
+        if v == goal or len(W) == 1:
+            continue
+        for dx, dy in ((0, 1), (1, 0), (0, -1), (-1, 0)):
+            c = (v[0] + dx, v[1] + dy)
+            if not (0 <= c[0] < w and 0 <= c[1] < h):
+                continue
+            wall = frozenset(i for i in W if belief.walls[i, c[1], c[0]])
+            for s in ((v, wall), (c, W - wall)):
+                if s[1] and s not in states:
+                    states.add(s)
+                    frontier.append(s)
+    V = {s: 0.0 for s in states}
+    for _ in range(500):
+        delta = 0.0
+        for (v, W) in states:
+            if v == goal:
+                new = 0.0
+            elif len(W) == 1:
+                (i,) = W
+                new = float(dist[i, v[1], v[0]])
+            else:
+                new = np.inf
+                for dx, dy in ((0, 1), (1, 0), (0, -1), (-1, 0)):
+                    c = (v[0] + dx, v[1] + dy)
+                    if not (0 <= c[0] < w and 0 <= c[1] < h):
+                        continue
+                    wall = frozenset(i for i in W if belief.walls[i, c[1], c[0]])
+                    q = 1.0
+                    if wall:
+                        q += len(wall) / len(W) * V[(v, wall)]
+                    if W - wall:
+                        q += len(W - wall) / len(W) * V[(c, W - wall)]
+                    new = min(new, q)
+            delta = max(delta, abs(new - V[(v, W)]))
+            V[(v, W)] = new
+        if delta < 1e-12:
+            break
+    return V[(start, full)]
+
+
+def test_exact_matches_value_iteration_on_a_small_mixed_set():
+    belief, goal = hv((4, 4))
+    assert ExactSolver(belief, goal).value((0, 0)) == pytest.approx(value_iteration(belief, (0, 0), goal))
+
+
+def test_exact_policy_achieves_cstar():
+    belief, goal = hv((5, 5))
+    cstar = ExactSolver(belief, goal).value((0, 0))
+    ev = evaluate(ExactPlanner(belief), belief, (0, 0), goal)
+    assert ev.all_reached and ev.mean_steps == pytest.approx(cstar)
+
+
+def test_node_budget_fails_clearly():
+    belief, goal = hv((6, 6))
+    with pytest.raises(BudgetExceeded, match="budget of 50 nodes"):
+        ExactSolver(belief, goal, node_budget=50).value((0, 0))
