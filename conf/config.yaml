@@ -1,10 +1,12 @@
-# python -m ink.run [planner=astar|dstar] [env=grid] [env.world=h:3:5] [seed=0]
+# python -m ink.run [planner=astar|dstar|bwts|bamcp|exact] [env=grid|pointenv] [lowlevel=sac|scripted] [goals=N]
 defaults:
   - planner: dstar
   - env: grid
+  - lowlevel: sac        # continuous envs only; the grid env always moves one cell per step
   - _self_
 
 seed: 0
+goals: 1                # goals in sequence (the knowledge map is kept between them); >1 = random goals
 step_cap: null          # high-level actions per goal before the episode fails; null = 10 x cells
 logs_dir: ${hydra:runtime.cwd}/logs   # logs/run.mcap is refreshed after every run
 trace_name: trace.mcap  # written inside the Hydra run directory

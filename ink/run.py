@@ -24,8 +24,12 @@ from omegaconf import DictConfig, OmegaConf
 from ink.agent import Agent
 from ink.belief import named_belief, world_from_spec
 from ink.envs.grid import GridEnv
+from ink.envs.layouts import load_layout
+from ink.envs.pointenv import PointEnv
 from ink.grid import GridMap, parse_ascii
+from ink.lowlevel.continuous import MonitoredExecutor, ScriptedController
 from ink.lowlevel.discrete import DiscreteMove
+from ink.lowlevel.policy import PolicyController
 from ink.planners import make_planner
 from ink.search import UNREACHABLE, distance_field
 from ink.trace import TraceWriter
@@ -82,22 +86,69 @@ def planner_kwargs(cfg: DictConfig, shape: tuple[int, int]) -> dict[str, Any]:
     kw = OmegaConf.to_container(cfg.planner, resolve=True)
     assert isinstance(kw, dict)
     kw.pop("name")
-    if "belief" in kw:
+    if kw.get("belief") is not None:
         kw["belief"] = named_belief(str(kw["belief"]), shape, tuple(cfg.env.start), tuple(cfg.env.goal))
     return kw
 
 
+def build_pointenv(env_cfg: DictConfig) -> tuple[PointEnv, tuple[int, int], tuple[int, int]]:
+    layout = load_layout(str(env_cfg.layout))
+    env = PointEnv(layout, env_cfg.resize, env_cfg.noise, resolution=env_cfg.resolution)
+    free = layout.free_cells()
+    r = int(env_cfg.resolution)
+    start = tuple(env_cfg.start) if env_cfg.start is not None else free[0]
+    goal = tuple(env_cfg.goal) if env_cfg.goal is not None else free[-1]
+    layout.check(start, goal)
+    return env, (start[0] * r, start[1] * r), (goal[0] * r, goal[1] * r)
+
+
+def build_lowlevel(cfg: DictConfig) -> Any:
+    ll = cfg.lowlevel
+    if ll.name == "scripted":
+        controller: Any = ScriptedController(ll.gain, ll.damping)
+    elif ll.name == "sac":
+        controller = PolicyController(str(ll.checkpoint))
+    else:
+        raise ValueError(f"unknown lowlevel {ll.name!r}: use lowlevel=sac or lowlevel=scripted")
+    return MonitoredExecutor(controller, ll.radius, ll.stall_steps, ll.budget)
+
+
+def goal_sequence(env: Any, start: tuple[int, int], goal: tuple[int, int], n: int, seed: int) -> list[tuple[int, int]]:
+    """The first goal, then ``n - 1`` random free cells (knowledge cells)."""
+    goals = [goal]
+    if n > 1:
+        walls = env.abstraction.refine(env.layout.walls) if hasattr(env, "abstraction") else env.walls
+        free = np.argwhere(~walls)
+        rng = np.random.default_rng(seed)
+        for _ in range(n - 1):
+            y, x = free[rng.integers(len(free))]
+            goals.append((int(x), int(y)))
+    return goals
+
+
 def execute(cfg: DictConfig, trace_path: Path) -> dict[str, Any]:
-    if cfg.env.name != "grid":
-        raise ValueError(f"env {cfg.env.name!r} is not available yet; use env=grid")
-    env, start, goal = build_grid(cfg.env)
+    if cfg.env.name == "grid":
+        env, start, goal = build_grid(cfg.env)
+        lowlevel: Any = DiscreteMove()
+    elif cfg.env.name == "pointenv":
+        env, start, goal = build_pointenv(cfg.env)
+        lowlevel = build_lowlevel(cfg)
+    else:
+        raise ValueError(f"env {cfg.env.name!r} is not available; use env=grid or env=pointenv")
     planner = make_planner(cfg.planner.name, **planner_kwargs(cfg, env.grid_shape))
+    results = []
     with TraceWriter(trace_path, run_metadata(cfg)) as trace:
-        agent = Agent(env, planner, DiscreteMove(), GridMap.unknown(env.grid_shape), trace.emit, cfg.step_cap)
+        agent = Agent(env, planner, lowlevel, GridMap.unknown(env.grid_shape), trace.emit, cfg.step_cap)
         obs, _ = env.reset(seed=cfg.seed, options={"start": start, "goal": goal})
-        _, result = agent.run_goal(obs, goal)
-    return {"outcome": result.outcome, "steps": result.steps, "samples": result.samples,
-            "seconds": round(result.seconds, 4)}
+        for i, g in enumerate(goal_sequence(env, start, goal, int(cfg.goals), int(cfg.seed))):
+            obs, result = agent.run_goal(obs, g, goal_index=i)
+            results.append(result)
+            if not result.reached:
+                break
+    last = results[-1]
+    return {"outcome": last.outcome, "goals_reached": sum(r.reached for r in results), "goals": int(cfg.goals),
+            "steps": last.steps, "samples": last.samples, "first_goal_samples": results[0].samples,
+            "seconds": round(sum(r.seconds for r in results), 4)}
 
 
 def publish(trace_path: Path, logs_dir: Path) -> Path:

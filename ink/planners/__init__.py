@@ -20,8 +20,12 @@ def _dstar(**kw: Any) -> Planner:
 
 
 def _bwts(**kw: Any) -> Planner:
-    from ink.planners.bwts import BWTSPlanner
+    """BWTS over a prior belief set (``belief=BeliefSet``), or InK-BWTS over generated ones (no belief)."""
+    from ink.planners.bwts import BWTSPlanner, InkBWTSPlanner
 
+    if kw.get("belief") is None:
+        kw.pop("belief", None)
+        return InkBWTSPlanner(**kw)
     return BWTSPlanner(**kw)
 
 

@@ -29,10 +29,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ink.belief import BeliefSet
-from ink.grid import DELTAS, Cell, GridMap
+from ink.belief import BeliefSet, Box, generate
+from ink.grid import DELTAS, WALL, Cell, GridMap
 from ink.planners.base import Decision, NoPathError
 from ink.planners.rollouts import RolloutTable
+from ink.search import astar
 
 INF = float("inf")
 
@@ -347,6 +348,62 @@ class BWTSPlanner:
             self.trees[key] = root
             self._search(root, self.iterations, stats)
         return self.trees[key]
+
+    def observe(self, cell: Cell, value: int) -> None:
+        pass
+
+
+class InkBWTSPlanner:
+    """InK-BWTS (the paper's Alg. 2): BWTS over belief sets generated from the knowledge map.
+
+    At each decision: if no tree exists, a wall was learned since it was built, or the agent left
+    its box, run A* on the map, take the bounding box of that provisional path (grown by
+    ``margin`` cells), generate the belief set there (Alg. 3) and search it with BWTS; then follow
+    that tree (in box coordinates) like :class:`BWTSPlanner`.
+    """
+
+    name = "bwts"
+
+    def __init__(self, iterations: int = 200_000, rebuild_iterations: int | None = None, c_e: float = 1.5,
+                 seed: int = 0, chance_rule: str = "sample", offsets: tuple[int, ...] = tuple(range(2, 9)),
+                 sparse_beyond: int = 5, margin: int = 1) -> None:
+        self.options = dict(iterations=iterations, rebuild_iterations=rebuild_iterations, c_e=c_e, seed=seed,
+                            chance_rule=chance_rule)
+        self.offsets, self.sparse_beyond, self.margin = tuple(offsets), sparse_beyond, margin
+        self.generations = 0
+
+    def reset(self, knowledge: GridMap, start: Cell, goal: Cell) -> None:
+        self.goal = goal
+        self.inner: BWTSPlanner | None = None
+        self.box: Box | None = None
+        self.walls_seen = -1
+
+    def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
+        n_walls = int((knowledge.cells == WALL).sum())
+        if self.inner is None or n_walls != self.walls_seen or not self.box.contains(cell):  # type: ignore[union-attr]
+            self._generate(knowledge, cell)
+            self.walls_seen = n_walls
+        box, inner = self.box, self.inner
+        assert box is not None and inner is not None
+        local = GridMap(box.crop(knowledge.cells).copy())
+        d = inner.decide(local, box.to_local(cell))
+        d.subgoal = box.to_global(d.subgoal)
+        d.stats["generations"] = self.generations
+        return d
+
+    def _generate(self, knowledge: GridMap, cell: Cell) -> None:
+        path = astar(knowledge.cells != WALL, cell, self.goal).path
+        if not path:
+            raise NoPathError(f"no path from {cell} to the goal {self.goal} on the current map")
+        b = Box.around(path)
+        h, w = knowledge.shape
+        m = self.margin
+        self.box = Box(max(b.x0 - m, 0), max(b.y0 - m, 0), min(b.x1 + m, w - 1), min(b.y1 + m, h - 1))
+        belief = generate(knowledge, self.box, cell, self.goal, self.offsets, self.sparse_beyond)
+        self.inner = BWTSPlanner(belief, **self.options)
+        local = GridMap(self.box.crop(knowledge.cells).copy())
+        self.inner.reset(local, self.box.to_local(cell), self.box.to_local(self.goal))
+        self.generations += 1
 
     def observe(self, cell: Cell, value: int) -> None:
         pass

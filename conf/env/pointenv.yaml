@@ -1,0 +1,8 @@
+# The noisy point environment (SoRB-style) on a shipped layout or a layout file.
+name: pointenv
+layout: four_rooms   # u, four_rooms, medium, hard, or a path to a layout file
+resize: 2            # world units per maze cell
+noise: 0.1           # std of the Gaussian action noise
+resolution: 1        # knowledge-map cells per maze cell
+start: null          # [x, y] maze cell; null = the first free cell (bottom-left)
+goal: null           # null = the last free cell (top-right)
