@@ -1,8 +1,8 @@
-# python -m ink.run [planner=astar|dstar|bwts|bamcp|exact] [env=grid|pointenv] [lowlevel=sac|scripted] [goals=N]
+# python -m ink.run [planner=astar|dstar|bwts|bamcp|exact] [env=grid|pointenv] [lowlevel=policy|scripted] [goals=N]
 defaults:
   - planner: dstar
   - env: grid
-  - lowlevel: sac        # continuous envs only; the grid env always moves one cell per step
+  - lowlevel: policy     # continuous envs only (policy | scripted); the grid env moves one cell per step
   - _self_
 
 seed: 0

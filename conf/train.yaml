@@ -1,4 +1,5 @@
-# python -m ink.train env=pointenv [train.total_steps=30000] [resume=false]
+# python -m ink.train env=pointenv|pointmaze|antmaze [train.total_steps=...] [resume=false]
+# Every field of ink.lowlevel.train.TrainConfig can be overridden here (env-specific values in the README).
 defaults:
   - env: pointenv
   - _self_
@@ -6,13 +7,26 @@ defaults:
 resume: true
 logs_dir: ${hydra:runtime.cwd}/logs
 train:
+  algo: sac               # sac, or ppo (vectorised envs)
   total_steps: 30000
   seed: 0
+  arena: 8                # obstacle-free arena side, in maze cells
+  min_goal: 0.3           # curriculum: goal distance in cells drawn in [min_goal, max_goal]
+  max_goal_start: 0.6     #   max_goal grows linearly from this ...
+  max_goal_end: 2.5       #   ... to this
+  curriculum_fraction: 0.6  # over this fraction of training
+  goal_radius: 0.25       # success radius, in cells
+  episode_steps: 40
   net: [64, 64]
   learning_rate: 0.001
+  batch_size: 256
   gamma: 0.95
-  episode_steps: 40
-  max_goal_end: 2.5
+  learning_starts: 1000   # sac only
+  n_envs: 8               # ppo only
+  ppo_steps: 256          # ppo only
+  eval_every: 2000
+  eval_episodes: 50
+  checkpoint_every: 5000
 
 hydra:
   run:

@@ -102,14 +102,27 @@ def build_pointenv(env_cfg: DictConfig) -> tuple[PointEnv, tuple[int, int], tupl
     return env, (start[0] * r, start[1] * r), (goal[0] * r, goal[1] * r)
 
 
+def build_mujoco(env_cfg: DictConfig) -> tuple[Any, tuple[int, int], tuple[int, int]]:
+    from ink.envs.mujoco import MuJoCoMaze
+
+    layout = load_layout(str(env_cfg.layout))
+    env = MuJoCoMaze(layout, "point" if env_cfg.name == "pointmaze" else "ant", resolution=env_cfg.resolution)
+    free = layout.free_cells()
+    r = int(env_cfg.resolution)
+    start = tuple(env_cfg.start) if env_cfg.start is not None else free[0]
+    goal = tuple(env_cfg.goal) if env_cfg.goal is not None else free[-1]
+    layout.check(start, goal)
+    return env, (start[0] * r, start[1] * r), (goal[0] * r, goal[1] * r)
+
+
 def build_lowlevel(cfg: DictConfig) -> Any:
     ll = cfg.lowlevel
     if ll.name == "scripted":
         controller: Any = ScriptedController(ll.gain, ll.damping)
-    elif ll.name == "sac":
+    elif ll.name == "policy":
         controller = PolicyController(str(ll.checkpoint))
     else:
-        raise ValueError(f"unknown lowlevel {ll.name!r}: use lowlevel=sac or lowlevel=scripted")
+        raise ValueError(f"unknown lowlevel {ll.name!r}: use lowlevel=policy or lowlevel=scripted")
     return MonitoredExecutor(controller, ll.radius, ll.stall_steps, ll.budget)
 
 
@@ -133,8 +146,13 @@ def execute(cfg: DictConfig, trace_path: Path) -> dict[str, Any]:
     elif cfg.env.name == "pointenv":
         env, start, goal = build_pointenv(cfg.env)
         lowlevel = build_lowlevel(cfg)
+    elif cfg.env.name in ("pointmaze", "antmaze"):
+        if cfg.env.name == "antmaze" and cfg.lowlevel.name == "scripted":
+            raise ValueError("lowlevel=scripted drives point envs only; the ant needs lowlevel=policy (its trained checkpoint)")
+        env, start, goal = build_mujoco(cfg.env)
+        lowlevel = build_lowlevel(cfg)
     else:
-        raise ValueError(f"env {cfg.env.name!r} is not available; use env=grid or env=pointenv")
+        raise ValueError(f"env {cfg.env.name!r} is not available; use grid, pointenv, pointmaze or antmaze")
     planner = make_planner(cfg.planner.name, **planner_kwargs(cfg, env.grid_shape))
     results = []
     with TraceWriter(trace_path, run_metadata(cfg)) as trace:

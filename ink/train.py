@@ -1,4 +1,10 @@
-"""``python -m ink.train env=pointenv``: pretrain the SAC low level (obstacle-free, curriculum).
+"""``python -m ink.train env=pointenv|pointmaze|antmaze``: pretrain the low level (obstacle-free, curriculum).
+
+    python -m ink.train env=pointenv                      # SAC, ~8 min on 2 cores
+    python -m ink.train env=pointmaze train.episode_steps=100
+    python -m ink.train env=antmaze train.algo=ppo train.total_steps=2000000 train.episode_steps=200 \
+        train.net=[256,256] train.learning_rate=0.0003 train.gamma=0.99 train.max_goal_end=1.0 train.batch_size=512
+
 
 Resumable: rerunning the same command continues from the periodic checkpoint in
 ``logs/train/<env>/``. The weights-only result goes to ``ink/lowlevel/checkpoints/<env>.pt``.
@@ -17,12 +23,11 @@ from ink.lowlevel.train import TrainConfig, train
 
 @hydra.main(version_base=None, config_path="../conf", config_name="train")
 def main(cfg: DictConfig) -> None:
-    if cfg.env.name != "pointenv":
-        raise SystemExit(f"training for env={cfg.env.name} is not implemented yet; use env=pointenv")
     options = OmegaConf.to_container(cfg.train, resolve=True)
     assert isinstance(options, dict)
     options["net"] = tuple(options["net"])
-    tc = TrainConfig(env=cfg.env.name, resize=cfg.env.resize, noise=cfg.env.noise, **options)
+    point = {"resize": cfg.env.resize, "noise": cfg.env.noise} if cfg.env.name == "pointenv" else {}
+    tc = TrainConfig(env=cfg.env.name, **point, **options)
     out = Path(cfg.logs_dir) / "train" / cfg.env.name
     meta = train(tc, out, CHECKPOINT_DIR / cfg.env.name, resume=cfg.resume)
     print({k: meta[k] for k in ("steps", "minutes_this_run", "success_at_distance_cells")})

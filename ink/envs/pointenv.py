@@ -8,6 +8,7 @@ passes through a wall; ``info["collision"]`` reports the wall cell it pushed int
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -105,10 +106,9 @@ class PointEnv(gym.Env):
             if not blocked(x + dx, y + dy):
                 x, y = x + dx, y + dy
                 continue
-            if collision is None:
-                cx = min(max(x + dx, 0.0), self._wx - 1e-9)
-                cy = min(max(y + dy, 0.0), self._wy - 1e-9)
-                collision = self.cell_of((cx, cy))
+            if collision is None:  # the cell pushed into; off the maze it lies outside the map
+                size = self.abstraction.cell_size
+                collision = (math.floor((x + dx) / size), math.floor((y + dy) / size))
             # slide along whichever axis is still free
             if dx and not blocked(x + dx, y):
                 x += dx

@@ -3,7 +3,7 @@
 A checkpoint is a ``.pt`` file holding only tensors (loaded with ``torch.load(weights_only=True)``,
 so no pickled object is ever executed) plus a ``.json`` file with its metadata (observation
 scaling, network sizes, training budget and measured success). The network is SB3 SAC's actor:
-``tanh(mu(latent_pi(obs)))``, rebuilt here from the tensor shapes.
+rebuilt here from the tensor shapes (:class:`ActorNet`).
 """
 
 from __future__ import annotations
@@ -19,24 +19,35 @@ CHECKPOINT_DIR = Path(__file__).resolve().parent / "checkpoints"
 
 
 class ActorNet(nn.Module):
-    """SB3 SAC's deterministic actor rebuilt from a state dict: MLP (ReLU) -> mu -> tanh."""
+    """A trained SB3 actor rebuilt from its tensors alone.
 
-    def __init__(self, state: dict[str, torch.Tensor]) -> None:
+    SAC: ``tanh(mu(latent_pi(obs)))`` with ReLU layers; PPO: ``clip(action_net(policy_net(obs)))``
+    with Tanh layers (SB3's defaults). Linear layers sit at indices 0, 2, 4, ... in both.
+    """
+
+    LAYOUTS = {"sac": ("latent_pi", "mu", nn.ReLU), "ppo": ("mlp_extractor.policy_net", "action_net", nn.Tanh)}
+
+    def __init__(self, state: dict[str, torch.Tensor], algo: str = "sac") -> None:
         super().__init__()
-        keys = sorted({k.split(".")[1] for k in state if k.startswith("latent_pi.")}, key=int)
+        if algo not in self.LAYOUTS:
+            raise ValueError(f"unknown checkpoint algorithm {algo!r}; expected one of {sorted(self.LAYOUTS)}")
+        body, head, act = self.LAYOUTS[algo]
+        self.algo = algo
+        idx = sorted({int(k[len(body) + 1:].split(".")[0]) for k in state if k.startswith(body + ".")})
         layers: list[nn.Module] = []
-        for i in keys:
-            w = state[f"latent_pi.{i}.weight"]
-            layers += [nn.Linear(w.shape[1], w.shape[0]), nn.ReLU()]
-        self.latent_pi = nn.Sequential(*layers)
-        w = state["mu.weight"]
-        self.mu = nn.Linear(w.shape[1], w.shape[0])
-        own = {k: v for k, v in state.items() if k.startswith(("latent_pi.", "mu."))}
-        # our Sequential numbers Linear layers 0, 2, 4, ... exactly like SB3's
+        for i in idx:
+            w = state[f"{body}.{i}.weight"]
+            layers += [nn.Linear(w.shape[1], w.shape[0]), act()]
+        self.body = nn.Sequential(*layers)
+        w = state[f"{head}.weight"]
+        self.head = nn.Linear(w.shape[1], w.shape[0])
+        own = {f"body.{k[len(body) + 1:]}": v for k, v in state.items() if k.startswith(body + ".")}
+        own.update({f"head.{k[len(head) + 1:]}": v for k, v in state.items() if k.startswith(head + ".")})
         self.load_state_dict(own)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return torch.tanh(self.mu(self.latent_pi(obs)))
+        out = self.head(self.body(obs))
+        return torch.tanh(out) if self.algo == "sac" else torch.clamp(out, -1.0, 1.0)
 
 
 def save_checkpoint(path: Path, actor_state: dict[str, torch.Tensor], meta: dict) -> None:
@@ -59,9 +70,9 @@ class PolicyController:
             )
         state = torch.load(path.with_suffix(".pt"), map_location="cpu", weights_only=True)
         self.meta = json.loads(path.with_suffix(".json").read_text())
-        self.net = ActorNet(state).eval()
+        self.net = ActorNet(state, self.meta.get("algo", "sac")).eval()
         self.obs_scale = float(self.meta.get("obs_scale", 1.0))
-        self.name = f"sac:{path.stem}"
+        self.name = f"{self.meta.get('algo', 'sac')}:{path.stem}"
 
     def act(self, obs: np.ndarray, target: np.ndarray) -> np.ndarray:
         rel = (np.asarray(target, dtype=np.float64) - np.asarray(obs[:2], dtype=np.float64)) / self.obs_scale

@@ -41,48 +41,69 @@ class TrainConfig:
     eval_every: int = 2_000
     eval_episodes: int = 50
     checkpoint_every: int = 5_000
-    resize: int = 2
-    noise: float = 0.1
+    resize: int = 2  # pointenv only
+    noise: float = 0.1  # pointenv only
+    algo: str = "sac"  # "sac", or "ppo" (vectorised envs; better throughput for the ant)
+    n_envs: int = 8  # ppo only
+    ppo_steps: int = 256  # ppo rollout length per env
 
 
 class ReachArena(gym.Env):
-    """Reach a nearby goal in an empty point arena; ``max_goal`` is the curriculum's knob."""
+    """Reach a nearby goal in an obstacle-free arena of the chosen env; ``max_goal`` is the
+    curriculum's knob. Observation: ``[(goal - position) / cell size, *env extras]``."""
 
     def __init__(self, cfg: TrainConfig) -> None:
         self.cfg = cfg
         layout = Layout("arena", np.zeros((cfg.arena, cfg.arena), dtype=bool))
-        self.env = PointEnv(layout, resize=cfg.resize, noise=cfg.noise)
-        self.scale = float(cfg.resize)  # world units per maze cell
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(2,), dtype=np.float32)
+        if cfg.env == "pointenv":
+            self.env: Any = PointEnv(layout, resize=cfg.resize, noise=cfg.noise)
+        elif cfg.env in ("pointmaze", "antmaze"):
+            from ink.envs.mujoco import MuJoCoMaze
+
+            self.env = MuJoCoMaze(layout, "point" if cfg.env == "pointmaze" else "ant")
+        else:
+            raise ValueError(f"no training arena for env {cfg.env!r}: use pointenv, pointmaze or antmaze")
+        ab = self.env.abstraction
+        self.scale = float(ab.scale)
+        self.low = np.array(ab.origin)
+        self.high = self.low + cfg.arena * self.scale
+        sample, _ = self.env.reset(seed=cfg.seed)
+        n = len(sample)
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
         self.action_space = self.env.action_space
         self.max_goal = cfg.max_goal_start
         self.t = 0
+        self.raw = sample
 
     def _obs(self) -> np.ndarray:
-        return ((self.goal - self.env.pos) / self.scale).astype(np.float32)
+        pos = self.raw[:2]
+        return np.concatenate([(self.goal - pos) / self.scale, self.raw[2:]]).astype(np.float32)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        if seed is not None:
-            self.env.reset(seed=seed)
         rng = self.np_random
-        size = self.env.size
-        margin = 0.1 * self.scale
-        while True:
-            pos = rng.uniform(margin, size - margin)
+        cell = (int(rng.integers(self.cfg.arena)), int(rng.integers(self.cfg.arena)))
+        self.raw, _ = self.env.reset(seed=None if seed is None else int(seed), options={"start": cell, "goal": cell})
+        if self.cfg.env == "pointenv":  # anywhere in the cell, not only its centre
+            self.env.pos = self.raw = self.raw + rng.uniform(-0.4, 0.4, size=2) * self.scale
+        pos = self.raw[:2]
+        margin = 0.15 * self.scale
+        for _ in range(100):
             d = rng.uniform(self.cfg.min_goal, max(self.max_goal, self.cfg.min_goal + 1e-3)) * self.scale
             ang = rng.uniform(0, 2 * np.pi)
             goal = pos + d * np.array([np.cos(ang), np.sin(ang)])
-            if ((goal > margin) & (goal < size - margin)).all():
+            if ((goal > self.low + margin) & (goal < self.high - margin)).all():
                 break
-        self.env.pos, self.goal, self.t = pos, goal, 0
+        self.goal, self.t = goal, 0
         return self._obs(), {}
 
     def step(self, action: np.ndarray):
-        self.env.step(action)
+        self.raw, _, _, _, _ = self.env.step(action)
         self.t += 1
-        reached = bool(np.linalg.norm(self.goal - self.env.pos) <= self.cfg.goal_radius * self.scale)
-        return self._obs(), float(reached), reached, self.t >= self.cfg.episode_steps, {"is_success": reached}
+        reached = bool(np.linalg.norm(self.goal - self.raw[:2]) <= self.cfg.goal_radius * self.scale)
+        flipped = hasattr(self.env, "flipped") and self.env.flipped(self.raw)
+        return (self._obs(), float(reached), reached or flipped, self.t >= self.cfg.episode_steps,
+                {"is_success": reached})
 
 
 def success_rate(actor: Any, cfg: TrainConfig, distance: float, episodes: int, seed: int) -> float:
@@ -111,14 +132,27 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
 
     torch.set_num_threads(1)
     out_dir.mkdir(parents=True, exist_ok=True)
-    env = ReachArena(cfg)
-    resume_file = out_dir / "sac_resume.zip"
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    if cfg.algo == "ppo":
+        env: Any = DummyVecEnv([lambda i=i: ReachArena(TrainConfig(**{**asdict(cfg), "seed": cfg.seed + i}))
+                                for i in range(cfg.n_envs)])
+        arenas = list(env.envs)
+    else:
+        env = ReachArena(cfg)
+        arenas = [env]
+    algo = {"sac": SAC, "ppo": PPO}[cfg.algo]
+    resume_file = out_dir / f"{cfg.algo}_resume.zip"
     curve: list[tuple[int, float]] = []
     curve_file = out_dir / "curve.json"
     if resume and resume_file.is_file():
-        model = SAC.load(resume_file, env=env)  # our own file from an earlier run of this command
+        model = algo.load(resume_file, env=env)  # our own file from an earlier run of this command
         if curve_file.is_file():
             curve = [tuple(p) for p in json.loads(curve_file.read_text())]
+    elif cfg.algo == "ppo":
+        model = PPO("MlpPolicy", env, learning_rate=cfg.learning_rate, n_steps=cfg.ppo_steps, batch_size=cfg.batch_size,
+                    gamma=cfg.gamma, policy_kwargs={"net_arch": list(cfg.net)}, seed=cfg.seed, verbose=0)
     else:
         model = SAC("MlpPolicy", env, learning_rate=cfg.learning_rate, batch_size=cfg.batch_size, gamma=cfg.gamma,
                     learning_starts=cfg.learning_starts, policy_kwargs={"net_arch": list(cfg.net)}, seed=cfg.seed,
@@ -131,18 +165,21 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
     class Progress(BaseCallback):
         def __init__(self) -> None:
             super().__init__()
-            self.bar = tqdm(total=cfg.total_steps, initial=done, desc="SAC low level", unit="step")
+            self.bar = tqdm(total=cfg.total_steps, initial=done, desc=f"{cfg.algo.upper()} low level ({cfg.env})",
+                            unit="step", mininterval=2.0)
 
         def _on_step(self) -> bool:
             t = self.model.num_timesteps
             frac = min(1.0, t / (cfg.curriculum_fraction * cfg.total_steps))
-            env.max_goal = cfg.max_goal_start + frac * (cfg.max_goal_end - cfg.max_goal_start)
-            self.bar.update(1)
-            if t % cfg.eval_every == 0:
+            for arena in arenas:
+                arena.max_goal = cfg.max_goal_start + frac * (cfg.max_goal_end - cfg.max_goal_start)
+            step = len(arenas)
+            self.bar.update(step)
+            if t % cfg.eval_every < step:
                 sr = success_rate(actor, cfg, 1.0, cfg.eval_episodes, seed=10_000)
                 curve.append((t, sr))
-                self.bar.set_postfix(success_1cell=f"{sr:.2f}", max_goal=f"{env.max_goal:.2f}")
-            if t % cfg.checkpoint_every == 0:
+                self.bar.set_postfix(success_1cell=f"{sr:.2f}", max_goal=f"{arenas[0].max_goal:.2f}")
+            if t % cfg.checkpoint_every < step:
                 self.model.save(resume_file)
                 curve_file.write_text(json.dumps(curve))
             return True
@@ -157,12 +194,14 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
     model.save(resume_file)
     curve_file.write_text(json.dumps(curve))
     final = {d: success_rate(actor, cfg, d, 200, seed=20_000) for d in (0.5, 1.0, 1.5)}
-    meta = {"env": cfg.env, "obs_scale": float(cfg.resize), "train": asdict(cfg), "steps": int(model.num_timesteps),
+    meta = {"env": cfg.env, "algo": cfg.algo, "obs_scale": arenas[0].scale, "train": asdict(cfg), "steps": int(model.num_timesteps),
             "minutes_this_run": round(minutes, 2), "success_at_distance_cells": final, "curve": curve}
     from ink.lowlevel.policy import save_checkpoint
 
-    save_checkpoint(checkpoint_path, model.policy.actor.state_dict(), meta)
+    actor_state = model.policy.actor.state_dict() if cfg.algo == "sac" else model.policy.state_dict()
+    save_checkpoint(checkpoint_path, actor_state, meta)
     plot_curve(curve, out_dir / "success_curve.png", f"{cfg.env}: success at 1 cell")
+    plot_curve(curve, checkpoint_path.with_suffix(".png"), f"{cfg.env}: success at 1 cell")  # shipped beside it
     return meta
 
 

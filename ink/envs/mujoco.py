@@ -1,0 +1,134 @@
+"""gymnasium-robotics PointMaze (v3) and AntMaze (v5) built from InK layouts.
+
+The layout becomes the env's ``maze_map`` (with an outer wall). InK chooses start and goal cells
+(``reset(options={"start", "goal"})``) instead of the env's random reset, and drives subgoals itself,
+so the env's own goal is irrelevant (``continuing_task=True``, ``reset_target=False``; its stale
+``desired_goal`` is never read). Observations are flat: ``[x, y, *rest]`` with ``rest`` the velocity
+(point) or the ant's torso height, orientation, joint angles and velocities.
+``info["collision"]`` is the knowledge cell of a wall block the agent touches (MuJoCo contacts).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+from ink.envs.abstraction import Abstraction
+from ink.envs.layouts import Layout
+from ink.grid import Cell
+
+
+class MuJoCoMaze(gym.Env):
+    """Common wrapper; ``kind`` is ``"point"`` or ``"ant"``."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, layout: Layout, kind: str = "point", resolution: int = 1, seed: int | None = None,
+                 flip_height: float = 0.3) -> None:
+        self.layout, self.kind, self.flip_height = layout, kind, flip_height
+        maze_map = layout.maze_map(border=True)
+        if kind == "point":
+            from gymnasium_robotics.envs.maze.point_maze import PointMazeEnv
+
+            self.inner = PointMazeEnv(maze_map=maze_map, continuing_task=True, reset_target=False)
+        elif kind == "ant":
+            from gymnasium_robotics.envs.maze.ant_maze_v5 import AntMazeEnv
+
+            self.inner = AntMazeEnv(maze_map=maze_map, continuing_task=True, reset_target=False)
+        else:
+            raise ValueError(f"unknown MuJoCo maze kind {kind!r}: use 'point' or 'ant'")
+        maze = self.inner.maze
+        scale = float(maze.maze_size_scaling)
+        self.rows_total = len(maze_map)
+        origin = (scale - maze.x_map_center, maze.y_map_center - (self.rows_total - 1) * scale)
+        self.abstraction = Abstraction(layout.shape, scale, origin, resolution)
+        self.grid_shape = self.abstraction.grid_shape
+        self.action_space = self.inner.action_space
+        sample = self._flat(self.inner.observation_space.sample())
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=sample.shape, dtype=np.float64)
+        self.model, self.data = self._mj()
+        self._block_cell = self._blocks()
+        self._seed = seed
+
+    def _mj(self) -> tuple[Any, Any]:
+        inner = self.inner.point_env if self.kind == "point" else self.inner.ant_env
+        return inner.model, inner.data
+
+    def _blocks(self) -> dict[int, Cell]:
+        """MuJoCo geom id -> knowledge cell, for the maze's wall blocks (named block_<row>_<col>)."""
+        out = {}
+        for gid in range(self.model.ngeom):
+            name = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, gid) or ""
+            if name.startswith("block_"):
+                i, j = (int(v) for v in name.split("_")[1:3])
+                x, y = j - 1, self.rows_total - 2 - i
+                h, w = self.layout.shape
+                if 0 <= x < w and 0 <= y < h:
+                    center = self.abstraction.center((x * self.abstraction.resolution, y * self.abstraction.resolution))
+                    out[gid] = self.abstraction.cell_of(center)
+        return out
+
+    def _flat(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        # point: the velocity; ant: torso z, orientation, 8 joints, 14 velocities (contact forces dropped)
+        rest = obs["observation"][2:] if self.kind == "point" else obs["observation"][:27]
+        return np.concatenate([obs["achieved_goal"], rest]).astype(np.float64)
+
+    def _gym_cell(self, cell: Cell) -> np.ndarray:
+        r = self.abstraction.resolution
+        x, y = cell[0] // r, cell[1] // r
+        return np.array([self.rows_total - 2 - y, x + 1])
+
+    # -- what the InK loop reads ---------------------------------------------------------------
+    def cell_of(self, obs: np.ndarray) -> Cell:
+        return self.abstraction.cell_of(obs[:2])
+
+    def position(self, obs: np.ndarray) -> np.ndarray:
+        return np.asarray(obs[:2], dtype=np.float64)
+
+    def controller_obs(self, obs: np.ndarray) -> np.ndarray:
+        return obs
+
+    def state_extras(self, obs: np.ndarray) -> dict:
+        if self.kind != "ant":
+            return {}
+        return {"orientation": [float(v) for v in obs[3:7]], "joints": [float(v) for v in obs[7:15]]}
+
+    def flipped(self, obs: np.ndarray) -> bool:
+        """The ant's torso is too low or upside down (a training episode should end)."""
+        if self.kind != "ant":
+            return False
+        qw, qx, qy, qz = obs[3:7]
+        up_z = 1.0 - 2.0 * (qx * qx + qy * qy)  # z component of the torso's up axis
+        return bool(obs[2] < self.flip_height or up_z < 0.0)
+
+    # -- gymnasium API ---------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        options = options or {}
+        free = self.layout.free_cells()
+        r = self.abstraction.resolution
+        start = tuple(options.get("start", (free[0][0] * r, free[0][1] * r)))
+        goal = tuple(options.get("goal", (free[-1][0] * r, free[-1][1] * r)))
+        self.layout.check((start[0] // r, start[1] // r), (goal[0] // r, goal[1] // r))
+        obs, info = self.inner.reset(seed=seed if seed is not None else self._seed,
+                                     options={"reset_cell": self._gym_cell(start), "goal_cell": self._gym_cell(goal)})
+        self._seed = None
+        flat = self._flat(obs)
+        return flat, {"cell": self.cell_of(flat)}
+
+    def step(self, action: np.ndarray):
+        obs, reward, terminated, truncated, info = self.inner.step(np.asarray(action, dtype=np.float32))
+        flat = self._flat(obs)
+        collision = None
+        for k in range(self.data.ncon):
+            c = self.data.contact[k]
+            for gid in (int(c.geom1), int(c.geom2)):
+                if gid in self._block_cell:
+                    collision = self._block_cell[gid]
+        return flat, float(reward), False, False, {"cell": self.cell_of(flat), "collision": collision}
+
+    def close(self) -> None:
+        self.inner.close()

@@ -1,0 +1,78 @@
+import numpy as np
+import pytest
+
+from ink.agent import Agent
+from ink.envs.layouts import parse_layout
+from ink.envs.pointenv import PointEnv
+from ink.grid import WALL, GridMap
+from ink.lowlevel.continuous import MonitoredExecutor, ScriptedController
+from ink.lowlevel.policy import CHECKPOINT_DIR, PolicyController
+from ink.monitor import observations
+from ink.planners import make_planner
+
+SMALL = """
+.....
+.###.
+...#.
+.#...
+"""
+
+
+def run(controller, planner="dstar", seed=0):
+    layout = parse_layout(SMALL)
+    env = PointEnv(layout, resize=2, noise=0.1)
+    start, goal = (0, 0), (4, 3)
+    obs, _ = env.reset(seed=seed, options={"start": start, "goal": goal})
+    knowledge = GridMap.unknown(env.grid_shape)
+    agent = Agent(env, make_planner(planner), MonitoredExecutor(controller), knowledge)
+    obs, result = agent.run_goal(obs, goal)
+    return env, knowledge, result
+
+
+def test_loop_reaches_goal_with_scripted_low_level():
+    env, knowledge, result = run(ScriptedController())
+    assert result.reached and result.samples > result.steps
+    known_walls = np.argwhere(knowledge.cells == WALL)
+    assert all(env.walls[y, x] for y, x in known_walls), "only true walls are learned"
+
+
+def test_loop_reaches_goal_with_shipped_sac_low_level():
+    controller = PolicyController(CHECKPOINT_DIR / "pointenv.pt")
+    for seed in (0, 1):
+        _, _, result = run(controller, seed=seed)
+        assert result.reached
+
+
+def test_monitor_turns_a_blocked_subgoal_into_a_wall():
+    layout = parse_layout("...\n.#.\n...\n")
+    env = PointEnv(layout, resize=2, noise=0.0)
+    obs, _ = env.reset(options={"start": (1, 0), "goal": (1, 2)})
+    ex_obs, ex = MonitoredExecutor(ScriptedController()).execute(env, obs, (1, 1))
+    assert [e.kind for e in ex.events] == ["bump"] and ex.events[0].cell == (1, 1)
+    knowledge = GridMap.unknown(env.grid_shape)
+    agent = Agent(env, make_planner("dstar"), MonitoredExecutor(ScriptedController()), knowledge)
+    agent._learn(observations(ex))
+    assert knowledge[(1, 1)] == WALL and ex.cell == (1, 0)
+
+
+def test_stall_is_reported_when_no_progress():
+    class Frozen:
+        name = "frozen"
+
+        def act(self, obs, target):
+            return np.zeros(2)
+
+    env = PointEnv(parse_layout("...\n"), resize=2, noise=0.0)
+    obs, _ = env.reset(options={"start": (0, 0), "goal": (2, 0)})
+    _, ex = MonitoredExecutor(Frozen(), stall_steps=5).execute(env, obs, (1, 0))
+    assert [e.kind for e in ex.events] == ["stalled"] and ex.samples == 5
+
+
+def test_inkbwts_reaches_goal_on_grid_with_generated_beliefs():
+    from ink.belief import world_from_spec
+    from ink.evaluate import run_world
+    from ink.planners.bwts import InkBWTSPlanner
+
+    planner = InkBWTSPlanner(iterations=200, rebuild_iterations=50)
+    steps, outcome, _ = run_world(planner, world_from_spec("v:5:2", (7, 7)), (0, 0), (6, 6))
+    assert outcome == "reached" and steps >= 12 and planner.generations >= 2

@@ -1,0 +1,68 @@
+import numpy as np
+import pytest
+
+from ink.envs.layouts import LayoutError, load_layout, parse_layout, shipped_layouts
+from ink.envs.pointenv import PointEnv
+
+
+def test_shipped_layouts_load():
+    assert set(shipped_layouts()) >= {"u", "four_rooms", "medium", "hard"}
+    for name in shipped_layouts():
+        layout = load_layout(name)
+        free = layout.free_cells()
+        layout.check(free[0], free[-1])
+
+
+@pytest.mark.parametrize("text,message", [
+    ("..#\n.\n", "different lengths"),
+    ("###\n###\n", "no free cell"),
+    ("..x\n...\n", "unknown map character"),
+])
+def test_malformed_layouts_are_rejected(text, message):
+    with pytest.raises(LayoutError, match=message):
+        parse_layout(text)
+
+
+def test_start_goal_problems_are_named():
+    layout = parse_layout("..#.\n..#.\n")
+    with pytest.raises(LayoutError, match="in a wall"):
+        layout.check((2, 0), (0, 0))
+    with pytest.raises(LayoutError, match="unreachable"):
+        layout.check((0, 0), (3, 1))
+    with pytest.raises(LayoutError, match="outside"):
+        layout.check((9, 0), (0, 0))
+    with pytest.raises(LayoutError, match="no layout"):
+        load_layout("no_such_layout")
+
+
+def test_layout_file(tmp_path):
+    f = tmp_path / "mine.txt"
+    f.write_text("# my maze\n...\n.#.\n...\n")
+    layout = load_layout(str(f))
+    assert layout.name == "mine" and layout.walls.sum() == 1
+    assert layout.maze_map()[2][2] == 1 and len(layout.maze_map()) == 5  # with the outer wall
+
+
+def test_pointenv_never_enters_a_wall_and_reports_collisions():
+    env = PointEnv(load_layout("four_rooms"), resize=2, noise=0.3)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    collisions = 0
+    for _ in range(3000):
+        obs, _, _, _, info = env.step(rng.uniform(-1, 1, 2))
+        x, y = env.maze_cell(obs)
+        assert not env.walls[y, x]
+        assert (obs >= 0).all() and (obs < env.size).all()
+        if info["collision"] is not None:
+            cx, cy = info["collision"]
+            collisions += 1
+            inside = 0 <= cx < 11 and 0 <= cy < 11
+            assert not inside or env.walls[cy, cx], "a collision is with a wall cell or the maze's edge"
+    assert collisions > 0
+
+
+def test_pointenv_step_follows_action_without_noise():
+    env = PointEnv(parse_layout("....\n....\n"), resize=2, noise=0.0)
+    obs, _ = env.reset(options={"start": (0, 0), "goal": (3, 1)})
+    obs2, *_ = env.step(np.array([0.5, 0.25]))
+    assert np.allclose(obs2 - obs, [0.5, 0.25])

@@ -1,0 +1,51 @@
+import numpy as np
+import pytest
+import torch
+
+from ink.envs.layouts import load_layout, shipped_layouts
+from ink.lowlevel.policy import PolicyController, save_checkpoint
+
+
+@pytest.mark.parametrize("kind", ["point", "ant"])
+def test_mujoco_mazes_build_from_every_layout_and_step(kind):
+    from ink.envs.mujoco import MuJoCoMaze
+
+    for name in shipped_layouts():
+        layout = load_layout(name)
+        env = MuJoCoMaze(layout, kind)
+        free = layout.free_cells()
+        obs, info = env.reset(seed=0, options={"start": free[0], "goal": free[-1]})
+        assert info["cell"] == free[0], "InK's start cell, not the env's random reset"
+        for _ in range(5):
+            obs, *_ = env.step(env.action_space.sample())
+        assert obs.shape == env.observation_space.shape
+        if kind == "ant":
+            extras = env.state_extras(obs)
+            assert len(extras["orientation"]) == 4 and len(extras["joints"]) == 8
+        env.close()
+
+
+def test_weights_only_checkpoint_matches_sb3_actor(tmp_path):
+    import gymnasium as gym
+    from stable_baselines3 import SAC
+
+    env = gym.make("Pendulum-v1")
+    model = SAC("MlpPolicy", env, policy_kwargs={"net_arch": [16, 16]}, seed=0, learning_starts=10)
+    path = tmp_path / "p"
+    save_checkpoint(path, model.policy.actor.state_dict(), {"obs_scale": 1.0, "algo": "sac"})
+    ctrl = PolicyController(path.with_suffix(".pt"))
+    # PolicyController feeds (target - position) then the rest; build an obs that maps to x
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        x = rng.normal(size=3).astype(np.float32)
+        expected = model.policy.actor(torch.from_numpy(x)[None], deterministic=True)[0].detach().numpy()
+        obs = np.concatenate([np.zeros(2), x[2:]])
+        got = ctrl.act(obs, target=x[:2])
+        assert np.allclose(got, expected, atol=1e-5)
+    data = torch.load(path.with_suffix(".pt"), weights_only=True)
+    assert all(isinstance(v, torch.Tensor) for v in data.values())
+
+
+def test_missing_checkpoint_is_a_clear_error():
+    with pytest.raises(FileNotFoundError, match="python -m ink.train"):
+        PolicyController("no_such_env")
