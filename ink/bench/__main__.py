@@ -4,16 +4,16 @@ from __future__ import annotations
 
 import argparse
 
-from ink.bench import symbolic
+from ink.bench import continuous, symbolic
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(prog="python -m ink.bench", description=__doc__)
     sub = ap.add_subparsers(dest="bench", required=True)
     symbolic.add_arguments(sub.add_parser("symbolic", help="expected steps over W_h / W_v / W_hv"))
+    continuous.add_arguments(sub.add_parser("continuous", help="InK samples to a goal on the continuous mazes"))
     args = ap.parse_args()
-    if args.bench == "symbolic":
-        symbolic.main(args)
+    {"symbolic": symbolic.main, "continuous": continuous.main}[args.bench](args)
 
 
 if __name__ == "__main__":
