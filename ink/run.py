@@ -91,22 +91,17 @@ def planner_kwargs(cfg: DictConfig, shape: tuple[int, int]) -> dict[str, Any]:
     return kw
 
 
-def build_pointenv(env_cfg: DictConfig) -> tuple[PointEnv, tuple[int, int], tuple[int, int]]:
+def build_maze(env_cfg: DictConfig) -> tuple[Any, tuple[int, int], tuple[int, int]]:
+    """A continuous maze env (pointenv, pointmaze, antmaze) and its start and goal knowledge cells.
+
+    ``env.start`` / ``env.goal`` are maze cells (default: the first and last free cell)."""
     layout = load_layout(str(env_cfg.layout))
-    env = PointEnv(layout, env_cfg.resize, env_cfg.noise, resolution=env_cfg.resolution)
-    free = layout.free_cells()
-    r = int(env_cfg.resolution)
-    start = tuple(env_cfg.start) if env_cfg.start is not None else free[0]
-    goal = tuple(env_cfg.goal) if env_cfg.goal is not None else free[-1]
-    layout.check(start, goal)
-    return env, (start[0] * r, start[1] * r), (goal[0] * r, goal[1] * r)
+    if env_cfg.name == "pointenv":
+        env: Any = PointEnv(layout, env_cfg.resize, env_cfg.noise, resolution=env_cfg.resolution)
+    else:
+        from ink.envs.mujoco import MuJoCoMaze
 
-
-def build_mujoco(env_cfg: DictConfig) -> tuple[Any, tuple[int, int], tuple[int, int]]:
-    from ink.envs.mujoco import MuJoCoMaze
-
-    layout = load_layout(str(env_cfg.layout))
-    env = MuJoCoMaze(layout, "point" if env_cfg.name == "pointmaze" else "ant", resolution=env_cfg.resolution)
+        env = MuJoCoMaze(layout, "point" if env_cfg.name == "pointmaze" else "ant", resolution=env_cfg.resolution)
     free = layout.free_cells()
     r = int(env_cfg.resolution)
     start = tuple(env_cfg.start) if env_cfg.start is not None else free[0]
@@ -143,13 +138,10 @@ def execute(cfg: DictConfig, trace_path: Path) -> dict[str, Any]:
     if cfg.env.name == "grid":
         env, start, goal = build_grid(cfg.env)
         lowlevel: Any = DiscreteMove()
-    elif cfg.env.name == "pointenv":
-        env, start, goal = build_pointenv(cfg.env)
-        lowlevel = build_lowlevel(cfg)
-    elif cfg.env.name in ("pointmaze", "antmaze"):
+    elif cfg.env.name in ("pointenv", "pointmaze", "antmaze"):
         if cfg.env.name == "antmaze" and cfg.lowlevel.name == "scripted":
             raise ValueError("lowlevel=scripted drives point envs only; the ant needs lowlevel=policy (its trained checkpoint)")
-        env, start, goal = build_mujoco(cfg.env)
+        env, start, goal = build_maze(cfg.env)
         lowlevel = build_lowlevel(cfg)
     else:
         raise ValueError(f"env {cfg.env.name!r} is not available; use grid, pointenv, pointmaze or antmaze")

@@ -76,3 +76,37 @@ def test_inkbwts_reaches_goal_on_grid_with_generated_beliefs():
     planner = InkBWTSPlanner(iterations=200, rebuild_iterations=50)
     steps, outcome, _ = run_world(planner, world_from_spec("v:5:2", (7, 7)), (0, 0), (6, 6))
     assert outcome == "reached" and steps >= 12 and planner.generations >= 2
+
+
+def test_hydra_run_on_pointenv_with_goal_sequence(tmp_path):
+    from pathlib import Path
+
+    from hydra import compose, initialize_config_dir
+
+    from ink import run as ink_run
+    from ink.trace import read_trace
+
+    conf = str(Path(__file__).resolve().parent.parent / "conf")
+    with initialize_config_dir(config_dir=conf, version_base=None):
+        cfg = compose(config_name="config", overrides=["planner=dstar", "env=pointenv", "env.layout=u",
+                                                       "lowlevel=policy", "goals=3", f"logs_dir={tmp_path}"])
+    summary = ink_run.execute(cfg, tmp_path / "t.mcap")
+    assert summary["goals_reached"] == 3
+    trace = read_trace(tmp_path / "t.mcap")
+    ends = [m for m in trace.on("/episode") if m.outcome != "running"]
+    assert [m.goal_index for m in ends] == [0, 1, 2] and all(m.outcome == "reached" for m in ends)
+    assert len(trace.on("/lowlevel/state")) == sum(m.samples for m in ends)
+
+
+def test_scripted_ant_is_refused(tmp_path):
+    from pathlib import Path
+
+    from hydra import compose, initialize_config_dir
+
+    from ink import run as ink_run
+
+    conf = str(Path(__file__).resolve().parent.parent / "conf")
+    with initialize_config_dir(config_dir=conf, version_base=None):
+        cfg = compose(config_name="config", overrides=["env=antmaze", "lowlevel=scripted"])
+    with pytest.raises(ValueError, match="point envs only"):
+        ink_run.execute(cfg, tmp_path / "t.mcap")

@@ -28,7 +28,7 @@ PAPER_ANT = {"dstar": 1507, "bwts": 1134}
 
 
 def make_env(env: str, layout: str, lowlevel: str) -> tuple[Any, Any]:
-    from ink.run import build_lowlevel, build_mujoco, build_pointenv
+    from ink.run import build_lowlevel, build_maze
 
     conf = OmegaConf.load(f"{_conf()}/env/{env}.yaml")
     conf.layout = layout
@@ -39,8 +39,7 @@ def make_env(env: str, layout: str, lowlevel: str) -> tuple[Any, Any]:
         ll.gain, ll.damping, ll.budget, ll.stall_steps = 3.0, 1.0, 300, 60
     if env == "antmaze":
         ll.budget, ll.stall_steps = 600, 150
-    builder = build_pointenv if env == "pointenv" else build_mujoco
-    envobj, _, _ = builder(conf)
+    envobj, _, _ = build_maze(conf)
     return envobj, build_lowlevel(OmegaConf.create({"lowlevel": ll}))
 
 
