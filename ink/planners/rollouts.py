@@ -44,7 +44,8 @@ def simulate(walls: np.ndarray, start: Cell, goal: Cell, max_steps: int | None =
     which is how the BWTS planner executes a strategy: its next action depends only on what it
     has observed, so every world still consistent with the observations agrees on it.
 
-    A strategy that has not reached the goal after ``max_steps`` (default 2 x cells) is charged
+    A strategy that has not reached the goal after ``max_steps`` (default 2 x cells), or that walks
+    ``2 (H + W)`` steps without learning a wall (it is circling on what it knows), is charged
     ``max_steps``; BWTS only ever uses the minimum over strategies, so such a failure just loses.
     """
     n, h, w = walls.shape
@@ -75,9 +76,14 @@ def simulate(walls: np.ndarray, start: Cell, goal: Cell, max_steps: int | None =
         return out | known[bi, cell]
 
     actions = np.full((B, max_steps), -1, dtype=np.int8) if record else None
+    quiet = np.zeros(B, dtype=np.int64)  # steps since the last wall was learned
+    patience = 2 * (h + w)
+    looping = np.zeros(B, dtype=bool)
     for t in range(max_steps):
         at_goal = (x[active] == gx) & (y[active] == gy)
-        active = active[~at_goal]
+        stuck = quiet[active] > patience
+        looping[active[stuck]] = True
+        active = active[~at_goal & ~stuck]
         if not len(active):
             break
         a = active
@@ -126,6 +132,9 @@ def simulate(walls: np.ndarray, start: Cell, goal: Cell, max_steps: int | None =
         cell = np.clip(ny, 0, h - 1) * w + np.clip(nx, 0, w - 1)
         hit = out | flat[world[a], cell]
         cost[a] += 1
+        fresh = hit & ~known[a, cell]
+        quiet[a] += 1
+        quiet[a[fresh]] = 0
         known[a[hit], cell[hit]] = True
         moved = ~hit
         x[a[moved]], y[a[moved]] = nx[moved], ny[moved]
@@ -133,6 +142,7 @@ def simulate(walls: np.ndarray, start: Cell, goal: Cell, max_steps: int | None =
         done_sweep = sw & moved & (move == primary[a])
         sweeping[a[done_sweep]] = False
     cost[active] = max_steps
+    cost[looping] = max_steps
     if actions is not None:
         return cost.reshape(n_s, n), actions.reshape(n_s, n, max_steps)
     return cost.reshape(n_s, n)
