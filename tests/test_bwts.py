@@ -84,3 +84,14 @@ def test_goal_left_rollout_is_the_up_first_sweep():
 def test_bad_chance_rule_is_rejected():
     with pytest.raises(ValueError, match="chance_rule"):
         BWTS(two_worlds(), (2, 0), chance_rule="greedy")
+
+
+def test_rollout_set_is_configurable():
+    b = named_belief("h")
+    costs = simulate(b.walls, (0, 0), (9, 9), targets=("goal",), sweeps=("left",))
+    assert costs.shape == (1, 80) and costs.mean() == pytest.approx(22.5)
+    assert strategy_names(("goal", "top_mid"), ("right",)) == ["goal/right", "top_mid/right"]
+    with pytest.raises(ValueError, match="unknown rollout targets"):
+        simulate(b.walls, (0, 0), (9, 9), targets=("middle",))
+    ev = evaluate(BWTSPlanner(b, iterations=200, rollout_targets=("goal",), rollout_sweeps=("right",)), b)
+    assert ev.all_reached and ev.mean_steps >= 22.5

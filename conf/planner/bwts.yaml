@@ -6,3 +6,7 @@ rebuild_iterations: 500   # budget each time the policy leaves the expanded tree
 c_e: 1.5                # LCB exploration constant
 seed: ${seed}
 chance_rule: sample     # sample (|W+|/|W|) or deterministic (argmin N(child) |W \ child|)
+rollout_targets: [goal, left_mid, right_mid, bottom_mid, top_mid]   # primary targets of the strategies
+rollout_sweeps: [left, right]   # sweep rules (left/up-first, right/down-first)
+offsets: [2, 3, 4, 5, 6, 7, 8]  # InK-BWTS: wall offsets from the agent (reduced set: [1, 2, 5, 9])
+sparse_beyond: 5        # InK-BWTS: walls farther than this keep every other opening

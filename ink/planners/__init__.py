@@ -26,6 +26,8 @@ def _bwts(**kw: Any) -> Planner:
     if kw.get("belief") is None:
         kw.pop("belief", None)
         return InkBWTSPlanner(**kw)
+    for generated_only in ("offsets", "sparse_beyond", "margin"):
+        kw.pop(generated_only, None)
     return BWTSPlanner(**kw)
 
 

@@ -26,13 +26,14 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 
 from ink.belief import BeliefSet, Box, generate
 from ink.grid import DELTAS, WALL, Cell, GridMap
 from ink.planners.base import Decision, NoPathError
-from ink.planners.rollouts import RolloutTable
+from ink.planners.rollouts import SWEEPS, TARGETS, RolloutTable
 from ink.search import astar
 
 INF = float("inf")
@@ -78,6 +79,7 @@ class BWTS:
 
     def __init__(self, belief: BeliefSet, goal: Cell, c_e: float = 1.5, chance_rule: str = "sample",
                  seed: int = 0, rollouts: RolloutTable | None = None) -> None:
+        """``rollouts`` sets the strategy set (default: all 10 of :mod:`ink.planners.rollouts`)."""
         if chance_rule not in ("sample", "deterministic"):
             raise ValueError(f"chance_rule must be 'sample' or 'deterministic', got {chance_rule!r}")
         self.belief, self.goal = belief, goal
@@ -257,8 +259,10 @@ class BWTSPlanner:
     name = "bwts"
 
     def __init__(self, belief: BeliefSet, iterations: int = 200_000, c_e: float = 1.5, seed: int = 0,
-                 chance_rule: str = "sample", rebuild_iterations: int | None = None) -> None:
+                 chance_rule: str = "sample", rebuild_iterations: int | None = None,
+                 rollout_targets: Sequence[str] = TARGETS, rollout_sweeps: Sequence[str] = SWEEPS) -> None:
         self.belief = belief
+        self.rollout_set = (tuple(rollout_targets), tuple(rollout_sweeps))
         self.iterations = int(iterations)
         self.rebuild_iterations = int(rebuild_iterations if rebuild_iterations is not None else iterations)
         self.c_e, self.seed, self.chance_rule = c_e, seed, chance_rule
@@ -272,7 +276,8 @@ class BWTSPlanner:
             raise ValueError(f"map shape {knowledge.shape} differs from the belief set's {self.belief.shape}")
         self.goal = goal
         if goal not in self.searches:
-            self.searches[goal] = BWTS(self.belief, goal, self.c_e, self.chance_rule, self.seed)
+            table = RolloutTable(self.belief, goal, *self.rollout_set)
+            self.searches[goal] = BWTS(self.belief, goal, self.c_e, self.chance_rule, self.seed, table)
         self.bwts = self.searches[goal]
         self.node: DNode | None = None
         self.pending: CNode | None = None
@@ -366,9 +371,10 @@ class InkBWTSPlanner:
 
     def __init__(self, iterations: int = 200_000, rebuild_iterations: int | None = None, c_e: float = 1.5,
                  seed: int = 0, chance_rule: str = "sample", offsets: tuple[int, ...] = tuple(range(2, 9)),
-                 sparse_beyond: int = 5, margin: int = 1) -> None:
+                 sparse_beyond: int = 5, margin: int = 1, rollout_targets: Sequence[str] = TARGETS,
+                 rollout_sweeps: Sequence[str] = SWEEPS) -> None:
         self.options = dict(iterations=iterations, rebuild_iterations=rebuild_iterations, c_e=c_e, seed=seed,
-                            chance_rule=chance_rule)
+                            chance_rule=chance_rule, rollout_targets=rollout_targets, rollout_sweeps=rollout_sweeps)
         self.offsets, self.sparse_beyond, self.margin = tuple(offsets), sparse_beyond, margin
         self.generations = 0
 

@@ -17,6 +17,8 @@ every strategy in every world from a cell once, lazily, and BWTS evaluates a nod
 
 from __future__ import annotations
 
+from typing import Sequence
+
 import numpy as np
 
 from ink.belief import BeliefSet
@@ -27,18 +29,26 @@ TARGETS = ("goal", "left_mid", "right_mid", "bottom_mid", "top_mid")
 # direction indices into DELTAS: 0 up, 1 right, 2 down, 3 left
 
 
-def strategy_names() -> list[str]:
-    return [f"{t}/{s}" for t in TARGETS for s in SWEEPS]
+def strategy_names(targets: Sequence[str] = TARGETS, sweeps: Sequence[str] = SWEEPS) -> list[str]:
+    """Names of the strategies in the order ``simulate`` returns them: ``target/sweep``."""
+    return [f"{t}/{s}" for t in targets for s in sweeps]
 
 
-def _targets(shape: tuple[int, int], goal: Cell) -> np.ndarray:
+def _targets(shape: tuple[int, int], goal: Cell, names: Sequence[str]) -> np.ndarray:
     h, w = shape
-    return np.array([goal, (0, h // 2), (w - 1, h // 2), (w // 2, 0), (w // 2, h - 1)], dtype=np.int64)
+    where = {"goal": goal, "left_mid": (0, h // 2), "right_mid": (w - 1, h // 2), "bottom_mid": (w // 2, 0),
+             "top_mid": (w // 2, h - 1)}
+    unknown = [n for n in names if n not in where]
+    if unknown:
+        raise ValueError(f"unknown rollout targets {unknown}; choose from {list(where)}")
+    return np.array([where[n] for n in names], dtype=np.int64)
 
 
 def simulate(walls: np.ndarray, start: Cell, goal: Cell, max_steps: int | None = None,
-             record: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
-    """Cost (moves + bumps) of every strategy in every world from ``start``: ``float[10, n]``.
+             record: bool = False, targets: Sequence[str] = TARGETS,
+             sweeps: Sequence[str] = SWEEPS) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+    """Cost (moves + bumps) of every strategy in every world from ``start``: ``float[S, n]`` for the
+    ``S = len(targets) x len(sweeps)`` strategies (10 by default), in ``strategy_names`` order.
 
     With ``record``, also the actions taken, ``int8[10, n, max_steps]`` (-1 once at the goal),
     which is how the BWTS planner executes a strategy: its next action depends only on what it
@@ -50,16 +60,20 @@ def simulate(walls: np.ndarray, start: Cell, goal: Cell, max_steps: int | None =
     """
     n, h, w = walls.shape
     max_steps = max_steps or 2 * h * w
-    n_s = len(TARGETS) * len(SWEEPS)
+    bad = [sw for sw in sweeps if sw not in SWEEPS]
+    if bad or not sweeps or not targets:
+        raise ValueError(f"rollout sweeps must be a non-empty subset of {SWEEPS} (got {list(sweeps)}), targets non-empty")
+    n_sw = len(sweeps)
+    n_s = len(targets) * n_sw
     B = n_s * n
     flat = walls.reshape(n, h * w)
     world = np.tile(np.arange(n), n_s)
     strat = np.repeat(np.arange(n_s), n)
-    target_of = _targets((h, w), goal)[strat // len(SWEEPS)]
-    sweep = strat % len(SWEEPS)  # 0 "left", 1 "right"
+    target_of = _targets((h, w), goal, targets)[strat // n_sw]
+    sweep = np.array([SWEEPS.index(sw) for sw in sweeps])[strat % n_sw]  # 0 "left", 1 "right"
     x = np.full(B, start[0], dtype=np.int64)
     y = np.full(B, start[1], dtype=np.int64)
-    phase = (strat // len(SWEEPS) == 0).astype(np.int64)  # 1 = heading for the goal
+    phase = (np.array([t == "goal" for t in targets])[strat // n_sw]).astype(np.int64)  # 1 = heading for the goal
     known = np.zeros((B, h * w), dtype=bool)
     cost = np.zeros(B, dtype=np.float64)
     sweeping = np.zeros(B, dtype=bool)
@@ -151,18 +165,21 @@ def simulate(walls: np.ndarray, start: Cell, goal: Cell, max_steps: int | None =
 class RolloutTable:
     """Lazy cache of ``simulate`` per start cell for one (belief set, goal)."""
 
-    def __init__(self, belief: BeliefSet, goal: Cell) -> None:
+    def __init__(self, belief: BeliefSet, goal: Cell, targets: Sequence[str] = TARGETS,
+                 sweeps: Sequence[str] = SWEEPS) -> None:
         self.belief, self.goal = belief, goal
+        self.targets, self.sweeps = tuple(targets), tuple(sweeps)
         self.h, self.w = belief.shape
         self.table: dict[int, np.ndarray] = {}
         self._actions: dict[int, np.ndarray] = {}
         self.simulated = 0
 
     def costs(self, cell: int) -> np.ndarray:
-        """``float[10, n]`` strategy x world costs from flat cell index ``cell``."""
+        """``float[S, n]`` strategy x world costs from flat cell index ``cell``."""
         got = self.table.get(cell)
         if got is None:
-            got = simulate(self.belief.walls, (cell % self.w, cell // self.w), self.goal)
+            got = simulate(self.belief.walls, (cell % self.w, cell // self.w), self.goal,
+                           targets=self.targets, sweeps=self.sweeps)
             self.table[cell] = got
             self.simulated += 1
         return got
@@ -179,6 +196,7 @@ class RolloutTable:
         """``int8[n, T]``: the actions of one strategy from ``cell`` in every world."""
         acts = self._actions.get(cell)
         if acts is None:
-            _, acts = simulate(self.belief.walls, (cell % self.w, cell // self.w), self.goal, record=True)
+            _, acts = simulate(self.belief.walls, (cell % self.w, cell // self.w), self.goal, record=True,
+                               targets=self.targets, sweeps=self.sweeps)
             self._actions[cell] = acts
         return acts[strategy]
