@@ -247,6 +247,7 @@ class _StrategyRun:
     strategy: int
     actions: np.ndarray  # int8[n_worlds, T]
     t: int = 0
+    expect: tuple[int, ...] = ()  # cells the agent may be in now (after a bump or a move)
 
 
 class BWTSPlanner:
@@ -288,7 +289,10 @@ class BWTSPlanner:
         flat_cell = cell[1] * bw.w + cell[0]
         stats: dict = {"iterations": 0}
         if self.strategy is not None:
-            return self._strategy_step(knowledge, flat_cell, stats)
+            step = self._strategy_step(knowledge, flat_cell, stats)
+            if step is not None:
+                return step
+            self.strategy = None  # the agent is not where the strategy put it (a noisy low level)
         node = self._advance(flat_cell)
         if node is None:
             idx = np.flatnonzero(self.belief.consistent_with(knowledge))
@@ -306,21 +310,28 @@ class BWTSPlanner:
         if ch is None:  # still no tree action beats the best strategy: follow that strategy
             self.node = self.pending = None
             best = bw.rollouts.best(node.cell, node.idx)
-            self.strategy = _StrategyRun(node, best, bw.rollouts.actions(node.cell, best))
-            return self._strategy_step(knowledge, flat_cell, stats)
+            self.strategy = _StrategyRun(node, best, bw.rollouts.actions(node.cell, best), expect=(flat_cell,))
+            step = self._strategy_step(knowledge, flat_cell, stats)
+            assert step is not None
+            return step
         self.node, self.pending = node, ch
         nxt = bw.succ[flat_cell][ch.action]
         stats["q"] = 1.0 + ch.q
         return Decision((nxt % bw.w, nxt // bw.w), node.size, stats)
 
-    def _strategy_step(self, knowledge: GridMap, flat_cell: int, stats: dict) -> Decision:
+    def _strategy_step(self, knowledge: GridMap, flat_cell: int, stats: dict) -> Decision | None:
+        """The strategy's next action, or None if the agent is off the strategy's track."""
         run = self.strategy
         assert run is not None
         ok = self.belief.consistent_with(knowledge)[run.node.idx]
-        world = int(np.flatnonzero(ok)[0])
-        a = int(run.actions[run.node.idx[world], run.t])
+        if flat_cell not in run.expect or not ok.any() or run.t >= run.actions.shape[1]:
+            return None
+        a = int(run.actions[run.node.idx[int(np.flatnonzero(ok)[0])], run.t])
+        if a < 0:
+            return None
         run.t += 1
         nxt = self.bwts.succ[flat_cell][a]
+        run.expect = (flat_cell, nxt)
         stats["strategy"] = run.strategy
         return Decision((nxt % self.bwts.w, nxt // self.bwts.w), int(ok.sum()), stats)
 
