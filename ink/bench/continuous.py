@@ -1,6 +1,8 @@
 """InK on continuous mazes: samples to a goal from no prior map, and after N goals of experience.
 
     python -m ink.bench continuous --env pointenv --layouts four_rooms medium hard --seeds 5 --pairs 10 --goals 75
+    python -m ink.bench continuous --env antmaze --layouts u --planner dstar bwts --seeds 10 --pairs 1 --goals 0 \
+        --start 0 0 --goal 0 2
 
 For each layout, low-level seed (the env's noise) and start-goal pair: run the pair with an empty
 knowledge map (the "first goal"), then ``--goals`` random goals keeping the map, then the same pair
@@ -50,7 +52,8 @@ def _conf() -> str:
 
 
 def run_layout(env_name: str, layout: str, planner: str, lowlevel: str, seeds: int, pairs: int, goals: int,
-               planner_options: dict[str, Any]) -> dict[str, Any]:
+               planner_options: dict[str, Any], fixed: tuple[tuple[int, int], tuple[int, int]] | None = None
+               ) -> dict[str, Any]:
     env, ll = make_env(env_name, layout, lowlevel)
     walls = env.abstraction.refine(env.layout.walls)
     free = [(int(x), int(y)) for y, x in np.argwhere(~walls)]
@@ -58,7 +61,7 @@ def run_layout(env_name: str, layout: str, planner: str, lowlevel: str, seeds: i
     first, after, reached, seconds = [], [], 0, []
     for seed in range(seeds):
         for p in range(pairs):
-            s, g = (free[i] for i in rng.choice(len(free), 2, replace=False))
+            s, g = fixed or tuple(free[i] for i in rng.choice(len(free), 2, replace=False))
             knowledge = GridMap.unknown(env.grid_shape)
             agent = Agent(env, make_planner(planner, **planner_options), ll, knowledge)
             obs, _ = env.reset(seed=seed * 1000 + p, options={"start": s, "goal": g})
@@ -79,7 +82,8 @@ def run_layout(env_name: str, layout: str, planner: str, lowlevel: str, seeds: i
             "after_goals_samples_mean": float(np.mean(after)) if after else None,
             "after_goals_samples_std": float(np.std(after)) if after else None, "goals": goals,
             "seconds_per_first_goal": float(np.mean(seconds)),
-            "paper_first": PAPER_FIRST.get(layout) if env_name == "pointenv" else PAPER_ANT.get(planner),
+            "paper_first": PAPER_FIRST.get(layout) if env_name == "pointenv"
+            else PAPER_ANT.get(planner) if env_name == "antmaze" and layout == "u" else None,
             "paper_after": PAPER_AFTER.get(layout) if env_name == "pointenv" else None}
 
 
@@ -92,6 +96,8 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--pairs", type=int, default=10, help="random start-goal pairs per seed")
     ap.add_argument("--goals", type=int, default=75, help="random goals of experience before the repeat")
     ap.add_argument("--set", action="append", default=[], metavar="PLANNER.KEY=VALUE")
+    ap.add_argument("--start", type=int, nargs=2, metavar=("X", "Y"), help="fixed start cell (with --goal)")
+    ap.add_argument("--goal", type=int, nargs=2, metavar=("X", "Y"), help="fixed goal cell (with --start)")
     ap.add_argument("--out")
 
 
@@ -104,7 +110,9 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
     rows = []
     jobs = [(p, lay) for p in args.planner for lay in args.layouts]
     for p, lay in tqdm(jobs, desc="planner x layout", unit="layout"):
-        rows.append(run_layout(args.env, lay, p, args.lowlevel, args.seeds, args.pairs, args.goals, options.get(p, {})))
+        fixed = (tuple(args.start), tuple(args.goal)) if args.start and args.goal else None
+        rows.append(run_layout(args.env, lay, p, args.lowlevel, args.seeds, args.pairs, args.goals, options.get(p, {}),
+                               fixed))
     head = f"{'planner':<8} {'layout':<11} {'runs':>4} {'reached':>7} {'first goal':>16} {'paper':>7} {'after N goals':>15} {'paper':>6}"
     print(head)
     print("-" * len(head))
