@@ -66,7 +66,10 @@ def simulate(walls: np.ndarray, start: Cell, goal: Cell, max_steps: int | None =
     n_sw = len(sweeps)
     n_s = len(targets) * n_sw
     B = n_s * n
-    flat = walls.reshape(n, h * w)
+    # cells are indexed in a grid padded with a wall border, so "off the grid" is just "a wall"
+    W2 = w + 2
+    padded = np.pad(walls, ((0, 0), (1, 1), (1, 1)), constant_values=True).reshape(n, -1)
+    offset = np.array([W2, 1, -W2, -1], dtype=np.int64)  # up, right, down, left
     world = np.tile(np.arange(n), n_s)
     strat = np.repeat(np.arange(n_s), n)
     target_of = _targets((h, w), goal, targets)[strat // n_sw]
@@ -74,7 +77,8 @@ def simulate(walls: np.ndarray, start: Cell, goal: Cell, max_steps: int | None =
     x = np.full(B, start[0], dtype=np.int64)
     y = np.full(B, start[1], dtype=np.int64)
     phase = (np.array([t == "goal" for t in targets])[strat // n_sw]).astype(np.int64)  # 1 = heading for the goal
-    known = np.zeros((B, h * w), dtype=bool)
+    known = np.broadcast_to(np.pad(np.zeros((h, w), dtype=bool), 1, constant_values=True).reshape(-1),
+                            (B, (h + 2) * W2)).copy()
     cost = np.zeros(B, dtype=np.float64)
     sweeping = np.zeros(B, dtype=bool)
     primary = np.zeros(B, dtype=np.int64)
@@ -84,10 +88,7 @@ def simulate(walls: np.ndarray, start: Cell, goal: Cell, max_steps: int | None =
     dxs, dys = DELTAS[:, 0], DELTAS[:, 1]
 
     def blocked(bi: np.ndarray, d: np.ndarray) -> np.ndarray:
-        nx, ny = x[bi] + dxs[d], y[bi] + dys[d]
-        out = (nx < 0) | (nx >= w) | (ny < 0) | (ny >= h)
-        cell = np.clip(ny, 0, h - 1) * w + np.clip(nx, 0, w - 1)
-        return out | known[bi, cell]
+        return known[bi, (y[bi] + 1) * W2 + x[bi] + 1 + offset[d]]
 
     actions = np.full((B, max_steps), -1, dtype=np.int8) if record else None
     quiet = np.zeros(B, dtype=np.int64)  # steps since the last wall was learned
@@ -142,9 +143,8 @@ def simulate(walls: np.ndarray, start: Cell, goal: Cell, max_steps: int | None =
         if actions is not None:
             actions[a, t] = move
         nx, ny = x[a] + dxs[move], y[a] + dys[move]
-        out = (nx < 0) | (nx >= w) | (ny < 0) | (ny >= h)
-        cell = np.clip(ny, 0, h - 1) * w + np.clip(nx, 0, w - 1)
-        hit = out | flat[world[a], cell]
+        cell = (ny + 1) * W2 + nx + 1
+        hit = padded[world[a], cell]
         cost[a] += 1
         fresh = hit & ~known[a, cell]
         quiet[a] += 1
