@@ -49,3 +49,21 @@ def test_weights_only_checkpoint_matches_sb3_actor(tmp_path):
 def test_missing_checkpoint_is_a_clear_error():
     with pytest.raises(FileNotFoundError, match="python -m ink.train"):
         PolicyController("no_such_env")
+
+
+def test_pointmaze_u_is_solved_with_the_shipped_policy():
+    from ink.agent import Agent
+    from ink.envs.mujoco import MuJoCoMaze
+    from ink.grid import WALL, GridMap
+    from ink.lowlevel.continuous import MonitoredExecutor
+    from ink.lowlevel.policy import CHECKPOINT_DIR
+    from ink.planners import make_planner
+
+    env = MuJoCoMaze(load_layout("u"), "point")
+    obs, _ = env.reset(seed=0, options={"start": (0, 0), "goal": (0, 2)})
+    knowledge = GridMap.unknown(env.grid_shape)
+    agent = Agent(env, make_planner("dstar"), MonitoredExecutor(PolicyController(CHECKPOINT_DIR / "pointmaze.pt")),
+                  knowledge)
+    _, result = agent.run_goal(obs, (0, 2))
+    assert result.reached
+    assert knowledge[(0, 1)] == WALL, "the U's inner wall is learned by contact"
