@@ -45,6 +45,20 @@ def make_env(env: str, layout: str, lowlevel: str) -> tuple[Any, Any]:
     return envobj, build_lowlevel(OmegaConf.create({"lowlevel": ll}))
 
 
+def planner_options(name: str, overrides: dict[str, Any]) -> dict[str, Any]:
+    """The planner's options from ``conf/planner/<name>.yaml`` (as ``python -m ink.run`` uses them), then overrides."""
+    conf = OmegaConf.load(f"{_conf()}/planner/{name}.yaml")
+    if "seed" in conf:
+        conf.seed = 0  # replaced by the low-level seed of each run
+    options = OmegaConf.to_container(conf, resolve=True)
+    assert isinstance(options, dict)
+    options.pop("name")
+    if options.get("belief") is not None:
+        raise ValueError("the continuous benchmark runs InK planners from no prior map: leave planner.belief null")
+    options.update(overrides)
+    return options
+
+
 def _conf() -> str:
     from pathlib import Path
 
@@ -63,7 +77,8 @@ def run_layout(env_name: str, layout: str, planner: str, lowlevel: str, seeds: i
         for p in range(pairs):
             s, g = fixed or tuple(free[i] for i in rng.choice(len(free), 2, replace=False))
             knowledge = GridMap.unknown(env.grid_shape)
-            agent = Agent(env, make_planner(planner, **planner_options), ll, knowledge)
+            seeded = {**planner_options, "seed": seed} if "seed" in planner_options else planner_options
+            agent = Agent(env, make_planner(planner, **seeded), ll, knowledge)
             obs, _ = env.reset(seed=seed * 1000 + p, options={"start": s, "goal": g})
             t0 = time.perf_counter()
             obs, r = agent.run_goal(obs, g)
@@ -111,8 +126,8 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
     jobs = [(p, lay) for p in args.planner for lay in args.layouts]
     for p, lay in tqdm(jobs, desc="planner x layout", unit="layout"):
         fixed = (tuple(args.start), tuple(args.goal)) if args.start and args.goal else None
-        rows.append(run_layout(args.env, lay, p, args.lowlevel, args.seeds, args.pairs, args.goals, options.get(p, {}),
-                               fixed))
+        rows.append(run_layout(args.env, lay, p, args.lowlevel, args.seeds, args.pairs, args.goals,
+                               planner_options(p, options.get(p, {})), fixed))
     head = f"{'planner':<8} {'layout':<11} {'runs':>4} {'reached':>7} {'first goal':>16} {'paper':>7} {'after N goals':>15} {'paper':>6}"
     print(head)
     print("-" * len(head))
