@@ -5,3 +5,8 @@ map_file: null      # ASCII map, top row first: '#' wall, '.' free
 shape: [10, 10]     # rows, columns (for world specs)
 start: [0, 0]       # x (column), y (row)
 goal: [9, 9]
+# executor settings read by the continuous low levels (unused by the grid's one-step moves)
+subgoal_budget: 1
+stall_steps: 1
+scripted_gain: 1.0
+scripted_damping: 0.0

@@ -6,3 +6,7 @@ noise: 0.1           # std of the Gaussian action noise
 resolution: 1        # knowledge-map cells per maze cell
 start: null          # [x, y] maze cell; null = the first free cell (bottom-left)
 goal: null           # null = the last free cell (top-right)
+subgoal_budget: 200  # low-level steps per subgoal before the monitor reports a timeout
+stall_steps: 30      # steps without progress before it reports a stall
+scripted_gain: 1.0   # lowlevel=scripted: action = gain (target - position) - damping velocity
+scripted_damping: 0.0

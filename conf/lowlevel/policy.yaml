@@ -2,5 +2,5 @@
 name: policy
 checkpoint: ${env.name}   # ink/lowlevel/checkpoints/<name>.pt, or a path
 radius: 0.25              # subgoal reached within this many knowledge cells of its centre
-stall_steps: 30           # monitor: no progress for this many steps -> wall at the subgoal
-budget: 200               # monitor: steps per subgoal before a timeout
+stall_steps: ${env.stall_steps}  # per env (conf/env/*.yaml)
+budget: ${env.subgoal_budget}

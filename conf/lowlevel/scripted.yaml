@@ -1,7 +1,7 @@
 # Straight line to the subgoal centre: point envs and fast tests only, never a silent fallback.
 name: scripted
-gain: 1.0
-damping: 0.0
+gain: ${env.scripted_gain}
+damping: ${env.scripted_damping}
 radius: 0.25
-stall_steps: 30
-budget: 200
+stall_steps: ${env.stall_steps}  # per env (conf/env/*.yaml)
+budget: ${env.subgoal_budget}

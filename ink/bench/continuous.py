@@ -35,14 +35,9 @@ def make_env(env: str, layout: str, lowlevel: str) -> tuple[Any, Any]:
     conf = OmegaConf.load(f"{_conf()}/env/{env}.yaml")
     conf.layout = layout
     ll = OmegaConf.load(f"{_conf()}/lowlevel/{lowlevel}.yaml")
-    if lowlevel == "policy":
-        ll.checkpoint = env
-    if env == "pointmaze" and lowlevel == "scripted":
-        ll.gain, ll.damping, ll.budget, ll.stall_steps = 3.0, 1.0, 300, 60
-    if env == "antmaze":
-        ll.budget, ll.stall_steps = 600, 150
+    cfg = OmegaConf.create({"env": conf, "lowlevel": ll})  # resolves ${env.*} as the Hydra run does
     envobj, _, _ = build_maze(conf)
-    return envobj, build_lowlevel(OmegaConf.create({"lowlevel": ll}))
+    return envobj, build_lowlevel(cfg)
 
 
 def planner_options(name: str, overrides: dict[str, Any]) -> dict[str, Any]:
