@@ -198,7 +198,11 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
             "minutes_this_run": round(minutes, 2), "success_at_distance_cells": final, "curve": curve}
     from ink.lowlevel.policy import save_checkpoint
 
-    actor_state = model.policy.actor.state_dict() if cfg.algo == "sac" else model.policy.state_dict()
+    if cfg.algo == "sac":
+        actor_state = model.policy.actor.state_dict()
+    else:  # only the acting part of the PPO policy (no value net, no log std)
+        actor_state = {k: v for k, v in model.policy.state_dict().items()
+                       if k.startswith(("mlp_extractor.policy_net.", "action_net."))}
     save_checkpoint(checkpoint_path, actor_state, meta)
     plot_curve(curve, out_dir / "success_curve.png", f"{cfg.env}: success at 1 cell")
     plot_curve(curve, checkpoint_path.with_suffix(".png"), f"{cfg.env}: success at 1 cell")  # shipped beside it
