@@ -38,7 +38,7 @@ class GoalResult:
 
     start: Cell
     goal: Cell
-    outcome: str  # "reached", "step_cap", "no_path", "interrupted"
+    outcome: str  # "reached", "step_cap", "no_path", "failed" (the low level broke down), "interrupted"
     steps: int  # high-level actions (subgoals) taken
     samples: int  # env steps used
     seconds: float  # wall clock, planning + execution
@@ -97,12 +97,15 @@ class Agent:
                 self._learn(observations(ex))
                 cell = ex.cell
                 path.append(cell)
+                if any(e.kind == "failed" for e in ex.events):
+                    outcome = "failed"
+                    break
         except KeyboardInterrupt:
             outcome = "interrupted"
             raise
         finally:
             seconds = time.perf_counter() - t_start
-            if outcome != "reached":
+            if outcome not in ("reached", "failed"):  # a low-level failure was emitted already
                 emit(MonitorEventMsg(self.t, "failed", list(cell)))
             emit(EpisodeMsg(self.t, list(start), list(goal), outcome, steps, samples, seconds, goal_index,
                             list(knowledge.shape)))

@@ -42,9 +42,10 @@ class Execution:
 def observations(execution: Execution) -> list[tuple[Cell, int]]:
     """Knowledge updates implied by an execution: cells passed through are free, bumps are walls.
 
-    A stall or timeout toward a subgoal is reported as a wall at the subgoal (the monitor cannot
-    get there), which is how the continuous low level learns walls it never touches.
+    A stall or a timeout is reported (an event, in the trace) but teaches nothing about the map:
+    every env here senses contact, and a slow or clumsy low level (the ant) must not turn free
+    cells into walls. The planner simply proposes the subgoal again, within the step cap.
     """
     obs: list[tuple[Cell, int]] = [(c, FREE) for c in dict.fromkeys(execution.passed)]
-    obs += [(e.cell, WALL) for e in execution.events if e.kind in ("bump", "stalled", "timeout")]
+    obs += [(e.cell, WALL) for e in execution.events if e.kind == "bump"]
     return obs

@@ -66,6 +66,7 @@ def test_stall_is_reported_when_no_progress():
     obs, _ = env.reset(options={"start": (0, 0), "goal": (2, 0)})
     _, ex = MonitoredExecutor(Frozen(), stall_steps=5).execute(env, obs, (1, 0))
     assert [e.kind for e in ex.events] == ["stalled"] and ex.samples == 5
+    assert observations(ex) == [((0, 0), 1)], "a stall is reported but does not make the subgoal a wall"
 
 
 def test_inkbwts_reaches_goal_on_grid_with_generated_beliefs():
@@ -110,3 +111,18 @@ def test_scripted_ant_is_refused(tmp_path):
         cfg = compose(config_name="config", overrides=["env=antmaze", "lowlevel=scripted"])
     with pytest.raises(ValueError, match="point envs only"):
         ink_run.execute(cfg, tmp_path / "t.mcap")
+
+
+def test_a_low_level_that_breaks_down_ends_the_goal_as_failed():
+    class Toppling(PointEnv):
+        """A point env whose agent 'flips' after 3 steps, like an ant on its back."""
+
+        def flipped(self, obs):
+            self.n = getattr(self, "n", 0) + 1
+            return self.n >= 3
+
+    env = Toppling(parse_layout(SMALL), resize=2, noise=0.0)
+    obs, _ = env.reset(options={"start": (0, 0), "goal": (4, 3)})
+    agent = Agent(env, make_planner("dstar"), MonitoredExecutor(ScriptedController()), GridMap.unknown(env.grid_shape))
+    _, result = agent.run_goal(obs, (4, 3))
+    assert result.outcome == "failed" and result.steps <= 3, "ends at the breakdown, not at the step cap"

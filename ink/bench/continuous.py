@@ -61,25 +61,27 @@ def _conf() -> str:
 
 
 def run_layout(env_name: str, layout: str, planner: str, lowlevel: str, seeds: int, pairs: int, goals: int,
-               planner_options: dict[str, Any], fixed: tuple[tuple[int, int], tuple[int, int]] | None = None
-               ) -> dict[str, Any]:
+               planner_options: dict[str, Any], fixed: tuple[tuple[int, int], tuple[int, int]] | None = None,
+               step_cap: int | None = None) -> dict[str, Any]:
     env, ll = make_env(env_name, layout, lowlevel)
     walls = env.abstraction.refine(env.layout.walls)
     free = [(int(x), int(y)) for y, x in np.argwhere(~walls)]
     rng = np.random.default_rng(0)
     first, after, reached, seconds = [], [], 0, []
+    outcomes: dict[str, int] = {}
     for seed in range(seeds):
         for p in range(pairs):
             s, g = fixed or tuple(free[i] for i in rng.choice(len(free), 2, replace=False))
             knowledge = GridMap.unknown(env.grid_shape)
             seeded = {**planner_options, "seed": seed} if "seed" in planner_options else planner_options
-            agent = Agent(env, make_planner(planner, **seeded), ll, knowledge)
+            agent = Agent(env, make_planner(planner, **seeded), ll, knowledge, step_cap=step_cap)
             obs, _ = env.reset(seed=seed * 1000 + p, options={"start": s, "goal": g})
             t0 = time.perf_counter()
             obs, r = agent.run_goal(obs, g)
             seconds.append(time.perf_counter() - t0)
             first.append(r.samples)
             reached += r.reached
+            outcomes[r.outcome] = outcomes.get(r.outcome, 0) + 1
             if goals:
                 for _ in range(goals):
                     obs, _ = agent.run_goal(obs, free[rng.integers(len(free))])
@@ -87,7 +89,7 @@ def run_layout(env_name: str, layout: str, planner: str, lowlevel: str, seeds: i
                 obs, r2 = agent.run_goal(obs, g)
                 after.append(r2.samples)
     return {"env": env_name, "layout": layout, "planner": planner, "lowlevel": lowlevel, "runs": len(first),
-            "reached_first": reached, "first_goal_samples_mean": float(np.mean(first)),
+            "reached_first": reached, "outcomes_first": outcomes, "first_goal_samples_mean": float(np.mean(first)),
             "first_goal_samples_std": float(np.std(first)),
             "after_goals_samples_mean": float(np.mean(after)) if after else None,
             "after_goals_samples_std": float(np.std(after)) if after else None, "goals": goals,
@@ -108,6 +110,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--set", action="append", default=[], metavar="PLANNER.KEY=VALUE")
     ap.add_argument("--start", type=int, nargs=2, metavar=("X", "Y"), help="fixed start cell (with --goal)")
     ap.add_argument("--goal", type=int, nargs=2, metavar=("X", "Y"), help="fixed goal cell (with --start)")
+    ap.add_argument("--step-cap", type=int, default=None, help="subgoals per goal before it fails (default 10 x cells)")
     ap.add_argument("--out")
 
 
@@ -122,7 +125,7 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
     for p, lay in tqdm(jobs, desc="planner x layout", unit="layout"):
         fixed = (tuple(args.start), tuple(args.goal)) if args.start and args.goal else None
         rows.append(run_layout(args.env, lay, p, args.lowlevel, args.seeds, args.pairs, args.goals,
-                               planner_options(p, options.get(p, {})), fixed))
+                               planner_options(p, options.get(p, {})), fixed, args.step_cap))
     head = f"{'planner':<8} {'layout':<11} {'runs':>4} {'reached':>7} {'first goal':>16} {'paper':>7} {'after N goals':>15} {'paper':>6}"
     print(head)
     print("-" * len(head))

@@ -3,7 +3,8 @@
 The execution ends when the agent is within ``radius`` (in knowledge-map cells) of the centre
 (``reached``), or the monitor fires: contact with a wall (``bump`` at the wall's cell, from the
 env's ``info["collision"]``: the point env's geometry or MuJoCo contacts), no progress for
-``stall_steps`` steps (``stalled``), or ``budget`` steps (``timeout``).
+``stall_steps`` steps (``stalled``), ``budget`` steps (``timeout``), or the agent can no longer
+move (``failed``: the ant flipped over), which ends the goal as failed.
 """
 
 from __future__ import annotations
@@ -70,6 +71,9 @@ class MonitoredExecutor:
                 break
             if info.get("collision") is not None:
                 event = MonitorEvent("bump", tuple(info["collision"]))
+                break
+            if getattr(env, "flipped", None) is not None and env.flipped(obs):
+                event = MonitorEvent("failed", subgoal)  # the ant is on its back: it cannot go on
                 break
             if dist < best - self.min_progress * ab.cell_size:
                 best, since_progress = dist, 0
