@@ -44,6 +44,8 @@ class PointEnv(gym.Env):
         self._noise_buf: list[list[float]] = []
         self._noise_i = 0
         self._goal_pos = (0.0, 0.0)
+        self._cell_size = self.abstraction.cell_size
+        self._gh, self._gw = self.grid_shape
 
     # -- geometry ------------------------------------------------------------------------------
     def cell_of(self, pos: np.ndarray) -> Cell:
@@ -102,6 +104,10 @@ class PointEnv(gym.Env):
         x, y = float(self.pos[0]), float(self.pos[1])
         collision: Cell | None = None
         blocked = self.blocked
+        r = self.resize
+        ex, ey = x + ax, y + ay
+        if (0.0 <= ex < self._wx and 0.0 <= ey < self._wy and ex // r == x // r and ey // r == y // r):
+            return self._finish(ex, ey, None)  # the step stays inside one free cell: no wall to meet
         for _ in range(self.substeps):
             if not blocked(x + dx, y + dy):
                 x, y = x + dx, y + dy
@@ -114,8 +120,12 @@ class PointEnv(gym.Env):
                 x += dx
             elif dy and not blocked(x, y + dy):
                 y += dy
-        self.pos = np.array([x, y])
+        return self._finish(x, y, collision)
+
+    def _finish(self, x: float, y: float, collision: Cell | None):
+        self.pos = obs = np.array((x, y))
         gx, gy = self._goal_pos
         terminated = (x - gx) ** 2 + (y - gy) ** 2 <= self.goal_radius ** 2
-        info = {"cell": self.cell_of((x, y)), "collision": collision}
-        return np.array([x, y]), float(terminated), terminated, False, info
+        size = self._cell_size
+        cell = (min(int(x // size), self._gw - 1), min(int(y // size), self._gh - 1))
+        return obs.copy(), float(terminated), terminated, False, {"cell": cell, "collision": collision}
