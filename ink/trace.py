@@ -16,13 +16,14 @@ import json
 import os
 import struct
 import time
+import types
 import typing
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar, Iterator
+from typing import Any, ClassVar
 
 from mcap.exceptions import McapError
-from mcap.records import Channel, Message, Metadata, Schema
+from mcap.records import Channel, Message, Metadata
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
@@ -112,7 +113,7 @@ TraceMessage = Subgoal | LowLevelState | MonitorEventMsg | KnowledgeUpdate | Bel
 
 def _json_type(tp: Any) -> dict[str, Any]:
     origin = typing.get_origin(tp)
-    if origin in (typing.Union, getattr(__import__("types"), "UnionType")):
+    if origin in (typing.Union, types.UnionType):
         args = [a for a in typing.get_args(tp) if a is not type(None)]
         inner = _json_type(args[0])
         return {"anyOf": [inner, {"type": "null"}]}

@@ -72,7 +72,7 @@ class MonitoredExecutor:
             if info.get("collision") is not None:
                 event = MonitorEvent("bump", tuple(info["collision"]))
                 break
-            if getattr(env, "flipped", None) is not None and env.flipped(obs):
+            if hasattr(env, "flipped") and env.flipped(obs):
                 event = MonitorEvent("failed", subgoal)  # the ant is on its back: it cannot go on
                 break
             if dist < best - self.min_progress * ab.cell_size:
