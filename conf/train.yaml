@@ -10,7 +10,8 @@ train:
   algo: sac               # sac, or ppo (vectorised envs)
   total_steps: 30000
   seed: 0
-  arena: 8                # obstacle-free arena side, in maze cells
+  arena: 8                # arena side, in maze cells
+  arena_walls: 0          # random wall cells in the arena (0 = obstacle-free, the paper's set-up)
   min_goal: 0.3           # curriculum: goal distance in cells drawn in [min_goal, max_goal]
   max_goal_start: 0.6     #   max_goal grows linearly from this ...
   max_goal_end: 2.5       #   ... to this

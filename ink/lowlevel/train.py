@@ -43,6 +43,7 @@ class TrainConfig:
     checkpoint_every: int = 5_000
     resize: int = 2  # pointenv only
     noise: float = 0.1  # pointenv only
+    arena_walls: int = 0  # wall cells placed at random in the arena (teaches surviving contact)
     algo: str = "sac"  # "sac", or "ppo" (vectorised envs; better throughput for the ant)
     n_envs: int = 8  # ppo only
     ppo_steps: int = 256  # ppo rollout length per env
@@ -54,7 +55,11 @@ class ReachArena(gym.Env):
 
     def __init__(self, cfg: TrainConfig) -> None:
         self.cfg = cfg
-        layout = Layout("arena", np.zeros((cfg.arena, cfg.arena), dtype=bool))
+        walls = np.zeros((cfg.arena, cfg.arena), dtype=bool)
+        if cfg.arena_walls:
+            rng = np.random.default_rng(cfg.seed)
+            walls.reshape(-1)[rng.choice(walls.size, cfg.arena_walls, replace=False)] = True
+        layout = Layout("arena", walls)
         if cfg.env == "pointenv":
             self.env: Any = PointEnv(layout, resize=cfg.resize, noise=cfg.noise)
         elif cfg.env in ("pointmaze", "antmaze"):
@@ -82,7 +87,8 @@ class ReachArena(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         rng = self.np_random
-        cell = (int(rng.integers(self.cfg.arena)), int(rng.integers(self.cfg.arena)))
+        free = self.env.layout.free_cells()
+        cell = free[int(rng.integers(len(free)))]
         self.raw, _ = self.env.reset(seed=None if seed is None else int(seed), options={"start": cell, "goal": cell})
         if self.cfg.env == "pointenv":  # anywhere in the cell, not only its centre
             self.env.pos = self.raw = self.raw + rng.uniform(-0.4, 0.4, size=2) * self.scale
@@ -93,7 +99,9 @@ class ReachArena(gym.Env):
             ang = rng.uniform(0, 2 * np.pi)
             goal = pos + d * np.array([np.cos(ang), np.sin(ang)])
             if ((goal > self.low + margin) & (goal < self.high - margin)).all():
-                break
+                gx, gy = ((goal - self.low) // self.scale).astype(int)
+                if not self.env.layout.walls[gy, gx]:
+                    break
         self.goal, self.t = goal, 0
         return self._obs(), {}
 
