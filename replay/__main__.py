@@ -23,4 +23,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
+    import signal
+
+    signal.signal(signal.SIGPIPE, signal.SIG_DFL)  # `python -m replay t.mcap | head` ends quietly
     sys.exit(main())
