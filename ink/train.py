@@ -2,8 +2,12 @@
 
     python -m ink.train env=pointenv                      # SAC, ~8 min on 2 cores
     python -m ink.train env=pointmaze train.episode_steps=100
-    python -m ink.train env=antmaze train.algo=ppo train.total_steps=2000000 train.episode_steps=200 \
-        train.net=[256,256] train.learning_rate=0.0003 train.gamma=0.99 train.max_goal_end=1.0 train.batch_size=512
+    python -m ink.train env=antmaze train.algo=ppo train.total_steps=1000000 train.episode_steps=200 \
+        train.net=[256,256] train.learning_rate=0.0003 train.gamma=0.99 train.max_goal_start=0.3 \
+        train.max_goal_end=1.0 train.min_goal=0.2 train.batch_size=512 train.arena=4 train.eval_every=50000 \
+        train.eval_episodes=20 train.checkpoint_every=50000
+    # ... then resumed to 1.5M steps with 3 random wall cells in the arena (the shipped ant):
+    python -m ink.train env=antmaze <same options> train.total_steps=1500000 train.arena_walls=3
 
 
 Resumable: rerunning the same command continues from the periodic checkpoint in

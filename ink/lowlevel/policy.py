@@ -57,7 +57,8 @@ def save_checkpoint(path: Path, actor_state: dict[str, torch.Tensor], meta: dict
 
 
 class PolicyController:
-    """Acts with a trained goal-conditioned actor: obs = (target - position) / obs_scale (+ env extras)."""
+    """Acts with a trained goal-conditioned actor: obs = (target - position) / obs_scale (+ env extras),
+    the relative target clipped to the distance the policy was trained on."""
 
     def __init__(self, checkpoint: str | Path) -> None:
         path = Path(checkpoint)
@@ -72,10 +73,16 @@ class PolicyController:
         self.meta = json.loads(path.with_suffix(".json").read_text())
         self.net = ActorNet(state, self.meta.get("algo", "sac")).eval()
         self.obs_scale = float(self.meta.get("obs_scale", 1.0))
+        # targets farther than the curriculum's last goal distance are out of the training
+        # distribution: the policy is shown a point that far along the line instead (a carrot)
+        self.reach = float(self.meta.get("train", {}).get("max_goal_end", np.inf))
         self.name = f"{self.meta.get('algo', 'sac')}:{path.stem}"
 
     def act(self, obs: np.ndarray, target: np.ndarray) -> np.ndarray:
         rel = (np.asarray(target, dtype=np.float64) - np.asarray(obs[:2], dtype=np.float64)) / self.obs_scale
+        norm = float(np.linalg.norm(rel))
+        if norm > self.reach:
+            rel *= self.reach / norm
         x = np.concatenate([rel, np.asarray(obs[2:], dtype=np.float64)]).astype(np.float32)
         with torch.no_grad():
             return self.net(torch.from_numpy(x)[None])[0].numpy().astype(np.float64)
