@@ -87,6 +87,9 @@ def planner_kwargs(cfg: DictConfig, shape: tuple[int, int]) -> dict[str, Any]:
     assert isinstance(kw, dict)
     kw.pop("name")
     if kw.get("belief") is not None:
+        if cfg.env.name != "grid":
+            raise ValueError(f"planner.belief={kw['belief']} is a prior over grid worlds; on env={cfg.env.name} "
+                             "use InK-BWTS with generated belief sets (planner.belief=null)")
         kw["belief"] = named_belief(str(kw["belief"]), shape, tuple(cfg.env.start), tuple(cfg.env.goal))
     return kw
 
