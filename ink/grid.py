@@ -31,6 +31,21 @@ def step(cell: Cell, action: int) -> Cell:
     return (cell[0] + int(dx), cell[1] + int(dy))
 
 
+def flat_successors(shape: tuple[int, int]) -> list[list[int]]:
+    """``succ[c][a]``: the flat index (``y * W + x``) of cell ``c``'s successor under action ``a``,
+    or -1 off the grid. The lookup table the search-heavy planners walk on."""
+    h, w = shape
+    succ = []
+    for c in range(h * w):
+        x, y = c % w, c // w
+        row = []
+        for dx, dy in DELTAS:
+            nx, ny = x + int(dx), y + int(dy)
+            row.append(ny * w + nx if 0 <= nx < w and 0 <= ny < h else -1)
+        succ.append(row)
+    return succ
+
+
 def action_between(a: Cell, b: Cell) -> int:
     """The action that moves from ``a`` to the 4-neighbour ``b``."""
     d = (b[0] - a[0], b[1] - a[1])

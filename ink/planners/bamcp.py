@@ -14,7 +14,7 @@ import math
 import random
 import time
 
-from ink.grid import DELTAS, WALL, Cell, GridMap
+from ink.grid import WALL, Cell, GridMap, flat_successors
 from ink.planners.base import Decision, NoPathError
 
 
@@ -45,15 +45,7 @@ class BAMCPPlanner:
     def reset(self, knowledge: GridMap, start: Cell, goal: Cell) -> None:
         self.h, self.w = knowledge.shape
         self.goal = goal[1] * self.w + goal[0]
-        succ = []
-        for c in range(self.h * self.w):
-            x, y = c % self.w, c // self.w
-            row = []
-            for dx, dy in DELTAS:
-                nx, ny = x + int(dx), y + int(dy)
-                row.append(ny * self.w + nx if 0 <= nx < self.w and 0 <= ny < self.h else -1)
-            succ.append(row)
-        self.succ = succ
+        self.succ = flat_successors(knowledge.shape)
 
     def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
         t0 = time.perf_counter()

@@ -31,7 +31,7 @@ from typing import Sequence
 import numpy as np
 
 from ink.belief import BeliefSet, Box, generate
-from ink.grid import DELTAS, WALL, Cell, GridMap
+from ink.grid import WALL, Cell, GridMap, flat_successors
 from ink.planners.base import Decision, NoPathError
 from ink.planners.rollouts import SWEEPS, TARGETS, RolloutTable
 from ink.search import astar
@@ -95,15 +95,7 @@ class BWTS:
         weights = [1 << i for i in range(n)]
         self.wall_bits = [sum(weights[i] for i in np.flatnonzero(flat[:, c])) for c in range(self.h * self.w)]
         self.dist = belief.goal_distances(goal).reshape(n, -1)
-        # successor of each flat cell per action (-1 off the grid)
-        succ = np.full((self.h * self.w, 4), -1, dtype=np.int64)
-        for c in range(self.h * self.w):
-            x, y = c % self.w, c // self.w
-            for a, (dx, dy) in enumerate(DELTAS):
-                nx, ny = x + int(dx), y + int(dy)
-                if 0 <= nx < self.w and 0 <= ny < self.h:
-                    succ[c, a] = ny * self.w + nx
-        self.succ = succ.tolist()
+        self.succ = flat_successors((self.h, self.w))  # successor per action, -1 off the grid
         self.stats = SearchStats()
 
     # -- nodes --------------------------------------------------------------------------------

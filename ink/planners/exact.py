@@ -20,13 +20,12 @@ On W_h from (0, 0) to (9, 9) this bound is 18 + 4.5 = 22.5 = C*, which the searc
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
 
 from ink.belief import BeliefSet
-from ink.grid import DELTAS, Cell, GridMap
+from ink.grid import DELTAS, Cell, GridMap, flat_successors
 from ink.planners.base import Decision, NoPathError
 from ink.search import UNREACHABLE, distance_field
 
@@ -88,6 +87,7 @@ class ExactSolver:
         reach = np.stack([distance_field(c, goal).reshape(-1) < UNREACHABLE for c in closed])
         self.must_cross = ~reach  # [group, cell]: the closed line cuts this cell off the goal
         self.n_groups = len(closed)
+        self.succ = flat_successors(belief.shape)
         self.memo: dict[tuple[int, bytes], _Choice] = {}
         self.nodes = 0
 
@@ -139,13 +139,8 @@ class ExactSolver:
         n = len(idx)
         probes = []
         for u in np.flatnonzero(d < UNREACHABLE):
-            ux, uy = int(u % self.w), int(u // self.w)
-            for dx, dy in DELTAS:
-                cx, cy = ux + int(dx), uy + int(dy)
-                if not (0 <= cx < self.w and 0 <= cy < self.h):
-                    continue
-                c = cy * self.w + cx
-                if not uncertain[c]:
+            for c in self.succ[u]:
+                if c < 0 or not uncertain[c]:
                     continue
                 wall = walls[:, c]
                 minus, plus = idx[wall], idx[~wall]
@@ -161,20 +156,9 @@ class ExactSolver:
         return best
 
     def _bfs(self, v: int, free: np.ndarray) -> np.ndarray:
-        dist = np.full(self.h * self.w, UNREACHABLE, dtype=np.int64)
-        dist[v] = 0
-        queue = deque([v])
-        while queue:
-            u = queue.popleft()
-            ux, uy = u % self.w, u // self.w
-            for dx, dy in DELTAS:
-                cx, cy = ux + int(dx), uy + int(dy)
-                if 0 <= cx < self.w and 0 <= cy < self.h:
-                    c = cy * self.w + cx
-                    if free[c] and dist[c] == UNREACHABLE:
-                        dist[c] = dist[u] + 1
-                        queue.append(c)
-        return dist
+        """Moves from ``v`` over the cells free in every world of the belief (flat)."""
+        walls = ~free.reshape(self.h, self.w)
+        return distance_field(walls, (v % self.w, v // self.w)).reshape(-1)
 
 
 class ExactPlanner:

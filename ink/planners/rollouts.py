@@ -102,12 +102,10 @@ def simulate(walls: np.ndarray, start: Cell, goal: Cell, max_steps: int | None =
         if not len(active):
             break
         a = active
+        reached_mid = (phase[a] == 0) & (x[a] == target_of[a, 0]) & (y[a] == target_of[a, 1])
+        phase[a[reached_mid]] = 1  # at its border midpoint: now head for the goal
         tx = np.where(phase[a] == 1, gx, target_of[a, 0])
         ty = np.where(phase[a] == 1, gy, target_of[a, 1])
-        reached_mid = (x[a] == tx) & (y[a] == ty)
-        phase[a[reached_mid]] = 1
-        tx = np.where(phase[a] == 1, gx, tx)
-        ty = np.where(phase[a] == 1, gy, ty)
         vdir = np.where(ty > y[a], 0, 2)  # up / down
         hdir = np.where(tx > x[a], 1, 3)  # right / left
         has_v, has_h = ty != y[a], tx != x[a]
