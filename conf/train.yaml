@@ -5,6 +5,7 @@ defaults:
   - _self_
 
 resume: true
+name: ${env.name}         # run name: resume state in logs/train/<name>/, weights in ink/lowlevel/checkpoints/<name>.pt
 logs_dir: ${hydra:runtime.cwd}/logs
 train:
   algo: sac               # sac, or ppo (vectorised envs)
@@ -25,6 +26,16 @@ train:
   learning_starts: 1000   # sac only
   n_envs: 8               # ppo only
   ppo_steps: 256          # ppo only
+  log_std_init: 0.0       # ppo only: initial log std of the action noise
+  train_freq: 1           # sac only: env steps between updates
+  gradient_steps: 1       # sac only: gradient steps per update
+  obs_frame: world        # world, or heading (the ant: target and velocity in the torso's heading frame)
+  shaping: 0.0            # weight of the progress reward (cells toward the goal); 0 = sparse reward
+  fall_penalty: 0.0       # ant: reward on falling (ends the episode) ...
+  min_up: 0.0             #   falling = flipped, or the torso's up axis z below this,
+  max_height: .inf        #   or the torso above this height (a jump)
+  ctrl_cost: 0.0          # weight of the squared action norm, subtracted each step
+  normalize: false        # running observation/return normalisation (SB3 VecNormalize; PPO on the ant)
   eval_every: 2000
   eval_episodes: 50
   checkpoint_every: 5000

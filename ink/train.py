@@ -32,10 +32,10 @@ def main(cfg: DictConfig) -> None:
     options["net"] = tuple(options["net"])
     point = {"resize": cfg.env.resize, "noise": cfg.env.noise} if cfg.env.name == "pointenv" else {}
     tc = TrainConfig(env=cfg.env.name, **point, **options)
-    out = Path(cfg.logs_dir) / "train" / cfg.env.name
-    meta = train(tc, out, CHECKPOINT_DIR / cfg.env.name, resume=cfg.resume)
+    out = Path(cfg.logs_dir) / "train" / cfg.name
+    meta = train(tc, out, CHECKPOINT_DIR / cfg.name, resume=cfg.resume)
     print({k: meta[k] for k in ("steps", "minutes_this_run", "success_at_distance_cells")})
-    print(f"checkpoint: {CHECKPOINT_DIR / cfg.env.name}.pt, curve: {out / 'success_curve.png'}")
+    print(f"checkpoint: {CHECKPOINT_DIR / cfg.name}.pt, curve: {out / 'success_curve.png'}")
 
 
 if __name__ == "__main__":

@@ -67,3 +67,24 @@ def test_pointmaze_u_is_solved_with_the_shipped_policy():
     _, result = agent.run_goal(obs, (0, 2))
     assert result.reached
     assert knowledge[(0, 1)] == WALL, "the U's inner wall is learned by contact"
+
+
+def test_normalised_ppo_checkpoint_matches_sb3_prediction(tmp_path):
+    import gymnasium as gym
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from ink.lowlevel.train import actor_weights
+
+    norm = VecNormalize(DummyVecEnv([lambda: gym.make("Pendulum-v1")]))
+    model = PPO("MlpPolicy", norm, n_steps=64, batch_size=32, policy_kwargs={"net_arch": [16, 16]}, seed=0)
+    model.learn(128)  # moves the running statistics away from (0, 1)
+    assert not np.allclose(norm.obs_rms.mean, 0.0)
+    save_checkpoint(tmp_path / "p", actor_weights(model, "ppo", norm), {"obs_scale": 1.0, "algo": "ppo"})
+    ctrl = PolicyController(tmp_path / "p.pt")
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        x = rng.normal(size=3).astype(np.float32) * 3
+        expected = model.predict(norm.normalize_obs(x), deterministic=True)[0]
+        got = ctrl.act(np.concatenate([np.zeros(2), x[2:]]), target=x[:2])
+        assert np.allclose(got, np.clip(expected, -1, 1), atol=1e-5)

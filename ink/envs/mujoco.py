@@ -96,13 +96,17 @@ class MuJoCoMaze(gym.Env):
             return {}
         return {"orientation": [float(v) for v in obs[3:7]], "joints": [float(v) for v in obs[7:15]]}
 
+    @staticmethod
+    def up_z(obs: np.ndarray) -> float:
+        """The z component of the ant torso's up axis (1 upright, 0 on its side, -1 on its back)."""
+        _, qx, qy, _ = obs[3:7]
+        return float(1.0 - 2.0 * (qx * qx + qy * qy))
+
     def flipped(self, obs: np.ndarray) -> bool:
-        """The ant's torso is too low or upside down (a training episode should end)."""
+        """The ant's torso is too low or upside down: it cannot walk on."""
         if self.kind != "ant":
             return False
-        qw, qx, qy, qz = obs[3:7]
-        up_z = 1.0 - 2.0 * (qx * qx + qy * qy)  # z component of the torso's up axis
-        return bool(obs[2] < self.flip_height or up_z < 0.0)
+        return bool(obs[2] < self.flip_height or self.up_z(obs) < 0.0)
 
     # -- gymnasium API ---------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):

@@ -22,7 +22,8 @@ class ActorNet(nn.Module):
     """A trained SB3 actor rebuilt from its tensors alone.
 
     SAC: ``tanh(mu(latent_pi(obs)))`` with ReLU layers; PPO: ``clip(action_net(policy_net(obs)))``
-    with Tanh layers (SB3's defaults). Linear layers sit at indices 0, 2, 4, ... in both.
+    with Tanh layers (SB3's defaults). Linear layers sit at indices 0, 2, 4, ... in both. Optional
+    tensors ``obs_mean``, ``obs_std`` and ``obs_clip`` normalise the input as VecNormalize did.
     """
 
     LAYOUTS = {"sac": ("latent_pi", "mu", nn.ReLU), "ppo": ("mlp_extractor.policy_net", "action_net", nn.Tanh)}
@@ -44,10 +45,53 @@ class ActorNet(nn.Module):
         own = {f"body.{k[len(body) + 1:]}": v for k, v in state.items() if k.startswith(body + ".")}
         own.update({f"head.{k[len(head) + 1:]}": v for k, v in state.items() if k.startswith(head + ".")})
         self.load_state_dict(own)
+        # observation normalisation (SB3 VecNormalize statistics, frozen), when trained with it
+        n_in = self.body[0].in_features
+        self.register_buffer("obs_mean", state.get("obs_mean", torch.zeros(n_in)).float())
+        self.register_buffer("obs_std", state.get("obs_std", torch.ones(n_in)).float())
+        self.clip = float(state["obs_clip"]) if "obs_clip" in state else float("inf")
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        obs = torch.clamp((obs - self.obs_mean) / self.obs_std, -self.clip, self.clip)
         out = self.head(self.body(obs))
         return torch.tanh(out) if self.algo == "sac" else torch.clamp(out, -1.0, 1.0)
+
+
+def _yaw(quat: np.ndarray) -> float:
+    w, x, y, z = quat
+    return float(np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
+
+
+def goal_observation(raw: np.ndarray, target: np.ndarray, scale: float, frame: str = "world",
+                     reach: float = np.inf) -> np.ndarray:
+    """What a goal-conditioned policy sees, in training and in use (one definition for both).
+
+    ``raw`` is the env's flat observation ``[x, y, *rest]``; the result is
+    ``[(target - position) / scale, *rest]`` with the relative target shortened to ``reach`` cells.
+    ``frame="heading"`` (the ant: ``rest = [z, qw, qx, qy, qz, 8 joints, vx, vy, vz, ...]``) turns the
+    target and the planar velocity into the torso's heading frame and removes the heading from the
+    orientation, so that the policy need not learn the same gait once per direction.
+    """
+    raw = np.asarray(raw, dtype=np.float64)
+    rel = (np.asarray(target, dtype=np.float64) - raw[:2]) / scale
+    norm = float(np.linalg.norm(rel))
+    if norm > reach:
+        rel *= reach / norm
+    rest = raw[2:].copy()
+    if frame == "heading":
+        yaw = _yaw(rest[1:5])
+        c, s = np.cos(yaw), np.sin(yaw)
+        rot = np.array([[c, s], [-s, c]])  # world -> heading frame
+        rel = rot @ rel
+        rest[13:15] = rot @ rest[13:15]
+        h = np.array([np.cos(yaw / 2), 0.0, 0.0, -np.sin(yaw / 2)])  # the heading's inverse rotation
+        w1, x1, y1, z1 = h
+        w2, x2, y2, z2 = rest[1:5]
+        rest[1:5] = [w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2]
+    elif frame != "world":
+        raise ValueError(f"unknown observation frame {frame!r}: use 'world' or 'heading'")
+    return np.concatenate([rel, rest]).astype(np.float32)
 
 
 def save_checkpoint(path: Path, actor_state: dict[str, torch.Tensor], meta: dict) -> None:
@@ -57,8 +101,8 @@ def save_checkpoint(path: Path, actor_state: dict[str, torch.Tensor], meta: dict
 
 
 class PolicyController:
-    """Acts with a trained goal-conditioned actor: obs = (target - position) / obs_scale (+ env extras),
-    the relative target clipped to the distance the policy was trained on."""
+    """Acts with a trained goal-conditioned actor on :func:`goal_observation`, the relative target
+    clipped to the distance the policy was trained on."""
 
     def __init__(self, checkpoint: str | Path) -> None:
         path = Path(checkpoint)
@@ -73,16 +117,13 @@ class PolicyController:
         self.meta = json.loads(path.with_suffix(".json").read_text())
         self.net = ActorNet(state, self.meta.get("algo", "sac")).eval()
         self.obs_scale = float(self.meta.get("obs_scale", 1.0))
+        self.frame = str(self.meta.get("train", {}).get("obs_frame", "world"))
         # targets farther than the curriculum's last goal distance are out of the training
         # distribution: the policy is shown a point that far along the line instead (a carrot)
         self.reach = float(self.meta.get("train", {}).get("max_goal_end", np.inf))
         self.name = f"{self.meta.get('algo', 'sac')}:{path.stem}"
 
     def act(self, obs: np.ndarray, target: np.ndarray) -> np.ndarray:
-        rel = (np.asarray(target, dtype=np.float64) - np.asarray(obs[:2], dtype=np.float64)) / self.obs_scale
-        norm = float(np.linalg.norm(rel))
-        if norm > self.reach:
-            rel *= self.reach / norm
-        x = np.concatenate([rel, np.asarray(obs[2:], dtype=np.float64)]).astype(np.float32)
+        x = goal_observation(obs, target, self.obs_scale, self.frame, self.reach)
         with torch.no_grad():
             return self.net(torch.from_numpy(x)[None])[0].numpy().astype(np.float64)

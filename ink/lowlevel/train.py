@@ -1,9 +1,11 @@
 """Pretraining the goal-conditioned SAC low level in an obstacle-free arena, with a curriculum.
 
 Each episode starts at a random position and draws its goal at a random distance whose maximum
-grows linearly over training (the paper's curriculum). Sparse reward: 1 on reaching the goal (the
-episode ends), 0 otherwise. Observation: the goal relative to the agent, in maze cells. No HER:
-the curriculum keeps early goals close enough for random exploration to find them.
+grows linearly over training (the paper's curriculum). Reward: 1 on reaching the goal (the
+episode ends), 0 otherwise (sparse, the default), plus optional shaping for the ant: progress
+toward the goal (``shaping``), a penalty for falling that also ends the episode (``fall_penalty``,
+``min_up``, ``max_height``) and a control cost. Observation: :func:`ink.lowlevel.policy.goal_observation`.
+No HER: the curriculum keeps early goals close enough for random exploration to find them.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import numpy as np
 
 from ink.envs.layouts import Layout
 from ink.envs.pointenv import PointEnv
+from ink.lowlevel.policy import goal_observation
 
 
 @dataclass
@@ -47,6 +50,16 @@ class TrainConfig:
     algo: str = "sac"  # "sac", or "ppo" (vectorised envs; better throughput for the ant)
     n_envs: int = 8  # ppo only
     ppo_steps: int = 256  # ppo rollout length per env
+    train_freq: int = 1  # sac only: env steps between updates ...
+    gradient_steps: int = 1  # ... and gradient steps per update
+    obs_frame: str = "world"  # "heading": target and velocity in the ant's heading frame (ink.lowlevel.policy)
+    shaping: float = 0.0  # weight of the progress reward (cells gained toward the goal); 0 = sparse
+    fall_penalty: float = 0.0  # reward on falling (ant only), which ends the episode
+    min_up: float = 0.0  # ant falls when its torso's up axis has a z below this ...
+    max_height: float = float("inf")  # ... or its torso rises above this (a jump), besides flipping
+    ctrl_cost: float = 0.0  # weight of the squared action norm, subtracted each step
+    normalize: bool = False  # running observation/return normalisation (SB3 VecNormalize)
+    log_std_init: float = 0.0  # ppo only: initial log std of the Gaussian actions (lower = calmer exploration)
 
 
 class ReachArena(gym.Env):
@@ -81,8 +94,18 @@ class ReachArena(gym.Env):
         self.raw = sample
 
     def _obs(self) -> np.ndarray:
-        pos = self.raw[:2]
-        return np.concatenate([(self.goal - pos) / self.scale, self.raw[2:]]).astype(np.float32)
+        return goal_observation(self.raw, self.goal, self.scale, self.cfg.obs_frame)
+
+    def _distance(self) -> float:
+        return float(np.linalg.norm(self.goal - self.raw[:2])) / self.scale
+
+    def fell(self) -> bool:
+        """The ant flipped, or (training only) tilted past ``min_up`` or jumped above ``max_height``."""
+        if not hasattr(self.env, "flipped"):
+            return False
+        if self.env.flipped(self.raw):
+            return True
+        return bool(self.env.up_z(self.raw) < self.cfg.min_up or self.raw[2] > self.cfg.max_height)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
@@ -106,11 +129,16 @@ class ReachArena(gym.Env):
         return self._obs(), {}
 
     def step(self, action: np.ndarray):
+        before = self._distance()
         self.raw, _, _, _, _ = self.env.step(action)
         self.t += 1
-        reached = bool(np.linalg.norm(self.goal - self.raw[:2]) <= self.cfg.goal_radius * self.scale)
-        flipped = hasattr(self.env, "flipped") and self.env.flipped(self.raw)
-        return (self._obs(), float(reached), reached or flipped, self.t >= self.cfg.episode_steps,
+        after = self._distance()
+        reached = after <= self.cfg.goal_radius
+        fell = self.fell()
+        reward = float(reached) + self.cfg.shaping * (before - after) - self.cfg.fall_penalty * fell
+        if self.cfg.ctrl_cost:
+            reward -= self.cfg.ctrl_cost * float(np.sum(np.square(action)))
+        return (self._obs(), reward, reached or fell, self.t >= self.cfg.episode_steps,
                 {"is_success": reached})
 
 
@@ -123,9 +151,9 @@ def success_rate(actor: Any, cfg: TrainConfig, distance: float, episodes: int, s
     for i in range(episodes):
         obs, _ = env.reset(seed=seed + i)
         for _ in range(cfg.episode_steps):
-            obs, _, term, trunc, _ = env.step(actor(obs))
+            obs, _, term, trunc, info = env.step(actor(obs))
             if term or trunc:
-                wins += int(term)
+                wins += int(info["is_success"])  # a fall also terminates
                 break
     return wins / episodes
 
@@ -141,34 +169,46 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
     torch.set_num_threads(1)
     out_dir.mkdir(parents=True, exist_ok=True)
     from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import DummyVecEnv
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-    if cfg.algo == "ppo":
-        env: Any = DummyVecEnv([lambda i=i: ReachArena(TrainConfig(**{**asdict(cfg), "seed": cfg.seed + i}))
-                                for i in range(cfg.n_envs)])
-        arenas = list(env.envs)
-    else:
-        env = ReachArena(cfg)
-        arenas = [env]
+    n_envs = cfg.n_envs if cfg.algo == "ppo" else 1
+    vec = DummyVecEnv([lambda i=i: ReachArena(TrainConfig(**{**asdict(cfg), "seed": cfg.seed + i}))
+                       for i in range(n_envs)])
+    arenas = list(vec.envs)
+    norm = VecNormalize(vec, gamma=cfg.gamma) if cfg.normalize else None
+    env: Any = norm if norm is not None else vec
     algo = {"sac": SAC, "ppo": PPO}[cfg.algo]
     resume_file = out_dir / f"{cfg.algo}_resume.zip"
+    norm_file = out_dir / f"{cfg.algo}_normalize.npz"
     curve: list[tuple[int, float]] = []
     curve_file = out_dir / "curve.json"
     if resume and resume_file.is_file():
         model = algo.load(resume_file, env=env)  # our own file from an earlier run of this command
         if curve_file.is_file():
             curve = [tuple(p) for p in json.loads(curve_file.read_text())]
+        if norm is not None and norm_file.is_file():
+            _load_normalizer(norm, norm_file)
     elif cfg.algo == "ppo":
         model = PPO("MlpPolicy", env, learning_rate=cfg.learning_rate, n_steps=cfg.ppo_steps, batch_size=cfg.batch_size,
-                    gamma=cfg.gamma, policy_kwargs={"net_arch": list(cfg.net)}, seed=cfg.seed, verbose=0)
+                    gamma=cfg.gamma, policy_kwargs={"net_arch": list(cfg.net), "log_std_init": cfg.log_std_init},
+                    seed=cfg.seed, verbose=0)
     else:
         model = SAC("MlpPolicy", env, learning_rate=cfg.learning_rate, batch_size=cfg.batch_size, gamma=cfg.gamma,
-                    learning_starts=cfg.learning_starts, policy_kwargs={"net_arch": list(cfg.net)}, seed=cfg.seed,
+                    learning_starts=cfg.learning_starts, train_freq=cfg.train_freq,
+                    gradient_steps=cfg.gradient_steps, policy_kwargs={"net_arch": list(cfg.net)}, seed=cfg.seed,
                     verbose=0)
     done = int(model.num_timesteps)
 
     def actor(obs: np.ndarray) -> np.ndarray:
+        if norm is not None:
+            obs = norm.normalize_obs(obs)
         return model.predict(obs, deterministic=True)[0]
+
+    def save_state() -> None:
+        model.save(resume_file)
+        curve_file.write_text(json.dumps(curve))
+        if norm is not None:
+            _save_normalizer(norm, norm_file)
 
     class Progress(BaseCallback):
         def __init__(self) -> None:
@@ -188,8 +228,7 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
                 curve.append((t, sr))
                 self.bar.set_postfix(success_1cell=f"{sr:.2f}", max_goal=f"{arenas[0].max_goal:.2f}")
             if t % cfg.checkpoint_every < step:
-                self.model.save(resume_file)
-                curve_file.write_text(json.dumps(curve))
+                save_state()
             return True
 
         def _on_training_end(self) -> None:
@@ -199,22 +238,45 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
     if cfg.total_steps > done:
         model.learn(cfg.total_steps - done, callback=Progress(), reset_num_timesteps=False)
     minutes = (time.perf_counter() - t0) / 60
-    model.save(resume_file)
-    curve_file.write_text(json.dumps(curve))
+    save_state()
     final = {d: success_rate(actor, cfg, d, 200, seed=20_000) for d in (0.5, 1.0, 1.5)}
     meta = {"env": cfg.env, "algo": cfg.algo, "obs_scale": arenas[0].scale, "train": asdict(cfg), "steps": int(model.num_timesteps),
             "minutes_this_run": round(minutes, 2), "success_at_distance_cells": final, "curve": curve}
     from ink.lowlevel.policy import save_checkpoint
 
-    if cfg.algo == "sac":
-        actor_state = model.policy.actor.state_dict()
-    else:  # only the acting part of the PPO policy (no value net, no log std)
-        actor_state = {k: v for k, v in model.policy.state_dict().items()
-                       if k.startswith(("mlp_extractor.policy_net.", "action_net."))}
-    save_checkpoint(checkpoint_path, actor_state, meta)
+    save_checkpoint(checkpoint_path, actor_weights(model, cfg.algo, norm), meta)
     plot_curve(curve, out_dir / "success_curve.png", f"{cfg.env}: success at 1 cell")
     plot_curve(curve, checkpoint_path.with_suffix(".png"), f"{cfg.env}: success at 1 cell")  # shipped beside it
     return meta
+
+
+def actor_weights(model: Any, algo: str, norm: Any = None) -> dict[str, Any]:
+    """The tensors :class:`ink.lowlevel.policy.ActorNet` acts with: the actor only (no critic, no
+    log std) and, when trained under VecNormalize, its frozen observation statistics."""
+    import torch
+
+    if algo == "sac":
+        state = dict(model.policy.actor.state_dict())
+    else:
+        state = {k: v for k, v in model.policy.state_dict().items()
+                 if k.startswith(("mlp_extractor.policy_net.", "action_net."))}
+    if norm is not None:
+        state.update(obs_mean=torch.as_tensor(norm.obs_rms.mean, dtype=torch.float32),
+                     obs_std=torch.as_tensor(np.sqrt(norm.obs_rms.var + norm.epsilon), dtype=torch.float32),
+                     obs_clip=torch.tensor(float(norm.clip_obs)))
+    return state
+
+
+def _save_normalizer(norm: Any, path: Path) -> None:
+    """VecNormalize's running statistics as plain arrays (no pickle)."""
+    np.savez(path, obs_mean=norm.obs_rms.mean, obs_var=norm.obs_rms.var, obs_count=norm.obs_rms.count,
+             ret_mean=norm.ret_rms.mean, ret_var=norm.ret_rms.var, ret_count=norm.ret_rms.count)
+
+
+def _load_normalizer(norm: Any, path: Path) -> None:
+    with np.load(path, allow_pickle=False) as z:
+        norm.obs_rms.mean, norm.obs_rms.var, norm.obs_rms.count = z["obs_mean"], z["obs_var"], float(z["obs_count"])
+        norm.ret_rms.mean, norm.ret_rms.var, norm.ret_rms.count = z["ret_mean"], z["ret_var"], float(z["ret_count"])
 
 
 def plot_curve(curve: list[tuple[int, float]], path: Path, title: str) -> None:

@@ -1,0 +1,65 @@
+"""The goal observation shared by training and use, and the training arena's reward and falls."""
+
+import numpy as np
+import pytest
+
+from ink.lowlevel.policy import goal_observation
+from ink.lowlevel.train import ReachArena, TrainConfig
+
+
+def _quat_mul(a, b):
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+
+
+def _ant_raw(pos, yaw, tilt, vel):
+    """A flat ant observation [x, y, z, quat, 8 joints, vx, vy, vz, 3 ang, 8 joint vel]."""
+    q = _quat_mul([np.cos(yaw / 2), 0, 0, np.sin(yaw / 2)], tilt)
+    rest = np.arange(8) * 0.1
+    return np.concatenate([pos, [0.6], q, rest, vel, [0.3], [0.1, -0.2, 0.05], np.arange(8) * -0.05])
+
+
+def test_heading_frame_does_not_depend_on_the_ant_heading():
+    tilt = np.array([np.cos(0.1), np.sin(0.1), 0.0, 0.0])  # a small roll
+    pos, rel, vel = np.array([1.0, -2.0]), np.array([3.0, 1.0]), np.array([0.5, -0.25])
+    ref = goal_observation(_ant_raw(pos, 0.0, tilt, vel), pos + rel, 4.0, "heading")
+    assert np.allclose(ref[:2], rel / 4.0) and np.allclose(ref[3:7], tilt, atol=1e-6)
+    for yaw in (0.7, -2.0, 3.0):
+        c, s = np.cos(yaw), np.sin(yaw)
+        rot = np.array([[c, -s], [s, c]])
+        got = goal_observation(_ant_raw(pos, yaw, tilt, rot @ vel), pos + rot @ rel, 4.0, "heading")
+        assert np.allclose(got, ref, atol=1e-5), yaw
+        world = goal_observation(_ant_raw(pos, yaw, tilt, rot @ vel), pos + rot @ rel, 4.0, "world")
+        assert not np.allclose(world, ref, atol=1e-3)
+
+
+def test_goal_observation_clips_far_targets_and_rejects_unknown_frames():
+    raw = np.array([0.0, 0.0, 0.5, 0.5])
+    obs = goal_observation(raw, np.array([6.0, 8.0]), 2.0, reach=1.0)
+    assert np.allclose(obs, [0.6, 0.8, 0.5, 0.5])
+    with pytest.raises(ValueError, match="heading"):
+        goal_observation(raw, np.zeros(2), 1.0, frame="body")
+
+
+def test_progress_shaping_rewards_moving_toward_the_goal():
+    cfg = TrainConfig(env="pointenv", arena=4, shaping=2.0, noise=0.0, seed=3)
+    env = ReachArena(cfg)
+    env.reset(seed=3)
+    direction = (env.goal - env.raw[:2]) / np.linalg.norm(env.goal - env.raw[:2])
+    _, toward, *_ = env.step(0.05 * direction)
+    env.reset(seed=3)
+    _, away, *_ = env.step(-0.05 * direction)
+    assert toward > 0 > away
+    sparse = ReachArena(TrainConfig(env="pointenv", arena=4, noise=0.0, seed=3))
+    sparse.reset(seed=3)
+    assert sparse.step(0.05 * direction)[1] == 0.0
+
+
+def test_a_fallen_ant_ends_the_episode_with_the_penalty_and_is_no_success():
+    cfg = TrainConfig(env="antmaze", arena=3, fall_penalty=2.0, max_height=0.2)  # any stance is "too high"
+    env = ReachArena(cfg)
+    env.reset(seed=0)
+    _, reward, terminated, _, info = env.step(np.zeros(8))
+    assert terminated and not info["is_success"] and reward == pytest.approx(-2.0)
