@@ -29,12 +29,16 @@ PAPER_RGL = {"four_rooms": 2080, "medium": 10412, "hard": 17456}
 PAPER_ANT = {"dstar": 1507, "bwts": 1134}
 
 
-def make_env(env: str, layout: str, lowlevel: str) -> tuple[Any, Any]:
+def make_env(env: str, layout: str, lowlevel: str, checkpoint: str | None = None) -> tuple[Any, Any]:
     from ink.run import build_lowlevel, build_maze
 
     conf = OmegaConf.load(f"{_conf()}/env/{env}.yaml")
     conf.layout = layout
     ll = OmegaConf.load(f"{_conf()}/lowlevel/{lowlevel}.yaml")
+    if checkpoint is not None:
+        if lowlevel != "policy":
+            raise ValueError("--checkpoint needs --lowlevel policy")
+        ll.checkpoint = checkpoint
     cfg = OmegaConf.create({"env": conf, "lowlevel": ll})  # resolves ${env.*} as the Hydra run does
     envobj, _, _ = build_maze(conf)
     return envobj, build_lowlevel(cfg)
@@ -62,8 +66,8 @@ def _conf() -> str:
 
 def run_layout(env_name: str, layout: str, planner: str, lowlevel: str, seeds: int, pairs: int, goals: int,
                planner_options: dict[str, Any], fixed: tuple[tuple[int, int], tuple[int, int]] | None = None,
-               step_cap: int | None = None) -> dict[str, Any]:
-    env, ll = make_env(env_name, layout, lowlevel)
+               step_cap: int | None = None, checkpoint: str | None = None) -> dict[str, Any]:
+    env, ll = make_env(env_name, layout, lowlevel, checkpoint)
     walls = env.abstraction.refine(env.layout.walls)
     free = [(int(x), int(y)) for y, x in np.argwhere(~walls)]
     rng = np.random.default_rng(0)
@@ -88,7 +92,7 @@ def run_layout(env_name: str, layout: str, planner: str, lowlevel: str, seeds: i
                 obs, _ = env.reset(options={"start": s, "goal": g})
                 obs, r2 = agent.run_goal(obs, g)
                 after.append(r2.samples)
-    return {"env": env_name, "layout": layout, "planner": planner, "lowlevel": lowlevel, "runs": len(first),
+    return {"env": env_name, "layout": layout, "planner": planner, "lowlevel": ll.name, "runs": len(first),
             "reached_first": reached, "outcomes_first": outcomes, "first_goal_samples_mean": float(np.mean(first)),
             "first_goal_samples_std": float(np.std(first)),
             "after_goals_samples_mean": float(np.mean(after)) if after else None,
@@ -111,6 +115,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--start", type=int, nargs=2, metavar=("X", "Y"), help="fixed start cell (with --goal)")
     ap.add_argument("--goal", type=int, nargs=2, metavar=("X", "Y"), help="fixed goal cell (with --start)")
     ap.add_argument("--step-cap", type=int, default=None, help="subgoals per goal before it fails (default 10 x cells)")
+    ap.add_argument("--checkpoint", help="low-level checkpoint name or path (default: the env's shipped one)")
     ap.add_argument("--out")
 
 
@@ -125,7 +130,7 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
     for p, lay in tqdm(jobs, desc="planner x layout", unit="layout"):
         fixed = (tuple(args.start), tuple(args.goal)) if args.start and args.goal else None
         rows.append(run_layout(args.env, lay, p, args.lowlevel, args.seeds, args.pairs, args.goals,
-                               planner_options(p, options.get(p, {})), fixed, args.step_cap))
+                               planner_options(p, options.get(p, {})), fixed, args.step_cap, args.checkpoint))
     head = f"{'planner':<8} {'layout':<11} {'runs':>4} {'reached':>7} {'first goal':>16} {'paper':>7} {'after N goals':>15} {'paper':>6}"
     print(head)
     print("-" * len(head))
