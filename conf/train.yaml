@@ -35,6 +35,8 @@ train:
   min_up: 0.0             #   falling = flipped, or the torso's up axis z below this,
   max_height: .inf        #   or the torso above this height (a jump)
   ctrl_cost: 0.0          # weight of the squared action norm, subtracted each step
+  goal_switch: 0.0        # per-step chance of a new goal mid-episode
+  wall_goals: 0.0         # chance an episode first aims into a wall cell (a contact then switches to a free goal)
   normalize: false        # running observation/return normalisation (SB3 VecNormalize; PPO on the ant)
   eval_every: 2000
   eval_episodes: 50

@@ -29,7 +29,8 @@ def discard(_: Any) -> None:
 class LowLevel(Protocol):
     name: str
 
-    def execute(self, env: Any, obs: np.ndarray, subgoal: Cell) -> tuple[np.ndarray, Execution]: ...
+    def execute(self, env: Any, obs: np.ndarray, subgoal: Cell,
+                known: GridMap | None = None) -> tuple[np.ndarray, Execution]: ...
 
 
 @dataclass
@@ -85,7 +86,7 @@ class Agent:
                 emit(Subgoal(self.t, list(decision.subgoal), planner.name, goal_index))
                 if decision.belief_size is not None:
                     emit(BeliefSize(self.t, int(decision.belief_size), planner.name))
-                obs, ex = self.lowlevel.execute(env, obs, decision.subgoal)
+                obs, ex = self.lowlevel.execute(env, obs, decision.subgoal, knowledge)
                 for i, pos in enumerate(ex.positions):
                     extra = ex.extras[i] if i < len(ex.extras) else {}
                     emit(LowLevelState(self.t + i + 1, [float(v) for v in pos], list(env.cell_of(pos)), **extra))

@@ -118,10 +118,11 @@ def build_lowlevel(cfg: DictConfig) -> Any:
     if ll.name == "scripted":
         controller: Any = ScriptedController(ll.gain, ll.damping)
     elif ll.name == "policy":
-        controller = PolicyController(str(ll.checkpoint))
+        controller = PolicyController(str(ll.checkpoint), carrot=ll.get("carrot"),
+                                      stochastic=bool(ll.get("stochastic", False)), seed=cfg.get("seed", 0))
     else:
         raise ValueError(f"unknown lowlevel {ll.name!r}: use lowlevel=policy or lowlevel=scripted")
-    return MonitoredExecutor(controller, ll.radius, ll.stall_steps, ll.budget)
+    return MonitoredExecutor(controller, ll.radius, ll.stall_steps, ll.budget, recenter=ll.get("recenter"))
 
 
 def goal_sequence(env: Any, start: tuple[int, int], goal: tuple[int, int], n: int, seed: int) -> list[tuple[int, int]]:

@@ -55,6 +55,29 @@ def test_monitor_turns_a_blocked_subgoal_into_a_wall():
     assert knowledge[(1, 1)] == WALL and ex.cell == (1, 0)
 
 
+def test_brushing_a_known_wall_does_not_stop_the_low_level():
+    class Brushing(PointEnv):
+        """Reports contact with cell (0, 1) on its first steps, like an ant's legs along a corridor side."""
+
+        def step(self, action):
+            obs, r, term, trunc, info = super().step(action)
+            self.n = getattr(self, "n", 0) + 1
+            return obs, r, term, trunc, {**info, "collision": (0, 1) if self.n <= 3 else info["collision"]}
+
+    layout = parse_layout("#..\n...\n")
+    for known_wall in (False, True):
+        env = Brushing(layout, resize=2, noise=0.0)
+        obs, _ = env.reset(options={"start": (0, 0), "goal": (2, 0)})
+        knowledge = GridMap.unknown(env.grid_shape)
+        if known_wall:
+            knowledge.set((0, 1), WALL)
+        _, ex = MonitoredExecutor(ScriptedController()).execute(env, obs, (1, 0), knowledge)
+        if known_wall:
+            assert [e.kind for e in ex.events] == ["reached"], "a known wall is no news"
+        else:
+            assert [(e.kind, e.cell) for e in ex.events] == [("bump", (0, 1))] and ex.samples == 1
+
+
 def test_stall_is_reported_when_no_progress():
     class Frozen:
         name = "frozen"

@@ -63,3 +63,27 @@ def test_a_fallen_ant_ends_the_episode_with_the_penalty_and_is_no_success():
     env.reset(seed=0)
     _, reward, terminated, _, info = env.step(np.zeros(8))
     assert terminated and not info["is_success"] and reward == pytest.approx(-2.0)
+
+
+def test_a_wall_goal_turns_into_a_free_goal_on_contact():
+    cfg = TrainConfig(env="pointenv", arena=3, arena_walls=1, wall_goals=1.0, noise=0.0, episode_steps=100, seed=2)
+    env = ReachArena(cfg)
+    env.reset(seed=2)
+    assert env._in_wall(env.goal), "the episode aims into the wall"
+    wall_goal = env.goal.copy()
+    for _ in range(100):
+        direction = wall_goal - env.raw[:2]
+        env.step(np.clip(direction, -1, 1))
+        if not env._in_wall(env.goal):
+            break
+    assert not env._in_wall(env.goal) and not np.allclose(env.goal, wall_goal), "contact switched the goal"
+
+
+def test_goal_switch_draws_new_goals_mid_episode():
+    env = ReachArena(TrainConfig(env="pointenv", arena=4, goal_switch=1.0, noise=0.0, seed=0))
+    env.reset(seed=0)
+    goals = set()
+    for _ in range(5):
+        env.step(np.zeros(2))
+        goals.add(tuple(np.round(env.goal, 6)))
+    assert len(goals) == 5

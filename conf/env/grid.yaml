@@ -7,6 +7,9 @@ start: [0, 0]       # x (column), y (row)
 goal: [9, 9]
 # executor settings read by the continuous low levels (unused by the grid's one-step moves)
 subgoal_budget: 1
+carrot: null
+stochastic: false
+recenter: null
 stall_steps: 1
 scripted_gain: 1.0
 scripted_damping: 0.0

@@ -5,6 +5,9 @@ resolution: 1
 start: null          # [x, y] maze cell; null = the first free cell
 goal: null           # null = the last free cell
 subgoal_budget: 300
+carrot: null   # targets shown to a learned policy at most this many cells away; null = its trained reach
+stochastic: false  # sample a PPO policy's action noise instead of its mean
+recenter: null     # cells off its cell's centre beyond which the agent first walks back to it
 stall_steps: 60
 scripted_gain: 3.0
 scripted_damping: 1.0

@@ -3,5 +3,6 @@ name: scripted
 gain: ${env.scripted_gain}
 damping: ${env.scripted_damping}
 radius: 0.25
+recenter: ${env.recenter}
 stall_steps: ${env.stall_steps}  # per env (conf/env/*.yaml)
 budget: ${env.subgoal_budget}

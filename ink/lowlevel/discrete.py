@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ink.envs.grid import GridEnv
-from ink.grid import Cell, action_between
+from ink.grid import Cell, GridMap, action_between
 from ink.monitor import Execution, MonitorEvent
 
 
@@ -14,7 +14,8 @@ class DiscreteMove:
 
     name = "discrete"
 
-    def execute(self, env: GridEnv, obs: np.ndarray, subgoal: Cell) -> tuple[np.ndarray, Execution]:
+    def execute(self, env: GridEnv, obs: np.ndarray, subgoal: Cell,
+                known: GridMap | None = None) -> tuple[np.ndarray, Execution]:
         cell = env.cell_of(obs)
         obs, _, _, _, info = env.step(action_between(cell, subgoal))
         end = env.cell_of(obs)

@@ -50,10 +50,17 @@ class ActorNet(nn.Module):
         self.register_buffer("obs_mean", state.get("obs_mean", torch.zeros(n_in)).float())
         self.register_buffer("obs_std", state.get("obs_std", torch.ones(n_in)).float())
         self.clip = float(state["obs_clip"]) if "obs_clip" in state else float("inf")
+        # PPO's state-independent action noise, when the checkpoint carries it (for stochastic acting)
+        self.register_buffer("log_std", state["log_std"].float() if "log_std" in state else torch.empty(0))
 
-    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+    def forward(self, obs: torch.Tensor, noise: torch.Tensor | None = None) -> torch.Tensor:
+        """The deterministic action, or (PPO, ``noise`` ~ N(0, 1)) a sample of the trained Gaussian."""
         obs = torch.clamp((obs - self.obs_mean) / self.obs_std, -self.clip, self.clip)
         out = self.head(self.body(obs))
+        if noise is not None:
+            if self.algo != "ppo" or not self.log_std.numel():
+                raise ValueError("stochastic acting needs a PPO checkpoint saved with its log_std")
+            out = out + torch.exp(self.log_std) * noise
         return torch.tanh(out) if self.algo == "sac" else torch.clamp(out, -1.0, 1.0)
 
 
@@ -102,9 +109,10 @@ def save_checkpoint(path: Path, actor_state: dict[str, torch.Tensor], meta: dict
 
 class PolicyController:
     """Acts with a trained goal-conditioned actor on :func:`goal_observation`, the relative target
-    clipped to the distance the policy was trained on."""
+    clipped to ``carrot`` cells (default: the distance the policy was trained on)."""
 
-    def __init__(self, checkpoint: str | Path) -> None:
+    def __init__(self, checkpoint: str | Path, carrot: float | None = None, stochastic: bool = False,
+                 seed: int | None = None) -> None:
         path = Path(checkpoint)
         if not path.suffix:
             path = CHECKPOINT_DIR / f"{path}.pt"
@@ -121,9 +129,22 @@ class PolicyController:
         # targets farther than the curriculum's last goal distance are out of the training
         # distribution: the policy is shown a point that far along the line instead (a carrot)
         self.reach = float(self.meta.get("train", {}).get("max_goal_end", np.inf))
+        if carrot is not None:  # a closer carrot keeps the agent walking (the ant freezes near the edge of its reach)
+            if not 0 < carrot <= self.reach:
+                raise ValueError(f"carrot={carrot} must be in (0, {self.reach}] cells, the policy's trained reach")
+            self.reach = float(carrot)
         self.name = f"{self.meta.get('algo', 'sac')}:{path.stem}"
+        # acting as trained (sampling the policy's Gaussian) keeps a PPO ant out of the still
+        # poses its deterministic mean can settle in
+        if stochastic and not (self.net.algo == "ppo" and self.net.log_std.numel()):
+            raise ValueError(f"lowlevel.stochastic needs a PPO checkpoint with its log_std; {path} has none")
+        self.stochastic = stochastic
+        self.rng = np.random.default_rng(seed)
 
     def act(self, obs: np.ndarray, target: np.ndarray) -> np.ndarray:
         x = goal_observation(obs, target, self.obs_scale, self.frame, self.reach)
+        noise = None
+        if self.stochastic:
+            noise = torch.from_numpy(self.rng.standard_normal(self.net.log_std.shape).astype(np.float32))
         with torch.no_grad():
-            return self.net(torch.from_numpy(x)[None])[0].numpy().astype(np.float64)
+            return self.net(torch.from_numpy(x)[None], noise)[0].numpy().astype(np.float64)

@@ -59,6 +59,9 @@ class TrainConfig:
     max_height: float = float("inf")  # ... or its torso rises above this (a jump), besides flipping
     ctrl_cost: float = 0.0  # weight of the squared action norm, subtracted each step
     normalize: bool = False  # running observation/return normalisation (SB3 VecNormalize)
+    goal_switch: float = 0.0  # per-step chance of a new goal mid-episode (the InK loop replans often)
+    wall_goals: float = 0.0  # chance an episode first aims at a wall cell's centre; contact then switches
+    #                          the goal to a free one, as a bump does in the InK loop (needs arena_walls)
     log_std_init: float = 0.0  # ppo only: initial log std of the Gaussian actions (lower = calmer exploration)
 
 
@@ -94,7 +97,7 @@ class ReachArena(gym.Env):
         self.raw = sample
 
     def _obs(self) -> np.ndarray:
-        return goal_observation(self.raw, self.goal, self.scale, self.cfg.obs_frame)
+        return goal_observation(self.raw, self.goal, self.scale, self.cfg.obs_frame, self.cfg.max_goal_end)
 
     def _distance(self) -> float:
         return float(np.linalg.norm(self.goal - self.raw[:2])) / self.scale
@@ -115,7 +118,16 @@ class ReachArena(gym.Env):
         self.raw, _ = self.env.reset(seed=None if seed is None else int(seed), options={"start": cell, "goal": cell})
         if self.cfg.env == "pointenv":  # anywhere in the cell, not only its centre
             self.env.pos = self.raw = self.raw + rng.uniform(-0.4, 0.4, size=2) * self.scale
-        pos = self.raw[:2]
+        self.goal, self.t = self._draw_goal(), 0
+        walls = np.argwhere(self.env.layout.walls)
+        if len(walls) and rng.random() < self.cfg.wall_goals:
+            y, x = walls[int(rng.integers(len(walls)))]
+            self.goal = self.low + (np.array([x, y]) + 0.5) * self.scale
+        return self._obs(), {}
+
+    def _draw_goal(self) -> np.ndarray:
+        """A free point at the curriculum's distance from the agent, inside the arena."""
+        rng, pos = self.np_random, self.raw[:2]
         margin = 0.15 * self.scale
         for _ in range(100):
             d = rng.uniform(self.cfg.min_goal, max(self.max_goal, self.cfg.min_goal + 1e-3)) * self.scale
@@ -125,12 +137,21 @@ class ReachArena(gym.Env):
                 gx, gy = ((goal - self.low) // self.scale).astype(int)
                 if not self.env.layout.walls[gy, gx]:
                     break
-        self.goal, self.t = goal, 0
-        return self._obs(), {}
+        return goal
+
+    def _in_wall(self, point: np.ndarray) -> bool:
+        gx, gy = ((point - self.low) // self.scale).astype(int)
+        h, w = self.env.layout.walls.shape
+        return bool(0 <= gx < w and 0 <= gy < h and self.env.layout.walls[gy, gx])
 
     def step(self, action: np.ndarray):
+        if self.cfg.goal_switch and self.np_random.random() < self.cfg.goal_switch:
+            self.goal = self._draw_goal()
         before = self._distance()
-        self.raw, _, _, _, _ = self.env.step(action)
+        self.raw, _, _, _, info = self.env.step(action)
+        if info.get("collision") is not None and self._in_wall(self.goal):
+            self.goal = self._draw_goal()  # the bump: turn to a free goal, as the InK loop would
+            before = self._distance()
         self.t += 1
         after = self._distance()
         reached = after <= self.cfg.goal_radius
@@ -251,15 +272,15 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
 
 
 def actor_weights(model: Any, algo: str, norm: Any = None) -> dict[str, Any]:
-    """The tensors :class:`ink.lowlevel.policy.ActorNet` acts with: the actor only (no critic, no
-    log std) and, when trained under VecNormalize, its frozen observation statistics."""
+    """The tensors :class:`ink.lowlevel.policy.ActorNet` acts with: the actor only (no critic; PPO's
+    action log std) and, when trained under VecNormalize, its frozen observation statistics."""
     import torch
 
     if algo == "sac":
         state = dict(model.policy.actor.state_dict())
     else:
         state = {k: v for k, v in model.policy.state_dict().items()
-                 if k.startswith(("mlp_extractor.policy_net.", "action_net."))}
+                 if k.startswith(("mlp_extractor.policy_net.", "action_net.")) or k == "log_std"}
     if norm is not None:
         state.update(obs_mean=torch.as_tensor(norm.obs_rms.mean, dtype=torch.float32),
                      obs_std=torch.as_tensor(np.sqrt(norm.obs_rms.var + norm.epsilon), dtype=torch.float32),
