@@ -42,15 +42,26 @@ def symbolic() -> str:
     return "\n".join(out)
 
 
+def _reached_only(r: dict) -> str:
+    """Samples over the runs that reached the goal (older result files: only when all did)."""
+    if "reached_samples_mean" not in r and r["reached_first"] == r["runs"]:
+        r = {**r, "reached_samples_mean": r["first_goal_samples_mean"], "reached_samples_std": r["first_goal_samples_std"]}
+    if r.get("reached_samples_mean") is None:
+        return "-"
+    return f"{r['reached_samples_mean']:.1f} +- {r['reached_samples_std']:.1f}"
+
+
 def continuous(name: str) -> str:
     rows = load(name)
-    out = ["| env | layout | planner | runs | reached | samples, first goal | paper | samples after N goals | paper |",
-           "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    out = ["| env | layout | planner | runs | reached | samples, first goal | (reached runs only) | paper "
+           "| samples after N goals | paper |",
+           "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         after = (f"{r['after_goals_samples_mean']:.1f} +- {r['after_goals_samples_std']:.1f} (N={r['goals']})"
                  if r["goals"] else "-")
         out.append(f"| {r['env']} | {r['layout']} | {r['planner']} | {r['runs']} | {r['reached_first']} | "
                    f"{r['first_goal_samples_mean']:.1f} +- {r['first_goal_samples_std']:.1f} | "
+                   f"{_reached_only(r)} | "
                    f"{r['paper_first'] if r['paper_first'] is not None else '-'} | {after} | "
                    f"{r['paper_after'] if r['paper_after'] is not None else '-'} |")
     return "\n".join(out)

@@ -36,6 +36,7 @@ train:
   max_height: .inf        #   or the torso above this height (a jump)
   ctrl_cost: 0.0          # weight of the squared action norm, subtracted each step
   goal_switch: 0.0        # per-step chance of a new goal mid-episode
+  continue_episodes: 0.0  # chance a new episode keeps the body where and as it is (long-horizon states)
   wall_goals: 0.0         # chance an episode first aims into a wall cell (a contact then switches to a free goal)
   normalize: false        # running observation/return normalisation (SB3 VecNormalize; PPO on the ant)
   eval_every: 2000

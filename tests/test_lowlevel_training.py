@@ -87,3 +87,15 @@ def test_goal_switch_draws_new_goals_mid_episode():
         env.step(np.zeros(2))
         goals.add(tuple(np.round(env.goal, 6)))
     assert len(goals) == 5
+
+
+def test_continued_episodes_keep_the_body_and_renew_the_goal():
+    env = ReachArena(TrainConfig(env="pointenv", arena=4, continue_episodes=1.0, noise=0.0, seed=0))
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(np.array([0.3, 0.1]))
+    pos, goal = env.raw[:2].copy(), env.goal.copy()
+    env.reset()
+    assert np.allclose(env.raw[:2], pos) and not np.allclose(env.goal, goal) and env.t == 0
+    env.reset(seed=5)  # an explicit seed always starts afresh
+    assert env.t == 0 and not np.allclose(env.raw[:2], pos)

@@ -71,7 +71,7 @@ def run_layout(env_name: str, layout: str, planner: str, lowlevel: str, seeds: i
     walls = env.abstraction.refine(env.layout.walls)
     free = [(int(x), int(y)) for y, x in np.argwhere(~walls)]
     rng = np.random.default_rng(0)
-    first, after, reached, seconds = [], [], 0, []
+    first, first_reached, after, reached, seconds = [], [], [], 0, []
     outcomes: dict[str, int] = {}
     for seed in range(seeds):
         for p in range(pairs):
@@ -84,6 +84,8 @@ def run_layout(env_name: str, layout: str, planner: str, lowlevel: str, seeds: i
             obs, r = agent.run_goal(obs, g)
             seconds.append(time.perf_counter() - t0)
             first.append(r.samples)
+            if r.reached:
+                first_reached.append(r.samples)
             reached += r.reached
             outcomes[r.outcome] = outcomes.get(r.outcome, 0) + 1
             if goals:
@@ -95,6 +97,8 @@ def run_layout(env_name: str, layout: str, planner: str, lowlevel: str, seeds: i
     return {"env": env_name, "layout": layout, "planner": planner, "lowlevel": ll.name, "runs": len(first),
             "reached_first": reached, "outcomes_first": outcomes, "first_goal_samples_mean": float(np.mean(first)),
             "first_goal_samples_std": float(np.std(first)),
+            "reached_samples_mean": float(np.mean(first_reached)) if first_reached else None,
+            "reached_samples_std": float(np.std(first_reached)) if first_reached else None,
             "after_goals_samples_mean": float(np.mean(after)) if after else None,
             "after_goals_samples_std": float(np.std(after)) if after else None, "goals": goals,
             "seconds_per_first_goal": float(np.mean(seconds)),
@@ -131,15 +135,19 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
         fixed = (tuple(args.start), tuple(args.goal)) if args.start and args.goal else None
         rows.append(run_layout(args.env, lay, p, args.lowlevel, args.seeds, args.pairs, args.goals,
                                planner_options(p, options.get(p, {})), fixed, args.step_cap, args.checkpoint))
-    head = f"{'planner':<8} {'layout':<11} {'runs':>4} {'reached':>7} {'first goal':>16} {'paper':>7} {'after N goals':>15} {'paper':>6}"
+    head = (f"{'planner':<8} {'layout':<11} {'runs':>4} {'reached':>7} {'first goal':>16} {'(reached only)':>16} "
+            f"{'paper':>7} {'after N goals':>15} {'paper':>6}")
     print(head)
     print("-" * len(head))
     for r in rows:
         after = f"{r['after_goals_samples_mean']:.1f} +- {r['after_goals_samples_std']:.1f}" if r["goals"] else "-"
         pf = f"{r['paper_first']}" if r["paper_first"] is not None else "-"
         pa = f"{r['paper_after']}" if r["paper_after"] is not None else "-"
+        only = (f"{r['reached_samples_mean']:.1f} +- {r['reached_samples_std']:.1f}"
+                if r["reached_samples_mean"] is not None else "-")
         print(f"{r['planner']:<8} {r['layout']:<11} {r['runs']:>4} {r['reached_first']:>7} "
-              f"{r['first_goal_samples_mean']:>7.1f} +- {r['first_goal_samples_std']:<6.1f} {pf:>7} {after:>15} {pa:>6}")
+              f"{r['first_goal_samples_mean']:>7.1f} +- {r['first_goal_samples_std']:<6.1f} {only:>16} {pf:>7} "
+              f"{after:>15} {pa:>6}")
     if args.env == "pointenv":
         print("paper, RGL from scratch (samples):", PAPER_RGL)
     if args.out:

@@ -60,6 +60,8 @@ class TrainConfig:
     ctrl_cost: float = 0.0  # weight of the squared action norm, subtracted each step
     normalize: bool = False  # running observation/return normalisation (SB3 VecNormalize)
     goal_switch: float = 0.0  # per-step chance of a new goal mid-episode (the InK loop replans often)
+    continue_episodes: float = 0.0  # chance a new episode keeps the body as it is (not fallen): the
+    #                                 InK loop runs one body for thousands of steps, not 200 from a fresh pose
     wall_goals: float = 0.0  # chance an episode first aims at a wall cell's centre; contact then switches
     #                          the goal to a free one, as a bump does in the InK loop (needs arena_walls)
     log_std_init: float = 0.0  # ppo only: initial log std of the Gaussian actions (lower = calmer exploration)
@@ -113,6 +115,10 @@ class ReachArena(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         rng = self.np_random
+        if (seed is None and self.t and not self.fell() and self.cfg.continue_episodes
+                and rng.random() < self.cfg.continue_episodes):
+            self.goal, self.t = self._draw_goal(), 0  # the same body, a new goal
+            return self._obs(), {}
         free = self.env.layout.free_cells()
         cell = free[int(rng.integers(len(free)))]
         self.raw, _ = self.env.reset(seed=None if seed is None else int(seed), options={"start": cell, "goal": cell})
@@ -166,7 +172,8 @@ class ReachArena(gym.Env):
 def success_rate(actor: Any, cfg: TrainConfig, distance: float, episodes: int, seed: int) -> float:
     """Fraction of goals at exactly ``distance`` cells reached within an episode by ``actor(obs)``."""
     env = ReachArena(cfg)
-    env.cfg = TrainConfig(**{**asdict(cfg), "min_goal": distance, "max_goal_start": distance})
+    env.cfg = TrainConfig(**{**asdict(cfg), "min_goal": distance, "max_goal_start": distance,
+                             "goal_switch": 0.0, "wall_goals": 0.0})  # one free goal per episode
     env.max_goal = distance
     wins = 0
     for i in range(episodes):
