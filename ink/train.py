@@ -2,16 +2,29 @@
 
     python -m ink.train env=pointenv                      # SAC, ~8 min on 2 cores
     python -m ink.train env=pointmaze train.episode_steps=100
-    python -m ink.train env=antmaze train.algo=ppo train.total_steps=1000000 train.episode_steps=200 \
-        train.net=[256,256] train.learning_rate=0.0003 train.gamma=0.99 train.max_goal_start=0.3 \
-        train.max_goal_end=1.0 train.min_goal=0.2 train.batch_size=512 train.arena=4 train.eval_every=50000 \
-        train.eval_episodes=20 train.checkpoint_every=50000
-    # ... then resumed to 1.5M steps with 3 random wall cells in the arena (the shipped ant):
-    python -m ink.train env=antmaze <same options> train.total_steps=1500000 train.arena_walls=3
+    # the ant: PPO in the heading frame with shaped reward, in three stages that resume one run
+    # (ANT = the options shared by all stages; each stage reruns the command with more steps)
+    ANT="name=antmaze_cx train.algo=ppo train.net=[256,256] train.learning_rate=0.0003 train.gamma=0.99 \
+         train.batch_size=512 train.arena=4 train.min_goal=0.2 train.max_goal_start=0.3 train.max_goal_end=1.0 \
+         train.eval_every=50000 train.eval_episodes=20 train.checkpoint_every=50000 train.obs_frame=heading \
+         train.normalize=true train.log_std_init=-1.0 train.shaping=4 train.min_up=0.3 train.max_height=1.0 \
+         train.ctrl_cost=0.002"
+    # 1. open arena, curriculum over 1.5M steps, fall penalty 2
+    python -m ink.train env=antmaze $ANT train.episode_steps=200 train.fall_penalty=2 \
+        train.total_steps=1500000 train.curriculum_fraction=1.0
+    # 2. two wall cells in the arena, goals that switch mid-episode or lie in a wall, fall penalty 5
+    python -m ink.train env=antmaze $ANT train.episode_steps=200 train.fall_penalty=5 train.arena_walls=2 \
+        train.goal_switch=0.01 train.wall_goals=0.3 train.total_steps=2050000 train.curriculum_fraction=0.3
+    # 3. as 2, with continued episodes (one body across many goals, as in the InK loop)
+    python -m ink.train env=antmaze $ANT train.episode_steps=200 train.fall_penalty=5 train.arena_walls=2 \
+        train.goal_switch=0.01 train.wall_goals=0.3 train.continue_episodes=0.8 train.total_steps=STEPS \
+        train.curriculum_fraction=0.3
+    # then copy ink/lowlevel/checkpoints/antmaze_cx.{pt,json,png} to antmaze.*
 
 
 Resumable: rerunning the same command continues from the periodic checkpoint in
-``logs/train/<env>/``. The weights-only result goes to ``ink/lowlevel/checkpoints/<env>.pt``.
+``logs/train/<name>/`` (``name`` defaults to the env). The weights-only result goes to
+``ink/lowlevel/checkpoints/<name>.pt``.
 """
 
 from __future__ import annotations
