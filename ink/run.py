@@ -122,7 +122,8 @@ def build_lowlevel(cfg: DictConfig) -> Any:
                                       stochastic=bool(ll.get("stochastic", False)), seed=cfg.get("seed", 0))
     else:
         raise ValueError(f"unknown lowlevel {ll.name!r}: use lowlevel=policy or lowlevel=scripted")
-    return MonitoredExecutor(controller, ll.radius, ll.stall_steps, ll.budget, recenter=ll.get("recenter"))
+    return MonitoredExecutor(controller, ll.radius, ll.stall_steps, ll.budget, recenter=ll.get("recenter"),
+                             unstick_steps=int(ll.get("unstick_steps") or 0), seed=cfg.get("seed", 0))
 
 
 def goal_sequence(env: Any, start: tuple[int, int], goal: tuple[int, int], n: int, seed: int) -> list[tuple[int, int]]:

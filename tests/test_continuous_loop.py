@@ -78,6 +78,21 @@ def test_brushing_a_known_wall_does_not_stop_the_low_level():
             assert [(e.kind, e.cell) for e in ex.events] == [("bump", (0, 1))] and ex.samples == 1
 
 
+def test_a_stall_is_followed_by_random_actions_that_count_as_samples():
+    class Frozen:
+        name = "frozen"
+
+        def act(self, obs, target):
+            return np.zeros(2)
+
+    env = PointEnv(parse_layout("...\n"), resize=2, noise=0.0)
+    obs, _ = env.reset(options={"start": (0, 0), "goal": (2, 0)})
+    start = obs.copy()
+    obs, ex = MonitoredExecutor(Frozen(), stall_steps=5, unstick_steps=4, seed=0).execute(env, obs, (1, 0))
+    assert [e.kind for e in ex.events] == ["stalled"] and ex.samples == 9
+    assert not np.allclose(obs, start), "the random actions moved the agent"
+
+
 def test_stall_is_reported_when_no_progress():
     class Frozen:
         name = "frozen"

@@ -88,3 +88,19 @@ def test_normalised_ppo_checkpoint_matches_sb3_prediction(tmp_path):
         expected = model.predict(norm.normalize_obs(x), deterministic=True)[0]
         got = ctrl.act(np.concatenate([np.zeros(2), x[2:]]), target=x[:2])
         assert np.allclose(got, np.clip(expected, -1, 1), atol=1e-5)
+
+
+def test_shipped_ant_walks_to_the_next_cell_in_antmaze_u():
+    from ink.envs.mujoco import MuJoCoMaze
+    from ink.lowlevel.continuous import MonitoredExecutor
+
+    from ink.grid import GridMap
+
+    env = MuJoCoMaze(load_layout("u"), "ant")
+    known = GridMap.from_walls(env.layout.walls)  # the U's walls are known: brushing them is no news
+    for seed in (0, 1):
+        controller = PolicyController("antmaze", carrot=0.6, stochastic=True, seed=seed)
+        obs, _ = env.reset(seed=seed, options={"start": (1, 0), "goal": (0, 2)})
+        _, ex = MonitoredExecutor(controller, stall_steps=150, budget=600).execute(env, obs, (2, 0), known)
+        assert [e.kind for e in ex.events] == ["reached"], (seed, ex.events)
+    env.close()

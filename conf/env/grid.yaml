@@ -10,6 +10,7 @@ subgoal_budget: 1
 carrot: null
 stochastic: false
 recenter: null
+unstick_steps: 0
 stall_steps: 1
 scripted_gain: 1.0
 scripted_damping: 0.0

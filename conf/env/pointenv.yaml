@@ -10,6 +10,7 @@ subgoal_budget: 200  # low-level steps per subgoal before the monitor reports a 
 carrot: null   # targets shown to a learned policy at most this many cells away; null = its trained reach
 stochastic: false  # sample a PPO policy's action noise instead of its mean
 recenter: null     # cells off its cell's centre beyond which the agent first walks back to it
+unstick_steps: 0   # random actions after a stall, to shake a still pose loose
 stall_steps: 30      # steps without progress before it reports a stall
 scripted_gain: 1.0   # lowlevel=scripted: action = gain (target - position) - damping velocity
 scripted_damping: 0.0

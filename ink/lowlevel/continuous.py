@@ -44,11 +44,25 @@ class MonitoredExecutor:
     """Executes one subgoal with a controller; the monitor's reports become the Execution's events."""
 
     def __init__(self, controller: Controller, radius: float = 0.25, stall_steps: int = 30,
-                 budget: int = 200, min_progress: float = 0.02, recenter: float | None = None) -> None:
+                 budget: int = 200, min_progress: float = 0.02, recenter: float | None = None,
+                 unstick_steps: int = 0, seed: int | None = None) -> None:
         self.controller = controller
         self.name = controller.name
         self.radius, self.stall_steps, self.budget, self.min_progress = radius, stall_steps, budget, min_progress
-        self.recenter = recenter
+        self.recenter, self.unstick_steps = recenter, unstick_steps
+        self.rng = np.random.default_rng(seed)
+
+    def _unstick(self, env: Any, obs: np.ndarray, positions: list, extras: list) -> np.ndarray:
+        """After a stall, ``unstick_steps`` uniformly random actions shake the body out of a still
+        pose (a learned ant can settle where its own policy holds it); they count as samples."""
+        low, high = env.action_space.low, env.action_space.high
+        for _ in range(self.unstick_steps):
+            obs, *_ = env.step(self.rng.uniform(low, high))
+            positions.append(env.position(obs))
+            extras.append(env.state_extras(obs))
+            if hasattr(env, "flipped") and env.flipped(obs):
+                break
+        return obs
 
     def execute(self, env: Any, obs: np.ndarray, subgoal: Cell,
                 known: GridMap | None = None) -> tuple[np.ndarray, Execution]:
@@ -100,6 +114,7 @@ class MonitoredExecutor:
                 since_progress += 1
                 if since_progress >= self.stall_steps:
                     event = MonitorEvent("stalled", subgoal)
+                    obs = self._unstick(env, obs, positions, extras)
                     break
         end = ab.cell_of(env.position(obs))
         return obs, Execution(end, [event], positions, len(positions), passed, extras)
