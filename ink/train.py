@@ -4,7 +4,7 @@
     python -m ink.train env=pointmaze train.episode_steps=100
     # the ant: PPO in the heading frame with shaped reward, in three stages that resume one run
     # (ANT = the options shared by all stages; each stage reruns the command with more steps)
-    ANT="name=antmaze_cx train.algo=ppo train.net=[256,256] train.learning_rate=0.0003 train.gamma=0.99 \
+    ANT="name=antmaze_ant train.algo=ppo train.net=[256,256] train.learning_rate=0.0003 train.gamma=0.99 \
          train.batch_size=512 train.arena=4 train.min_goal=0.2 train.max_goal_start=0.3 train.max_goal_end=1.0 \
          train.eval_every=50000 train.eval_episodes=20 train.checkpoint_every=50000 train.obs_frame=heading \
          train.normalize=true train.log_std_init=-1.0 train.shaping=4 train.min_up=0.3 train.max_height=1.0 \
@@ -14,12 +14,14 @@
         train.total_steps=1500000 train.curriculum_fraction=1.0
     # 2. two wall cells in the arena, goals that switch mid-episode or lie in a wall, fall penalty 5
     python -m ink.train env=antmaze $ANT train.episode_steps=200 train.fall_penalty=5 train.arena_walls=2 \
-        train.goal_switch=0.01 train.wall_goals=0.3 train.total_steps=2050000 train.curriculum_fraction=0.3
-    # 3. as 2, with continued episodes (one body across many goals, as in the InK loop)
-    python -m ink.train env=antmaze $ANT train.episode_steps=200 train.fall_penalty=5 train.arena_walls=2 \
-        train.goal_switch=0.01 train.wall_goals=0.3 train.continue_episodes=0.8 train.total_steps=STEPS \
-        train.curriculum_fraction=0.3
-    # then copy ink/lowlevel/checkpoints/antmaze_cx.{pt,json,png} to antmaze.*
+        train.goal_switch=0.01 train.wall_goals=0.3 train.total_steps=2100000 train.curriculum_fraction=0.3
+    # 3. continued episodes (one body across many goals, as in the InK loop), longer episodes
+    python -m ink.train env=antmaze $ANT train.episode_steps=300 train.fall_penalty=5 train.arena_walls=2 \
+        train.goal_switch=0.02 train.wall_goals=0.3 train.continue_episodes=0.95 train.seed=5 \
+        train.total_steps=3100000 train.curriculum_fraction=0.3
+    # then copy ink/lowlevel/checkpoints/antmaze_ant.{pt,json,png} to antmaze.*
+    # (the shipped run: stages 1 and 2 were stopped at those step counts from longer runs with the
+    # same curriculum schedule; 45.5, 22.4 and 29.1 minutes on 2 cores, two runs sharing them)
 
 
 Resumable: rerunning the same command continues from the periodic checkpoint in

@@ -2,8 +2,8 @@
 name: antmaze
 layout: u
 resolution: 1
-start: null
-goal: null
+start: [0, 0]        # the U traversed end to end (the benchmark pair); null = the first free cell
+goal: [0, 2]         # null = the last free cell
 subgoal_budget: 600  # 4 m cells: the ant needs ~100-200 steps per cell
 carrot: 0.6    # the ant walks on, chasing a target 0.6 cells ahead (null = its trained reach, 1 cell)
 stochastic: true   # act as trained: the deterministic mean can freeze the ant in a still pose
