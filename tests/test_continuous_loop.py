@@ -18,6 +18,15 @@ SMALL = """
 """
 
 
+class Frozen:
+    """A controller that never moves the agent."""
+
+    name = "frozen"
+
+    def act(self, obs, target):
+        return np.zeros(2)
+
+
 def run(controller, planner="dstar", seed=0):
     layout = parse_layout(SMALL)
     env = PointEnv(layout, resize=2, noise=0.1)
@@ -79,12 +88,6 @@ def test_brushing_a_known_wall_does_not_stop_the_low_level():
 
 
 def test_a_stall_is_followed_by_random_actions_that_count_as_samples():
-    class Frozen:
-        name = "frozen"
-
-        def act(self, obs, target):
-            return np.zeros(2)
-
     env = PointEnv(parse_layout("...\n"), resize=2, noise=0.0)
     obs, _ = env.reset(options={"start": (0, 0), "goal": (2, 0)})
     start = obs.copy()
@@ -94,12 +97,6 @@ def test_a_stall_is_followed_by_random_actions_that_count_as_samples():
 
 
 def test_stall_is_reported_when_no_progress():
-    class Frozen:
-        name = "frozen"
-
-        def act(self, obs, target):
-            return np.zeros(2)
-
     env = PointEnv(parse_layout("...\n"), resize=2, noise=0.0)
     obs, _ = env.reset(options={"start": (0, 0), "goal": (2, 0)})
     _, ex = MonitoredExecutor(Frozen(), stall_steps=5).execute(env, obs, (1, 0))
