@@ -126,16 +126,19 @@ def build_lowlevel(cfg: DictConfig) -> Any:
                              unstick_steps=int(ll.get("unstick_steps") or 0), seed=cfg.get("seed", 0))
 
 
+def free_cells(env: Any) -> list[tuple[int, int]]:
+    """The env's free knowledge-map cells ``(x, y)``, row by row (the grid's or the maze's, refined)."""
+    walls = env.abstraction.refine(env.layout.walls) if hasattr(env, "abstraction") else env.walls
+    return [(int(x), int(y)) for y, x in np.argwhere(~walls)]
+
+
 def goal_sequence(env: Any, start: tuple[int, int], goal: tuple[int, int], n: int, seed: int) -> list[tuple[int, int]]:
     """The first goal, then ``n - 1`` random free cells (knowledge cells)."""
     goals = [goal]
     if n > 1:
-        walls = env.abstraction.refine(env.layout.walls) if hasattr(env, "abstraction") else env.walls
-        free = np.argwhere(~walls)
+        free = free_cells(env)
         rng = np.random.default_rng(seed)
-        for _ in range(n - 1):
-            y, x = free[rng.integers(len(free))]
-            goals.append((int(x), int(y)))
+        goals += [free[rng.integers(len(free))] for _ in range(n - 1)]
     return goals
 
 

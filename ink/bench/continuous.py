@@ -67,9 +67,10 @@ def _conf() -> str:
 def run_layout(env_name: str, layout: str, planner: str, lowlevel: str, seeds: int, pairs: int, goals: int,
                planner_options: dict[str, Any], fixed: tuple[tuple[int, int], tuple[int, int]] | None = None,
                step_cap: int | None = None, checkpoint: str | None = None) -> dict[str, Any]:
+    from ink.run import free_cells
+
     env, ll = make_env(env_name, layout, lowlevel, checkpoint)
-    walls = env.abstraction.refine(env.layout.walls)
-    free = [(int(x), int(y)) for y, x in np.argwhere(~walls)]
+    free = free_cells(env)
     rng = np.random.default_rng(0)
     first, first_reached, after, reached, seconds = [], [], [], 0, []
     outcomes: dict[str, int] = {}

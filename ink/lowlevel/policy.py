@@ -53,12 +53,17 @@ class ActorNet(nn.Module):
         # PPO's state-independent action noise, when the checkpoint carries it (for stochastic acting)
         self.register_buffer("log_std", state["log_std"].float() if "log_std" in state else torch.empty(0))
 
+    @property
+    def can_sample(self) -> bool:
+        """A PPO actor saved with its log std can act stochastically, as it was trained."""
+        return self.algo == "ppo" and self.log_std.numel() > 0
+
     def forward(self, obs: torch.Tensor, noise: torch.Tensor | None = None) -> torch.Tensor:
         """The deterministic action, or (PPO, ``noise`` ~ N(0, 1)) a sample of the trained Gaussian."""
         obs = torch.clamp((obs - self.obs_mean) / self.obs_std, -self.clip, self.clip)
         out = self.head(self.body(obs))
         if noise is not None:
-            if self.algo != "ppo" or not self.log_std.numel():
+            if not self.can_sample:
                 raise ValueError("stochastic acting needs a PPO checkpoint saved with its log_std")
             out = out + torch.exp(self.log_std) * noise
         return torch.tanh(out) if self.algo == "sac" else torch.clamp(out, -1.0, 1.0)
@@ -136,7 +141,7 @@ class PolicyController:
         self.name = f"{self.meta.get('algo', 'sac')}:{path.stem}"
         # acting as trained (sampling the policy's Gaussian) keeps a PPO ant out of the still
         # poses its deterministic mean can settle in
-        if stochastic and not (self.net.algo == "ppo" and self.net.log_std.numel()):
+        if stochastic and not self.net.can_sample:
             raise ValueError(f"lowlevel.stochastic needs a PPO checkpoint with its log_std; {path} has none")
         self.stochastic = stochastic
         self.rng = np.random.default_rng(seed)

@@ -128,7 +128,7 @@ class ReachArena(gym.Env):
         walls = np.argwhere(self.env.layout.walls)
         if len(walls) and rng.random() < self.cfg.wall_goals:
             y, x = walls[int(rng.integers(len(walls)))]
-            self.goal = self.low + (np.array([x, y]) + 0.5) * self.scale
+            self.goal = self.env.abstraction.center((int(x), int(y)))
         return self._obs(), {}
 
     def _draw_goal(self) -> np.ndarray:
@@ -139,10 +139,8 @@ class ReachArena(gym.Env):
             d = rng.uniform(self.cfg.min_goal, max(self.max_goal, self.cfg.min_goal + 1e-3)) * self.scale
             ang = rng.uniform(0, 2 * np.pi)
             goal = pos + d * np.array([np.cos(ang), np.sin(ang)])
-            if ((goal > self.low + margin) & (goal < self.high - margin)).all():
-                gx, gy = ((goal - self.low) // self.scale).astype(int)
-                if not self.env.layout.walls[gy, gx]:
-                    break
+            if ((goal > self.low + margin) & (goal < self.high - margin)).all() and not self._in_wall(goal):
+                break
         return goal
 
     def _in_wall(self, point: np.ndarray) -> bool:
