@@ -38,6 +38,8 @@ train:
   goal_switch: 0.0        # per-step chance of a new goal mid-episode
   continue_episodes: 0.0  # chance a new episode keeps the body where and as it is (long-horizon states)
   wall_goals: 0.0         # chance an episode first aims into a wall cell (a contact then switches to a free goal)
+  arena_layouts: []      # maze arenas (shipped layout names or files): env i trains in layout i mod n
+  init_from: ''          # ppo only: warm-start the actor from this weights-only checkpoint (fresh critic)
   normalize: false        # running observation/return normalisation (SB3 VecNormalize; PPO on the ant)
   eval_every: 2000
   eval_episodes: 50

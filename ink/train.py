@@ -45,6 +45,7 @@ def main(cfg: DictConfig) -> None:
     options = OmegaConf.to_container(cfg.train, resolve=True)
     assert isinstance(options, dict)
     options["net"] = tuple(options["net"])
+    options["arena_layouts"] = tuple(options["arena_layouts"])
     point = {"resize": cfg.env.resize, "noise": cfg.env.noise} if cfg.env.name == "pointenv" else {}
     tc = TrainConfig(env=cfg.env.name, **point, **options)
     out = Path(cfg.logs_dir) / "train" / cfg.name

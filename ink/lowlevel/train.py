@@ -19,7 +19,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from ink.envs.layouts import Layout
+from ink.envs.layouts import Layout, load_layout
 from ink.envs.pointenv import PointEnv
 from ink.lowlevel.policy import goal_observation
 
@@ -65,6 +65,10 @@ class TrainConfig:
     wall_goals: float = 0.0  # chance an episode first aims at a wall cell's centre; contact then switches
     #                          the goal to a free one, as a bump does in the InK loop (needs arena_walls)
     log_std_init: float = 0.0  # ppo only: initial log std of the Gaussian actions (lower = calmer exploration)
+    arena_layouts: tuple[str, ...] = ()  # maze arenas: shipped layouts (or files) that replace the square
+    #                                      arena; vectorised env i trains in layout i mod n (corridors, turns, contact)
+    init_from: str = ""  # ppo only: start the actor (and observation statistics) from this weights-only
+    #                      checkpoint (a name in ink/lowlevel/checkpoints or a path); the critic starts fresh
 
 
 class ReachArena(gym.Env):
@@ -73,11 +77,14 @@ class ReachArena(gym.Env):
 
     def __init__(self, cfg: TrainConfig) -> None:
         self.cfg = cfg
-        walls = np.zeros((cfg.arena, cfg.arena), dtype=bool)
-        if cfg.arena_walls:
-            rng = np.random.default_rng(cfg.seed)
-            walls.reshape(-1)[rng.choice(walls.size, cfg.arena_walls, replace=False)] = True
-        layout = Layout("arena", walls)
+        if cfg.arena_layouts:
+            layout = load_layout(cfg.arena_layouts[cfg.seed % len(cfg.arena_layouts)])
+        else:
+            walls = np.zeros((cfg.arena, cfg.arena), dtype=bool)
+            if cfg.arena_walls:
+                rng = np.random.default_rng(cfg.seed)
+                walls.reshape(-1)[rng.choice(walls.size, cfg.arena_walls, replace=False)] = True
+            layout = Layout("arena", walls)
         if cfg.env == "pointenv":
             self.env: Any = PointEnv(layout, resize=cfg.resize, noise=cfg.noise)
         elif cfg.env in ("pointmaze", "antmaze"):
@@ -89,7 +96,7 @@ class ReachArena(gym.Env):
         ab = self.env.abstraction
         self.scale = float(ab.scale)
         self.low = np.array(ab.origin)
-        self.high = self.low + cfg.arena * self.scale
+        self.high = self.low + np.array(layout.shape[::-1]) * self.scale
         sample, _ = self.env.reset(seed=cfg.seed)
         n = len(sample)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
@@ -139,9 +146,14 @@ class ReachArena(gym.Env):
             d = rng.uniform(self.cfg.min_goal, max(self.max_goal, self.cfg.min_goal + 1e-3)) * self.scale
             ang = rng.uniform(0, 2 * np.pi)
             goal = pos + d * np.array([np.cos(ang), np.sin(ang)])
-            if ((goal > self.low + margin) & (goal < self.high - margin)).all() and not self._in_wall(goal):
+            if ((goal > self.low + margin) & (goal < self.high - margin)).all() and self._in_sight(goal):
                 break
         return goal
+
+    def _in_sight(self, goal: np.ndarray) -> bool:
+        """No wall cell on the straight line from the agent to ``goal`` (the goal included)."""
+        pos = self.raw[:2]
+        return not any(self._in_wall(pos + f * (goal - pos)) for f in np.linspace(0.0, 1.0, 17)[1:])
 
     def _in_wall(self, point: np.ndarray) -> bool:
         gx, gy = ((point - self.low) // self.scale).astype(int)
@@ -218,6 +230,10 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
         model = PPO("MlpPolicy", env, learning_rate=cfg.learning_rate, n_steps=cfg.ppo_steps, batch_size=cfg.batch_size,
                     gamma=cfg.gamma, policy_kwargs={"net_arch": list(cfg.net), "log_std_init": cfg.log_std_init},
                     seed=cfg.seed, verbose=0)
+        if cfg.init_from:
+            _init_actor(model, norm, cfg.init_from)
+    elif cfg.init_from:
+        raise ValueError("train.init_from needs train.algo=ppo (the checkpoint holds PPO's actor)")
     else:
         model = SAC("MlpPolicy", env, learning_rate=cfg.learning_rate, batch_size=cfg.batch_size, gamma=cfg.gamma,
                     learning_starts=cfg.learning_starts, train_freq=cfg.train_freq,
@@ -255,10 +271,16 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
                 self.bar.set_postfix(success_1cell=f"{sr:.2f}", max_goal=f"{arenas[0].max_goal:.2f}")
             if t % cfg.checkpoint_every < step:
                 save_state()
+                snapshot = out_dir / "snapshots" / f"{cfg.algo}_{t:08d}"  # weights only, for maze-level selection
+                save_checkpoint(snapshot, actor_weights(model, cfg.algo, norm),
+                                {"env": cfg.env, "algo": cfg.algo, "obs_scale": arenas[0].scale, "train": asdict(cfg),
+                                 "steps": int(t), "curve": curve})
             return True
 
         def _on_training_end(self) -> None:
             self.bar.close()
+
+    from ink.lowlevel.policy import save_checkpoint
 
     t0 = time.perf_counter()
     if cfg.total_steps > done:
@@ -268,8 +290,6 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
     final = {d: success_rate(actor, cfg, d, 200, seed=20_000) for d in (0.5, 1.0, 1.5)}
     meta = {"env": cfg.env, "algo": cfg.algo, "obs_scale": arenas[0].scale, "train": asdict(cfg), "steps": int(model.num_timesteps),
             "minutes_this_run": round(minutes, 2), "success_at_distance_cells": final, "curve": curve}
-    from ink.lowlevel.policy import save_checkpoint
-
     save_checkpoint(checkpoint_path, actor_weights(model, cfg.algo, norm), meta)
     plot_curve(curve, out_dir / "success_curve.png", f"{cfg.env}: success at 1 cell")
     plot_curve(curve, checkpoint_path.with_suffix(".png"), f"{cfg.env}: success at 1 cell")  # shipped beside it
@@ -291,6 +311,26 @@ def actor_weights(model: Any, algo: str, norm: Any = None) -> dict[str, Any]:
                      obs_std=torch.as_tensor(np.sqrt(norm.obs_rms.var + norm.epsilon), dtype=torch.float32),
                      obs_clip=torch.tensor(float(norm.clip_obs)))
     return state
+
+
+def _init_actor(model: Any, norm: Any, checkpoint: str) -> None:
+    """Warm start: PPO's actor tensors (and VecNormalize's observation statistics) from a
+    weights-only checkpoint written by :func:`actor_weights`; the value network stays fresh."""
+    import torch
+
+    from ink.lowlevel.policy import CHECKPOINT_DIR
+
+    path = Path(checkpoint) if Path(checkpoint).suffix else CHECKPOINT_DIR / f"{checkpoint}.pt"
+    state = torch.load(path, map_location="cpu", weights_only=True)
+    actor = {k: v for k, v in state.items() if not k.startswith("obs_")}
+    missing = set(actor) - set(model.policy.state_dict())
+    if missing:
+        raise ValueError(f"{path} does not fit this PPO policy: unknown tensors {sorted(missing)[:3]}")
+    model.policy.load_state_dict(actor, strict=False)
+    if norm is not None and "obs_mean" in state:
+        norm.obs_rms.mean = state["obs_mean"].double().numpy()
+        norm.obs_rms.var = np.square(state["obs_std"].double().numpy()) - norm.epsilon
+        norm.obs_rms.count = 1e6  # settled statistics: new data moves them slowly
 
 
 def _save_normalizer(norm: Any, path: Path) -> None:
