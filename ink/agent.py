@@ -1,9 +1,12 @@
 """The InK loop, shared by the symbolic grid and the continuous mazes.
 
-    planner.decide(map, cell) -> subgoal
+    planner.decide(map, cell) -> subgoal      (planners learn of discoveries through the map alone)
     lowlevel.execute(env, subgoal) -> states, monitor events, samples
-    map.update(observations)  -> planner.observe(...)
+    map.update(observations)
     emit(message)             (the agent knows nothing of MCAP: ``emit`` is any callable)
+
+A goal always ends with an ``/episode`` message that tells the truth: an exception inside the goal
+is recorded as ``error`` with its message (and re-raised), Ctrl-C / SIGTERM as ``interrupted``.
 """
 
 from __future__ import annotations
@@ -39,7 +42,7 @@ class GoalResult:
 
     start: Cell
     goal: Cell
-    outcome: str  # "reached", "step_cap", "no_path", "failed" (the low level broke down), "interrupted"
+    outcome: str  # one of ink.outcome.OUTCOMES
     steps: int  # high-level actions (subgoals) taken
     samples: int  # env steps used
     seconds: float  # wall clock, planning + execution
@@ -68,22 +71,24 @@ class Agent:
         emit(EpisodeMsg(self.t, list(start), list(goal), "running", 0, 0, 0.0, goal_index, list(knowledge.shape)))
         t_start, planning, steps, samples = time.perf_counter(), 0.0, 0, 0
         path = [cell]
-        outcome = "reached"
+        outcome, message = "running", ""
         try:
-            self._learn([(cell, FREE)], notify=False)
+            self._learn([(cell, FREE)])
             planner.reset(knowledge, cell, goal)
             while cell != goal:
                 if steps >= self.step_cap:
-                    outcome = "step_cap"
+                    outcome, message = "step_cap", f"{self.step_cap} high-level actions without reaching the goal"
                     break
                 t0 = time.perf_counter()
                 try:
                     decision = planner.decide(knowledge, cell)
-                except NoPathError:
-                    outcome = "no_path"
+                except NoPathError as exc:
+                    outcome, message = "no_path", str(exc)
                     break
-                planning += time.perf_counter() - t0
-                emit(Subgoal(self.t, list(decision.subgoal), planner.name, goal_index))
+                seconds = time.perf_counter() - t0
+                planning += seconds
+                emit(Subgoal(self.t, list(decision.subgoal), planner.name, goal_index, list(cell), seconds,
+                             decision.expected_cost, decision.work))
                 if decision.belief_size is not None:
                     emit(BeliefSize(self.t, int(decision.belief_size), planner.name))
                 obs, ex = self.lowlevel.execute(env, obs, decision.subgoal, knowledge)
@@ -99,22 +104,25 @@ class Agent:
                 cell = ex.cell
                 path.append(cell)
                 if any(e.kind == "failed" for e in ex.events):
-                    outcome = "failed"
+                    outcome, message = "failed", f"the low level cannot go on at {cell} (monitor: failed)"
                     break
-        except KeyboardInterrupt:
-            outcome = "interrupted"
+            else:
+                outcome = "reached"
+        except KeyboardInterrupt as exc:
+            outcome, message = "interrupted", f"interrupted ({exc or 'SIGINT'})"
+            raise
+        except Exception as exc:
+            outcome, message = "error", f"{type(exc).__name__}: {exc}"
             raise
         finally:
             seconds = time.perf_counter() - t_start
             if outcome not in ("reached", "failed"):  # a low-level failure was emitted already
                 emit(MonitorEventMsg(self.t, "failed", list(cell)))
             emit(EpisodeMsg(self.t, list(start), list(goal), outcome, steps, samples, seconds, goal_index,
-                            list(knowledge.shape)))
+                            list(knowledge.shape), message))
         return obs, GoalResult(start, goal, outcome, steps, samples, seconds, planning, path)
 
-    def _learn(self, obs: list[tuple[Cell, int]], notify: bool = True) -> None:
+    def _learn(self, obs: list[tuple[Cell, int]]) -> None:
         for c, v in obs:
             if self.knowledge.in_bounds(c) and self.knowledge.set(c, v):
                 self.emit(KnowledgeUpdate(self.t, list(c), VALUE_NAMES[v]))
-                if notify:
-                    self.planner.observe(c, v)

@@ -142,21 +142,3 @@ class GridMap:
         for y in range(self.height - 1, -1, -1):
             rows.append("".join(marks.get((x, y), glyph[self[(x, y)]]) for x in range(self.width)))
         return "\n".join(rows)
-
-
-def parse_ascii(text: str) -> np.ndarray:
-    """Parse an ASCII map (top row first; '#' or '1' = wall, '.', ' ' or '0' = free)."""
-    lines = [ln.rstrip("\n") for ln in text.strip("\n").splitlines() if ln.strip()]
-    if not lines:
-        raise ValueError("map text is empty: give one row per line, '#' for walls and '.' for free")
-    widths = {len(ln) for ln in lines}
-    if len(widths) != 1:
-        raise ValueError(f"map rows have different lengths {sorted(widths)}: every row must be as wide")
-    walls = np.zeros((len(lines), widths.pop()), dtype=bool)
-    for r, ln in enumerate(lines):
-        for c, ch in enumerate(ln):
-            if ch in "#1":
-                walls[len(lines) - 1 - r, c] = True
-            elif ch not in ". 0":
-                raise ValueError(f"unknown map character {ch!r} at row {r}, column {c}: use '#' or '.'")
-    return walls

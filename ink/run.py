@@ -1,38 +1,35 @@
-"""Hydra entry point: one InK run, recorded as an MCAP trace.
+"""``python -m ink.run``: one InK run, recorded as an MCAP trace (``--help`` for usage).
 
     python -m ink.run                          # D* on the default grid world
     python -m ink.run planner=astar env.world=v:4:2
+    python -m ink.run -m planner=dstar,bwts seed=0,1   # a sweep: one trace per job; a failed job is reported
 
-The trace goes to the Hydra run directory and is copied to ``logs/run.mcap`` (the latest run),
-also when the run fails or is interrupted.
+The run is built by :mod:`ink.build` from the composed config. The trace goes to the Hydra run
+directory and is copied to ``logs/run.mcap`` (the latest run), also when the run fails, raises,
+or is stopped by Ctrl-C or SIGTERM (both leave a complete, indexed file whose last ``/episode``
+says ``interrupted``). The exit status is documented in :mod:`ink.outcome`.
 """
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
+import signal
 import subprocess
+import sys
 from importlib import metadata as importlib_metadata
 from pathlib import Path
 from typing import Any
 
 import hydra
-import numpy as np
 from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
-from ink.agent import Agent
-from ink.belief import named_belief, world_from_spec
-from ink.envs.grid import GridEnv
-from ink.envs.layouts import load_layout
-from ink.envs.pointenv import PointEnv
-from ink.grid import GridMap, parse_ascii
-from ink.lowlevel.continuous import MonitoredExecutor, ScriptedController
-from ink.lowlevel.discrete import DiscreteMove
-from ink.lowlevel.policy import PolicyController
-from ink.planners import make_planner
-from ink.search import UNREACHABLE, distance_field
-from ink.trace import TraceWriter
+from ink import outcome as O
+from ink.agent import Emit, GoalResult
+from ink.build import USER_ERRORS, Run, build
 
 PACKAGES = ("ink", "numpy", "hydra-core", "mcap", "rerun-sdk", "mujoco", "gymnasium", "gymnasium-robotics",
             "torch", "stable-baselines3")
@@ -61,112 +58,41 @@ def run_metadata(cfg: DictConfig) -> dict[str, dict[str, str]]:
     }
 
 
-def grid_world(env_cfg: DictConfig) -> np.ndarray:
-    """The true wall grid of the grid env: from ``map_file`` or a world spec."""
-    if env_cfg.get("map_file"):
-        path = Path(hydra.utils.to_absolute_path(env_cfg.map_file))
-        if not path.is_file():
-            raise FileNotFoundError(f"env.map_file={env_cfg.map_file}: no such file")
-        return parse_ascii(path.read_text())
-    return world_from_spec(str(env_cfg.world), tuple(env_cfg.shape))
+def execute(run: Run, emit: Emit) -> list[GoalResult]:
+    """The goal sequence of a run (stops at the first goal not reached); with ``revisit``, the agent
+    then starts again from the first start and reaches the first goal once more, keeping its map."""
+    agent = run.agent(emit)
+    options = {"start": run.start, "goal": run.goal}
+    obs, _ = run.env.reset(seed=run.seeds.env, options=options)
+    results: list[GoalResult] = []
+    for i, g in enumerate(run.goals):
+        obs, result = agent.run_goal(obs, g, goal_index=i)
+        results.append(result)
+        if not result.reached:
+            return results
+    if run.config.revisit:
+        obs, _ = run.env.reset(options=options)
+        results.append(agent.run_goal(obs, run.goal, goal_index=len(results))[1])
+    return results
 
 
-def build_grid(env_cfg: DictConfig) -> tuple[GridEnv, tuple[int, int], tuple[int, int]]:
-    walls = grid_world(env_cfg)
-    start, goal = tuple(env_cfg.start), tuple(env_cfg.goal)
-    env = GridEnv(walls, start, goal)
-    if distance_field(walls, goal)[start[1], start[0]] >= UNREACHABLE:
-        raise ValueError(f"the goal {goal} is unreachable from the start {start} in this world: "
-                         "change env.world / env.map_file or the start and goal")
-    return env, start, goal
-
-
-def planner_kwargs(cfg: DictConfig, shape: tuple[int, int]) -> dict[str, Any]:
-    """Planner options from the config; a ``belief`` name becomes the belief set on the grid's shape."""
-    kw = OmegaConf.to_container(cfg.planner, resolve=True)
-    assert isinstance(kw, dict)
-    kw.pop("name")
-    if kw.get("belief") is not None:
-        if cfg.env.name != "grid":
-            raise ValueError(f"planner.belief={kw['belief']} is a prior over grid worlds; on env={cfg.env.name} "
-                             "use InK-BWTS with generated belief sets (planner.belief=null)")
-        kw["belief"] = named_belief(str(kw["belief"]), shape, tuple(cfg.env.start), tuple(cfg.env.goal))
-    return kw
-
-
-def build_maze(env_cfg: DictConfig) -> tuple[Any, tuple[int, int], tuple[int, int]]:
-    """A continuous maze env (pointenv, pointmaze, antmaze) and its start and goal knowledge cells.
-
-    ``env.start`` / ``env.goal`` are maze cells (default: the first and last free cell)."""
-    layout = load_layout(str(env_cfg.layout))
-    if env_cfg.name == "pointenv":
-        env: Any = PointEnv(layout, env_cfg.resize, env_cfg.noise, resolution=env_cfg.resolution)
-    else:
-        from ink.envs.mujoco import MuJoCoMaze
-
-        env = MuJoCoMaze(layout, "point" if env_cfg.name == "pointmaze" else "ant", resolution=env_cfg.resolution)
-    free = layout.free_cells()
-    r = int(env_cfg.resolution)
-    start = tuple(env_cfg.start) if env_cfg.start is not None else free[0]
-    goal = tuple(env_cfg.goal) if env_cfg.goal is not None else free[-1]
-    layout.check(start, goal)
-    return env, (start[0] * r, start[1] * r), (goal[0] * r, goal[1] * r)
-
-
-def build_lowlevel(cfg: DictConfig) -> Any:
-    ll = cfg.lowlevel
-    if ll.name == "scripted":
-        controller: Any = ScriptedController(ll.gain, ll.damping)
-    elif ll.name == "policy":
-        controller = PolicyController(str(ll.checkpoint), carrot=ll.get("carrot"),
-                                      stochastic=bool(ll.get("stochastic", False)), seed=cfg.get("seed", 0))
-    else:
-        raise ValueError(f"unknown lowlevel {ll.name!r}: use lowlevel=policy or lowlevel=scripted")
-    return MonitoredExecutor(controller, ll.radius, ll.stall_steps, ll.budget, recenter=ll.get("recenter"),
-                             unstick_steps=int(ll.get("unstick_steps") or 0), seed=cfg.get("seed", 0))
-
-
-def free_cells(env: Any) -> list[tuple[int, int]]:
-    """The env's free knowledge-map cells ``(x, y)``, row by row (the grid's or the maze's, refined)."""
-    walls = env.abstraction.refine(env.layout.walls) if hasattr(env, "abstraction") else env.walls
-    return [(int(x), int(y)) for y, x in np.argwhere(~walls)]
-
-
-def goal_sequence(env: Any, start: tuple[int, int], goal: tuple[int, int], n: int, seed: int) -> list[tuple[int, int]]:
-    """The first goal, then ``n - 1`` random free cells (knowledge cells)."""
-    goals = [goal]
-    if n > 1:
-        free = free_cells(env)
-        rng = np.random.default_rng(seed)
-        goals += [free[rng.integers(len(free))] for _ in range(n - 1)]
-    return goals
-
-
-def execute(cfg: DictConfig, trace_path: Path) -> dict[str, Any]:
-    if cfg.env.name == "grid":
-        env, start, goal = build_grid(cfg.env)
-        lowlevel: Any = DiscreteMove()
-    elif cfg.env.name in ("pointenv", "pointmaze", "antmaze"):
-        if cfg.env.name == "antmaze" and cfg.lowlevel.name == "scripted":
-            raise ValueError("lowlevel=scripted drives point envs only; the ant needs lowlevel=policy (its trained checkpoint)")
-        env, start, goal = build_maze(cfg.env)
-        lowlevel = build_lowlevel(cfg)
-    else:
-        raise ValueError(f"env {cfg.env.name!r} is not available; use grid, pointenv, pointmaze or antmaze")
-    planner = make_planner(cfg.planner.name, **planner_kwargs(cfg, env.grid_shape))
-    results = []
-    with TraceWriter(trace_path, run_metadata(cfg)) as trace:
-        agent = Agent(env, planner, lowlevel, GridMap.unknown(env.grid_shape), trace.emit, cfg.step_cap)
-        obs, _ = env.reset(seed=cfg.seed, options={"start": start, "goal": goal})
-        for i, g in enumerate(goal_sequence(env, start, goal, int(cfg.goals), int(cfg.seed))):
-            obs, result = agent.run_goal(obs, g, goal_index=i)
-            results.append(result)
-            if not result.reached:
-                break
-    last = results[-1]
-    return {"outcome": last.outcome, "goals_reached": sum(r.reached for r in results), "goals": int(cfg.goals),
-            "steps": last.steps, "samples": last.samples, "first_goal_samples": results[0].samples,
+def summary(run: Run, results: list[GoalResult]) -> dict[str, Any]:
+    last = results[-1] if results else None
+    return {"outcome": last.outcome if last else "interrupted", "goals_reached": sum(r.reached for r in results),
+            "goals": len(run.goals) + int(run.config.revisit), "steps": last.steps if last else 0,
+            "samples": last.samples if last else 0, "first_goal_samples": results[0].samples if results else 0,
             "seconds": round(sum(r.seconds for r in results), 4)}
+
+
+def record(cfg: DictConfig, trace_path: Path) -> tuple[Run, list[GoalResult]]:
+    """Build the run and execute it into a trace at ``trace_path`` (closed whatever happens)."""
+    from ink.trace import TraceWriter
+
+    run = build(cfg)
+    results: list[GoalResult] = []
+    with TraceWriter(trace_path, run_metadata(cfg)) as trace:
+        results = execute(run, trace.emit)
+    return run, results
 
 
 def publish(trace_path: Path, logs_dir: Path) -> Path:
@@ -179,17 +105,104 @@ def publish(trace_path: Path, logs_dir: Path) -> Path:
     return latest
 
 
-@hydra.main(version_base=None, config_path="../conf", config_name="config")
-def main(cfg: DictConfig) -> None:
+def _on_signal(signum: int, _frame: Any) -> None:
+    raise O.Interrupted(signum)
+
+
+#: jobs of this process that did not reach every goal (a sweep reports them at its end)
+FAILED_JOBS: list[str] = []
+_STARTED = False
+
+
+def job(cfg: DictConfig) -> int:
+    """One run; returns its exit status. User errors print one or two lines; a bug re-raises
+    (its traceback is shown) after the trace has recorded it as ``error``."""
+    global _STARTED
+    _STARTED = True
     out_dir = Path(HydraConfig.get().runtime.output_dir)
-    trace_path = out_dir / cfg.trace_name
+    trace_path = out_dir / str(cfg.trace_name)
+    signal.signal(signal.SIGTERM, _on_signal)
     try:
-        summary = execute(cfg, trace_path)
-        print(f"{cfg.planner.name} on {cfg.env.name}: {summary}")
+        run, results = record(cfg, trace_path)
+        info = summary(run, results)
+        print(f"{cfg.planner.name} on {cfg.env.name}: {info}")
+        (out_dir / "result.json").write_text(json.dumps(info))
+        return O.run_exit_code([r.outcome for r in results])
+    except USER_ERRORS as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return O.EXIT_USAGE
+    except O.Interrupted as exc:
+        print(f"interrupted by {signal.Signals(exc.signum).name}", file=sys.stderr)
+        return O.signal_exit(exc.signum)
+    except KeyboardInterrupt:
+        print("interrupted by SIGINT", file=sys.stderr)
+        return O.signal_exit(signal.SIGINT)
     finally:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
         if trace_path.exists():
-            latest = publish(trace_path, Path(cfg.logs_dir))
+            latest = publish(trace_path, Path(str(cfg.logs_dir)))
             print(f"trace: {trace_path} (latest: {latest})")
+
+
+@hydra.main(version_base=None, config_path="../conf", config_name="config")
+def _main(cfg: DictConfig) -> None:
+    if HydraConfig.get().mode != RunMode.MULTIRUN:
+        code = job(cfg)
+        if code:
+            sys.exit(code)
+        return
+    name = HydraConfig.get().job.override_dirname or "defaults"
+    try:  # a sweep goes on past a failed job
+        code = job(cfg)
+    except Exception as exc:  # a bug in one job: reported, recorded in its trace, the sweep goes on
+        print(f"job {name}: {type(exc).__name__}: {exc}", file=sys.stderr)
+        code = O.EXIT_ERROR
+    if code:
+        FAILED_JOBS.append(f"{name} (exit {code})")
+
+
+def config_error(overrides: list[str]) -> str | None:
+    """Hydra's own verdict on a single run's overrides (a wrong type, an unknown key or option), in
+    one line, or None when they compose. Sweeps and Hydra flags are left to Hydra."""
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    from ink.build import compose
+
+    if any(o.startswith("-") for o in overrides):
+        return None
+    try:
+        compose(overrides)
+    except (HydraException, OmegaConfBaseException) as exc:
+        text = str(exc).split("Config search path")[0]
+        lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
+        msg = lines[0] if lines else type(exc).__name__
+        if len(lines) > 1 and lines[1].startswith("Available options"):
+            msg += f" {lines[1]} {', '.join(lines[2:])}"
+        elif len(lines) > 1:
+            msg += f" {lines[1]}"
+        if exc.__cause__ is not None:  # e.g. "Error merging override x=abc" <- "Value 'abc' ... Float"
+            msg += f": {str(exc.__cause__).splitlines()[0]}"
+        return msg
+    return None
+
+
+def main() -> None:
+    """Entry point: config errors exit 2 with one line (Hydra's own, for a wrong type or an
+    unknown key, included); a sweep exits 1 if any job did not reach every goal."""
+    problem = config_error(sys.argv[1:])
+    if problem:
+        print(f"error: {problem}\n(`python -m ink.run --help` lists the config groups and keys)", file=sys.stderr)
+        sys.exit(O.EXIT_USAGE)
+    try:
+        _main()
+    except SystemExit as exc:
+        if exc.code == 1 and not _STARTED:
+            sys.exit(O.EXIT_USAGE)
+        raise
+    if FAILED_JOBS:
+        print(f"sweep: {len(FAILED_JOBS)} job(s) did not reach every goal: {', '.join(FAILED_JOBS)}", file=sys.stderr)
+        sys.exit(O.EXIT_ERROR)
 
 
 if __name__ == "__main__":

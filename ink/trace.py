@@ -46,6 +46,10 @@ class Subgoal:
     cell: list[int]
     planner: str
     goal_index: int = 0
+    from_cell: list[int] | None = None  # where the decision was made
+    seconds: float = 0.0  # planning time of this decision
+    expected_cost: float | None = None  # the planner's own estimate of the steps to the goal
+    work: int = 0  # nodes expanded or search iterations
 
 
 @dataclass
@@ -104,6 +108,7 @@ class EpisodeMsg:
     seconds: float = 0.0
     goal_index: int = 0
     grid_shape: list[int] | None = None
+    message: str = ""  # why the goal ended so (no path, step cap, the error's message, ...)
 
 
 MESSAGE_TYPES: tuple[type, ...] = (Subgoal, LowLevelState, MonitorEventMsg, KnowledgeUpdate, BeliefSize, EpisodeMsg)

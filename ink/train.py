@@ -24,34 +24,48 @@
     # same curriculum schedule; 45.5, 22.4 and 29.1 minutes on 2 cores, two runs sharing them)
 
 
+    # the result is logs/train/antmaze_ant/antmaze_ant.{pt,json,png}; to ship it as the ant, copy it to
+    # ink/lowlevel/checkpoints/antmaze.* (install=true copies it to ink/lowlevel/checkpoints/antmaze_ant.*)
+    # (the shipped run: stages 1 and 2 were stopped at those step counts from longer runs with the
+    # same curriculum schedule; 45.5, 22.4 and 29.1 minutes on 2 cores, two runs sharing them)
+
 Resumable: rerunning the same command continues from the periodic checkpoint in
-``logs/train/<name>/`` (``name`` defaults to the env). The weights-only result goes to
-``ink/lowlevel/checkpoints/<name>.pt``.
+``logs/train/<name>/`` (``name`` defaults to the env). The weights-only result, its metadata and
+its curve go to ``logs/train/<name>/<name>.{pt,json,png}``; weights-only snapshots of every
+checkpoint to ``logs/train/<name>/snapshots/``. Only ``install=true`` copies the result over
+``ink/lowlevel/checkpoints/<name>.*`` (the shipped checkpoints are never replaced otherwise).
 """
 
 from __future__ import annotations
 
+import shutil
+import sys
 from pathlib import Path
 
 import hydra
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
+from ink.build import USER_ERRORS, train_config
 from ink.lowlevel.policy import CHECKPOINT_DIR
-from ink.lowlevel.train import TrainConfig, train
+from ink.lowlevel.train import train
 
 
 @hydra.main(version_base=None, config_path="../conf", config_name="train")
 def main(cfg: DictConfig) -> None:
-    options = OmegaConf.to_container(cfg.train, resolve=True)
-    assert isinstance(options, dict)
-    options["net"] = tuple(options["net"])
-    options["arena_layouts"] = tuple(options["arena_layouts"])
-    point = {"resize": cfg.env.resize, "noise": cfg.env.noise} if cfg.env.name == "pointenv" else {}
-    tc = TrainConfig(env=cfg.env.name, **point, **options)
-    out = Path(cfg.logs_dir) / "train" / cfg.name
-    meta = train(tc, out, CHECKPOINT_DIR / cfg.name, resume=cfg.resume)
+    try:
+        tc = train_config(cfg)
+    except USER_ERRORS as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(2)
+    out = Path(str(cfg.logs_dir)) / "train" / str(cfg.name)
+    result = out / str(cfg.name)
+    meta = train(tc, out, result, resume=bool(cfg.resume))
     print({k: meta[k] for k in ("steps", "minutes_this_run", "success_at_distance_cells")})
-    print(f"checkpoint: {CHECKPOINT_DIR / cfg.name}.pt, curve: {out / 'success_curve.png'}")
+    print(f"checkpoint: {result}.pt, curve: {out / 'success_curve.png'}")
+    if cfg.install:
+        for suffix in (".pt", ".json", ".png"):
+            shutil.copyfile(result.with_suffix(suffix), (CHECKPOINT_DIR / str(cfg.name)).with_suffix(suffix))
+        print(f"installed as {CHECKPOINT_DIR / str(cfg.name)}.pt (used by runs whose lowlevel.checkpoint is {cfg.name})")
 
 
 if __name__ == "__main__":

@@ -1,9 +1,8 @@
 # Straight line to the subgoal centre: point envs and fast tests only, never a silent fallback.
+defaults:
+  - /schema/lowlevel/scripted@_here_
+  - _self_
 name: scripted
-gain: ${env.scripted_gain}
-damping: ${env.scripted_damping}
 radius: 0.25
-recenter: ${env.recenter}
-unstick_steps: ${env.unstick_steps}
-stall_steps: ${env.stall_steps}  # per env (conf/env/*.yaml)
-budget: ${env.subgoal_budget}
+gain: null           # null: the env's (env.scripted.gain)
+damping: null        # null: the env's (env.scripted.damping)

@@ -1,7 +1,9 @@
 # BAMCP with an independent per-cell prior. python -m ink.run planner=bamcp planner.prior=0.9
+defaults:
+  - /schema/planner/bamcp@_here_
+  - _self_
 name: bamcp
 prior: 0.6          # p(free) of an unknown cell (the paper: 1.0, 0.9, 0.6)
 simulations: 500    # per decision
 exploration: 3.0    # UCT constant (costs are in steps)
 horizon: 60         # tree depth and rollout length
-seed: ${seed}

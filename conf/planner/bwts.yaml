@@ -1,10 +1,12 @@
 # BWTS. python -m ink.run planner=bwts [planner.belief=hv]
+defaults:
+  - /schema/planner/bwts@_here_
+  - _self_
 name: bwts
 belief: null            # null: InK-BWTS, belief sets generated from the map (Alg. 2); or a prior: h, v, hv
 iterations: 2000        # search budget per tree (the paper: 200000; stops early once the tree is complete)
 rebuild_iterations: 500   # budget each time the policy leaves the expanded tree
 c_e: 1.5                # LCB exploration constant
-seed: ${seed}
 chance_rule: sample     # sample (|W+|/|W|) or deterministic (argmin N(child) |W \ child|)
 rollout_targets: [goal, left_mid, right_mid, bottom_mid, top_mid]   # primary targets of the strategies
 rollout_sweeps: [left, right]   # sweep rules (left/up-first, right/down-first)

@@ -1,3 +1,6 @@
-# D* Lite on the knowledge map (unknown = free). tie: order in which equal-cost moves are preferred.
+# D* Lite on the knowledge map (unknown = free), incremental across discoveries.
+defaults:
+  - /schema/planner/dstar@_here_
+  - _self_
 name: dstar
-tie: URDL
+tie: URDL           # order in which equal-cost moves are preferred (up, right, down, left)

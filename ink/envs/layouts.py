@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ink.grid import Cell, parse_ascii
+from ink.grid import Cell
 from ink.search import UNREACHABLE, distance_field
 
 LAYOUT_DIR = Path(__file__).resolve().parent / "layouts"
@@ -58,18 +58,51 @@ class Layout:
                 raise LayoutError(f"layout {self.name!r}: the goal {goal} is unreachable from the start {start}")
 
 
+WALL_CHARS, FREE_CHARS = "#1", ".0"
+ACCEPTED = "'#' or '1' for a wall, '.' or '0' for a free cell"
+
+
 def parse_layout(text: str, name: str = "custom") -> Layout:
-    """Parse a layout: '#'/'1' wall, '.'/'0' free, top row first; lines starting with '#' followed
-    by a space are comments. Ragged rows or unknown characters raise :class:`LayoutError`."""
-    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.startswith("# ")]
-    lines = [ln.replace(" ", "") if set(ln) <= set("01 ") else ln for ln in lines]
-    try:
-        walls = parse_ascii("\n".join(lines))
-    except ValueError as exc:
-        raise LayoutError(f"layout {name!r}: {exc}") from None
+    """Parse a layout, the one format of every env (the grid's ``env.map_file`` and the mazes).
+
+    One row per line, top row first: '#'/'1' wall, '.'/'0' free; rows of 0/1 may separate their
+    cells with spaces. Blank lines and lines starting with '# ' are comments. Errors name the
+    file's own line and column and the accepted characters (:class:`LayoutError`).
+    """
+    rows: list[tuple[int, str]] = []
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        line = line.rstrip()
+        if not line.strip() or line.startswith("# "):
+            continue
+        if set(line) <= set("01 "):
+            line = line.replace(" ", "")
+        for col, ch in enumerate(line, start=1):
+            if ch not in WALL_CHARS + FREE_CHARS:
+                raise LayoutError(f"layout {name!r}, line {lineno}, column {col}: unknown character {ch!r}; use {ACCEPTED}")
+        rows.append((lineno, line))
+    if not rows:
+        raise LayoutError(f"layout {name!r} has no rows: give one row per line, {ACCEPTED}")
+    first, width = rows[0][0], len(rows[0][1])
+    for lineno, line in rows:
+        if len(line) != width:
+            raise LayoutError(f"layout {name!r}, line {lineno}: the row has {len(line)} cells but the first row "
+                              f"(line {first}) has {width}; every row must be as wide")
+    walls = np.array([[ch in WALL_CHARS for ch in line] for _, line in reversed(rows)], dtype=bool)
     layout = Layout(name, walls)
     layout.check()
     return layout
+
+
+def read_layout_file(path: Path) -> Layout:
+    """A layout file; a binary or non-UTF-8 file is a clear :class:`LayoutError`."""
+    data = path.read_bytes()
+    try:
+        if b"\0" in data:
+            raise UnicodeDecodeError("utf-8", data, 0, 1, "NUL byte")
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise LayoutError(f"{path} is not a text layout file (binary or not UTF-8): give rows of {ACCEPTED}") from None
+    return parse_layout(text, path.stem)
 
 
 def load_layout(name_or_path: str) -> Layout:
@@ -78,7 +111,7 @@ def load_layout(name_or_path: str) -> Layout:
     path = shipped if shipped.is_file() else Path(name_or_path)
     if not path.is_file():
         raise LayoutError(f"no layout {name_or_path!r}: use one of {shipped_layouts()} or the path of a layout file")
-    return parse_layout(path.read_text(), path.stem)
+    return read_layout_file(path)
 
 
 def shipped_layouts() -> list[str]:

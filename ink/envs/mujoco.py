@@ -21,6 +21,21 @@ from ink.envs.layouts import Layout
 from ink.grid import Cell
 
 
+def _drop_adroit_notice() -> None:
+    """gymnasium-robotics prints, on import, a notice about its Adroit hand envs' rewards (from
+    ``farama_notifications``); it has nothing to do with the mazes, so that notice alone is dropped."""
+    try:
+        from farama_notifications import notifications
+    except ImportError:
+        return
+    notes = notifications.get("gymnasium_robotics", {})
+    for version in [v for v, text in notes.items() if "AdroitHand" in str(text)]:
+        del notes[version]
+
+
+_drop_adroit_notice()
+
+
 class MuJoCoMaze(gym.Env):
     """Common wrapper; ``kind`` is ``"point"`` or ``"ant"``."""
 
@@ -95,6 +110,14 @@ class MuJoCoMaze(gym.Env):
         if self.kind != "ant":
             return {}
         return {"orientation": [float(v) for v in obs[3:7]], "joints": [float(v) for v in obs[7:15]]}
+
+    def velocity(self, obs: np.ndarray) -> np.ndarray:
+        """The planar velocity: right after the position (point), or in the torso's velocities (ant)."""
+        return np.asarray(obs[2:4] if self.kind == "point" else obs[15:17], dtype=np.float64)
+
+    def failed(self, obs: np.ndarray) -> bool:
+        """The low level cannot go on: the ant flipped (the point never fails)."""
+        return self.flipped(obs)
 
     @staticmethod
     def up_z(obs: np.ndarray) -> float:

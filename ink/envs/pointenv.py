@@ -70,6 +70,12 @@ class PointEnv(gym.Env):
     def state_extras(self, obs: np.ndarray) -> dict:
         return {}
 
+    def velocity(self, obs: np.ndarray) -> np.ndarray:
+        return np.zeros(2)  # a velocity-controlled point: the action is the displacement
+
+    def failed(self, obs: np.ndarray) -> bool:
+        return False  # the point can always move on
+
     # -- gymnasium API ---------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)

@@ -146,6 +146,9 @@ class PolicyController:
         self.stochastic = stochastic
         self.rng = np.random.default_rng(seed)
 
+    def start(self, obs: np.ndarray, target: np.ndarray) -> None:
+        pass
+
     def act(self, obs: np.ndarray, target: np.ndarray) -> np.ndarray:
         x = goal_observation(obs, target, self.obs_scale, self.frame, self.reach)
         noise = None

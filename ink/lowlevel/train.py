@@ -12,63 +12,17 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
+from ink.config import TrainConfig
 from ink.envs.layouts import Layout, load_layout
 from ink.envs.pointenv import PointEnv
 from ink.lowlevel.policy import goal_observation
-
-
-@dataclass
-class TrainConfig:
-    env: str = "pointenv"
-    total_steps: int = 30_000
-    seed: int = 0
-    arena: int = 8  # obstacle-free arena side, in maze cells
-    min_goal: float = 0.3  # goal distance range, in maze cells
-    max_goal_start: float = 0.6
-    max_goal_end: float = 2.5
-    curriculum_fraction: float = 0.6  # of training over which the maximum grows
-    goal_radius: float = 0.25  # success radius, in maze cells
-    episode_steps: int = 40
-    net: tuple[int, ...] = (64, 64)
-    learning_rate: float = 1e-3
-    batch_size: int = 256
-    gamma: float = 0.95
-    learning_starts: int = 1000
-    eval_every: int = 2_000
-    eval_episodes: int = 50
-    checkpoint_every: int = 5_000
-    resize: int = 2  # pointenv only
-    noise: float = 0.1  # pointenv only
-    arena_walls: int = 0  # wall cells placed at random in the arena (teaches surviving contact)
-    algo: str = "sac"  # "sac", or "ppo" (vectorised envs; better throughput for the ant)
-    n_envs: int = 8  # ppo only
-    ppo_steps: int = 256  # ppo rollout length per env
-    train_freq: int = 1  # sac only: env steps between updates ...
-    gradient_steps: int = 1  # ... and gradient steps per update
-    obs_frame: str = "world"  # "heading": target and velocity in the ant's heading frame (ink.lowlevel.policy)
-    shaping: float = 0.0  # weight of the progress reward (cells gained toward the goal); 0 = sparse
-    fall_penalty: float = 0.0  # reward on falling (ant only), which ends the episode
-    min_up: float = 0.0  # ant falls when its torso's up axis has a z below this ...
-    max_height: float = float("inf")  # ... or its torso rises above this (a jump), besides flipping
-    ctrl_cost: float = 0.0  # weight of the squared action norm, subtracted each step
-    normalize: bool = False  # running observation/return normalisation (SB3 VecNormalize)
-    goal_switch: float = 0.0  # per-step chance of a new goal mid-episode (the InK loop replans often)
-    continue_episodes: float = 0.0  # chance a new episode keeps the body as it is (not fallen): the
-    #                                 InK loop runs one body for thousands of steps, not 200 from a fresh pose
-    wall_goals: float = 0.0  # chance an episode first aims at a wall cell's centre; contact then switches
-    #                          the goal to a free one, as a bump does in the InK loop (needs arena_walls)
-    log_std_init: float = 0.0  # ppo only: initial log std of the Gaussian actions (lower = calmer exploration)
-    arena_layouts: tuple[str, ...] = ()  # maze arenas: shipped layouts (or files) that replace the square
-    #                                      arena; vectorised env i trains in layout i mod n (corridors, turns, contact)
-    init_from: str = ""  # ppo only: start the actor (and observation statistics) from this weights-only
-    #                      checkpoint (a name in ink/lowlevel/checkpoints or a path); the critic starts fresh
 
 
 class ReachArena(gym.Env):
@@ -113,10 +67,10 @@ class ReachArena(gym.Env):
 
     def fell(self) -> bool:
         """The ant flipped, or (training only) tilted past ``min_up`` or jumped above ``max_height``."""
-        if not hasattr(self.env, "flipped"):
-            return False
-        if self.env.flipped(self.raw):
+        if self.env.failed(self.raw):
             return True
+        if self.cfg.env != "antmaze":
+            return False
         return bool(self.env.up_z(self.raw) < self.cfg.min_up or self.raw[2] > self.cfg.max_height)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):

@@ -27,7 +27,4 @@ class AStarPlanner:
         if not result.path:
             raise NoPathError(f"no path from {cell} to the goal {self.goal} on the current map")
         nxt = result.path[1] if len(result.path) > 1 else cell
-        return Decision(nxt, None, {"expanded": result.expanded, "path_cost": result.cost})
-
-    def observe(self, cell: Cell, value: int) -> None:
-        pass
+        return Decision(nxt, None, float(result.cost), int(result.expanded), list(result.path))

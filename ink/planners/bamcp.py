@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 import random
-import time
 
 from ink.grid import WALL, Cell, GridMap, flat_successors
 from ink.planners.base import Decision, NoPathError
@@ -33,22 +32,22 @@ class BAMCPPlanner:
 
     name = "bamcp"
 
-    def __init__(self, prior: float = 0.6, simulations: int = 1000, exploration: float = 3.0,
-                 horizon: int = 60, seed: int = 0, belief: object | None = None) -> None:
+    def __init__(self, prior: float = 0.6, simulations: int = 500, exploration: float = 3.0,
+                 horizon: int = 60, seed: int = 0) -> None:
         if not 0.0 <= prior <= 1.0:
             raise ValueError(f"prior is p(free) for an unknown cell and must be in [0, 1], got {prior}")
         self.prior, self.simulations, self.c, self.horizon = float(prior), int(simulations), float(exploration), int(horizon)
+        self.seed = seed
         self.rng = random.Random(seed)
-        # ``belief`` is accepted (and ignored) so the benchmark can build every planner alike:
-        # BAMCP's prior is per cell, it has no way to use a structured belief set.
 
     def reset(self, knowledge: GridMap, start: Cell, goal: Cell) -> None:
         self.h, self.w = knowledge.shape
         self.goal = goal[1] * self.w + goal[0]
         self.succ = flat_successors(knowledge.shape)
+        # every episode draws from the same stream: a world's run does not depend on the episodes before it
+        self.rng = random.Random(self.seed)
 
     def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
-        t0 = time.perf_counter()
         base = [(1 if v == WALL else 0 if v else -1) for v in knowledge.cells.reshape(-1).tolist()]
         root = _Node()
         v0 = cell[1] * self.w + cell[0]
@@ -63,11 +62,7 @@ class BAMCPPlanner:
             choices = [a for a in range(4) if root.n[a] > 0]
         a = min(choices, key=lambda i: root.q[i])
         nxt = self.succ[v0][a]
-        return Decision((nxt % self.w, nxt // self.w), None,
-                        {"q": root.q[a], "simulations": self.simulations, "seconds": time.perf_counter() - t0})
-
-    def observe(self, cell: Cell, value: int) -> None:
-        pass
+        return Decision((nxt % self.w, nxt // self.w), None, float(root.q[a]), self.simulations)
 
     # -- one simulation -----------------------------------------------------------------------
     def _wall(self, world: list[int], c: int) -> bool:

@@ -5,23 +5,23 @@ Planners see only maps, cells, goals and belief sets: they never import envs, to
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any, Protocol, runtime_checkable
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 from ink.grid import Cell, GridMap
 
 
 @dataclass
 class Decision:
-    """A planner's proposal: the next cell to reach (a 4-neighbour of the current cell).
-
-    ``belief_size`` is the number of worlds the planner reasoned over (None if it has no belief
-    set); ``stats`` holds planner-specific counters (expansions, iterations, seconds, ...).
-    """
+    """A planner's proposal: the next cell to reach (a 4-neighbour of the current cell), with the
+    same typed facts from every planner (planning seconds are measured by the agent loop)."""
 
     subgoal: Cell
-    belief_size: int | None = None
-    stats: dict[str, Any] = field(default_factory=dict)
+    belief_size: int | None = None  # worlds the planner reasoned over (None: it has no belief set)
+    expected_cost: float | None = None  # the planner's own estimate of the steps from here to the goal
+    work: int = 0  # this decision's search effort: nodes expanded (A*, D* Lite, exact) or iterations (BWTS, BAMCP)
+    path: list[Cell] | None = None  # path planners: the planned path from the current cell to the goal
+    strategy: str | None = None  # BWTS: the rollout strategy it follows, when it follows one
 
 
 class NoPathError(RuntimeError):
@@ -36,7 +36,7 @@ class Planner(Protocol):
         """Start a new episode (a new start-goal pair) on ``knowledge``."""
 
     def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
-        """Propose the next subgoal from ``cell``; raise NoPathError if the goal is cut off."""
+        """Propose the next subgoal from ``cell``; raise NoPathError if the goal is cut off.
 
-    def observe(self, cell: Cell, value: int) -> None:
-        """Be told that ``cell`` was found to be ``value`` (FREE / WALL); incremental planners update."""
+        ``knowledge`` is the only way a planner learns of discoveries: incremental planners
+        (D* Lite) diff it against what they last saw."""

@@ -33,7 +33,7 @@ import numpy as np
 from ink.belief import BeliefSet, Box, generate
 from ink.grid import WALL, Cell, GridMap, flat_successors
 from ink.planners.base import Decision, NoPathError
-from ink.planners.rollouts import SWEEPS, TARGETS, RolloutTable
+from ink.planners.rollouts import SWEEPS, TARGETS, RolloutTable, strategy_names
 from ink.search import astar
 
 INF = float("inf")
@@ -86,6 +86,7 @@ class BWTS:
         self.h, self.w = belief.shape
         self.goal_index = goal[1] * self.w + goal[0]
         self.c_e, self.chance_rule = c_e, chance_rule
+        self.seed = seed
         self.rng = np.random.default_rng(seed)
         self.rollouts = rollouts or RolloutTable(belief, goal)
         n = len(belief)
@@ -115,6 +116,9 @@ class BWTS:
     def search(self, root: DNode, iterations: int) -> SearchStats:
         t0 = time.perf_counter()
         stats = self.stats = SearchStats()
+        # seeded by the root: a search's result does not depend on the searches made before it,
+        # so a world's episode is the same alone (python -m ink.run) or within a benchmark sweep
+        self.rng = np.random.default_rng([self.seed, root.cell, root.mask, root.visits])
         for _ in range(iterations):
             if root.complete:
                 break
@@ -251,8 +255,8 @@ class BWTSPlanner:
 
     name = "bwts"
 
-    def __init__(self, belief: BeliefSet, iterations: int = 200_000, c_e: float = 1.5, seed: int = 0,
-                 chance_rule: str = "sample", rebuild_iterations: int | None = None,
+    def __init__(self, belief: BeliefSet, iterations: int = 2000, c_e: float = 1.5, seed: int = 0,
+                 chance_rule: str = "sample", rebuild_iterations: int | None = 500,
                  rollout_targets: Sequence[str] = TARGETS, rollout_sweeps: Sequence[str] = SWEEPS) -> None:
         self.belief = belief
         self.rollout_set = (tuple(rollout_targets), tuple(rollout_sweeps))
@@ -279,9 +283,9 @@ class BWTSPlanner:
     def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
         bw = self.bwts
         flat_cell = cell[1] * bw.w + cell[0]
-        stats: dict = {"iterations": 0}
+        self.work = 0  # search iterations of this decision
         if self.strategy is not None:
-            step = self._strategy_step(knowledge, flat_cell, stats)
+            step = self._strategy_step(knowledge, flat_cell)
             if step is not None:
                 return step
             self.strategy = None  # the agent is not where the strategy put it (a noisy low level)
@@ -290,28 +294,28 @@ class BWTSPlanner:
             idx = np.flatnonzero(self.belief.consistent_with(knowledge))
             if not len(idx):
                 raise NoPathError("no world of the belief set is consistent with the knowledge map")
-            node = self._tree(cell, idx, stats)
+            node = self._tree(cell, idx)
         if node.size == 1:  # the world is known: walk its shortest path
             self.node, self.pending = None, None
-            return Decision(self._shortest_step(flat_cell, int(node.idx[0])), 1, stats)
+            world = int(node.idx[0])
+            return Decision(self._shortest_step(flat_cell, world), 1, float(bw.dist[world][flat_cell]), self.work)
         ch = bw.best_action(node)
         if ch is None:  # the policy left the expanded tree: search on from here, keeping the subtree
-            self._search(node, self.rebuild_iterations, stats)
+            self._search(node, self.rebuild_iterations)
             self.rebuilds += 1
             ch = bw.best_action(node)
         if ch is None:  # still no tree action beats the best strategy: follow that strategy
             self.node = self.pending = None
             best = bw.rollouts.best(node.cell, node.idx)
             self.strategy = _StrategyRun(node, best, bw.rollouts.actions(node.cell, best), expect=(flat_cell,))
-            step = self._strategy_step(knowledge, flat_cell, stats)
+            step = self._strategy_step(knowledge, flat_cell)
             assert step is not None
             return step
         self.node, self.pending = node, ch
         nxt = bw.succ[flat_cell][ch.action]
-        stats["q"] = 1.0 + ch.q
-        return Decision((nxt % bw.w, nxt // bw.w), node.size, stats)
+        return Decision((nxt % bw.w, nxt // bw.w), node.size, 1.0 + ch.q, self.work)
 
-    def _strategy_step(self, knowledge: GridMap, flat_cell: int, stats: dict) -> Decision | None:
+    def _strategy_step(self, knowledge: GridMap, flat_cell: int) -> Decision | None:
         """The strategy's next action, or None if the agent is off the strategy's track."""
         run = self.strategy
         assert run is not None
@@ -321,11 +325,13 @@ class BWTSPlanner:
         a = int(run.actions[run.node.idx[int(np.flatnonzero(ok)[0])], run.t])
         if a < 0:
             return None
+        # the strategy's cost from its node, averaged over the worlds still possible, less the steps taken
+        expected = float(self.bwts.rollouts.costs(run.node.cell)[run.strategy, run.node.idx[ok]].mean()) - run.t
         run.t += 1
         nxt = self.bwts.succ[flat_cell][a]
         run.expect = (flat_cell, nxt)
-        stats["strategy"] = run.strategy
-        return Decision((nxt % self.bwts.w, nxt // self.bwts.w), int(ok.sum()), stats)
+        return Decision((nxt % self.bwts.w, nxt // self.bwts.w), int(ok.sum()), expected, self.work,
+                        strategy=strategy_names(*self.rollout_set)[run.strategy])
 
     def _shortest_step(self, flat_cell: int, world: int) -> Cell:
         bw = self.bwts
@@ -335,10 +341,10 @@ class BWTSPlanner:
                 return (nxt % bw.w, nxt // bw.w)
         raise NoPathError(f"the goal is unreachable from {flat_cell} in world {self.belief.labels[world]!r}")
 
-    def _search(self, node: DNode, iterations: int, stats: dict) -> None:
+    def _search(self, node: DNode, iterations: int) -> None:
         st = self.bwts.search(node, iterations)
         self.total_iterations += st.iterations
-        stats.update(iterations=stats["iterations"] + st.iterations, complete=st.complete, seconds=st.seconds)
+        self.work += st.iterations
 
     def _advance(self, flat_cell: int) -> DNode | None:
         """The tree node the last action led to (None at an episode's start or off the tree)."""
@@ -348,17 +354,14 @@ class BWTSPlanner:
         child = ch.minus if flat_cell == self.node.cell else ch.plus
         return child if child is not None and child.cell == flat_cell else None
 
-    def _tree(self, cell: Cell, idx: np.ndarray, stats: dict) -> DNode:
+    def _tree(self, cell: Cell, idx: np.ndarray) -> DNode:
         """The cached tree rooted at (cell, W), searched with ``iterations`` when first built."""
         root = self.bwts.root(cell, idx)
         key = (root.cell, root.mask)
         if key not in self.trees:
             self.trees[key] = root
-            self._search(root, self.iterations, stats)
+            self._search(root, self.iterations)
         return self.trees[key]
-
-    def observe(self, cell: Cell, value: int) -> None:
-        pass
 
 
 class InkBWTSPlanner:
@@ -372,7 +375,7 @@ class InkBWTSPlanner:
 
     name = "bwts"
 
-    def __init__(self, iterations: int = 200_000, rebuild_iterations: int | None = None, c_e: float = 1.5,
+    def __init__(self, iterations: int = 2000, rebuild_iterations: int | None = 500, c_e: float = 1.5,
                  seed: int = 0, chance_rule: str = "sample", offsets: tuple[int, ...] = tuple(range(2, 9)),
                  sparse_beyond: int = 5, margin: int = 1, rollout_targets: Sequence[str] = TARGETS,
                  rollout_sweeps: Sequence[str] = SWEEPS) -> None:
@@ -397,7 +400,6 @@ class InkBWTSPlanner:
         local = GridMap(box.crop(knowledge.cells).copy())
         d = inner.decide(local, box.to_local(cell))
         d.subgoal = box.to_global(d.subgoal)
-        d.stats["generations"] = self.generations
         return d
 
     def _generate(self, knowledge: GridMap, cell: Cell) -> None:
@@ -413,6 +415,3 @@ class InkBWTSPlanner:
         local = GridMap(self.box.crop(knowledge.cells).copy())
         self.inner.reset(local, self.box.to_local(cell), self.box.to_local(self.goal))
         self.generations += 1
-
-    def observe(self, cell: Cell, value: int) -> None:
-        pass

@@ -59,14 +59,18 @@ class DStarLite:
         self._compute()
         if self._g(cell) == INF:
             raise NoPathError(f"no path from {cell} to the goal {self.goal} on the current map")
-        return Decision(self.next_cell(cell), None, {"expanded": self.expanded - before, "path_cost": self._g(cell)})
-
-    def observe(self, cell: Cell, value: int) -> None:
-        """D* syncs with the knowledge map at each decision (new walls are diffed), so nothing here."""
+        return Decision(self.next_cell(cell), None, float(self._g(cell)), self.expanded - before, self.path(cell))
 
     # -- queries -------------------------------------------------------------------------------
     def path_cost(self) -> float:
         return self._g(self.start)
+
+    def path(self, cell: Cell) -> list[Cell]:
+        """The planned path from ``cell`` to the goal (greedy descent of g, as the agent would walk it)."""
+        out = [cell]
+        while out[-1] != self.goal and len(out) <= self._g(cell):
+            out.append(self.next_cell(out[-1]))
+        return out
 
     def next_cell(self, cell: Cell) -> Cell:
         if cell == self.goal:

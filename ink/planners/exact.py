@@ -180,19 +180,17 @@ class ExactPlanner:
         idx = np.flatnonzero(self.belief.consistent_with(knowledge))
         if not len(idx):
             raise NoPathError("no world of the belief set is consistent with the knowledge map")
+        before = self.solver.nodes
         ch = self.solver.choice(cell, idx)
         target = self.goal if ch.target is None else ch.target
         if target == cell and ch.probe is not None:
-            return Decision(ch.probe, len(idx), {"value": ch.value})
+            return Decision(ch.probe, len(idx), float(ch.value), self.solver.nodes - before)
         walls = self.solver.flat[idx].any(0).reshape(self.belief.shape)
         # walk over certainly-free cells toward the chosen cell
         dist = distance_field(walls, target)
         for dx, dy in DELTAS:
             n = (cell[0] + int(dx), cell[1] + int(dy))
             if 0 <= n[0] < self.solver.w and 0 <= n[1] < self.solver.h and dist[n[1], n[0]] == dist[cell[1], cell[0]] - 1:
-                return Decision(n, len(idx), {"value": ch.value})
+                return Decision(n, len(idx), float(ch.value), self.solver.nodes - before)
         raise NoPathError(f"exact policy has no move from {cell} toward {target}")
-
-    def observe(self, cell: Cell, value: int) -> None:
-        pass
 

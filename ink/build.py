@@ -1,0 +1,225 @@
+"""The one factory: from one resolved config, the env, planner, low level, knowledge map and seeds.
+
+``python -m ink.run``, both benchmarks, ``python -m ink.train`` and replay build through here, so a
+run means the same thing everywhere. Benchmarks get their configs with :func:`compose` (Hydra's
+compose API over ``conf/``): a bench option is a Hydra override, and :func:`command` is the
+``python -m ink.run ...`` line that re-runs one of its runs.
+
+Seeds: a run has one ``seed``; :class:`Seeds` derives the env-noise, low-level, planner and
+random-goal seeds from it with numpy's ``SeedSequence`` (independent streams), the same way
+wherever the run is built.
+"""
+
+from __future__ import annotations
+
+import shlex
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+from omegaconf import DictConfig
+
+from ink import config as C
+from ink.agent import Agent, Emit, LowLevel, discard
+from ink.belief import named_belief, world_from_spec
+from ink.envs.layouts import Layout, LayoutError, load_layout
+from ink.grid import Cell, GridMap
+from ink.planners import Planner, make_planner
+
+CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
+MAZE_ENVS = ("pointenv", "pointmaze", "antmaze")
+#: the errors a user can fix (a value, a file, a world, a checkpoint): one or two lines, exit 2
+USER_ERRORS = (C.ConfigError, LayoutError)
+
+
+@dataclass(frozen=True)
+class Seeds:
+    run: int
+    env: int  # env noise (the point env), MuJoCo's initial state
+    lowlevel: int  # stochastic policies, the ant's random recovery actions
+    planner: int  # BWTS, BAMCP
+    goals: int  # random goals after the first
+
+    @classmethod
+    def of(cls, seed: int) -> "Seeds":
+        env, lowlevel, planner, goals = (int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(4))
+        return cls(int(seed), env, lowlevel, planner, goals)
+
+
+@dataclass
+class Run:
+    """Everything one run needs; :meth:`agent` makes the InK loop over it."""
+
+    config: C.RunConfig
+    env: Any
+    planner: Planner
+    lowlevel: LowLevel
+    start: Cell  # knowledge cells
+    goal: Cell
+    goals: list[Cell]  # the goal sequence: ``goal``, then ``config.goals - 1`` random free cells
+    seeds: Seeds
+
+    def agent(self, emit: Emit = discard) -> Agent:
+        return Agent(self.env, self.planner, self.lowlevel, GridMap.unknown(self.env.grid_shape), emit,
+                     self.config.step_cap)
+
+
+def compose(overrides: Sequence[str] = (), config_name: str = "config") -> DictConfig:
+    """The config ``python -m ink.run OVERRIDES...`` would run with (Hydra's compose API over ``conf/``)."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    if GlobalHydra.instance().is_initialized():  # e.g. inside a Hydra app: compose beside it
+        return hydra_compose(config_name, overrides=list(overrides))
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
+        return hydra_compose(config_name, overrides=list(overrides))
+
+
+def command(overrides: Sequence[str]) -> str:
+    """The shell command that runs these overrides."""
+    return " ".join(["python", "-m", "ink.run", *(shlex.quote(o) for o in overrides)])
+
+
+def build(cfg: DictConfig | C.RunConfig) -> Run:
+    """A run from a composed config (validated here: a bad value raises :class:`ConfigError`)."""
+    rc = cfg if isinstance(cfg, C.RunConfig) else C.validate(cfg)
+    seeds = Seeds.of(rc.seed)
+    if rc.env.name == "grid":
+        env, start, goal = build_grid(rc.env)
+        from ink.lowlevel.discrete import DiscreteMove
+
+        lowlevel: Any = DiscreteMove()
+    elif rc.env.name in MAZE_ENVS:
+        env, start, goal = build_maze(rc.env)
+        lowlevel = build_lowlevel(rc.lowlevel, rc.env, env, seeds.lowlevel)
+    else:
+        raise C.ConfigError(f"env.name: {rc.env.name!r} is not an env; use env=grid, pointenv, pointmaze or antmaze")
+    planner = build_planner(rc.planner, rc.env.name, env.grid_shape, start, goal, seeds.planner)
+    return Run(rc, env, planner, lowlevel, start, goal, goal_sequence(env, goal, rc.goals, seeds.goals), seeds)
+
+
+def grid_walls(ec: C.GridEnvConf) -> Layout:
+    """The grid env's true world: ``env.map_file`` (the layout format of the mazes) or a world spec."""
+    if ec.map_file:
+        return load_layout(ec.map_file)
+    try:
+        return Layout(ec.world, world_from_spec(ec.world, (int(ec.shape[0]), int(ec.shape[1]))))
+    except ValueError as exc:
+        raise C.ConfigError(f"env.world: {exc}") from None
+
+
+def build_grid(ec: C.GridEnvConf) -> tuple[Any, Cell, Cell]:
+    from ink.envs.grid import GridEnv
+
+    layout = grid_walls(ec)
+    start, goal = _cell(ec.start), _cell(ec.goal)
+    layout.check(start, goal)
+    return GridEnv(layout.walls, start, goal), start, goal
+
+
+def build_maze(ec: C.MazeEnvConf) -> tuple[Any, Cell, Cell]:
+    """A continuous maze env and its start and goal knowledge cells (``env.start`` / ``env.goal``
+    are maze cells; null = the first / last free cell)."""
+    layout = load_layout(ec.layout)
+    if ec.name == "pointenv":
+        from ink.envs.pointenv import PointEnv
+
+        env: Any = PointEnv(layout, ec.resize, ec.noise, resolution=ec.resolution)
+    else:
+        from ink.envs.mujoco import MuJoCoMaze
+
+        env = MuJoCoMaze(layout, "point" if ec.name == "pointmaze" else "ant", resolution=ec.resolution)
+    free = layout.free_cells()
+    start = _cell(ec.start) if ec.start is not None else free[0]
+    goal = _cell(ec.goal) if ec.goal is not None else free[-1]
+    layout.check(start, goal)
+    r = int(ec.resolution)
+    return env, (start[0] * r, start[1] * r), (goal[0] * r, goal[1] * r)
+
+
+def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seed: int) -> LowLevel:
+    """The monitored executor with the configured controller (scripted, policy, or the ant's)."""
+    from ink.lowlevel.continuous import MonitoredExecutor, ScriptedController
+
+    if lc.name == "scripted":
+        if ec.name == "antmaze" or ec.scripted is None:
+            raise C.ConfigError(f"lowlevel=scripted drives the point envs only; env={ec.name} needs "
+                                "lowlevel=policy (or the ant's lowlevel=ant)")
+        gain = lc.gain if lc.gain is not None else ec.scripted.gain
+        damping = lc.damping if lc.damping is not None else ec.scripted.damping
+        controller: Any = ScriptedController(gain, damping, env.velocity)
+    else:
+        from ink.lowlevel.policy import PolicyController
+
+        try:
+            controller = PolicyController(lc.checkpoint or ec.name, carrot=lc.carrot, stochastic=lc.stochastic,
+                                          seed=seed)
+        except (FileNotFoundError, ValueError) as exc:
+            raise C.ConfigError(f"lowlevel.checkpoint: {exc}") from None
+        if lc.name == "ant":
+            from ink.lowlevel.recovery import Recovery
+
+            controller = Recovery(controller, env.abstraction, env.action_space, lc.radius, lc.recenter,
+                                  lc.unstick_after, lc.unstick_steps, seed + 1)
+    return MonitoredExecutor(controller, lc.radius, ec.executor.stall_steps, ec.executor.budget)
+
+
+def planner_options(pc: Any) -> dict[str, Any]:
+    """The constructor options of a planner schema object (without its name)."""
+    options = asdict(pc)
+    options.pop("name")
+    return options
+
+
+def build_planner(pc: Any, env_name: str, shape: tuple[int, int], start: Cell, goal: Cell, seed: int) -> Planner:
+    """A planner from its schema object; a named prior (``planner.belief``) becomes the belief set on
+    the grid's shape. Prior belief sets are grid worlds: a continuous env refuses them clearly."""
+    options = planner_options(pc)
+    if options.get("belief") is not None:
+        if env_name != "grid":
+            raise C.ConfigError(f"planner.belief={options['belief']} is a prior over grid worlds; on env={env_name} "
+                                "use InK-BWTS with generated belief sets (planner.belief=null)")
+        try:
+            options["belief"] = named_belief(str(options["belief"]), shape, start, goal)
+            options["belief"].check_solvable(start, goal)
+        except ValueError as exc:
+            raise C.ConfigError(f"planner.belief: {exc}") from None
+    if pc.name in ("bwts", "bamcp", "exact"):
+        options["seed"] = seed
+    return make_planner(pc.name, **options)
+
+
+def goal_sequence(env: Any, goal: Cell, n: int, seed: int) -> list[Cell]:
+    """The first goal, then ``n - 1`` random free knowledge cells."""
+    goals = [goal]
+    if n > 1:
+        free = free_cells(env)
+        rng = np.random.default_rng(seed)
+        goals += [free[rng.integers(len(free))] for _ in range(n - 1)]
+    return goals
+
+
+def free_cells(env: Any) -> list[Cell]:
+    """The env's free knowledge-map cells ``(x, y)``, row by row (the grid's or the maze's, refined)."""
+    walls = env.abstraction.refine(env.layout.walls) if hasattr(env, "abstraction") else env.walls
+    return [(int(x), int(y)) for y, x in np.argwhere(~walls)]
+
+
+def train_config(cfg: DictConfig) -> C.TrainConfig:
+    """``python -m ink.train``'s options, validated, with the env's own settings filled in."""
+    tc = C.validate(cfg)
+    options = asdict(tc.train)
+    options["env"] = tc.env.name
+    if tc.env.name == "pointenv":
+        options.update(resize=tc.env.resize, noise=tc.env.noise)
+    if tc.env.name not in MAZE_ENVS:
+        raise C.ConfigError(f"env={tc.env.name}: low levels are trained for the continuous envs {MAZE_ENVS}")
+    options["net"] = tuple(options["net"])
+    options["arena_layouts"] = tuple(options["arena_layouts"])
+    return C.TrainConfig(**options)
+
+
+def _cell(value: Sequence[int]) -> Cell:
+    return (int(value[0]), int(value[1]))

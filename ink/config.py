@@ -1,0 +1,346 @@
+"""Config schemas: Hydra structured configs for the run and every config group.
+
+The values (the defaults a user sees and overrides) live once, in ``conf/*.yaml``; the dataclasses
+here give their types, so Hydra rejects ``planner.c_e=abc`` before anything runs and names the
+key, and their ``__post_init__`` checks values (``goals >= 1``, ``c_e > 0``, ...). A YAML file
+selects its schema with ``defaults: [/schema/<group>/<name>@_here_, _self_]``.
+
+:func:`validate` turns a composed config into these objects (running the value checks); a
+:class:`ConfigError` is a user error: ``ink.run`` prints it in one or two lines, without a
+traceback, and exits with :data:`ink.outcome.EXIT_USAGE`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Optional
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import MISSING, DictConfig, OmegaConf
+
+TIE_ORDERS = "the four letters U, R, D, L in any order, e.g. URDL"
+
+
+class ConfigError(ValueError):
+    """A config value is wrong; the message says which key and how to fix it."""
+
+
+def _check(ok: bool, key: str, message: str) -> None:
+    if not ok:
+        raise ConfigError(f"{key}: {message}")
+
+
+def _cell(value: Any, key: str, optional: bool = False) -> None:
+    if value is None and optional:
+        return
+    _check(value is not None and len(value) == 2, key,
+           f"expected two integers [x, y] (column, row), got {_show(value)}")
+
+
+def _show(value: Any) -> str:
+    return repr(value) if value is None or isinstance(value, (str, int, float)) else str(list(value))
+
+
+# -- planners -------------------------------------------------------------------------------------
+
+
+@dataclass
+class PathPlannerConf:
+    """A* (replanning from scratch) and D* Lite: shortest paths on the map, unknown = free."""
+
+    name: str = MISSING
+    tie: str = MISSING
+
+    def __post_init__(self) -> None:
+        _check(sorted(self.tie) == sorted("URDL"), "planner.tie", f"{self.tie!r} is not a tie order: use {TIE_ORDERS}")
+
+
+@dataclass
+class BWTSConf:
+    name: str = MISSING
+    belief: Optional[str] = MISSING
+    iterations: int = MISSING
+    rebuild_iterations: int = MISSING
+    c_e: float = MISSING
+    chance_rule: str = MISSING
+    rollout_targets: list[str] = MISSING
+    rollout_sweeps: list[str] = MISSING
+    offsets: list[int] = MISSING
+    sparse_beyond: int = MISSING
+
+    def __post_init__(self) -> None:
+        _check(self.iterations >= 1, "planner.iterations", f"must be >= 1, got {self.iterations}")
+        _check(self.rebuild_iterations >= 1, "planner.rebuild_iterations", f"must be >= 1, got {self.rebuild_iterations}")
+        _check(self.c_e > 0, "planner.c_e", f"the LCB exploration constant must be > 0, got {self.c_e}")
+        _check(self.chance_rule in ("sample", "deterministic"), "planner.chance_rule",
+               f"use 'sample' or 'deterministic', got {self.chance_rule!r}")
+        _check(self.belief in (None, "h", "v", "hv"), "planner.belief",
+               f"use null (InK-BWTS, generated belief sets) or a prior: h, v, hv; got {self.belief!r}")
+        _check(len(self.rollout_targets) > 0 and len(self.rollout_sweeps) > 0, "planner.rollout_targets",
+               "BWTS needs at least one rollout target and one sweep")
+        _check(len(self.offsets) > 0 and min(self.offsets) >= 1, "planner.offsets",
+               f"wall offsets must be >= 1 cell, got {list(self.offsets)}")
+
+
+@dataclass
+class BAMCPConf:
+    name: str = MISSING
+    prior: float = MISSING
+    simulations: int = MISSING
+    exploration: float = MISSING
+    horizon: int = MISSING
+
+    def __post_init__(self) -> None:
+        _check(0.0 <= self.prior <= 1.0, "planner.prior", f"p(free) of an unknown cell must be in [0, 1], got {self.prior}")
+        _check(self.simulations >= 1, "planner.simulations", f"must be >= 1, got {self.simulations}")
+        _check(self.exploration >= 0, "planner.exploration", f"the UCT constant must be >= 0, got {self.exploration}")
+        _check(self.horizon >= 1, "planner.horizon", f"must be >= 1, got {self.horizon}")
+
+
+@dataclass
+class ExactConf:
+    name: str = MISSING
+    belief: str = MISSING
+    node_budget: int = MISSING
+
+    def __post_init__(self) -> None:
+        _check(self.belief in ("h", "v", "hv"), "planner.belief", f"the exact solver needs a prior: h, v or hv; got {self.belief!r}")
+        _check(self.node_budget >= 1, "planner.node_budget", f"must be >= 1, got {self.node_budget}")
+
+
+# -- environments ---------------------------------------------------------------------------------
+
+
+@dataclass
+class GridEnvConf:
+    name: str = MISSING
+    world: str = MISSING
+    map_file: Optional[str] = MISSING
+    shape: list[int] = MISSING
+    start: list[int] = MISSING
+    goal: list[int] = MISSING
+
+    def __post_init__(self) -> None:
+        _check(len(self.shape) == 2 and min(self.shape) >= 1, "env.shape", f"expected [rows, columns] >= 1, got {list(self.shape)}")
+        _cell(self.start, "env.start")
+        _cell(self.goal, "env.goal")
+
+
+@dataclass
+class ExecutorConf:
+    """How long a continuous low level may try one subgoal (the env's time scale)."""
+
+    budget: int = MISSING
+    stall_steps: int = MISSING
+
+    def __post_init__(self) -> None:
+        _check(self.budget >= 1, "env.executor.budget", f"must be >= 1 step, got {self.budget}")
+        _check(self.stall_steps >= 1, "env.executor.stall_steps", f"must be >= 1 step, got {self.stall_steps}")
+
+
+@dataclass
+class ScriptedGains:
+    gain: float = MISSING
+    damping: float = MISSING
+
+
+@dataclass
+class MazeEnvConf:
+    """A continuous maze (point env, PointMaze, AntMaze) on a layout."""
+
+    name: str = MISSING
+    layout: str = MISSING
+    resolution: int = MISSING
+    start: Optional[list[int]] = MISSING
+    goal: Optional[list[int]] = MISSING
+    executor: ExecutorConf = MISSING
+    scripted: Optional[ScriptedGains] = None  # point envs: what a straight-line controller needs
+
+    def __post_init__(self) -> None:
+        _check(self.resolution >= 1, "env.resolution", f"knowledge cells per maze cell must be >= 1, got {self.resolution}")
+        _cell(self.start, "env.start", optional=True)
+        _cell(self.goal, "env.goal", optional=True)
+
+
+@dataclass
+class PointEnvConf(MazeEnvConf):
+    resize: int = MISSING
+    noise: float = MISSING
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check(self.resize > 0, "env.resize", f"world units per maze cell must be > 0, got {self.resize}")
+        _check(self.noise >= 0, "env.noise", f"the action noise std must be >= 0, got {self.noise}")
+
+
+# -- low levels -----------------------------------------------------------------------------------
+
+
+@dataclass
+class PolicyConf:
+    """A pretrained goal-conditioned policy (weights-only checkpoint)."""
+
+    name: str = MISSING
+    checkpoint: Optional[str] = MISSING
+    radius: float = MISSING
+    carrot: Optional[float] = MISSING
+    stochastic: bool = MISSING
+
+    def __post_init__(self) -> None:
+        _check(self.radius > 0, "lowlevel.radius", f"must be > 0 cells, got {self.radius}")
+        _check(self.carrot is None or self.carrot > 0, "lowlevel.carrot", f"must be > 0 cells or null, got {self.carrot}")
+
+
+@dataclass
+class AntConf(PolicyConf):
+    """The ant's policy and its recovery behaviour (``ink.lowlevel.recovery``)."""
+
+    recenter: Optional[float] = MISSING
+    unstick_after: int = MISSING
+    unstick_steps: int = MISSING
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check(self.recenter is None or self.recenter > 0, "lowlevel.recenter", f"must be > 0 cells or null, got {self.recenter}")
+        _check(self.unstick_steps >= 0 and self.unstick_after >= 1, "lowlevel.unstick_steps",
+               f"need unstick_steps >= 0 and unstick_after >= 1, got {self.unstick_steps} / {self.unstick_after}")
+
+
+@dataclass
+class ScriptedConf:
+    name: str = MISSING
+    radius: float = MISSING
+    gain: Optional[float] = MISSING  # null: the env's (env.scripted)
+    damping: Optional[float] = MISSING
+
+    def __post_init__(self) -> None:
+        _check(self.radius > 0, "lowlevel.radius", f"must be > 0 cells, got {self.radius}")
+
+
+# -- the run --------------------------------------------------------------------------------------
+
+
+@dataclass
+class RunConfig:
+    planner: Any = MISSING
+    env: Any = MISSING
+    lowlevel: Any = MISSING
+    seed: int = MISSING
+    goals: int = MISSING
+    revisit: bool = MISSING
+    step_cap: Optional[int] = MISSING
+    logs_dir: str = MISSING
+    trace_name: str = MISSING
+
+    def __post_init__(self) -> None:
+        _check(self.goals >= 1, "goals", f"the number of goals in sequence must be >= 1, got {self.goals}")
+        _check(self.step_cap is None or self.step_cap >= 1, "step_cap",
+               f"high-level actions per goal must be >= 1 (or null = 10 x cells), got {self.step_cap}")
+        _check(self.seed >= 0, "seed", f"must be a non-negative integer, got {self.seed}")
+        _check(bool(self.trace_name), "trace_name", "must be a file name, e.g. trace.mcap")
+
+
+SCHEMAS: dict[str, dict[str, type]] = {
+    "planner": {"astar": PathPlannerConf, "dstar": PathPlannerConf, "bwts": BWTSConf, "bamcp": BAMCPConf,
+                "exact": ExactConf},
+    "env": {"grid": GridEnvConf, "maze": MazeEnvConf, "pointenv": PointEnvConf},
+    "lowlevel": {"policy": PolicyConf, "ant": AntConf, "scripted": ScriptedConf},
+}
+
+
+def register() -> None:
+    """Put the schemas in Hydra's ConfigStore (idempotent): ``schema/<group>/<name>`` and ``schema/run``."""
+    cs = ConfigStore.instance()
+    for group, schemas in SCHEMAS.items():
+        for name, node in schemas.items():
+            cs.store(group=f"schema/{group}", name=name, node=node)
+    cs.store(group="schema", name="run", node=RunConfig)
+    cs.store(group="schema", name="train", node=TrainRunConfig)
+
+
+@dataclass
+class TrainConfig:
+    """``python -m ink.train``'s options (``train.*``); their defaults live here, once."""
+
+    env: str = "pointenv"
+    total_steps: int = 30_000
+    seed: int = 0
+    arena: int = 8  # obstacle-free arena side, in maze cells
+    min_goal: float = 0.3  # goal distance range, in maze cells
+    max_goal_start: float = 0.6
+    max_goal_end: float = 2.5
+    curriculum_fraction: float = 0.6  # of training over which the maximum grows
+    goal_radius: float = 0.25  # success radius, in maze cells
+    episode_steps: int = 40
+    net: tuple[int, ...] = (64, 64)
+    learning_rate: float = 1e-3
+    batch_size: int = 256
+    gamma: float = 0.95
+    learning_starts: int = 1000
+    eval_every: int = 2_000
+    eval_episodes: int = 50
+    checkpoint_every: int = 5_000
+    resize: int = 2  # pointenv only
+    noise: float = 0.1  # pointenv only
+    arena_walls: int = 0  # wall cells placed at random in the arena (teaches surviving contact)
+    algo: str = "sac"  # "sac", or "ppo" (vectorised envs; better throughput for the ant)
+    n_envs: int = 8  # ppo only
+    ppo_steps: int = 256  # ppo rollout length per env
+    train_freq: int = 1  # sac only: env steps between updates ...
+    gradient_steps: int = 1  # ... and gradient steps per update
+    obs_frame: str = "world"  # "heading": target and velocity in the ant's heading frame (ink.lowlevel.policy)
+    shaping: float = 0.0  # weight of the progress reward (cells gained toward the goal); 0 = sparse
+    fall_penalty: float = 0.0  # reward on falling (ant only), which ends the episode
+    min_up: float = 0.0  # ant falls when its torso's up axis has a z below this ...
+    max_height: float = float("inf")  # ... or its torso rises above this (a jump), besides flipping
+    ctrl_cost: float = 0.0  # weight of the squared action norm, subtracted each step
+    normalize: bool = False  # running observation/return normalisation (SB3 VecNormalize)
+    goal_switch: float = 0.0  # per-step chance of a new goal mid-episode (the InK loop replans often)
+    continue_episodes: float = 0.0  # chance a new episode keeps the body as it is (not fallen): the
+    #                                 InK loop runs one body for thousands of steps, not 200 from a fresh pose
+    wall_goals: float = 0.0  # chance an episode first aims at a wall cell's centre; contact then switches
+    #                          the goal to a free one, as a bump does in the InK loop (needs arena_walls)
+    log_std_init: float = 0.0  # ppo only: initial log std of the Gaussian actions (lower = calmer exploration)
+    arena_layouts: tuple[str, ...] = ()  # maze arenas: shipped layouts (or files) that replace the square
+    #                                      arena; vectorised env i trains in layout i mod n (corridors, turns, contact)
+    init_from: str = ""  # ppo only: start the actor (and observation statistics) from this weights-only
+    #                      checkpoint (a name in ink/lowlevel/checkpoints or a path); the critic starts fresh
+
+    def __post_init__(self) -> None:
+        _check(self.algo in ("sac", "ppo"), "train.algo", f"use sac or ppo, got {self.algo!r}")
+        _check(self.obs_frame in ("world", "heading"), "train.obs_frame", f"use world or heading, got {self.obs_frame!r}")
+        _check(self.total_steps >= 1, "train.total_steps", f"must be >= 1, got {self.total_steps}")
+        _check(0 < self.min_goal <= self.max_goal_end, "train.min_goal", "need 0 < min_goal <= max_goal_end")
+        _check(self.episode_steps >= 1 and self.n_envs >= 1, "train.episode_steps", "episode_steps and n_envs must be >= 1")
+        _check(self.arena >= 1 and 0 <= self.arena_walls < self.arena ** 2, "train.arena_walls",
+               f"need arena >= 1 and 0 <= arena_walls < arena^2, got {self.arena} / {self.arena_walls}")
+
+
+@dataclass
+class TrainRunConfig:
+    """``python -m ink.train``: the env group, the training options (their defaults live in
+    :class:`ink.lowlevel.train.TrainConfig`), where results go."""
+
+    env: Any = MISSING
+    lowlevel: Any = MISSING
+    train: TrainConfig = MISSING
+    name: str = MISSING
+    resume: bool = MISSING
+    install: bool = MISSING
+    logs_dir: str = MISSING
+
+
+def validate(cfg: DictConfig) -> Any:
+    """The typed config objects (a :class:`RunConfig`, or what ``cfg`` is a schema of), with every
+    value check run; raises :class:`ConfigError` naming the key."""
+    from omegaconf.errors import OmegaConfBaseException
+
+    try:
+        return OmegaConf.to_object(cfg)
+    except OmegaConfBaseException as exc:  # e.g. a value missing from a user's own YAML
+        raise ConfigError(str(exc).splitlines()[0]) from None
+
+
+register()
+
+__all__ = ["ConfigError", "RunConfig", "TrainConfig", "TrainRunConfig", "register", "validate"]

@@ -1,0 +1,39 @@
+"""How a goal ends, and the exit status of ``python -m ink.run`` (documented in ``--help`` and the README).
+
+A goal's outcome is one of :data:`OUTCOMES`; a run exits 0 only when every goal was reached, else
+with the code of the first goal that was not.
+"""
+
+from __future__ import annotations
+
+import signal
+
+#: reached the goal; the goal is cut off on the map; the step cap ran out; the low level broke down
+#: (the ant fell); an exception (a bug) inside the goal; stopped by Ctrl-C or SIGTERM.
+OUTCOMES = ("reached", "no_path", "step_cap", "failed", "error", "interrupted")
+
+EXIT_OK = 0
+EXIT_ERROR = 1  # an internal error: a bug (its traceback is printed; the trace says "error")
+EXIT_USAGE = 2  # a user error: a bad config value, file, world or checkpoint (one or two lines, no traceback)
+EXIT_CODES = {"reached": EXIT_OK, "error": EXIT_ERROR, "no_path": 3, "step_cap": 4, "failed": 5}
+
+
+def signal_exit(signum: int) -> int:
+    """The shell's convention: 128 + the signal number (130 for Ctrl-C, 143 for SIGTERM)."""
+    return 128 + int(signum)
+
+
+class Interrupted(KeyboardInterrupt):
+    """A signal (SIGINT, SIGTERM) stopped the run; raised where the run was, like Ctrl-C."""
+
+    def __init__(self, signum: int = signal.SIGINT) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = int(signum)
+
+
+def run_exit_code(outcomes: list[str]) -> int:
+    """0 if every goal was reached, else the code of the first goal that was not."""
+    for o in outcomes:
+        if o != "reached":
+            return EXIT_CODES.get(o, EXIT_ERROR)
+    return EXIT_OK
