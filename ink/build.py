@@ -18,7 +18,9 @@ from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
+from hydra.errors import HydraException
 from omegaconf import DictConfig
+from omegaconf.errors import OmegaConfBaseException
 
 from ink import config as C
 from ink.agent import Agent, Emit, LowLevel, discard
@@ -29,8 +31,23 @@ from ink.planners import Planner, make_planner
 
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 MAZE_ENVS = ("pointenv", "pointmaze", "antmaze")
-#: the errors a user can fix (a value, a file, a world, a checkpoint): one or two lines, exit 2
-USER_ERRORS = (C.ConfigError, LayoutError)
+#: the errors a user can fix (a value, a file, a world, a checkpoint; Hydra's composition errors):
+#: one or two lines, exit 2
+USER_ERRORS: tuple[type[Exception], ...] = (C.ConfigError, LayoutError, HydraException, OmegaConfBaseException)
+
+
+def user_error(exc: Exception) -> str:
+    """A user error in one line (Hydra's multi-line messages folded, its cause appended)."""
+    text = str(exc).split("Config search path")[0]
+    lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
+    msg = lines[0] if lines else type(exc).__name__
+    if len(lines) > 1 and lines[1].startswith("Available options"):
+        msg += f" {lines[1]} {', '.join(lines[2:])}"
+    elif len(lines) > 1 and isinstance(exc, (HydraException, OmegaConfBaseException)):
+        msg += f" {lines[1]}"
+    if exc.__cause__ is not None:  # e.g. "Error merging override x=abc" <- "Value 'abc' ... Float"
+        msg += f": {str(exc.__cause__).splitlines()[0]}"
+    return msg
 
 
 @dataclass(frozen=True)

@@ -278,7 +278,8 @@ class TrainConfig:
     gamma: float = 0.95
     learning_starts: int = 1000
     eval_every: int = 2_000
-    eval_episodes: int = 50
+    eval_episodes: int = 50  # goals per periodic evaluation (success at 1 cell)
+    final_eval_episodes: int = 200  # goals per distance in the final evaluation (0.5 / 1 / 1.5 cells)
     checkpoint_every: int = 5_000
     resize: int = 2  # pointenv only
     noise: float = 0.1  # pointenv only

@@ -29,7 +29,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from ink import outcome as O
 from ink.agent import Emit, GoalResult
-from ink.build import USER_ERRORS, Run, build
+from ink.build import USER_ERRORS, Run, build, compose, user_error
 
 PACKAGES = ("ink", "numpy", "hydra-core", "mcap", "rerun-sdk", "mujoco", "gymnasium", "gymnasium-robotics",
             "torch", "stable-baselines3")
@@ -129,7 +129,7 @@ def job(cfg: DictConfig) -> int:
         (out_dir / "result.json").write_text(json.dumps(info))
         return O.run_exit_code([r.outcome for r in results])
     except USER_ERRORS as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {user_error(exc)}", file=sys.stderr)
         return O.EXIT_USAGE
     except O.Interrupted as exc:
         print(f"interrupted by {signal.Signals(exc.signum).name}", file=sys.stderr)
@@ -164,26 +164,12 @@ def _main(cfg: DictConfig) -> None:
 def config_error(overrides: list[str]) -> str | None:
     """Hydra's own verdict on a single run's overrides (a wrong type, an unknown key or option), in
     one line, or None when they compose. Sweeps and Hydra flags are left to Hydra."""
-    from hydra.errors import HydraException
-    from omegaconf.errors import OmegaConfBaseException
-
-    from ink.build import compose
-
     if any(o.startswith("-") for o in overrides):
         return None
     try:
         compose(overrides)
-    except (HydraException, OmegaConfBaseException) as exc:
-        text = str(exc).split("Config search path")[0]
-        lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
-        msg = lines[0] if lines else type(exc).__name__
-        if len(lines) > 1 and lines[1].startswith("Available options"):
-            msg += f" {lines[1]} {', '.join(lines[2:])}"
-        elif len(lines) > 1:
-            msg += f" {lines[1]}"
-        if exc.__cause__ is not None:  # e.g. "Error merging override x=abc" <- "Value 'abc' ... Float"
-            msg += f": {str(exc.__cause__).splitlines()[0]}"
-        return msg
+    except USER_ERRORS as exc:
+        return user_error(exc)
     return None
 
 

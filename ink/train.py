@@ -45,7 +45,7 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
-from ink.build import USER_ERRORS, train_config
+from ink.build import USER_ERRORS, train_config, user_error
 from ink.lowlevel.policy import CHECKPOINT_DIR
 from ink.lowlevel.train import train
 
@@ -55,7 +55,7 @@ def main(cfg: DictConfig) -> None:
     try:
         tc = train_config(cfg)
     except USER_ERRORS as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {user_error(exc)}", file=sys.stderr)
         sys.exit(2)
     out = Path(str(cfg.logs_dir)) / "train" / str(cfg.name)
     result = out / str(cfg.name)

@@ -23,9 +23,20 @@ def test_bamcp_is_seeded_and_proposes_neighbours():
 
 
 def test_bamcp_is_worse_than_the_structured_optimum_on_wh():
+    from ink.planners.exact import ExactSolver
+
     b = named_belief("h").subset(range(0, 80, 16))
+    cstar = ExactSolver(b, (9, 9)).value((0, 0))  # this 5-world subset's own optimum
     ev = evaluate(BAMCPPlanner(prior=0.9, simulations=200, seed=0), b)
-    assert ev.mean_steps > 22.5
+    assert ev.mean_steps > cstar + 1.0, (ev.mean_steps, cstar)
+
+
+def test_a_world_alone_runs_as_within_a_sweep():
+    """BAMCP reseeds per episode: a world's run does not depend on the worlds evaluated before it."""
+    b = named_belief("v").subset([3, 41, 77])
+    ev = evaluate(BAMCPPlanner(prior=0.9, simulations=100, seed=2), b)
+    alone = evaluate(BAMCPPlanner(prior=0.9, simulations=100, seed=2), b.subset([2]))
+    assert alone.worlds[0].steps == ev.worlds[2].steps
 
 
 def test_prior_must_be_a_probability():

@@ -23,8 +23,16 @@ class Frozen:
 
     name = "frozen"
 
+    def start(self, obs, target):
+        pass
+
     def act(self, obs, target):
         return np.zeros(2)
+
+
+def executor(controller, stall_steps=30, budget=200):
+    """The point env's executor settings (conf/env/pointenv.yaml)."""
+    return MonitoredExecutor(controller, radius=0.25, stall_steps=stall_steps, budget=budget)
 
 
 def run(controller, planner="dstar", seed=0):
@@ -33,7 +41,7 @@ def run(controller, planner="dstar", seed=0):
     start, goal = (0, 0), (4, 3)
     obs, _ = env.reset(seed=seed, options={"start": start, "goal": goal})
     knowledge = GridMap.unknown(env.grid_shape)
-    agent = Agent(env, make_planner(planner), MonitoredExecutor(controller), knowledge)
+    agent = Agent(env, make_planner(planner), executor(controller), knowledge)
     obs, result = agent.run_goal(obs, goal)
     return env, knowledge, result
 
@@ -56,10 +64,10 @@ def test_monitor_turns_a_blocked_subgoal_into_a_wall():
     layout = parse_layout("...\n.#.\n...\n")
     env = PointEnv(layout, resize=2, noise=0.0)
     obs, _ = env.reset(options={"start": (1, 0), "goal": (1, 2)})
-    ex_obs, ex = MonitoredExecutor(ScriptedController()).execute(env, obs, (1, 1))
+    ex_obs, ex = executor(ScriptedController()).execute(env, obs, (1, 1))
     assert [e.kind for e in ex.events] == ["bump"] and ex.events[0].cell == (1, 1)
     knowledge = GridMap.unknown(env.grid_shape)
-    agent = Agent(env, make_planner("dstar"), MonitoredExecutor(ScriptedController()), knowledge)
+    agent = Agent(env, make_planner("dstar"), executor(ScriptedController()), knowledge)
     agent._learn(observations(ex))
     assert knowledge[(1, 1)] == WALL and ex.cell == (1, 0)
 
@@ -80,26 +88,51 @@ def test_brushing_a_known_wall_does_not_stop_the_low_level():
         knowledge = GridMap.unknown(env.grid_shape)
         if known_wall:
             knowledge.set((0, 1), WALL)
-        _, ex = MonitoredExecutor(ScriptedController()).execute(env, obs, (1, 0), knowledge)
+        _, ex = executor(ScriptedController()).execute(env, obs, (1, 0), knowledge)
         if known_wall:
             assert [e.kind for e in ex.events] == ["reached"], "a known wall is no news"
         else:
             assert [(e.kind, e.cell) for e in ex.events] == [("bump", (0, 1))] and ex.samples == 1
 
 
-def test_a_stall_is_followed_by_random_actions_that_count_as_samples():
+def test_recovery_shakes_a_stalled_body_with_monitored_random_actions():
+    from ink.lowlevel.recovery import Recovery
+
+    env = PointEnv(parse_layout("\n".join(["....."] * 5)), resize=2, noise=0.0)
+    obs, _ = env.reset(options={"start": (2, 2), "goal": (4, 2)})
+    start = obs.copy()
+    ctrl = Recovery(Frozen(), env.abstraction, env.action_space, radius=0.25, recenter=None, unstick_after=5,
+                    unstick_steps=4, seed=0)
+    obs, ex = executor(ctrl, stall_steps=12).execute(env, obs, (4, 2))
+    assert [e.kind for e in ex.events] == ["stalled"] and ex.samples == len(ex.positions) >= 12
+    assert not np.allclose(obs, start), "the random actions moved the agent"
+    assert np.allclose(ex.positions[4], start) and not np.allclose(ex.positions[5], start), \
+        "frozen for 5 steps, then random: every step is a monitored sample"
+    # the random steps are seen by the monitor: in a corridor, they bump into the maze's edge
     env = PointEnv(parse_layout("...\n"), resize=2, noise=0.0)
     obs, _ = env.reset(options={"start": (0, 0), "goal": (2, 0)})
-    start = obs.copy()
-    obs, ex = MonitoredExecutor(Frozen(), stall_steps=5, unstick_steps=4, seed=0).execute(env, obs, (1, 0))
-    assert [e.kind for e in ex.events] == ["stalled"] and ex.samples == 9
-    assert not np.allclose(obs, start), "the random actions moved the agent"
+    ctrl = Recovery(Frozen(), env.abstraction, env.action_space, 0.25, None, 1, 50, seed=1)
+    _, ex = executor(ctrl, stall_steps=100).execute(env, obs, (2, 0))
+    assert [e.kind for e in ex.events] == ["bump"] and ex.samples < 50
+
+
+def test_recovery_walks_back_to_the_cell_centre_first():
+    from ink.lowlevel.recovery import Recovery
+
+    env = PointEnv(parse_layout("...\n"), resize=2, noise=0.0)
+    obs, _ = env.reset(options={"start": (0, 0), "goal": (2, 0)})
+    env.pos = obs = np.array([1.8, 1.0])  # off the centre (1, 1) of cell (0, 0), toward cell (1, 0)
+    ctrl = Recovery(ScriptedController(), env.abstraction, env.action_space, 0.25, recenter=0.35,
+                    unstick_after=100, unstick_steps=0, seed=0)
+    _, ex = executor(ctrl).execute(env, obs, (1, 0))
+    xs = [p[0] for p in ex.positions]
+    assert min(xs) < 1.5 and ex.reached, "first back toward the centre (x = 1), then on to (1, 0)"
 
 
 def test_stall_is_reported_when_no_progress():
     env = PointEnv(parse_layout("...\n"), resize=2, noise=0.0)
     obs, _ = env.reset(options={"start": (0, 0), "goal": (2, 0)})
-    _, ex = MonitoredExecutor(Frozen(), stall_steps=5).execute(env, obs, (1, 0))
+    _, ex = executor(Frozen(), stall_steps=5).execute(env, obs, (1, 0))
     assert [e.kind for e in ex.events] == ["stalled"] and ex.samples == 5
     assert observations(ex) == [((0, 0), 1)], "a stall is reported but does not make the subgoal a wall"
 
@@ -109,55 +142,54 @@ def test_inkbwts_reaches_goal_on_grid_with_generated_beliefs():
     from ink.evaluate import run_world
     from ink.planners.bwts import InkBWTSPlanner
 
+    from ink.trace import KnowledgeUpdate, MonitorEventMsg
+
+    walls = world_from_spec("v:5:2", (7, 7))
     planner = InkBWTSPlanner(iterations=200, rebuild_iterations=50)
-    steps, outcome, _ = run_world(planner, world_from_spec("v:5:2", (7, 7)), (0, 0), (6, 6))
-    assert outcome == "reached" and steps >= 12 and planner.generations >= 2
+    msgs = []
+    steps, outcome, _ = run_world(planner, walls, (0, 0), (6, 6), emit=msgs.append)
+    bumps = [tuple(m.cell) for m in msgs if isinstance(m, MonitorEventMsg) and m.kind == "bump"]
+    learned = [tuple(m.cell) for m in msgs if isinstance(m, KnowledgeUpdate) and m.value == "wall"]
+    assert outcome == "reached" and planner.generations >= 2, "a new wall regenerates the belief set"
+    assert bumps and sorted(bumps) == sorted(learned) and len(set(bumps)) == len(bumps), \
+        "every bump teaches a new wall: no wall is bumped twice"
+    assert all(walls[y, x] for x, y in learned)
+    moves = steps - len(bumps)
+    assert moves >= 12 and (moves - 12) % 2 == 0, "moves = the 12-step shortest path plus detours (even on a grid)"
 
 
-def test_hydra_run_on_pointenv_with_goal_sequence(tmp_path):
-    from pathlib import Path
-
-    from hydra import compose, initialize_config_dir
-
-    from ink import run as ink_run
+def test_run_on_pointenv_with_goal_sequence(tmp_path):
+    from ink.build import compose
+    from ink.run import record
     from ink.trace import read_trace
 
-    conf = str(Path(__file__).resolve().parent.parent / "conf")
-    with initialize_config_dir(config_dir=conf, version_base=None):
-        cfg = compose(config_name="config", overrides=["planner=dstar", "env=pointenv", "env.layout=u",
-                                                       "lowlevel=policy", "goals=3", f"logs_dir={tmp_path}"])
-    summary = ink_run.execute(cfg, tmp_path / "t.mcap")
-    assert summary["goals_reached"] == 3
+    cfg = compose(["planner=dstar", "env=pointenv", "env.layout=u", "lowlevel=policy", "goals=3", f"logs_dir={tmp_path}"])
+    _, results = record(cfg, tmp_path / "t.mcap")
+    assert [r.outcome for r in results] == ["reached"] * 3
     trace = read_trace(tmp_path / "t.mcap")
     ends = [m for m in trace.on("/episode") if m.outcome != "running"]
     assert [m.goal_index for m in ends] == [0, 1, 2] and all(m.outcome == "reached" for m in ends)
     assert len(trace.on("/lowlevel/state")) == sum(m.samples for m in ends)
 
 
-def test_scripted_ant_is_refused(tmp_path):
-    from pathlib import Path
+def test_scripted_ant_is_refused():
+    from ink.build import build, compose
+    from ink.config import ConfigError
 
-    from hydra import compose, initialize_config_dir
-
-    from ink import run as ink_run
-
-    conf = str(Path(__file__).resolve().parent.parent / "conf")
-    with initialize_config_dir(config_dir=conf, version_base=None):
-        cfg = compose(config_name="config", overrides=["env=antmaze", "lowlevel=scripted"])
-    with pytest.raises(ValueError, match="point envs only"):
-        ink_run.execute(cfg, tmp_path / "t.mcap")
+    with pytest.raises(ConfigError, match="point envs only"):
+        build(compose(["env=antmaze", "lowlevel=scripted"]))
 
 
 def test_a_low_level_that_breaks_down_ends_the_goal_as_failed():
     class Toppling(PointEnv):
         """A point env whose agent 'flips' after 3 steps, like an ant on its back."""
 
-        def flipped(self, obs):
+        def failed(self, obs):
             self.n = getattr(self, "n", 0) + 1
             return self.n >= 3
 
     env = Toppling(parse_layout(SMALL), resize=2, noise=0.0)
     obs, _ = env.reset(options={"start": (0, 0), "goal": (4, 3)})
-    agent = Agent(env, make_planner("dstar"), MonitoredExecutor(ScriptedController()), GridMap.unknown(env.grid_shape))
+    agent = Agent(env, make_planner("dstar"), executor(ScriptedController()), GridMap.unknown(env.grid_shape))
     _, result = agent.run_goal(obs, (4, 3))
     assert result.outcome == "failed" and result.steps <= 3, "ends at the breakdown, not at the step cap"

@@ -51,8 +51,8 @@ def test_dstar_does_less_work_than_replanning_on_a_long_corridor():
         m.set((x, 0 if x % 2 else 2), WALL)
         dd = d.decide(m, cell)
         ad = a.decide(m, cell)
-        d_work += dd.stats["expanded"]
-        a_work += ad.stats["expanded"]
-        assert dd.stats["path_cost"] == ad.stats["path_cost"]
+        d_work += dd.work
+        a_work += ad.work
+        assert dd.expected_cost == ad.expected_cost and len(dd.path) == len(ad.path)
         cell = dd.subgoal
     assert d_work < a_work, (d_work, a_work)

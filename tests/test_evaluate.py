@@ -24,11 +24,28 @@ def test_right_first_tie_order_changes_the_figure():
     assert ev.mean_steps == pytest.approx(31.5)
 
 
-def test_evaluator_per_world_and_mean():
-    b = named_belief("v").subset([0, 1, 2])
-    ev = evaluate(make_planner("astar"), b)
+def optimistic_astar_steps(walls, start, goal):
+    """An independent simulator of replanning A* with bump sensing (the oracle for the evaluator)."""
+    from ink.search import astar
+
+    known = np.zeros_like(walls)
+    cell, steps = start, 0
+    while cell != goal:
+        nxt = astar(~known, cell, goal).path[1]
+        steps += 1
+        if walls[nxt[1], nxt[0]]:
+            known[nxt[1], nxt[0]] = True
+        else:
+            cell = nxt
+    return steps
+
+
+def test_evaluator_matches_an_independent_simulation_per_world():
+    b = named_belief("v").subset([0, 13, 40, 79])
+    ev = evaluate(make_planner("astar", tie="URDL"), b)
     assert [w.label for w in ev.worlds] == list(b.labels)
-    assert ev.mean_steps == pytest.approx(np.mean([w.steps for w in ev.worlds]))
+    assert [w.steps for w in ev.worlds] == [optimistic_astar_steps(w, (0, 0), (9, 9)) for w in b.walls]
+    assert all(w.outcome == "reached" for w in ev.worlds)
 
 
 class Stubborn:
@@ -41,9 +58,6 @@ class Stubborn:
 
     def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
         return Decision((cell[0] - 1, cell[1]))
-
-    def observe(self, cell, value) -> None:
-        pass
 
 
 def test_step_cap_ends_episode_as_failed():

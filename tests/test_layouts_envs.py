@@ -14,13 +14,35 @@ def test_shipped_layouts_load():
 
 
 @pytest.mark.parametrize("text,message", [
-    ("..#\n.\n", "different lengths"),
+    ("..#\n.\n", "line 2: the row has 1 cells but the first row \\(line 1\\) has 3"),
     ("###\n###\n", "no free cell"),
-    ("..x\n...\n", "unknown map character"),
+    ("..x\n...\n", "line 1, column 3: unknown character 'x'; use '#' or '1' for a wall, '.' or '0'"),
+    ("# a comment\n\n# another\n...\n..?\n", "line 5, column 3"),  # the file's own line numbers
+    ("# only comments\n", "has no rows"),
 ])
 def test_malformed_layouts_are_rejected(text, message):
     with pytest.raises(LayoutError, match=message):
         parse_layout(text)
+
+
+def test_one_format_for_grid_and_mazes(tmp_path):
+    """The grid env's map_file reads the maze layouts (comments, '#'/'.', 1/0) through the same parser."""
+    from ink.build import build, compose
+
+    hard = load_layout("hard")
+    run = build(compose(["env.map_file=ink/envs/layouts/hard.txt", "env.start=[0,0]", "env.goal=[10,10]"]))
+    assert np.array_equal(run.env.walls, hard.walls)
+    f = tmp_path / "ones.txt"
+    f.write_text("# 1 = wall\n0 0 0\n0 1 0\n0 0 0\n")
+    assert np.array_equal(load_layout(str(f)).walls, parse_layout("...\n.#.\n...\n").walls)
+
+
+def test_binary_and_non_utf8_files_are_clear_errors(tmp_path):
+    for data in (b"\x00\x01\x02MZ", "caf\u00e9\n".encode("latin-1")):
+        f = tmp_path / "bad.txt"
+        f.write_bytes(data)
+        with pytest.raises(LayoutError, match="not a text layout file"):
+            load_layout(str(f))
 
 
 def test_start_goal_problems_are_named():

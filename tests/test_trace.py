@@ -2,12 +2,10 @@ import dataclasses
 from pathlib import Path
 
 import pytest
-from hydra import compose, initialize_config_dir
 
 from ink.trace import (MESSAGE_TYPES, BeliefSize, EpisodeMsg, KnowledgeUpdate, LowLevelState, MonitorEventMsg,
                        Subgoal, TraceError, TraceWriter, json_schema, read_trace)
 
-CONF = str(Path(__file__).resolve().parent.parent / "conf")
 
 
 def sample_messages():
@@ -36,13 +34,16 @@ def test_every_message_round_trips(tmp_path):
     assert {type(m) for m in msgs} == set(MESSAGE_TYPES)
 
 
-def test_schema_is_derived_from_fields():
-    s = json_schema(LowLevelState)
-    assert s["properties"]["position"] == {"type": "array", "items": {"type": "number"}}
-    assert set(s["required"]) == {"step", "position", "cell"}
-    assert s["properties"]["joints"]["anyOf"][1] == {"type": "null"}
-    for t in MESSAGE_TYPES:
-        assert set(json_schema(t)["properties"]) == {f.name for f in dataclasses.fields(t)}
+def test_messages_validate_against_their_schemas_and_wrong_ones_do_not():
+    """An independent validator (jsonschema) accepts every message as written and rejects a wrong type."""
+    import jsonschema
+
+    for m in sample_messages():
+        jsonschema.validate(dataclasses.asdict(m), json_schema(type(m)))
+    bad = dataclasses.asdict(LowLevelState(1, [0.0, 1.0], [0, 1]))
+    for broken in ({**bad, "position": ["x", 1.0]}, {k: v for k, v in bad.items() if k != "cell"}):
+        with pytest.raises(jsonschema.ValidationError):
+            jsonschema.validate(broken, json_schema(LowLevelState))
 
 
 def test_truncated_trace_is_recovered(tmp_path):
@@ -69,14 +70,14 @@ def test_foreign_and_missing_files_give_clear_errors(tmp_path):
         read_trace(tmp_path / "missing.mcap")
 
 
-def test_hydra_run_writes_trace_and_latest(tmp_path, monkeypatch):
+def test_run_writes_trace_and_latest(tmp_path):
     from ink import run as ink_run
+    from ink.build import compose
 
-    with initialize_config_dir(config_dir=CONF, version_base=None):
-        cfg = compose(config_name="config", overrides=["planner=dstar", "env=grid", "env.world=h:4:7",
-                                                       f"logs_dir={tmp_path}/logs"])
+    cfg = compose(["planner=dstar", "env=grid", "env.world=h:4:7", f"logs_dir={tmp_path}/logs"])
     trace_path = tmp_path / "run" / "trace.mcap"
-    summary = ink_run.execute(cfg, trace_path)
+    run, results = ink_run.record(cfg, trace_path)
+    summary = ink_run.summary(run, results)
     latest = ink_run.publish(trace_path, Path(cfg.logs_dir))
     assert summary["outcome"] == "reached"
     trace = read_trace(latest)
@@ -89,15 +90,15 @@ def test_hydra_run_writes_trace_and_latest(tmp_path, monkeypatch):
     walls = [tuple(m.cell) for m in trace.on("/knowledge/update") if m.value == "wall"]
     assert walls == [(x, 4) for x in range(7)]
     assert "planner" in trace.metadata["config"]["yaml"] and "numpy" in trace.metadata["versions"]
+    sub = trace.on("/subgoal")
+    assert [s.from_cell for s in sub][0] == [0, 0] and all(s.work > 0 for s in sub[:1])
 
 
 def test_unreachable_goal_is_a_clear_error(tmp_path):
-    from ink import run as ink_run
+    from ink.build import build, compose
+    from ink.envs.layouts import LayoutError
 
     mapfile = tmp_path / "m.txt"
     mapfile.write_text("..#.\n..#.\n..#.\n")
-    with initialize_config_dir(config_dir=CONF, version_base=None):
-        cfg = compose(config_name="config", overrides=[f"env.map_file={mapfile}", "env.start=[0,0]",
-                                                       "env.goal=[3,2]", f"logs_dir={tmp_path}"])
-    with pytest.raises(ValueError, match="unreachable"):
-        ink_run.execute(cfg, tmp_path / "t.mcap")
+    with pytest.raises(LayoutError, match="unreachable"):
+        build(compose([f"env.map_file={mapfile}", "env.start=[0,0]", "env.goal=[3,2]"]))

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from ink.bench import continuous, symbolic
+from ink.build import USER_ERRORS, user_error
 
 
 def main() -> None:
@@ -13,7 +15,11 @@ def main() -> None:
     symbolic.add_arguments(sub.add_parser("symbolic", help="expected steps over W_h / W_v / W_hv"))
     continuous.add_arguments(sub.add_parser("continuous", help="InK samples to a goal on the continuous mazes"))
     args = ap.parse_args()
-    {"symbolic": symbolic.main, "continuous": continuous.main}[args.bench](args)
+    try:
+        {"symbolic": symbolic.main, "continuous": continuous.main}[args.bench](args)
+    except USER_ERRORS as exc:
+        print(f"error: {user_error(exc)}", file=sys.stderr)
+        sys.exit(2)
 
 
 if __name__ == "__main__":

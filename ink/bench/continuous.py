@@ -4,24 +4,27 @@
     python -m ink.bench continuous --env antmaze --layouts u --planner dstar bwts --seeds 10 --pairs 1 --goals 0 \
         --start 0 0 --goal 0 2
 
-For each layout, low-level seed (the env's noise) and start-goal pair: run the pair with an empty
-knowledge map (the "first goal"), then ``--goals`` random goals keeping the map, then the same pair
-again ("after N goals"). Prints mean +- std samples beside the paper's InK-D* figures.
+For each layout, seed and start-goal pair, one ``python -m ink.run`` run built through
+:mod:`ink.build` from ``conf/``: the pair with an empty knowledge map (the "first goal"), then
+``--goals`` random goals keeping the map, then the same pair again (``revisit=true``: "after N
+goals"). Run ``i`` of pair ``p`` has ``seed = 1000 * i + p``; every run's exact command is in the
+row's ``runs`` (and ``--traces DIR`` writes its trace). Prints mean +- std samples beside the
+paper's InK-D* figures.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
-from omegaconf import OmegaConf
 
-from ink.agent import Agent
-from ink.grid import GridMap
-from ink.planners import make_planner
+from ink.agent import GoalResult, discard
+from ink.bench.symbolic import parse_overrides
+from ink.build import build, command, compose
+from ink.envs.layouts import load_layout
 
 PAPER_FIRST = {"four_rooms": 64.9, "medium": 147.8, "hard": 208.9}
 PAPER_AFTER = {"four_rooms": 31.3, "medium": 40.4, "hard": 58.2}
@@ -29,74 +32,60 @@ PAPER_RGL = {"four_rooms": 2080, "medium": 10412, "hard": 17456}
 PAPER_ANT = {"dstar": 1507, "bwts": 1134}
 
 
-def make_env(env: str, layout: str, lowlevel: str, checkpoint: str | None = None) -> tuple[Any, Any]:
-    from ink.run import build_lowlevel, build_maze
-
-    conf = OmegaConf.load(f"{_conf()}/env/{env}.yaml")
-    conf.layout = layout
-    ll = OmegaConf.load(f"{_conf()}/lowlevel/{lowlevel}.yaml")
-    if checkpoint is not None:
-        if lowlevel != "policy":
-            raise ValueError("--checkpoint needs --lowlevel policy")
-        ll.checkpoint = checkpoint
-    cfg = OmegaConf.create({"env": conf, "lowlevel": ll})  # resolves ${env.*} as the Hydra run does
-    envobj, _, _ = build_maze(conf)
-    return envobj, build_lowlevel(cfg)
-
-
-def planner_options(name: str, overrides: dict[str, Any]) -> dict[str, Any]:
-    """The planner's options from ``conf/planner/<name>.yaml`` (as ``python -m ink.run`` uses them), then overrides."""
-    conf = OmegaConf.load(f"{_conf()}/planner/{name}.yaml")
-    if "seed" in conf:
-        conf.seed = 0  # replaced by the low-level seed of each run
-    options = OmegaConf.to_container(conf, resolve=True)
-    assert isinstance(options, dict)
-    options.pop("name")
-    if options.get("belief") is not None:
-        raise ValueError("the continuous benchmark runs InK planners from no prior map: leave planner.belief null")
-    options.update(overrides)
-    return options
-
-
-def _conf() -> str:
-    from pathlib import Path
-
-    return str(Path(__file__).resolve().parent.parent.parent / "conf")
-
-
-def run_layout(env_name: str, layout: str, planner: str, lowlevel: str, seeds: int, pairs: int, goals: int,
-               planner_options: dict[str, Any], fixed: tuple[tuple[int, int], tuple[int, int]] | None = None,
-               step_cap: int | None = None, checkpoint: str | None = None) -> dict[str, Any]:
-    from ink.run import free_cells
-
-    env, ll = make_env(env_name, layout, lowlevel, checkpoint)
-    free = free_cells(env)
+def pairs(layout: str, n: int, fixed: tuple[tuple[int, int], tuple[int, int]] | None) -> list[tuple]:
+    """``n`` random start-goal pairs of distinct free maze cells (numpy seed 0), or the fixed one."""
+    if fixed is not None:
+        return [fixed] * n
+    free = load_layout(layout).free_cells()
     rng = np.random.default_rng(0)
-    first, first_reached, after, reached, seconds = [], [], [], 0, []
+    return [tuple(free[i] for i in rng.choice(len(free), 2, replace=False)) for _ in range(n)]
+
+
+def run_overrides(env: str, layout: str, planner: str, start: tuple[int, int], goal: tuple[int, int], seed: int,
+                  goals: int, extra: list[str]) -> list[str]:
+    return [f"env={env}", f"env.layout={layout}", f"planner={planner}", f"env.start=[{start[0]},{start[1]}]",
+            f"env.goal=[{goal[0]},{goal[1]}]", f"seed={seed}", f"goals={goals + 1}", f"revisit={str(goals > 0).lower()}",
+            *extra]
+
+
+def one_run(overrides: list[str], trace: Path | None = None) -> list[GoalResult]:
+    """One run exactly as ``python -m ink.run OVERRIDES`` makes it (with its trace, if asked)."""
+    from ink.run import execute, record
+
+    cfg = compose(overrides)
+    if trace is not None:
+        return record(cfg, trace)[1]
+    return execute(build(cfg), discard)
+
+
+def run_layout(env_name: str, layout: str, planner: str, seeds: int, n_pairs: int, goals: int,
+               extra: list[str], fixed: tuple[tuple[int, int], tuple[int, int]] | None = None,
+               traces: Path | None = None, progress: Any = None) -> dict[str, Any]:
+    first, first_reached, after, seconds, runs = [], [], [], [], []
     outcomes: dict[str, int] = {}
-    for seed in range(seeds):
-        for p in range(pairs):
-            s, g = fixed or tuple(free[i] for i in rng.choice(len(free), 2, replace=False))
-            knowledge = GridMap.unknown(env.grid_shape)
-            seeded = {**planner_options, "seed": seed} if "seed" in planner_options else planner_options
-            agent = Agent(env, make_planner(planner, **seeded), ll, knowledge, step_cap=step_cap)
-            obs, _ = env.reset(seed=seed * 1000 + p, options={"start": s, "goal": g})
-            t0 = time.perf_counter()
-            obs, r = agent.run_goal(obs, g)
-            seconds.append(time.perf_counter() - t0)
+    lowlevel = "?"
+    for i in range(seeds):
+        for p, (s, g) in enumerate(pairs(layout, n_pairs, fixed)):
+            overrides = run_overrides(env_name, layout, planner, s, g, 1000 * i + p, goals, extra)
+            trace = traces / f"{env_name}-{layout}-{planner}-{i}-{p}.mcap" if traces is not None else None
+            results = one_run(overrides, trace)
+            r = results[0]
+            lowlevel = compose(overrides).lowlevel.name if lowlevel == "?" else lowlevel
+            seconds.append(r.seconds)
             first.append(r.samples)
             if r.reached:
                 first_reached.append(r.samples)
-            reached += r.reached
             outcomes[r.outcome] = outcomes.get(r.outcome, 0) + 1
-            if goals:
-                for _ in range(goals):
-                    obs, _ = agent.run_goal(obs, free[rng.integers(len(free))])
-                obs, _ = env.reset(options={"start": s, "goal": g})
-                obs, r2 = agent.run_goal(obs, g)
-                after.append(r2.samples)
-    return {"env": env_name, "layout": layout, "planner": planner, "lowlevel": ll.name, "runs": len(first),
-            "reached_first": reached, "outcomes_first": outcomes, "first_goal_samples_mean": float(np.mean(first)),
+            revisit = results[-1] if goals and len(results) == goals + 2 else None
+            if revisit is not None:
+                after.append(revisit.samples)
+            runs.append({"command": command(overrides), "outcome": r.outcome, "first_goal_samples": r.samples,
+                         "after_goals_samples": revisit.samples if revisit else None,
+                         "trace": str(trace) if trace is not None else None})
+            if progress is not None:
+                progress.update(1)
+    return {"env": env_name, "layout": layout, "planner": planner, "lowlevel": lowlevel, "runs": len(first),
+            "reached_first": len(first_reached), "outcomes_first": outcomes, "first_goal_samples_mean": float(np.mean(first)),
             "first_goal_samples_std": float(np.std(first)),
             "reached_samples_mean": float(np.mean(first_reached)) if first_reached else None,
             "reached_samples_std": float(np.std(first_reached)) if first_reached else None,
@@ -105,37 +94,49 @@ def run_layout(env_name: str, layout: str, planner: str, lowlevel: str, seeds: i
             "seconds_per_first_goal": float(np.mean(seconds)),
             "paper_first": PAPER_FIRST.get(layout) if env_name == "pointenv"
             else PAPER_ANT.get(planner) if env_name == "antmaze" and layout == "u" else None,
-            "paper_after": PAPER_AFTER.get(layout) if env_name == "pointenv" else None}
+            "paper_after": PAPER_AFTER.get(layout) if env_name == "pointenv" else None,
+            "overrides": extra, "run_details": runs}
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--env", default="pointenv", choices=["pointenv", "pointmaze", "antmaze"])
     ap.add_argument("--layouts", nargs="+", default=["four_rooms", "medium", "hard"])
     ap.add_argument("--planner", nargs="+", default=["dstar"])
-    ap.add_argument("--lowlevel", default="policy", choices=["policy", "scripted"])
-    ap.add_argument("--seeds", type=int, default=5, help="low-level (env noise) seeds")
-    ap.add_argument("--pairs", type=int, default=10, help="random start-goal pairs per seed")
+    ap.add_argument("--lowlevel", choices=["policy", "ant", "scripted"], help="default: the env's (conf/)")
+    ap.add_argument("--seeds", type=int, default=5, help="runs per pair, seeds 1000 i + pair")
+    ap.add_argument("--pairs", type=int, default=10, help="random start-goal pairs")
     ap.add_argument("--goals", type=int, default=75, help="random goals of experience before the repeat")
-    ap.add_argument("--set", action="append", default=[], metavar="PLANNER.KEY=VALUE")
+    ap.add_argument("--set", action="append", default=[], metavar="[PLANNER.]KEY=VALUE",
+                    help="a Hydra override: bwts.iterations=500 for one planner's runs, env.noise=0.2 for all")
     ap.add_argument("--start", type=int, nargs=2, metavar=("X", "Y"), help="fixed start cell (with --goal)")
     ap.add_argument("--goal", type=int, nargs=2, metavar=("X", "Y"), help="fixed goal cell (with --start)")
     ap.add_argument("--step-cap", type=int, default=None, help="subgoals per goal before it fails (default 10 x cells)")
     ap.add_argument("--checkpoint", help="low-level checkpoint name or path (default: the env's shipped one)")
+    ap.add_argument("--traces", type=Path, help="write every run's trace into this directory")
     ap.add_argument("--out")
 
 
 def main(args: argparse.Namespace) -> list[dict[str, Any]]:
     from tqdm import tqdm
 
-    from ink.bench.symbolic import parse_options
-
-    options = parse_options(args.set)
+    per_planner = parse_overrides(args.set, args.planner)
+    common = [f"lowlevel={args.lowlevel}"] if args.lowlevel else []
+    if args.step_cap is not None:
+        common.append(f"step_cap={args.step_cap}")
+    if args.checkpoint:
+        common.append(f"lowlevel.checkpoint={args.checkpoint}")
+    fixed = (tuple(args.start), tuple(args.goal)) if args.start and args.goal else None
+    if args.traces is not None:
+        args.traces.mkdir(parents=True, exist_ok=True)
+    for p in args.planner:  # a bad option fails here, in one line
+        s, g = pairs(args.layouts[0], 1, fixed)[0]
+        build(compose(run_overrides(args.env, args.layouts[0], p, s, g, 0, 0, common + per_planner[p])))
     rows = []
     jobs = [(p, lay) for p in args.planner for lay in args.layouts]
-    for p, lay in tqdm(jobs, desc="planner x layout", unit="layout"):
-        fixed = (tuple(args.start), tuple(args.goal)) if args.start and args.goal else None
-        rows.append(run_layout(args.env, lay, p, args.lowlevel, args.seeds, args.pairs, args.goals,
-                               planner_options(p, options.get(p, {})), fixed, args.step_cap, args.checkpoint))
+    with tqdm(total=len(jobs) * args.seeds * args.pairs, desc="InK runs", unit="run") as bar:
+        for p, lay in jobs:
+            rows.append(run_layout(args.env, lay, p, args.seeds, args.pairs, args.goals, common + per_planner[p],
+                                   fixed, args.traces, bar))
     head = (f"{'planner':<8} {'layout':<11} {'runs':>4} {'reached':>7} {'first goal':>16} {'(reached only)':>16} "
             f"{'paper':>7} {'after N goals':>15} {'paper':>6}")
     print(head)

@@ -1,6 +1,10 @@
 """Symbolic planner table: expected steps over W_h / W_v / W_hv, beside the paper's values.
 
     python -m ink.bench symbolic --planner dstar bwts bamcp --worlds h v hv --seeds 10 --jobs 2
+
+Each run is one world of the set, built through :mod:`ink.build` from ``conf/`` exactly as
+``python -m ink.run planner=P [planner.belief=SET] seed=S env.world=WORLD`` builds it (the row's
+``command``), so the bench and ``ink.run`` share every default; ``--set`` adds Hydra overrides.
 """
 
 from __future__ import annotations
@@ -15,8 +19,10 @@ from typing import Any
 import numpy as np
 
 from ink.belief import named_belief
+from ink.build import Seeds, build_planner, command, compose
+from ink.config import validate
 from ink.evaluate import evaluate
-from ink.planners import make_planner
+from ink.planners import REGISTRY
 
 #: The paper's Tables 1 and 4 (expected steps), keyed by (planner label, worlds).
 PAPER: dict[tuple[str, str], float] = {
@@ -27,6 +33,7 @@ PAPER: dict[tuple[str, str], float] = {
     ("bamcp(0.9)", "h"): 45.85, ("bamcp(0.9)", "v"): 50.55, ("bamcp(0.9)", "hv"): 50.70,
 }
 DETERMINISTIC = {"astar", "dstar", "exact"}
+PRIOR_PLANNERS = {"bwts", "exact"}  # they plan over the world set itself (planner.belief)
 
 
 @dataclass
@@ -41,55 +48,66 @@ class Row:
     seeds: int
     failures: int
     per_seed_means: list[float]
+    command: str  # re-runs one run of this row: fill in {seed} and {world} (a label of the world set)
+    runs: list[dict[str, Any]]  # every run: seed, world label, steps, outcome
 
 
-def _label(planner: str, options: dict[str, Any]) -> str:
-    return f"bamcp({options.get('prior', 0.6)})" if planner == "bamcp" else planner
+def _label(planner: str, prior: float | None) -> str:
+    return f"bamcp({prior})" if planner == "bamcp" else planner
 
 
-def _one(args: tuple[str, dict[str, Any], str, int, tuple[int, int], tuple[int, int]]) -> tuple[float, float, int, int]:
-    planner_name, options, worlds, seed, start, goal = args
+def run_overrides(planner: str, worlds: str, start: tuple[int, int], goal: tuple[int, int],
+                  extra: list[str]) -> list[str]:
+    """The ``python -m ink.run`` overrides of this bench's runs, less ``seed`` and ``env.world``: a
+    planner that takes a prior gets the world set as its ``planner.belief``."""
+    out = [f"planner={planner}", "env=grid", f"env.start=[{start[0]},{start[1]}]", f"env.goal=[{goal[0]},{goal[1]}]"]
+    if planner in PRIOR_PLANNERS:
+        out.append(f"planner.belief={worlds}")
+    return out + list(extra)
+
+
+def _one(args: tuple[str, str, int, tuple[int, int], tuple[int, int], list[str]]) -> tuple[float, float, list, int, float | None]:
+    planner_name, worlds, seed, start, goal, extra = args
+    overrides = run_overrides(planner_name, worlds, start, goal, extra) + [f"seed={seed}"]
+    rc = validate(compose(overrides))
     belief = named_belief(worlds, start=start, goal=goal)
-    kwargs = dict(options)
-    if planner_name not in ("astar", "dstar"):
-        kwargs.update(belief=belief, seed=seed)
-    planner = make_planner(planner_name, **kwargs)
+    planner = build_planner(rc.planner, "grid", belief.shape, start, goal, Seeds.of(seed).planner)
     t0 = time.perf_counter()
-    ev = evaluate(planner, belief, start, goal)
+    ev = evaluate(planner, belief, start, goal, step_cap=rc.step_cap)
     seconds = time.perf_counter() - t0
-    failures = sum(w.outcome != "reached" for w in ev.worlds)
-    return ev.mean_steps, seconds / len(belief), failures, len(belief)
+    runs = [{"seed": seed, "world": w.label, "steps": w.steps, "outcome": w.outcome} for w in ev.worlds]
+    return ev.mean_steps, seconds / len(belief), runs, len(belief), getattr(rc.planner, "prior", None)
 
 
 def run(planners: list[str], worlds: list[str], seeds: int, jobs: int, start: tuple[int, int],
-        goal: tuple[int, int], options: dict[str, dict[str, Any]] | None = None,
-        progress: bool = True) -> list[Row]:
-    options = options or {}
+        goal: tuple[int, int], overrides: dict[str, list[str]] | None = None, progress: bool = True) -> list[Row]:
+    """Every planner on every world set; ``overrides[planner]`` are Hydra overrides for its runs."""
+    overrides = overrides or {}
     tasks, keys = [], []
     for p in planners:
         n_seeds = 1 if p in DETERMINISTIC else seeds
         for w in worlds:
             for s in range(n_seeds):
-                tasks.append((p, options.get(p, {}), w, s, start, goal))
+                tasks.append((p, w, s, start, goal, overrides.get(p, [])))
                 keys.append((p, w))
     if jobs > 1:
         with ProcessPoolExecutor(max_workers=jobs) as pool:
             results = _progress(pool.map(_one, tasks), len(tasks), progress)
     else:
         results = _progress(map(_one, tasks), len(tasks), progress)
-    grouped: dict[tuple[str, str], list[tuple[float, float, int, int]]] = {}
+    grouped: dict[tuple[str, str], list] = {}
     for key, res in zip(keys, results):
         grouped.setdefault(key, []).append(res)
     rows = []
     for (p, w), res in grouped.items():
         means = np.array([r[0] for r in res])
-        label = _label(p, options.get(p, {}))
+        label = _label(p, res[0][4])
+        runs = [run for r in res for run in r[2]]
+        template = command(run_overrides(p, w, start, goal, overrides.get(p, []))) + " seed={seed} env.world={world}"
         rows.append(Row(label, w, res[0][3], float(means.mean()), float(means.std()),
-                        float(np.mean([r[1] for r in res])), PAPER.get((label, w)),
-                        len(res), int(sum(r[2] for r in res)), [float(m) for m in means]))
+                        float(np.mean([r[1] for r in res])), PAPER.get((label, w)), len(res),
+                        sum(run["outcome"] != "reached" for run in runs), [float(m) for m in means], template, runs))
     return rows
-
-
 def _progress(it, total: int, on: bool) -> list:
     if not on:
         return list(it)
@@ -116,29 +134,34 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--start", type=int, nargs=2, default=[0, 0], metavar=("X", "Y"))
     ap.add_argument("--goal", type=int, nargs=2, default=[9, 9], metavar=("X", "Y"))
     ap.add_argument("--set", action="append", default=[], metavar="PLANNER.KEY=VALUE",
-                    help="planner option, e.g. bwts.iterations=2000 or bamcp.prior=0.9 (repeatable)")
+                    help="a Hydra override for one planner's runs, e.g. bwts.iterations=20000 (becomes "
+                         "planner.iterations=20000 for bwts), or KEY=VALUE for every run, e.g. step_cap=500")
     ap.add_argument("--out", help="write the rows as JSON to this file")
 
 
-def parse_options(items: list[str]) -> dict[str, dict[str, Any]]:
-    out: dict[str, dict[str, Any]] = {}
+def parse_overrides(items: list[str], planners: list[str]) -> dict[str, list[str]]:
+    """``--set`` items as Hydra overrides per planner: ``bwts.iterations=2000`` is
+    ``planner.iterations=2000`` for BWTS's runs; any other ``KEY=VALUE`` applies to every run."""
+    out: dict[str, list[str]] = {p: [] for p in planners}
     for item in items:
-        try:
-            key, value = item.split("=", 1)
-            planner, opt = key.split(".", 1)
-        except ValueError:
-            raise SystemExit(f"--set {item!r}: expected PLANNER.KEY=VALUE, e.g. bwts.iterations=2000") from None
-        try:
-            parsed: Any = json.loads(value)
-        except json.JSONDecodeError:
-            parsed = value
-        out.setdefault(planner, {})[opt] = parsed
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise SystemExit(f"--set {item!r}: expected PLANNER.KEY=VALUE (e.g. bwts.iterations=2000) or KEY=VALUE")
+        head, dot, rest = key.partition(".")
+        if dot and head in REGISTRY:
+            if head in out:
+                out[head].append(f"planner.{rest}={value}")
+        else:
+            for p in out:
+                out[p].append(item)
     return out
 
 
 def main(args: argparse.Namespace) -> list[Row]:
-    rows = run(args.planner, args.worlds, args.seeds, args.jobs, tuple(args.start), tuple(args.goal),
-               parse_options(args.set))
+    overrides = parse_overrides(args.set, args.planner)
+    for p in args.planner:  # a bad option fails here, in one line, not in a worker
+        validate(compose(run_overrides(p, args.worlds[0], tuple(args.start), tuple(args.goal), overrides[p])))
+    rows = run(args.planner, args.worlds, args.seeds, args.jobs, tuple(args.start), tuple(args.goal), overrides)
     print(format_table(rows))
     if args.out:
         with open(args.out, "w") as f:

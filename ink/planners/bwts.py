@@ -66,6 +66,23 @@ class CNode:
         self.complete = complete
 
 
+def clone(node: DNode) -> DNode:
+    """A deep copy of a decision node's subtree (the world index arrays are shared: never mutated)."""
+    out = DNode.__new__(DNode)
+    for k in DNode.__slots__:
+        setattr(out, k, getattr(node, k))
+    out.untried = list(node.untried)
+    out.children = []
+    for ch in node.children:
+        c = CNode.__new__(CNode)
+        for k in CNode.__slots__:
+            setattr(c, k, getattr(ch, k))
+        c.minus = clone(ch.minus) if ch.minus is not None else None
+        c.plus = clone(ch.plus) if ch.plus is not None else None
+        out.children.append(c)
+    return out
+
+
 @dataclass
 class SearchStats:
     iterations: int = 0
@@ -301,6 +318,9 @@ class BWTSPlanner:
             return Decision(self._shortest_step(flat_cell, world), 1, float(bw.dist[world][flat_cell]), self.work)
         ch = bw.best_action(node)
         if ch is None:  # the policy left the expanded tree: search on from here, keeping the subtree
+            # in a private copy: the cached trees stay as first built, so an episode does not depend
+            # on the episodes before it (a world alone runs as within a benchmark sweep)
+            node = clone(node)
             self._search(node, self.rebuild_iterations)
             self.rebuilds += 1
             ch = bw.best_action(node)

@@ -39,12 +39,11 @@ class DStarLite:
         self.km = 0.0
         self.open: dict[Cell, Key] = {}
         self.heap: list[tuple[Key, Cell]] = []
-        self.expanded = 0
+        self.expanded = self.reported = 0
         self._push(goal, (float(manhattan(start, goal)), 0.0))
         self._compute()
 
     def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
-        before = self.expanded
         self.start = cell
         new_walls = np.argwhere((knowledge.cells == WALL) & ~self.walls)
         if len(new_walls):
@@ -59,7 +58,8 @@ class DStarLite:
         self._compute()
         if self._g(cell) == INF:
             raise NoPathError(f"no path from {cell} to the goal {self.goal} on the current map")
-        return Decision(self.next_cell(cell), None, float(self._g(cell)), self.expanded - before, self.path(cell))
+        work, self.reported = self.expanded - self.reported, self.expanded  # the first decision counts reset's search
+        return Decision(self.next_cell(cell), None, float(self._g(cell)), work, self.path(cell))
 
     # -- queries -------------------------------------------------------------------------------
     def path_cost(self) -> float:

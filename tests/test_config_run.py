@@ -1,0 +1,271 @@
+"""The configuration issue: validated configs, one factory, honest outcomes and exit codes.
+
+Each test reproduces one finding of the issue through the path a user takes (``python -m ink.run``
+in a subprocess, or the factory that it calls) and checks the corrected behaviour.
+"""
+
+from __future__ import annotations
+
+import inspect
+import json
+import os
+import shlex
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from ink import outcome as O
+from ink.agent import Agent
+from ink.build import build, build_planner, compose, user_error
+from ink.config import ConfigError, validate
+from ink.envs.layouts import LayoutError
+from ink.grid import GridMap
+from ink.trace import EpisodeMsg, read_trace
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def ink_run(*overrides: str, logs: Path, timeout: float = 120) -> subprocess.CompletedProcess:
+    """``python -m ink.run OVERRIDES`` as a user runs it, with its logs in ``logs``."""
+    return subprocess.run([sys.executable, "-m", "ink.run", *overrides, f"logs_dir={logs}"], cwd=ROOT,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+# -- one default, in conf/ -------------------------------------------------------------------------
+
+
+def test_bench_and_run_build_the_same_planner():
+    """The symbolic bench without --set uses conf/planner/*.yaml, as ink.run does (not constructor defaults)."""
+    from ink.bench.symbolic import run_overrides
+
+    for name, key, attr in (("bwts", "iterations", "iterations"), ("bamcp", "simulations", "simulations")):
+        bench_cfg = validate(compose(run_overrides(name, "hv", (0, 0), (9, 9), []) + ["seed=0"]))
+        run_cfg = validate(compose([f"planner={name}"]))
+        planner = build_planner(bench_cfg.planner, "grid", (10, 10), (0, 0), (9, 9), 0)
+        assert getattr(planner, attr) == getattr(run_cfg.planner, key) == getattr(bench_cfg.planner, key)
+
+
+@pytest.mark.parametrize("name,cls_path", [
+    ("astar", "ink.planners.astar:AStarPlanner"), ("dstar", "ink.planners.dstar:DStarLite"),
+    ("bwts", "ink.planners.bwts:BWTSPlanner"), ("bwts", "ink.planners.bwts:InkBWTSPlanner"),
+    ("bamcp", "ink.planners.bamcp:BAMCPPlanner"), ("exact", "ink.planners.exact:ExactPlanner"),
+])
+def test_constructor_defaults_match_conf(name, cls_path):
+    """Where a planner constructor keeps a default, it is the value in conf/ (defaults cannot drift)."""
+    import importlib
+
+    module, cls = cls_path.split(":")
+    params = inspect.signature(getattr(importlib.import_module(module), cls)).parameters
+    conf = compose([f"planner={name}"]).planner
+    shared = [k for k, p in params.items() if k in conf and k != "belief" and p.default is not inspect.Parameter.empty]
+    assert shared, "the test compares something"
+    for k in shared:
+        default = params[k].default
+        value = conf[k]
+        assert (list(default) if isinstance(default, tuple) else default) == (list(value) if not isinstance(value, (str, int, float)) else value), k
+
+
+# -- clear errors, no tracebacks, exit 2 ----------------------------------------------------------
+
+
+@pytest.mark.parametrize("overrides,message", [
+    (["planner=bwts", "planner.c_e=-5"], "planner.c_e: the LCB exploration constant must be > 0"),
+    (["goals=-1"], "goals: the number of goals in sequence must be >= 1"),
+    (["goals=0"], "goals: the number of goals"),
+    (["env=pointenv", "env.noise=-1"], "env.noise: the action noise std must be >= 0"),
+    (["env.start=[0]"], r"env.start: expected two integers \[x, y\]"),
+    (["planner=bamcp", "planner.prior=1.5"], r"planner.prior: p\(free\) of an unknown cell must be in \[0, 1\]"),
+    (["env.world=q:1:1"], "world spec 'q:1:1' not understood"),
+    (["env=antmaze", "lowlevel=scripted"], "point envs only"),
+    (["env=pointenv", "lowlevel.checkpoint=nope"], "python -m ink.train"),
+    (["planner=bwts", "planner.belief=hv", "env=pointenv"], "prior over grid worlds"),
+])
+def test_bad_values_are_config_errors(overrides, message):
+    with pytest.raises(ConfigError, match=message):
+        build(compose(overrides))
+
+
+@pytest.mark.parametrize("overrides,message", [
+    (["planner=bwts", "planner.c_e=abc"], "planner.c_e=abc: Value 'abc' of type 'str' could not be converted to Float"),
+    (["planner=bamcp", "planner.prior=abc"], "planner.prior=abc"),
+    (["step_cap=abc"], "step_cap=abc: Value 'abc' of type 'str' could not be converted to Integer"),
+    (["env.start=[0.5,0]"], "Value '0.5' of type 'float' could not be converted to Integer"),
+    (["planner=nope"], "Available options in 'planner': astar, bamcp, bwts, dstar, exact"),
+    (["env.bogus=1"], "Could not override 'env.bogus'"),
+])
+def test_wrong_types_are_rejected_by_hydra_naming_the_key(overrides, message):
+    from ink.build import USER_ERRORS
+
+    with pytest.raises(USER_ERRORS) as info:
+        compose(overrides)
+    assert message in user_error(info.value)
+
+
+def test_layout_file_errors(tmp_path):
+    binary = tmp_path / "blob.bin"
+    binary.write_bytes(bytes(range(256)))
+    with pytest.raises(LayoutError, match="not a text layout file"):
+        build(compose([f"env.map_file={binary}"]))
+
+
+@pytest.mark.parametrize("overrides,message", [
+    (["planner=bwts", "planner.c_e=abc"], "planner.c_e=abc"),
+    (["planner=bwts", "planner.c_e=-5"], "planner.c_e"),
+    (["env.map_file=/bin/sh"], "not a text layout file"),
+])
+def test_cli_user_errors_are_one_or_two_lines_and_exit_2(tmp_path, overrides, message):
+    res = ink_run(*overrides, logs=tmp_path)
+    assert res.returncode == O.EXIT_USAGE, res.stderr
+    assert message in res.stderr and "Traceback" not in res.stderr + res.stdout
+    assert len(res.stderr.strip().splitlines()) <= 2
+
+
+# -- honest outcomes -------------------------------------------------------------------------------
+
+
+class Boom:
+    """A planner with a bug: its third decision raises."""
+
+    name = "boom"
+
+    def reset(self, knowledge, start, goal):
+        self.n = 0
+
+    def decide(self, knowledge, cell):
+        from ink.planners.base import Decision
+
+        self.n += 1
+        if self.n == 3:
+            raise TypeError("unsupported operand type(s) for *: 'float' and 'str'")
+        return Decision((cell[0], cell[1] + 1))
+
+
+def test_an_exception_inside_a_goal_is_recorded_as_error_not_reached():
+    run = build(compose([]))
+    msgs = []
+    agent = Agent(run.env, Boom(), run.lowlevel, GridMap.unknown(run.env.grid_shape), msgs.append)
+    obs, _ = run.env.reset()
+    with pytest.raises(TypeError):
+        agent.run_goal(obs, run.goal)
+    end = [m for m in msgs if isinstance(m, EpisodeMsg)][-1]
+    assert end.outcome == "error" and "TypeError" in end.message and end.steps == 2
+
+
+@pytest.mark.parametrize("overrides,code,outcome", [
+    (["planner=exact", "env.world=v:4:2"], 3, "no_path"),
+    (["step_cap=3"], 4, "step_cap"),
+    ([], 0, "reached"),
+])
+def test_exit_status_tells_failure_from_success(tmp_path, overrides, code, outcome):
+    res = ink_run(*overrides, logs=tmp_path)
+    assert res.returncode == code == O.EXIT_CODES[outcome], res.stderr
+    ends = [m for m in read_trace(tmp_path / "run.mcap").on("/episode") if m.outcome != "running"]
+    assert ends[-1].outcome == outcome and (outcome == "reached" or ends[-1].message)
+
+
+def test_sigterm_leaves_a_complete_trace_that_says_interrupted(tmp_path):
+    from mcap.reader import make_reader
+
+    (tmp_path / "run.mcap").write_bytes(b"the previous run")
+    proc = subprocess.Popen([sys.executable, "-m", "ink.run", "env=pointenv", "env.layout=hard", "goals=100000",
+                             "lowlevel=scripted", f"logs_dir={tmp_path}"], cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    traces = tmp_path / "runs"
+    deadline = time.time() + 60
+    while time.time() < deadline and not any(p.stat().st_size > 50_000 for p in traces.rglob("trace.mcap")):
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    with open(tmp_path / "run.mcap", "rb") as f:  # refreshed, and indexed: the summary section is there
+        summary = make_reader(f).get_summary()
+    assert summary is not None and summary.statistics.message_count > 1000
+    trace = read_trace(tmp_path / "run.mcap")
+    assert not trace.truncated and trace.on("/episode")[-1].outcome == "interrupted"
+
+
+def test_a_sweep_reports_a_failed_job_and_goes_on(tmp_path):
+    res = subprocess.run([sys.executable, "-m", "ink.run", "-m", "planner=exact,dstar", "env.world=v:4:2",
+                          f"logs_dir={tmp_path}"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert res.returncode == O.EXIT_ERROR
+    assert "1 job(s) did not reach every goal" in res.stderr and "exit 3" in res.stderr
+    results = sorted(tmp_path.glob("multirun/*/*/*/result.json"))
+    assert [json.loads(p.read_text())["outcome"] for p in results] == ["no_path", "reached"]
+
+
+# -- seeds: a bench row's command re-runs its runs ------------------------------------------------
+
+
+def _rerun(cmd: str):
+    from ink.agent import discard
+    from ink.run import execute
+
+    return execute(build(compose(shlex.split(cmd)[3:])), discard)
+
+
+def test_a_symbolic_bench_row_is_rerun_by_its_command():
+    from ink.bench.symbolic import run
+
+    (row,) = run(["bwts"], ["v"], 1, 1, (0, 0), (9, 9), {"bwts": ["planner.iterations=300"]}, progress=False)
+    assert set(row.__dict__) >= {"planner", "worlds", "mean_steps", "command", "runs"}
+    for r in row.runs[::9]:
+        assert _rerun(row.command.format(seed=r["seed"], world=r["world"]))[-1].steps == r["steps"]
+
+
+def test_a_pointenv_bench_row_is_rerun_by_its_command(tmp_path):
+    from ink.bench.continuous import run_layout
+
+    row = run_layout("pointenv", "four_rooms", "dstar", 2, 2, 2, [], traces=tmp_path)
+    assert row["runs"] == 4 and row["reached_first"] == 4 and row["after_goals_samples_mean"] is not None
+    for r in row["run_details"]:
+        results = _rerun(r["command"])
+        assert (results[0].samples, results[-1].samples) == (r["first_goal_samples"], r["after_goals_samples"])
+        assert Path(r["trace"]).is_file()
+
+
+def test_seeds_are_derived_from_the_one_seed():
+    from ink.build import Seeds
+
+    a, b = Seeds.of(3), Seeds.of(4)
+    assert a == Seeds.of(3) and len({a.env, a.lowlevel, a.planner, a.goals}) == 4 and a.env != b.env
+
+
+# -- the rest of the issue's list ------------------------------------------------------------------
+
+
+def test_help_starts_with_a_usage_text():
+    res = subprocess.run([sys.executable, "-m", "ink.run", "--help"], cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0
+    head = res.stdout.splitlines()[:6]
+    assert head[0].startswith("python -m ink.run:") and any(line.startswith("Usage:") for line in head)
+    assert "Exit status" in res.stdout and "logs/run.mcap" in res.stdout
+
+
+def test_mujoco_import_prints_no_adroit_notice():
+    res = subprocess.run([sys.executable, "-c", "import ink.envs.mujoco, gymnasium_robotics"], cwd=ROOT,
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0 and "Adroit" not in res.stderr + res.stdout
+
+
+def test_train_writes_under_logs_and_keeps_the_shipped_checkpoint(tmp_path):
+    from ink.lowlevel.policy import CHECKPOINT_DIR
+
+    shipped = (CHECKPOINT_DIR / "pointenv.pt").read_bytes()
+    res = subprocess.run([sys.executable, "-m", "ink.train", "env=pointenv", "train.total_steps=200",
+                          "train.learning_starts=100", "train.eval_every=100", "train.eval_episodes=2",
+                          "train.checkpoint_every=100", "train.final_eval_episodes=2", f"logs_dir={tmp_path}"],
+                         cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert (CHECKPOINT_DIR / "pointenv.pt").read_bytes() == shipped
+    out = tmp_path / "train" / "pointenv"
+    assert (out / "pointenv.pt").is_file() and json.loads((out / "pointenv.json").read_text())["steps"] == 200
+
+
+def test_the_grid_config_carries_no_executor_settings():
+    assert set(compose([]).env) == {"name", "world", "map_file", "shape", "start", "goal"}
+    assert os.path.exists(ROOT / "conf" / "lowlevel" / "ant.yaml")
+    assert compose(["env=antmaze"]).lowlevel.name == "ant" and compose(["env=antmaze", "lowlevel=policy"]).lowlevel.name == "policy"
