@@ -269,3 +269,25 @@ def test_the_grid_config_carries_no_executor_settings():
     assert set(compose([]).env) == {"name", "world", "map_file", "shape", "start", "goal"}
     assert os.path.exists(ROOT / "conf" / "lowlevel" / "ant.yaml")
     assert compose(["env=antmaze"]).lowlevel.name == "ant" and compose(["env=antmaze", "lowlevel=policy"]).lowlevel.name == "policy"
+
+
+def test_benchmark_smoke_runs_write_their_rows(tmp_path):
+    sym, cont = tmp_path / "s.json", tmp_path / "c.json"
+    for args, out in ((["symbolic", "--planner", "dstar", "bwts", "--worlds", "h", "--set", "bwts.iterations=100"], sym),
+                      (["continuous", "--env", "pointenv", "--layouts", "u", "--seeds", "1", "--pairs", "2",
+                        "--goals", "1", "--traces", str(tmp_path / "traces")], cont)):
+        res = subprocess.run([sys.executable, "-m", "ink.bench", *args, "--out", str(out)], cwd=ROOT,
+                             capture_output=True, text=True, timeout=300)
+        assert res.returncode == 0, res.stderr[-2000:]
+    rows = json.loads(sym.read_text())
+    assert [(r["planner"], r["worlds"], r["n_worlds"]) for r in rows] == [("dstar", "h", 80), ("bwts", "h", 80)]
+    assert rows[0]["mean_steps"] == 22.5 and len(rows[1]["runs"]) == 80 and "planner.iterations=100" in rows[1]["command"]
+    (row,) = json.loads(cont.read_text())
+    assert {"env", "layout", "planner", "first_goal_samples_mean", "after_goals_samples_mean", "run_details"} <= set(row)
+    assert row["runs"] == 2 and len(list((tmp_path / "traces").glob("*.mcap"))) == 2
+
+
+def test_a_bad_bench_option_is_one_line():
+    res = subprocess.run([sys.executable, "-m", "ink.bench", "symbolic", "--planner", "bwts", "--worlds", "h",
+                          "--set", "bwts.c_e=-1"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2 and "planner.c_e" in res.stderr and "Traceback" not in res.stderr
