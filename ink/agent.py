@@ -19,8 +19,8 @@ import numpy as np
 
 from ink.grid import FREE, VALUE_NAMES, Cell, GridMap
 from ink.monitor import Execution, observations
-from ink.planners.base import NoPathError, Planner
-from ink.trace import BeliefSize, EpisodeMsg, KnowledgeUpdate, LowLevelState, MonitorEventMsg, Subgoal
+from ink.planners.base import Decision, NoPathError, Planner
+from ink.trace.messages import EpisodeMsg, KnowledgeUpdate, MonitorEvent, Subgoal, flat_rounded
 
 Emit = Callable[[Any], None]
 
@@ -64,6 +64,7 @@ class Agent:
         h, w = knowledge.shape
         self.step_cap = step_cap if step_cap is not None else 10 * h * w
         self.t = 0  # global sample counter: the trace's step index
+        self._path: list[Cell] = []  # the last planned path recorded
 
     def run_goal(self, obs: np.ndarray, goal: Cell, goal_index: int = 0) -> tuple[np.ndarray, GoalResult]:
         env, planner, knowledge, emit = self.env, self.planner, self.knowledge, self.emit
@@ -71,6 +72,7 @@ class Agent:
         emit(EpisodeMsg(self.t, list(start), list(goal), "running", 0, 0, 0.0, goal_index, list(knowledge.shape)))
         t_start, planning, steps, samples = time.perf_counter(), 0.0, 0, 0
         path = [cell]
+        self._path = []
         outcome, message = "running", ""
         try:
             self._learn([(cell, FREE)])
@@ -87,19 +89,12 @@ class Agent:
                     break
                 seconds = time.perf_counter() - t0
                 planning += seconds
-                emit(Subgoal(self.t, list(decision.subgoal), planner.name, goal_index, list(cell), seconds,
-                             decision.expected_cost, decision.work))
-                if decision.belief_size is not None:
-                    emit(BeliefSize(self.t, int(decision.belief_size), planner.name))
                 obs, ex = self.lowlevel.execute(env, obs, decision.subgoal, knowledge)
-                for i, pos in enumerate(ex.positions):
-                    extra = ex.extras[i] if i < len(ex.extras) else {}
-                    emit(LowLevelState(self.t + i + 1, [float(v) for v in pos], list(env.cell_of(pos)), **extra))
+                emit(subgoal_message(self.t, goal_index, steps, cell, decision, planner.name, seconds,
+                                     self._new_path(cell, decision.path), ex))
                 self.t += max(ex.samples, 1)
                 samples += ex.samples
                 steps += 1
-                for e in ex.events:
-                    emit(MonitorEventMsg(self.t, e.kind, list(e.cell)))
                 self._learn(observations(ex))
                 cell = ex.cell
                 path.append(cell)
@@ -116,13 +111,32 @@ class Agent:
             raise
         finally:
             seconds = time.perf_counter() - t_start
-            if outcome not in ("reached", "failed"):  # a low-level failure was emitted already
-                emit(MonitorEventMsg(self.t, "failed", list(cell)))
             emit(EpisodeMsg(self.t, list(start), list(goal), outcome, steps, samples, seconds, goal_index,
                             list(knowledge.shape), message))
         return obs, GoalResult(start, goal, outcome, steps, samples, seconds, planning, path)
+
+    def _new_path(self, cell: Cell, path: list[Cell] | None) -> list[list[int]] | None:
+        """The planned path when it changed (None when it is the rest of the last one recorded)."""
+        if path is None:
+            return None
+        prev = self._path
+        if cell in prev and prev[prev.index(cell):] == path:
+            return None
+        self._path = list(path)
+        return [list(c) for c in path]
 
     def _learn(self, obs: list[tuple[Cell, int]]) -> None:
         for c, v in obs:
             if self.knowledge.in_bounds(c) and self.knowledge.set(c, v):
                 self.emit(KnowledgeUpdate(self.t, list(c), VALUE_NAMES[v]))
+
+
+def subgoal_message(step: int, goal_index: int, index: int, cell: Cell, decision: Decision, planner: str,
+                    seconds: float, path: list[list[int]] | None, ex: Execution) -> Subgoal:
+    """The trace record of one high-level step: the decision made at ``step`` and its execution."""
+    extras = ex.extras[0] if ex.extras else {}
+    flat = {k: flat_rounded([e[k] for e in ex.extras]) for k in ("orientation", "joints") if k in extras}
+    return Subgoal(step, goal_index, index, list(cell), list(decision.subgoal), planner, seconds, list(ex.cell),
+                   [MonitorEvent(e.kind, list(e.cell)) for e in ex.events], flat_rounded(ex.positions),
+                   decision.belief_size, decision.expected_cost, decision.work, path, decision.strategy,
+                   flat.get("orientation"), flat.get("joints"))

@@ -30,6 +30,7 @@ from omegaconf import DictConfig, OmegaConf
 from ink import outcome as O
 from ink.agent import Emit, GoalResult
 from ink.build import USER_ERRORS, Run, build, compose, user_error
+from ink.trace.messages import WorldMsg, rows_of
 
 PACKAGES = ("ink", "numpy", "hydra-core", "mcap", "rerun-sdk", "mujoco", "gymnasium", "gymnasium-robotics",
             "torch", "stable-baselines3")
@@ -58,9 +59,22 @@ def run_metadata(cfg: DictConfig) -> dict[str, dict[str, str]]:
     }
 
 
+def world_message(run: Run) -> WorldMsg:
+    """The ``/world`` record: the true maze, its abstraction, start and goal."""
+    env, ec = run.env, run.config.env
+    if ec.name == "grid":
+        name = Path(ec.map_file).stem if ec.map_file else ec.world
+        layout = rows_of(env.walls)
+        return WorldMsg(0, "grid", name, layout, layout, 1.0, [0.0, 0.0], 1, list(run.start), list(run.goal))
+    ab = env.abstraction
+    return WorldMsg(0, ec.name, env.layout.name, rows_of(env.layout.walls), rows_of(ab.refine(env.layout.walls)),
+                    float(ab.scale), [float(v) for v in ab.origin], int(ab.resolution), list(run.start), list(run.goal))
+
+
 def execute(run: Run, emit: Emit) -> list[GoalResult]:
     """The goal sequence of a run (stops at the first goal not reached); with ``revisit``, the agent
     then starts again from the first start and reaches the first goal once more, keeping its map."""
+    emit(world_message(run))
     agent = run.agent(emit)
     options = {"start": run.start, "goal": run.goal}
     obs, _ = run.env.reset(seed=run.seeds.env, options=options)

@@ -142,13 +142,13 @@ def test_inkbwts_reaches_goal_on_grid_with_generated_beliefs():
     from ink.evaluate import run_world
     from ink.planners.bwts import InkBWTSPlanner
 
-    from ink.trace import KnowledgeUpdate, MonitorEventMsg
+    from ink.trace import KnowledgeUpdate, Subgoal
 
     walls = world_from_spec("v:5:2", (7, 7))
     planner = InkBWTSPlanner(iterations=200, rebuild_iterations=50)
     msgs = []
     steps, outcome, _ = run_world(planner, walls, (0, 0), (6, 6), emit=msgs.append)
-    bumps = [tuple(m.cell) for m in msgs if isinstance(m, MonitorEventMsg) and m.kind == "bump"]
+    bumps = [tuple(e.cell) for m in msgs if isinstance(m, Subgoal) for e in m.events if e.kind == "bump"]
     learned = [tuple(m.cell) for m in msgs if isinstance(m, KnowledgeUpdate) and m.value == "wall"]
     assert outcome == "reached" and planner.generations >= 2, "a new wall regenerates the belief set"
     assert bumps and sorted(bumps) == sorted(learned) and len(set(bumps)) == len(bumps), \
@@ -169,7 +169,7 @@ def test_run_on_pointenv_with_goal_sequence(tmp_path):
     trace = read_trace(tmp_path / "t.mcap")
     ends = [m for m in trace.on("/episode") if m.outcome != "running"]
     assert [m.goal_index for m in ends] == [0, 1, 2] and all(m.outcome == "reached" for m in ends)
-    assert len(trace.on("/lowlevel/state")) == sum(m.samples for m in ends)
+    assert sum(s.samples for s in trace.on("/subgoal")) == sum(m.samples for m in ends)
 
 
 def test_scripted_ant_is_refused():

@@ -1,76 +1,144 @@
-import dataclasses
 from pathlib import Path
 
+import msgspec
+import numpy as np
 import pytest
 
-from ink.trace import (MESSAGE_TYPES, BeliefSize, EpisodeMsg, KnowledgeUpdate, LowLevelState, MonitorEventMsg,
-                       Subgoal, TraceError, TraceWriter, json_schema, read_trace)
-
+from ink.trace import (MESSAGE_TYPES, SCHEMA_VERSION, EpisodeMsg, KnowledgeUpdate, MonitorEvent, Subgoal, TraceError,
+                       TraceWriter, WorldMsg, json_schema, read_trace)
 
 
 def sample_messages():
     return [
+        WorldMsg(0, "grid", "h:3:5", ["..", "#."], ["..", "#."], 1.0, [0.0, 0.0], 1, [0, 0], [1, 1]),
         EpisodeMsg(0, [0, 0], [9, 9], "running", 0, 0, 0.0, 0, [10, 10]),
-        Subgoal(0, [0, 1], "dstar"),
-        BeliefSize(0, 80, "bwts"),
-        LowLevelState(1, [0.0, 1.0], [0, 1], orientation=[1.0, 0.0, 0.0, 0.0], joints=[0.1] * 8),
-        MonitorEventMsg(1, "bump", [0, 2]),
-        KnowledgeUpdate(1, [0, 2], "wall"),
-        LowLevelState(2, [0.5, 1.5], [0, 1]),
-        EpisodeMsg(2, [0, 0], [9, 9], "reached", 2, 2, 0.25, 0, [10, 10]),
+        KnowledgeUpdate(0, [0, 0], "free"),
+        Subgoal(0, 0, 0, [0, 0], [0, 1], "dstar", 0.001, [0, 0], [MonitorEvent("bump", [0, 1])], [0.0, 0.0],
+                expected_cost=18.0, work=12, path=[[0, 0], [0, 1], [0, 2]]),
+        KnowledgeUpdate(1, [0, 1], "wall"),
+        Subgoal(1, 0, 1, [0, 0], [1, 0], "bwts", 0.002, [1, 0], [MonitorEvent("reached", [1, 0])], [1.0, 0.0, 1.5, 0.0],
+                belief_size=80, orientation=[1.0, 0.0, 0.0, 0.0] * 2, joints=[0.1] * 16, strategy="goal/left"),
+        EpisodeMsg(3, [0, 0], [9, 9], "reached", 2, 3, 0.25, 0, [10, 10], "ok"),
     ]
 
 
-def test_every_message_round_trips(tmp_path):
-    path = tmp_path / "t.mcap"
-    msgs = sample_messages()
-    with TraceWriter(path, {"config": {"yaml": "a: 1"}}) as w:
+def write(path, msgs, **kw):
+    with TraceWriter(path, {"config": {"yaml": "a: 1"}}, **kw) as w:
         for m in msgs:
             w.emit(m)
+
+
+def test_every_message_round_trips_in_emission_order(tmp_path):
+    path = tmp_path / "t.mcap"
+    msgs = sample_messages()
+    write(path, msgs)
     trace = read_trace(path)
-    assert not trace.truncated
+    assert not trace.truncated and not trace.warning
     assert [r.message for r in trace.records] == msgs
+    assert [r.seq for r in trace.records] == list(range(len(msgs)))
     assert trace.metadata["config"] == {"yaml": "a: 1"}
+    assert trace.metadata["ink"]["schema_version"] == str(SCHEMA_VERSION)
     assert {type(m) for m in msgs} == set(MESSAGE_TYPES)
 
 
 def test_messages_validate_against_their_schemas_and_wrong_ones_do_not():
-    """An independent validator (jsonschema) accepts every message as written and rejects a wrong type."""
+    """An independent validator (jsonschema) accepts every message as written and rejects a wrong one."""
     import jsonschema
 
     for m in sample_messages():
-        jsonschema.validate(dataclasses.asdict(m), json_schema(type(m)))
-    bad = dataclasses.asdict(LowLevelState(1, [0.0, 1.0], [0, 1]))
-    for broken in ({**bad, "position": ["x", 1.0]}, {k: v for k, v in bad.items() if k != "cell"}):
+        jsonschema.validate(msgspec.to_builtins(m), json_schema(type(m)))
+    good = msgspec.to_builtins(sample_messages()[3])
+    for broken in ({**good, "positions": ["x"]}, {k: v for k, v in good.items() if k != "cell"}, {**good, "extra": 1}):
         with pytest.raises(jsonschema.ValidationError):
-            jsonschema.validate(broken, json_schema(LowLevelState))
+            jsonschema.validate(broken, json_schema(Subgoal))
 
 
-def test_truncated_trace_is_recovered(tmp_path):
-    path = tmp_path / "t.mcap"
-    w = TraceWriter(path, chunk_size=512, flush_every=16)
-    for i in range(400):
-        w.emit(LowLevelState(i, [float(i), 0.0], [i % 10, 0]))
-    w.close()
-    data = path.read_bytes()
-    cut = tmp_path / "cut.mcap"
-    cut.write_bytes(data[: len(data) // 2])  # a crash mid-file: no footer, half a chunk
-    trace = read_trace(cut)
-    assert trace.truncated
-    steps = [m.step for m in trace.on("/lowlevel/state")]
-    assert len(steps) > 50 and steps == list(range(len(steps)))
+def _raw_mcap(path, topic="/subgoal", payload=b'{"step": 1}', profile="ink", version=str(SCHEMA_VERSION)):
+    from mcap.writer import Writer
+
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start(profile=profile, library="another tool")
+        if version is not None:
+            w.add_metadata("ink", {"schema_version": version})
+        sid = w.register_schema("X", "jsonschema", b"{}")
+        cid = w.register_channel(topic, "json", sid)
+        w.add_message(cid, 1, payload, 1)
+        w.finish()
 
 
-def test_foreign_and_missing_files_give_clear_errors(tmp_path):
+def test_decoding_is_strict_and_versions_are_checked(tmp_path):
+    p = tmp_path / "x.mcap"
+    _raw_mcap(p, "/knowledge/update", b'{"step": 1, "cell": [0, 0], "value": "wall", "colour": "red"}')
+    with pytest.raises(TraceError, match="unknown field `colour`"):
+        read_trace(p)
+    _raw_mcap(p, "/knowledge/update", b'{"step": 1, "cell": [0, 0]}')
+    with pytest.raises(TraceError, match="missing required field `value`"):
+        read_trace(p)
+    _raw_mcap(p, version=str(SCHEMA_VERSION + 1))
+    with pytest.raises(TraceError, match="newer than this InK"):
+        read_trace(p)
+
+
+def test_foreign_garbage_and_missing_files_give_clear_errors(tmp_path):
     bad = tmp_path / "x.mcap"
     bad.write_text("hello, not mcap")
     with pytest.raises(TraceError, match="not an MCAP file"):
         read_trace(bad)
     with pytest.raises(TraceError, match="no trace file"):
         read_trace(tmp_path / "missing.mcap")
+    from ink.trace.mcap_io import MAGIC
+
+    bad.write_bytes(MAGIC + np.random.default_rng(0).bytes(4000))
+    with pytest.raises(TraceError, match="not a valid MCAP file"):
+        read_trace(bad)
+    other = tmp_path / "other.mcap"  # a valid MCAP file from another tool
+    _raw_mcap(other, "/camera/image", b"{}", profile="ros2", version=None)
+    with pytest.raises(TraceError, match="not an InK"):
+        read_trace(other)
+    rng = np.random.default_rng(1)
+    for _ in range(20):  # random bytes never crash the reader
+        bad.write_bytes(rng.bytes(int(rng.integers(1, 3000))))
+        with pytest.raises(TraceError):
+            read_trace(bad)
 
 
-def test_run_writes_trace_and_latest(tmp_path):
+def test_a_trace_cut_anywhere_gives_a_prefix_of_its_messages(tmp_path):
+    path = tmp_path / "t.mcap"
+    msgs = [KnowledgeUpdate(i, [i % 10, i // 10], "free") for i in range(3000)]
+    write(path, msgs, chunk_size=2048)
+    data = path.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    rng = np.random.default_rng(0)
+    recovered = []
+    for offset in sorted(int(o) for o in rng.integers(200, len(data) - 1, 40)):
+        cut.write_bytes(data[:offset])
+        trace = read_trace(cut)  # never raises on a truncated InK trace
+        got = [r.message for r in trace.records]
+        assert got == msgs[:len(got)], "a prefix, in order"
+        assert trace.truncated and "recovered" in trace.warning and "unpack" not in trace.warning
+        recovered.append(len(got))
+    assert recovered == sorted(recovered) and recovered[-1] > 2500
+
+
+def test_sigkill_loses_at_most_the_last_second(tmp_path):
+    """A hard kill mid-run: the file on disk already holds what was emitted up to ``flush_seconds`` ago."""
+    import time
+
+    path = tmp_path / "t.mcap"
+    w = TraceWriter(path, flush_seconds=0.2)
+    for i in range(200):
+        w.emit(KnowledgeUpdate(i, [0, 0], "free"))
+    time.sleep(0.3)
+    w.emit(KnowledgeUpdate(200, [0, 0], "free"))  # 0.3 s after the last write: this message flushes
+    snapshot = tmp_path / "killed.mcap"
+    snapshot.write_bytes(path.read_bytes())  # what a SIGKILL now would leave
+    w.close()
+    trace = read_trace(snapshot)
+    assert trace.truncated and [r.message.step for r in trace.records] == list(range(201))
+
+
+def test_run_writes_a_self_contained_trace_and_latest(tmp_path):
     from ink import run as ink_run
     from ink.build import compose
 
@@ -81,17 +149,18 @@ def test_run_writes_trace_and_latest(tmp_path):
     latest = ink_run.publish(trace_path, Path(cfg.logs_dir))
     assert summary["outcome"] == "reached"
     trace = read_trace(latest)
+    (world,) = trace.on("/world")
+    assert world.walls[::-1][4] == "#######.##" and world.start == [0, 0] and world.goal == [9, 9]
     end = [m for m in trace.on("/episode") if m.outcome != "running"]
     assert len(end) == 1 and end[0].steps == summary["steps"]
+    steps = trace.on("/subgoal")
     # D* up-first in h:4:7: 18 moves + 7 bumps into row 4
-    assert summary["steps"] == 25
-    assert len(trace.on("/monitor/event")) == summary["steps"]
-    assert sum(m.kind == "bump" for m in trace.on("/monitor/event")) == 7
+    assert summary["steps"] == 25 == len(steps) and [s.index for s in steps] == list(range(25))
+    assert sum(e.kind == "bump" for s in steps for e in s.events) == 7
     walls = [tuple(m.cell) for m in trace.on("/knowledge/update") if m.value == "wall"]
     assert walls == [(x, 4) for x in range(7)]
+    assert steps[0].from_cell == [0, 0] and steps[0].work > 0 and steps[0].path[0] == [0, 0]
     assert "planner" in trace.metadata["config"]["yaml"] and "numpy" in trace.metadata["versions"]
-    sub = trace.on("/subgoal")
-    assert [s.from_cell for s in sub][0] == [0, 0] and all(s.work > 0 for s in sub[:1])
 
 
 def test_unreachable_goal_is_a_clear_error(tmp_path):

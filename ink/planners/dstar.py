@@ -40,6 +40,7 @@ class DStarLite:
         self.open: dict[Cell, Key] = {}
         self.heap: list[tuple[Key, Cell]] = []
         self.expanded = self.reported = 0
+        self._path: list[Cell] = []
         self._push(goal, (float(manhattan(start, goal)), 0.0))
         self._compute()
 
@@ -59,7 +60,10 @@ class DStarLite:
         if self._g(cell) == INF:
             raise NoPathError(f"no path from {cell} to the goal {self.goal} on the current map")
         work, self.reported = self.expanded - self.reported, self.expanded  # the first decision counts reset's search
-        return Decision(self.next_cell(cell), None, float(self._g(cell)), work, self.path(cell))
+        if len(new_walls) or cell not in self._path:
+            self._path = self.path(cell)  # replanned: the greedy descent anew
+        path = self._path[self._path.index(cell):]
+        return Decision(path[1] if len(path) > 1 else cell, None, float(self._g(cell)), work, path)
 
     # -- queries -------------------------------------------------------------------------------
     def path_cost(self) -> float:

@@ -1,0 +1,227 @@
+"""Trace files: the messages of :mod:`ink.trace.messages` in MCAP (jsonschema schemas, json messages).
+
+Any MCAP tool reads them (``mcap info``, Foxglove, the Python reader). Log time is the step
+(``step * STEP_NS``); MCAP's ``sequence`` numbers messages in emission order. The metadata
+records ``ink`` (schema version), ``config``, ``versions``, ``git`` and ``lowlevel`` (the
+checkpoint's SHA-256) travel with the trace.
+
+Crash safety: chunks are zstd-compressed and written when full or, at a message, when
+``flush_seconds`` have passed since the last write (0.5 s by default), and the file is flushed to
+the OS with them, so a SIGKILL loses at most the messages emitted in the ``flush_seconds`` before
+the last one; Ctrl-C and SIGTERM close the file
+properly (the writer is a context manager). :func:`read_trace` recovers everything before a
+truncation and says how much it recovered.
+"""
+
+from __future__ import annotations
+
+import os
+import struct
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import msgspec
+from mcap.exceptions import McapError
+from mcap.records import Channel, Footer, Header, Message, Metadata
+from mcap.stream_reader import StreamReader
+from mcap.writer import CompressionType, IndexType, Writer
+
+from ink.trace.messages import BY_CHANNEL, MESSAGE_TYPES, SCHEMA_VERSION, json_schema
+
+STEP_NS = 1_000_000  # one step = 1 ms of log time
+PROFILE = "ink"
+MAGIC = b"\x89MCAP0\r\n"
+
+
+# ----------------------------------------------------------------------------------------------
+# Writer
+# ----------------------------------------------------------------------------------------------
+
+
+class TraceWriter:
+    """Write trace messages to an MCAP file; use as a context manager or call :meth:`close`.
+    ``emit`` is the sink the agent loop calls."""
+
+    def __init__(self, path: str | os.PathLike, metadata: dict[str, dict[str, str]] | None = None,
+                 chunk_size: int = 256 * 1024, flush_seconds: float = 0.5) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file = open(self.path, "wb")
+        # chunk indexes and the summary (so indexed readers seek), no per-message indexes: they
+        # cost 16 bytes a message and the chunks are small enough to scan
+        self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD,
+                              index_types=IndexType.CHUNK)
+        self._writer.start(profile=PROFILE, library="ink")
+        self._encode = msgspec.json.Encoder().encode
+        self._channels: dict[type, int] = {}
+        self._count = 0
+        self._flush_seconds = flush_seconds
+        self._last_flush = time.monotonic()
+        self.closed = False
+        for t in MESSAGE_TYPES:
+            schema_id = self._writer.register_schema(name=t.__name__, encoding="jsonschema",
+                                                     data=msgspec.json.encode(json_schema(t)))
+            self._channels[t] = self._writer.register_channel(topic=t.channel, message_encoding="json",
+                                                              schema_id=schema_id)
+        self._writer.add_metadata("ink", {"schema_version": str(SCHEMA_VERSION)})
+        for name, data in (metadata or {}).items():
+            self._writer.add_metadata(name, {k: str(v) for k, v in data.items()})
+        self._flush()
+
+    def emit(self, msg: Any) -> None:
+        if self.closed:
+            raise RuntimeError(f"trace {self.path} is already closed")
+        step_ns = msg.step * STEP_NS
+        self._writer.add_message(channel_id=self._channels[type(msg)], log_time=step_ns, publish_time=step_ns,
+                                 data=self._encode(msg), sequence=self._count)
+        self._count += 1
+        if time.monotonic() - self._last_flush > self._flush_seconds:
+            self._flush()
+
+    def _flush(self) -> None:
+        self._writer.flush()
+        self._file.flush()
+        self._last_flush = time.monotonic()
+
+    def close(self) -> None:
+        if not self.closed:
+            self._writer.finish()
+            self._file.close()
+            self.closed = True
+
+    def __enter__(self) -> "TraceWriter":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+# ----------------------------------------------------------------------------------------------
+# Reader
+# ----------------------------------------------------------------------------------------------
+
+
+class TraceError(ValueError):
+    """The file is not an InK trace, or cannot be read; the message says which and why."""
+
+
+@dataclass
+class TraceRecord:
+    channel: str
+    seq: int  # emission order
+    message: Any
+
+
+@dataclass
+class Trace:
+    records: list[TraceRecord]  # in emission order
+    metadata: dict[str, dict[str, str]]
+    truncated: bool  # the file ended before MCAP's footer (crash or kill): what came before is kept
+    error: str = ""  # why reading stopped, in words
+    path: str = ""
+    _by_channel: dict[str, list] = field(default_factory=dict, repr=False)
+
+    def on(self, channel: str) -> list[Any]:
+        if channel not in self._by_channel:
+            self._by_channel[channel] = [r.message for r in self.records if r.channel == channel]
+        return self._by_channel[channel]
+
+    def counts(self) -> dict[str, int]:
+        out: dict[str, int] = {}
+        for r in self.records:
+            out[r.channel] = out.get(r.channel, 0) + 1
+        return out
+
+    @property
+    def warning(self) -> str:
+        """One line for a truncated trace, else empty."""
+        if not self.truncated:
+            return ""
+        return (f"warning: {self.path} is truncated ({self.error}); recovered the {len(self.records)} "
+                "messages before the break")
+
+
+def _explain(exc: Exception) -> str:
+    """A reader error in words (the decoders' own messages say little: 'unpack requires a buffer')."""
+    if isinstance(exc, (struct.error, EOFError)) or "unpack requires" in str(exc) or "end of" in str(exc).lower():
+        return "the file ends in the middle of a record (was the run killed?)"
+    if "crc" in str(exc).lower():
+        return "a chunk is corrupt (its CRC does not match)"
+    return f"the file is damaged after this point ({type(exc).__name__}: {exc})"
+
+
+def read_trace(path: str | os.PathLike) -> Trace:
+    """Read every message of a trace, strictly typed; a truncated file gives what precedes the
+    break (``truncated``, ``warning``). Raises :class:`TraceError` for a missing file, a file
+    that is not MCAP, an MCAP file that is not an InK trace, a newer schema, or a message that does
+    not fit its type."""
+    path = Path(path)
+    if not path.is_file():
+        raise TraceError(f"no trace file at {path}: run `python -m ink.run` first or give the path of an .mcap file")
+    with open(path, "rb") as f:
+        if f.read(len(MAGIC)) != MAGIC:
+            raise TraceError(f"{path} is not an MCAP file (it does not start with the MCAP magic bytes)")
+        f.seek(0)
+        channels: dict[int, Channel] = {}
+        decoders: dict[int, Any] = {}
+        records: list[TraceRecord] = []
+        metadata: dict[str, dict[str, str]] = {}
+        header: Header | None = None
+        truncated, error = False, ""
+        try:
+            for rec in StreamReader(f, record_size_limit=1 << 28).records:
+                if isinstance(rec, Header):
+                    header = rec
+                elif isinstance(rec, Channel):
+                    channels[rec.id] = rec
+                    t = BY_CHANNEL.get(rec.topic)
+                    if t is not None and rec.message_encoding == "json":
+                        decoders[rec.id] = (t, msgspec.json.Decoder(t))
+                elif isinstance(rec, Metadata):
+                    metadata[rec.name] = dict(rec.metadata)
+                    if rec.name == "ink":
+                        _check_version(path, metadata["ink"])
+                elif isinstance(rec, Message):
+                    dec = decoders.get(rec.channel_id)
+                    if dec is None:
+                        ch = channels.get(rec.channel_id)
+                        raise TraceError(f"{path}: a message on {'unknown channel id ' + str(rec.channel_id) if ch is None else repr(ch.topic)}, "
+                                         "which is not an InK channel")
+                    try:
+                        records.append(TraceRecord(dec[0].channel, rec.sequence, dec[1].decode(rec.data)))
+                    except msgspec.ValidationError as exc:
+                        raise TraceError(f"{path}: message {rec.sequence} on {dec[0].channel} does not fit "
+                                         f"{dec[0].__name__}: {exc}") from None
+                    except msgspec.DecodeError as exc:
+                        raise TraceError(f"{path}: message {rec.sequence} on {dec[0].channel} is not JSON: {exc}") from None
+                elif isinstance(rec, Footer):
+                    break
+        except TraceError:
+            raise
+        except (McapError, EOFError, struct.error, ValueError, OSError) as exc:
+            if header is None:
+                raise TraceError(f"{path} is not a valid MCAP file: {_explain(exc)}") from None
+            truncated, error = True, _explain(exc)
+        if header is None:
+            raise TraceError(f"{path} is not a valid MCAP file: it has no header record")
+        if header.profile != PROFILE or "ink" not in metadata and not truncated:
+            raise TraceError(f"{path} is an MCAP file but not an InK trace (profile {header.profile!r}, "
+                             f"library {header.library!r}); InK traces are written by `python -m ink.run`")
+    records.sort(key=lambda r: r.seq)
+    return Trace(records, metadata, truncated, error, str(path))
+
+
+def _check_version(path: Path, ink: dict[str, str]) -> None:
+    try:
+        version = int(ink.get("schema_version", "0"))
+    except ValueError:
+        version = -1
+    if version > SCHEMA_VERSION:
+        raise TraceError(f"{path} uses trace schema v{version}, newer than this InK's v{SCHEMA_VERSION}: upgrade InK")
+    if version != SCHEMA_VERSION:
+        raise TraceError(f"{path} uses trace schema v{version}; this InK reads v{SCHEMA_VERSION} (re-record the run)")
+
+
+__all__ = ["MAGIC", "STEP_NS", "Trace", "TraceError", "TraceRecord", "TraceWriter", "read_trace"]
