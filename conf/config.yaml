@@ -14,6 +14,7 @@ revisit: false          # after the sequence, start again from the first start a
 step_cap: null          # high-level actions per goal before the episode fails; null = 10 x cells
 logs_dir: logs          # logs/run.mcap is refreshed after every run (relative to the working directory)
 trace_name: trace.mcap  # written inside the Hydra run directory
+rrd: false              # also write the rerun view of the trace, logs/run.rrd (costs a second or two at the end)
 
 hydra:
   run:

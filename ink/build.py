@@ -19,7 +19,7 @@ from typing import Any, Sequence
 
 import numpy as np
 from hydra.errors import HydraException
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from ink import config as C
@@ -76,6 +76,7 @@ class Run:
     goal: Cell
     goals: list[Cell]  # the goal sequence: ``goal``, then ``config.goals - 1`` random free cells
     seeds: Seeds
+    checkpoint: Path | None = None  # the low level's weights, if it has any
 
     def agent(self, emit: Emit = discard) -> Agent:
         return Agent(self.env, self.planner, self.lowlevel, GridMap.unknown(self.env.grid_shape), emit,
@@ -99,22 +100,25 @@ def command(overrides: Sequence[str]) -> str:
     return " ".join(["python", "-m", "ink.run", *(shlex.quote(o) for o in overrides)])
 
 
-def build(cfg: DictConfig | C.RunConfig) -> Run:
-    """A run from a composed config (validated here: a bad value raises :class:`ConfigError`)."""
+def build(cfg: DictConfig | C.RunConfig, layout: Layout | None = None) -> Run:
+    """A run from a composed config (validated here: a bad value raises :class:`ConfigError`);
+    ``layout`` replaces the world the config names (replay: the world recorded in a trace)."""
     rc = cfg if isinstance(cfg, C.RunConfig) else C.validate(cfg)
     seeds = Seeds.of(rc.seed)
     if rc.env.name == "grid":
-        env, start, goal = build_grid(rc.env)
+        env, start, goal = build_grid(rc.env, layout)
         from ink.lowlevel.discrete import DiscreteMove
 
         lowlevel: Any = DiscreteMove()
+        checkpoint = None
     elif rc.env.name in MAZE_ENVS:
-        env, start, goal = build_maze(rc.env)
-        lowlevel = build_lowlevel(rc.lowlevel, rc.env, env, seeds.lowlevel)
+        env, start, goal = build_maze(rc.env, layout)
+        lowlevel, checkpoint = build_lowlevel(rc.lowlevel, rc.env, env, seeds.lowlevel)
     else:
         raise C.ConfigError(f"env.name: {rc.env.name!r} is not an env; use env=grid, pointenv, pointmaze or antmaze")
     planner = build_planner(rc.planner, rc.env.name, env.grid_shape, start, goal, seeds.planner)
-    return Run(rc, env, planner, lowlevel, start, goal, goal_sequence(env, goal, rc.goals, seeds.goals), seeds)
+    return Run(rc, env, planner, lowlevel, start, goal, goal_sequence(env, goal, rc.goals, seeds.goals), seeds,
+               checkpoint)
 
 
 def grid_walls(ec: C.GridEnvConf) -> Layout:
@@ -127,19 +131,19 @@ def grid_walls(ec: C.GridEnvConf) -> Layout:
         raise C.ConfigError(f"env.world: {exc}") from None
 
 
-def build_grid(ec: C.GridEnvConf) -> tuple[Any, Cell, Cell]:
+def build_grid(ec: C.GridEnvConf, layout: Layout | None = None) -> tuple[Any, Cell, Cell]:
     from ink.envs.grid import GridEnv
 
-    layout = grid_walls(ec)
+    layout = layout or grid_walls(ec)
     start, goal = _cell(ec.start), _cell(ec.goal)
     layout.check(start, goal)
     return GridEnv(layout.walls, start, goal), start, goal
 
 
-def build_maze(ec: C.MazeEnvConf) -> tuple[Any, Cell, Cell]:
+def build_maze(ec: C.MazeEnvConf, layout: Layout | None = None) -> tuple[Any, Cell, Cell]:
     """A continuous maze env and its start and goal knowledge cells (``env.start`` / ``env.goal``
     are maze cells; null = the first / last free cell)."""
-    layout = load_layout(ec.layout)
+    layout = layout or load_layout(ec.layout)
     if ec.name == "pointenv":
         from ink.envs.pointenv import PointEnv
 
@@ -156,8 +160,9 @@ def build_maze(ec: C.MazeEnvConf) -> tuple[Any, Cell, Cell]:
     return env, (start[0] * r, start[1] * r), (goal[0] * r, goal[1] * r)
 
 
-def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seed: int) -> LowLevel:
-    """The monitored executor with the configured controller (scripted, policy, or the ant's)."""
+def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seed: int) -> tuple[LowLevel, Path | None]:
+    """The monitored executor with the configured controller (scripted, policy, or the ant's), and
+    the checkpoint it acts with (None for the scripted controller)."""
     from ink.lowlevel.continuous import MonitoredExecutor, ScriptedController
 
     if lc.name == "scripted":
@@ -167,6 +172,7 @@ def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seed: int) -> LowLevel:
         gain = lc.gain if lc.gain is not None else ec.scripted.gain
         damping = lc.damping if lc.damping is not None else ec.scripted.damping
         controller: Any = ScriptedController(gain, damping, env.velocity)
+        checkpoint = None
     else:
         from ink.lowlevel.policy import PolicyController
 
@@ -175,12 +181,13 @@ def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seed: int) -> LowLevel:
                                           seed=seed)
         except (FileNotFoundError, ValueError) as exc:
             raise C.ConfigError(f"lowlevel.checkpoint: {exc}") from None
+        checkpoint = controller.path
         if lc.name == "ant":
             from ink.lowlevel.recovery import Recovery
 
             controller = Recovery(controller, env.abstraction, env.action_space, lc.radius, lc.recenter,
                                   lc.unstick_after, lc.unstick_steps, seed + 1)
-    return MonitoredExecutor(controller, lc.radius, ec.executor.stall_steps, ec.executor.budget)
+    return MonitoredExecutor(controller, lc.radius, ec.executor.stall_steps, ec.executor.budget), checkpoint
 
 
 def planner_options(pc: Any) -> dict[str, Any]:
@@ -236,6 +243,15 @@ def train_config(cfg: DictConfig) -> C.TrainConfig:
     options["net"] = tuple(options["net"])
     options["arena_layouts"] = tuple(options["arena_layouts"])
     return C.TrainConfig(**options)
+
+
+def typed_config(cfg: DictConfig) -> C.RunConfig:
+    """A resolved config (e.g. the one a trace carries) checked against the schemas of its groups."""
+    try:
+        base = compose([f"planner={cfg.planner.name}", f"env={cfg.env.name}", f"lowlevel={cfg.lowlevel.name}"])
+        return C.validate(OmegaConf.merge(base, cfg))
+    except (HydraException, OmegaConfBaseException) as exc:
+        raise C.ConfigError(f"the recorded config does not fit this InK's schemas: {user_error(exc)}") from None
 
 
 def _cell(value: Sequence[int]) -> Cell:

@@ -12,6 +12,7 @@ says ``interrupted``). The exit status is documented in :mod:`ink.outcome`.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import shutil
@@ -104,9 +105,16 @@ def record(cfg: DictConfig, trace_path: Path) -> tuple[Run, list[GoalResult]]:
 
     run = build(cfg)
     results: list[GoalResult] = []
-    with TraceWriter(trace_path, run_metadata(cfg)) as trace:
+    metadata = run_metadata(cfg)
+    if run.checkpoint is not None:
+        metadata["lowlevel"] = {"checkpoint": str(run.checkpoint), "sha256": sha256(run.checkpoint)}
+    with TraceWriter(trace_path, metadata) as trace:
         results = execute(run, trace.emit)
     return run, results
+
+
+def sha256(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def publish(trace_path: Path, logs_dir: Path) -> Path:
@@ -156,6 +164,10 @@ def job(cfg: DictConfig) -> int:
         if trace_path.exists():
             latest = publish(trace_path, Path(str(cfg.logs_dir)))
             print(f"trace: {trace_path} (latest: {latest})")
+            if cfg.get("rrd"):
+                from replay.view import view
+
+                view(str(latest), save=str(latest.with_suffix(".rrd")))
 
 
 @hydra.main(version_base=None, config_path="../conf", config_name="config")

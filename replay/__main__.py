@@ -1,29 +1,127 @@
-"""``python -m replay TRACE.mcap`` prints a summary of an InK trace."""
+"""``python -m replay``: read, re-plan, view and reproduce InK traces.
+
+    python -m replay logs/run.mcap                                   a summary (also: summary TRACE)
+    python -m replay compare TRACE... --planners dstar astar bwts    offline re-evaluation (open and closed loop)
+    python -m replay view logs/run.mcap [--save out.rrd]             the rerun view
+    python -m replay reproduce logs/run.mcap                         re-execute and compare the message streams
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 
-from ink.trace import TraceError, read_trace
-from replay.summary import summarize
+from ink.build import USER_ERRORS, user_error
+from ink.trace import TraceError
+
+COMMANDS = ("summary", "compare", "view", "reproduce")
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m replay", description=__doc__)
-    ap.add_argument("trace", help="an .mcap trace written by `python -m ink.run` (e.g. logs/run.mcap)")
-    args = ap.parse_args(argv)
-    try:
-        trace = read_trace(args.trace)
-    except TraceError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+def _summary(args: argparse.Namespace) -> int:
+    from ink.trace import read_trace
+    from replay.summary import summarize
+
+    trace = read_trace(args.trace)
+    if trace.warning:
+        print(trace.warning, file=sys.stderr)
     print(summarize(trace, args.trace))
     return 0
 
 
-if __name__ == "__main__":
+def _compare(args: argparse.Namespace) -> int:
+    from ink.bench.symbolic import parse_overrides
+    from replay import compare as C
+    from replay.rebuild import load, trace_paths
+
+    records = [load(p) for p in trace_paths(args.traces)]
+    planners = args.planners or sorted({r.planner_name for r in records})
+    modes = [m for m in C.MODES if m in args.modes]
+    paths: dict | None = {} if args.view else None
+    rows = C.compare(records, planners, parse_overrides(args.set, planners), modes, args.lowlevel, paths=paths)
+    print(C.format_table(rows))
+    for r in rows:
+        if r.mode == "open_loop" and r.first_divergence is not None and len(records) == 1:
+            d = r.first_divergence
+            print(f"  {r.planner} goal {r.goal_index}: first divergence at step {d['step']} (decision {d['index']}) "
+                  f"from {tuple(d['cell'])}: recorded {tuple(d['recorded'])}, {r.planner} "
+                  f"{tuple(d['candidate']) if d['candidate'] else 'no path'}")
+    if args.out:
+        with open(args.out, "w") as f:
+            json.dump(C.rows_json(rows), f, indent=2)
+        print(f"wrote {args.out}")
+    if args.plot:
+        C.plot(rows, args.plot)
+        print(f"wrote {args.plot}")
+    if args.view:
+        from replay.view import compare_view
+
+        compare_view(records, paths or {}, save=args.save)
+    return 0
+
+
+def _view(args: argparse.Namespace) -> int:
+    from replay.view import view
+
+    view(args.trace, save=args.save, connect=args.connect)
+    return 0
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from replay.reproduce import reproduce
+
+    report = reproduce(args.trace, trace_out=args.trace_out)
+    print(report.text())
+    return 0 if report.identical else 1
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m replay", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="command", required=True)
+    s = sub.add_parser("summary", help="channels, message counts, episodes")
+    s.add_argument("trace")
+    c = sub.add_parser("compare", help="offline re-evaluation of planners on recorded runs")
+    c.add_argument("traces", nargs="+", help="trace files, globs, or directories (a Hydra multirun directory)")
+    c.add_argument("--planners", nargs="+", help="candidates (default: the recorded planners)")
+    c.add_argument("--modes", nargs="+", default=list(("open_loop", "closed_loop")), choices=["open_loop", "closed_loop"])
+    c.add_argument("--set", action="append", default=[], metavar="PLANNER.KEY=VALUE",
+                   help="an option of one candidate, e.g. bwts.iterations=20000 (repeatable)")
+    c.add_argument("--lowlevel", action="store_true",
+                   help="closed loop on continuous traces in the real env with the run's low level (samples)")
+    c.add_argument("--out", help="rows as JSON")
+    c.add_argument("--plot", help="a PNG of agreement and steps per planner")
+    c.add_argument("--view", action="store_true", help="show the candidates' closed-loop paths in rerun")
+    c.add_argument("--save", help="with --view: write an .rrd instead of opening the viewer")
+    v = sub.add_parser("view", help="the rerun view of a trace")
+    v.add_argument("trace")
+    v.add_argument("--save", help="write the recording to this .rrd instead of opening the viewer")
+    v.add_argument("--connect", action="store_true", help="send to a running viewer instead of spawning one")
+    r = sub.add_parser("reproduce", help="re-execute a run from its trace and compare the message streams")
+    r.add_argument("trace")
+    r.add_argument("--trace-out", help="also write the new run's trace here")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] not in COMMANDS and not argv[0].startswith("-"):
+        argv = ["summary", *argv]  # `python -m replay TRACE` is the summary
+    args = parser().parse_args(argv)
+    handlers = {"summary": _summary, "compare": _compare, "view": _view, "reproduce": _reproduce}
+    try:
+        return handlers[args.command](args)
+    except (TraceError, *USER_ERRORS) as exc:
+        print(f"error: {user_error(exc) if not isinstance(exc, TraceError) else exc}", file=sys.stderr)
+        return 2
+
+
+def cli() -> None:
     import signal
 
     signal.signal(signal.SIGPIPE, signal.SIG_DFL)  # `python -m replay t.mcap | head` ends quietly
     sys.exit(main())
+
+
+if __name__ == "__main__":
+    cli()

@@ -112,21 +112,26 @@ def save_checkpoint(path: Path, actor_state: dict[str, torch.Tensor], meta: dict
     path.with_suffix(".json").write_text(json.dumps(meta, indent=2))
 
 
+def checkpoint_path(checkpoint: str | Path) -> Path:
+    """A checkpoint's ``.pt`` file: a name in ``ink/lowlevel/checkpoints/`` or a path."""
+    path = Path(checkpoint)
+    if not path.suffix:
+        path = CHECKPOINT_DIR / f"{path}.pt"
+    path = path.with_suffix(".pt")
+    if not path.is_file():
+        raise FileNotFoundError(f"no low-level checkpoint at {path}: train one with `python -m ink.train` "
+                                "or use lowlevel=scripted for the point envs")
+    return path
+
+
 class PolicyController:
     """Acts with a trained goal-conditioned actor on :func:`goal_observation`, the relative target
     clipped to ``carrot`` cells (default: the distance the policy was trained on)."""
 
     def __init__(self, checkpoint: str | Path, carrot: float | None = None, stochastic: bool = False,
                  seed: int | None = None) -> None:
-        path = Path(checkpoint)
-        if not path.suffix:
-            path = CHECKPOINT_DIR / f"{path}.pt"
-        if not path.with_suffix(".pt").is_file():
-            raise FileNotFoundError(
-                f"no low-level checkpoint at {path.with_suffix('.pt')}: train one with `python -m ink.train` "
-                "or use lowlevel=scripted for the point envs"
-            )
-        state = torch.load(path.with_suffix(".pt"), map_location="cpu", weights_only=True)
+        path = self.path = checkpoint_path(checkpoint)
+        state = torch.load(path, map_location="cpu", weights_only=True)
         self.meta = json.loads(path.with_suffix(".json").read_text())
         self.net = ActorNet(state, self.meta.get("algo", "sac")).eval()
         self.obs_scale = float(self.meta.get("obs_scale", 1.0))

@@ -1,0 +1,130 @@
+"""What a trace knew, rebuilt from the trace alone: the world, the episodes, and the knowledge map at
+every recorded decision (the ``/knowledge/update`` messages before it, in emission order).
+
+Planners for offline re-evaluation are built from the trace's own config through the factory
+(:func:`ink.build.build_planner`), so a candidate that the run used gets exactly its options.
+"""
+
+from __future__ import annotations
+
+import glob
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterator
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+from ink.build import Seeds, build_planner, compose
+from ink.config import validate
+from ink.grid import FREE, WALL, Cell, GridMap
+from ink.planners.base import Planner
+from ink.trace import EpisodeMsg, KnowledgeUpdate, Subgoal, Trace, TraceError, WorldMsg, read_trace
+from ink.trace.messages import walls_of
+
+VALUES = {"free": FREE, "wall": WALL}
+
+
+@dataclass
+class Episode:
+    """One recorded goal: its end record, its decisions, and the map as it was at its start."""
+
+    goal_index: int
+    start: Cell
+    goal: Cell
+    end: EpisodeMsg | None  # None: the run ended (crash, kill) before the goal did
+    decisions: list[Subgoal] = field(default_factory=list)
+    initial: GridMap | None = None  # the knowledge map when the episode started (before its start cell)
+
+
+@dataclass
+class Recorded:
+    """A trace, read and rebuilt."""
+
+    path: str
+    trace: Trace
+    world: WorldMsg
+    config: DictConfig  # the run's resolved config
+    episodes: list[Episode]
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (len(self.world.walls), len(self.world.walls[0]))
+
+    @property
+    def true_walls(self) -> np.ndarray:
+        return walls_of(self.world.walls)
+
+    @property
+    def planner_name(self) -> str:
+        return str(self.config.planner.name)
+
+    def maps_at_decisions(self) -> Iterator[tuple[Episode, Subgoal, GridMap]]:
+        """Every decision with the knowledge map the planner saw (one map, updated in place, as in
+        the run: copy it to keep it)."""
+        knowledge = GridMap.unknown(self.shape)
+        episodes = iter(self.episodes)
+        current: Episode | None = None
+        for rec in self.trace.records:
+            m = rec.message
+            if isinstance(m, EpisodeMsg) and m.outcome == "running":
+                current = next(episodes)
+            elif isinstance(m, KnowledgeUpdate):
+                knowledge.set(tuple(m.cell), VALUES[m.value])
+            elif isinstance(m, Subgoal):
+                assert current is not None
+                yield current, m, knowledge
+
+
+def load(path: str | Path) -> Recorded:
+    trace = read_trace(path)
+    worlds = trace.on("/world")
+    if not worlds:
+        raise TraceError(f"{path} has no /world record: it was cut before the run began")
+    if "config" not in trace.metadata:
+        raise TraceError(f"{path} has no config metadata: it was not written by `python -m ink.run`")
+    config = OmegaConf.create(trace.metadata["config"]["yaml"])
+    episodes: list[Episode] = []
+    knowledge = GridMap.unknown((len(worlds[0].walls), len(worlds[0].walls[0])))
+    for rec in trace.records:
+        m = rec.message
+        if isinstance(m, EpisodeMsg):
+            if m.outcome == "running":
+                episodes.append(Episode(m.goal_index, tuple(m.start), tuple(m.goal), None, [], knowledge.copy()))
+            else:
+                episodes[-1].end = m
+        elif isinstance(m, KnowledgeUpdate):
+            knowledge.set(tuple(m.cell), VALUES[m.value])
+        elif isinstance(m, Subgoal):
+            episodes[-1].decisions.append(m)
+    return Recorded(str(path), trace, worlds[0], config, episodes)
+
+
+def trace_paths(items: list[str]) -> list[Path]:
+    """Trace files from paths, globs and directories (a Hydra run or multirun directory: every
+    ``*.mcap`` below it)."""
+    out: list[Path] = []
+    for item in items:
+        p = Path(item)
+        if p.is_dir():
+            out += sorted(q for q in p.rglob("*.mcap") if q.is_file())
+        elif any(ch in item for ch in "*?["):
+            out += sorted(Path(q) for q in glob.glob(item, recursive=True))
+        else:
+            out.append(p)
+    if not out:
+        raise TraceError(f"no trace files in {' '.join(items)}")
+    return out
+
+
+def make_planner_for(rec: Recorded, name: str, overrides: list[str], start: Cell, goal: Cell) -> Planner:
+    """Planner ``name`` as the run's config builds it: the recorded planner with its recorded options,
+    any other with its ``conf/`` defaults; then ``overrides`` (``planner.KEY=VALUE``); the run's seed."""
+    base = compose([f"planner={name}"])
+    layers = [base.planner]
+    if name == rec.planner_name:
+        layers.append(rec.config.planner)
+    layers.append(OmegaConf.from_dotlist(list(overrides)).get("planner", {}))
+    base.planner = OmegaConf.merge(*layers)
+    return build_planner(validate(base).planner, str(rec.config.env.name), rec.shape, start, goal,
+                         Seeds.of(int(rec.config.seed)).planner)
