@@ -20,8 +20,8 @@ import numpy as np
 from ink.trace import EpisodeMsg, KnowledgeUpdate, Subgoal, WorldMsg
 from replay.rebuild import Recorded, load
 
-UNKNOWN, FREE_C, WALL_C = (70, 70, 80, 255), (120, 200, 140, 255), (200, 60, 60, 255)
-MAZE_C = (150, 150, 160, 90)
+UNKNOWN, FREE_C, WALL_C = (0, 0, 0, 0), (90, 170, 110, 150), (210, 60, 60, 220)  # knowledge map (RGBA)
+MAZE_C = (140, 140, 150, 110)  # the true walls, dimmed
 EVENT_COLOURS = {"bump": (255, 80, 40), "reached": (80, 220, 120), "stalled": (240, 200, 40),
                  "timeout": (240, 140, 40), "failed": (255, 0, 255)}
 
@@ -47,9 +47,20 @@ class Frame:
     def flip(p: np.ndarray) -> np.ndarray:
         return p * np.array([1.0, -1.0])
 
-    def all_cells(self) -> np.ndarray:
-        ys, xs = np.mgrid[0:self.h, 0:self.w]
-        return np.stack([xs.ravel(), ys.ravel()], 1)
+    def image_transform(self) -> Any:
+        """Places a grid image (a pixel a knowledge cell, top row first) over the maze, y up."""
+        import rerun as rr
+
+        top = -(self.origin[1] + self.h * self.size)
+        return rr.Transform3D(translation=[self.origin[0], top, 0.0], scale=[self.size, self.size, 1.0])
+
+
+def grid_image(mask_by_colour: list[tuple[np.ndarray, tuple]], shape: tuple[int, int]) -> np.ndarray:
+    """An RGBA image of a grid ``[y, x]`` (y up), top row first: each mask painted in its colour."""
+    img = np.zeros((*shape, 4), dtype=np.uint8)
+    for mask, colour in mask_by_colour:
+        img[mask] = colour
+    return img[::-1]
 
 
 def blueprint() -> Any:
@@ -57,10 +68,12 @@ def blueprint() -> Any:
 
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial2DView(origin="/map", name="maze and knowledge (y up)"),
-            rrb.Vertical(rrb.TimeSeriesView(origin="/plots", name="planner and samples"),
-                         rrb.TextLogView(origin="/log", name="events"), row_shares=[3, 2]),
-            column_shares=[3, 2]),
+            rrb.Spatial2DView(origin="/map", name="maze and knowledge map (y up)"),
+            rrb.Vertical(rrb.TimeSeriesView(origin="/plots/samples", name="cumulative samples"),
+                         rrb.TimeSeriesView(origin="/plots/planner", name="belief-set size, expected cost"),
+                         rrb.TextLogView(origin="/log", name="events"), row_shares=[2, 2, 3]),
+            column_shares=[1, 1]),
+        rrb.TimePanel(timeline="step", play_state="following", state="collapsed"),  # open at the end; scrub back
         collapse_panels=True)
 
 
@@ -69,17 +82,14 @@ def log_trace(rec: Recorded, rr_rec: Any, prefix: str = "") -> None:
     import rerun as rr
 
     world, frame = rec.world, Frame(rec.world)
-    walls = np.argwhere(rec.true_walls)[:, ::-1]
-    half = [frame.size / 2 * 0.96] * 2
-    rr_rec.log(f"{prefix}/map/maze", rr.Boxes2D(centers=frame.center(walls), half_sizes=[half] * len(walls),
-                                                 colors=[MAZE_C] * len(walls), draw_order=0.0), static=True)
+    shape = (frame.h, frame.w)
+    rr_rec.log(f"{prefix}/map/grid", frame.image_transform(), static=True)
+    rr_rec.log(f"{prefix}/map/grid/maze", rr.Image(grid_image([(rec.true_walls, MAZE_C)], shape), draw_order=-10.0),
+               static=True)
     rr_rec.log(f"{prefix}/map/start_goal", rr.Points2D(frame.center([world.start, world.goal]), radii=frame.size * 0.18,
                                                         colors=[(80, 160, 255), (255, 215, 0)], labels=["start", "goal"]),
                static=True)
-    cells = frame.all_cells()
-    state = np.zeros((frame.h, frame.w), dtype=np.int8)  # 0 unknown, 1 free, 2 wall
-    palette = np.array([UNKNOWN, FREE_C, WALL_C], dtype=np.uint8)
-    centers = frame.center(cells)
+    state = np.zeros(shape, dtype=np.int8)  # 0 unknown, 1 free, 2 wall
     samples = 0
     steps, xy, heading_steps, headings, heading_xy = [], [], [], [], []
     dirty = True
@@ -93,9 +103,8 @@ def log_trace(rec: Recorded, rr_rec: Any, prefix: str = "") -> None:
             dirty = True
             continue
         if dirty:  # the map as it is now, before the next decision or episode record
-            colours = palette[state[cells[:, 1], cells[:, 0]]]
-            rr_rec.log(f"{prefix}/map/knowledge", rr.Boxes2D(centers=centers, half_sizes=[[frame.size * 0.45] * 2] * len(cells),
-                                                             colors=colours, draw_order=1.0))
+            img = grid_image([(state == 1, FREE_C), (state == 2, WALL_C)], shape)
+            rr_rec.log(f"{prefix}/map/grid/knowledge", rr.Image(img, draw_order=-5.0))
             dirty = False
         if isinstance(m, EpisodeMsg):
             goal_index = m.goal_index
@@ -114,9 +123,9 @@ def log_trace(rec: Recorded, rr_rec: Any, prefix: str = "") -> None:
                 rr_rec.log(f"{prefix}/map/plan", rr.LineStrips2D([frame.center(m.path)], colors=[(255, 255, 255, 160)],
                                                                   radii=frame.size * 0.04))
             if m.belief_size is not None:
-                rr_rec.log(f"{prefix}/plots/belief_size", rr.Scalars(float(m.belief_size)))
+                rr_rec.log(f"{prefix}/plots/planner/belief_size", rr.Scalars(float(m.belief_size)))
             if m.expected_cost is not None:
-                rr_rec.log(f"{prefix}/plots/expected_cost", rr.Scalars(float(m.expected_cost)))
+                rr_rec.log(f"{prefix}/plots/planner/expected_cost", rr.Scalars(float(m.expected_cost)))
             pos = frame.positions(m.positions)
             n = len(pos)
             steps += range(m.step + 1, m.step + 1 + n)
@@ -184,10 +193,9 @@ def compare_view(records: list[Recorded], paths: dict, save: str | None = None) 
     colours = [(90, 170, 255), (255, 140, 40), (120, 220, 120), (230, 90, 200), (255, 230, 80)]
     for rec in records:
         frame = Frame(rec.world)
-        walls = np.argwhere(rec.true_walls)[:, ::-1]
         base = f"/map/{Path(rec.path).stem}"
-        rr_rec.log(f"{base}/maze", rr.Boxes2D(centers=frame.center(walls), half_sizes=[[frame.size * 0.48] * 2] * len(walls),
-                                              colors=[MAZE_C] * len(walls)), static=True)
+        rr_rec.log(f"{base}/grid", frame.image_transform(), static=True)
+        rr_rec.log(f"{base}/grid/maze", rr.Image(grid_image([(rec.true_walls, MAZE_C)], (frame.h, frame.w))), static=True)
         for i, ((planner, goal), cells) in enumerate(sorted(paths.get(rec.path, {}).items())):
             jitter = (i - 2) * frame.size * 0.06  # side by side, not on top of each other
             rr_rec.log(f"{base}/{planner}/goal_{goal}", rr.LineStrips2D([frame.center(cells) + jitter], radii=frame.size * 0.05,
