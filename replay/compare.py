@@ -91,13 +91,14 @@ def closed_loop(rec: Recorded, name: str, overrides: list[str], lowlevel: bool =
                 paths: dict | None = None) -> list[Row]:
     """``paths`` (if given) collects each run's cells per (planner, goal index), for the view."""
     planner = make_planner_for(rec, name, overrides, tuple(rec.world.start), tuple(rec.world.goal))
-    env, ll, step_cap, continuous = _sim(rec, lowlevel)
+    env, ll, step_cap, continuous, seed = _sim(rec, lowlevel)
     cstar = _cstar(rec)
     rows = []
     for ep in rec.episodes:
         msgs: list[Any] = []
         agent = Agent(env, planner, ll, ep.initial.copy(), msgs.append, step_cap)
-        obs, _ = env.reset(options={"start": ep.start, "goal": ep.goal})  # each goal from its recorded start
+        # each goal from its recorded start; the first reset seeds the env as the run did
+        obs, _ = env.reset(seed=seed if ep is rec.episodes[0] else None, options={"start": ep.start, "goal": ep.goal})
         _, r = agent.run_goal(obs, ep.goal, ep.goal_index)
         bumps = sum(e.kind == "bump" for m in msgs if isinstance(m, Subgoal) for e in m.events)
         rows.append(Row(rec.path, rec.world.layout_name, ep.goal_index, name, "closed_loop", outcome=r.outcome,
@@ -108,8 +109,10 @@ def closed_loop(rec: Recorded, name: str, overrides: list[str], lowlevel: bool =
     return rows
 
 
-def _sim(rec: Recorded, lowlevel: bool) -> tuple[Any, Any, int | None, bool]:
-    """The env to re-simulate in: the recorded world's grid (symbolic), or the real env."""
+def _sim(rec: Recorded, lowlevel: bool) -> tuple[Any, Any, int | None, bool, int | None]:
+    """The env to re-simulate in (the recorded world's grid, or the real env with a fresh low
+    level seeded as the run's), its low level, the step cap, whether the run was continuous, and
+    the env seed."""
     from ink.build import build, typed_config
     from ink.envs.grid import GridEnv
     from ink.envs.layouts import parse_layout
@@ -119,9 +122,9 @@ def _sim(rec: Recorded, lowlevel: bool) -> tuple[Any, Any, int | None, bool]:
     step_cap = rec.config.get("step_cap")
     if lowlevel and continuous:
         run = build(typed_config(rec.config), parse_layout("\n".join(rec.world.layout), rec.world.layout_name))
-        run.env.reset(seed=run.seeds.env)
-        return run.env, run.lowlevel, step_cap, True
-    return GridEnv(rec.true_walls, tuple(rec.world.start), tuple(rec.world.goal)), DiscreteMove(), step_cap, continuous
+        return run.env, run.lowlevel, step_cap, True, run.seeds.env
+    grid = GridEnv(rec.true_walls, tuple(rec.world.start), tuple(rec.world.goal))
+    return grid, DiscreteMove(), step_cap, continuous, None
 
 
 def _cstar(rec: Recorded) -> float | None:
