@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -137,6 +139,25 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
                     help="a Hydra override for one planner's runs, e.g. bwts.iterations=20000 (becomes "
                          "planner.iterations=20000 for bwts), or KEY=VALUE for every run, e.g. step_cap=500")
     ap.add_argument("--out", help="write the rows as JSON to this file")
+    ap.add_argument("--traces", type=Path, help="also write every run's trace into this directory (re-runs each "
+                                                "run's command: the runs are deterministic)")
+
+
+def write_traces(rows: list[Row], directory: Path) -> list[Path]:
+    """Every run of ``rows`` as a trace, by running its ``python -m ink.run`` command's config."""
+    from tqdm import tqdm
+
+    from ink.run import record
+
+    directory.mkdir(parents=True, exist_ok=True)
+    out = []
+    runs = [(row, r) for row in rows for r in row.runs]
+    for row, r in tqdm(runs, desc="traces", unit="run"):
+        overrides = shlex.split(row.command.format(seed=r["seed"], world=r["world"]))[3:]
+        path = directory / f"{row.planner}-{row.worlds}-s{r['seed']}-{r['world'].replace(':', '_')}.mcap"
+        record(compose(overrides), path)
+        out.append(path)
+    return out
 
 
 def parse_overrides(items: list[str], planners: list[str]) -> dict[str, list[str]]:
@@ -167,4 +188,6 @@ def main(args: argparse.Namespace) -> list[Row]:
         with open(args.out, "w") as f:
             json.dump([asdict(r) for r in rows], f, indent=2)
         print(f"wrote {args.out}")
+    if args.traces:
+        print(f"wrote {len(write_traces(rows, args.traces))} traces to {args.traces}")
     return rows
