@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ink.bench import continuous, symbolic
+from ink.bench import antmaze, continuous, symbolic
 from ink.build import USER_ERRORS, user_error
 
 
@@ -14,9 +14,10 @@ def main() -> None:
     sub = ap.add_subparsers(dest="bench", required=True)
     symbolic.add_arguments(sub.add_parser("symbolic", help="expected steps over W_h / W_v / W_hv"))
     continuous.add_arguments(sub.add_parser("continuous", help="InK samples to a goal on the continuous mazes"))
+    antmaze.add_arguments(sub.add_parser("antmaze", help="the ant per pair class of AntMaze U (success, falls, samples)"))
     args = ap.parse_args()
     try:
-        {"symbolic": symbolic.main, "continuous": continuous.main}[args.bench](args)
+        {"symbolic": symbolic.main, "continuous": continuous.main, "antmaze": antmaze.main}[args.bench](args)
     except USER_ERRORS as exc:
         print(f"error: {user_error(exc)}", file=sys.stderr)
         sys.exit(2)

@@ -1,0 +1,91 @@
+"""The ant in the maze: success, falls and samples per start-goal pair class of AntMaze U, and on
+random pairs in a larger layout (``python -m ink.bench antmaze``).
+
+    python -m ink.bench antmaze --seeds 20                          # the shipped ant, every class
+    python -m ink.bench antmaze --checkpoint logs/train/ant_maze/snapshots/ppo_05000000.pt --classes end_to_end
+
+Classes of the U (free cells (0,0) (1,0) (2,0) (2,1) (2,2) (1,2) (0,2), one corridor around the
+inner wall), each in both directions: ``straight`` (0,0)<->(2,0), ``turn`` (1,0)<->(2,1),
+``end_to_end`` (0,0)<->(0,2) (the benchmark pair). ``--large LAYOUT --pairs N`` adds N random
+pairs there. Every run is a ``python -m ink.run env=antmaze ...`` run (InK-D* by default), so its
+row's ``run_details`` hold each command.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+import numpy as np
+
+from ink.bench.continuous import run_layout
+
+CLASSES: dict[str, tuple[tuple[int, int], tuple[int, int]]] = {
+    "straight": ((0, 0), (2, 0)), "turn": ((1, 0), (2, 1)), "end_to_end": ((0, 0), (0, 2)),
+}
+
+
+def evaluate(classes: list[str], seeds: int, planner: str, extra: list[str], large: str | None, pairs: int,
+             progress: Any = None) -> list[dict[str, Any]]:
+    rows = []
+    for name in classes:
+        s, g = CLASSES[name]
+        for label, pair in ((f"{name} ->", (s, g)), (f"{name} <-", (g, s))):
+            rows.append(_row(label, run_layout("antmaze", "u", planner, seeds, 1, 0, extra, pair, progress=progress)))
+    if large:
+        rows.append(_row(f"{large} random", run_layout("antmaze", large, planner, 1, pairs, 0, extra, progress=progress)))
+    return rows
+
+
+def _row(label: str, r: dict[str, Any]) -> dict[str, Any]:
+    reached = [d["first_goal_samples"] for d in r["run_details"] if d["outcome"] == "reached"]
+    return {"class": label, "runs": r["runs"], "reached": r["reached_first"], "flips": r["outcomes_first"].get("failed", 0),
+            "step_cap": r["outcomes_first"].get("step_cap", 0), "success": r["reached_first"] / r["runs"],
+            "samples_mean": float(np.mean(reached)) if reached else None,
+            "samples_std": float(np.std(reached)) if reached else None, "layout": r["layout"], "lowlevel": r["lowlevel"],
+            "run_details": r["run_details"]}
+
+
+def format_table(rows: list[dict[str, Any]]) -> str:
+    head = f"{'class':<20} {'runs':>4} {'reached':>7} {'flips':>5} {'capped':>6} {'success':>7} {'samples (reached)':>20}"
+    lines = [head, "-" * len(head)]
+    for r in rows:
+        samples = f"{r['samples_mean']:.1f} +- {r['samples_std']:.1f}" if r["samples_mean"] is not None else "-"
+        lines.append(f"{r['class']:<20} {r['runs']:>4} {r['reached']:>7} {r['flips']:>5} {r['step_cap']:>6} "
+                     f"{r['success']:>7.2f} {samples:>20}")
+    total = sum(r["runs"] for r in rows)
+    lines.append(f"{'all':<20} {total:>4} {sum(r['reached'] for r in rows):>7} {sum(r['flips'] for r in rows):>5} "
+                 f"{sum(r['step_cap'] for r in rows):>6} {sum(r['reached'] for r in rows) / total:>7.2f}")
+    return "\n".join(lines)
+
+
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    ap.add_argument("--classes", nargs="+", default=list(CLASSES), choices=list(CLASSES))
+    ap.add_argument("--seeds", type=int, default=20, help="runs per pair (seeds 1000 i)")
+    ap.add_argument("--planner", default="dstar")
+    ap.add_argument("--checkpoint", help="the ant's checkpoint (a name or a path; default: the shipped one)")
+    ap.add_argument("--lowlevel", choices=["ant", "policy"], help="default: lowlevel=ant (the ant with its recovery)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a Hydra override for every run")
+    ap.add_argument("--large", help="also random pairs in this layout, e.g. medium or four_rooms")
+    ap.add_argument("--pairs", type=int, default=20, help="random pairs in --large")
+    ap.add_argument("--out")
+
+
+def main(args: argparse.Namespace) -> list[dict[str, Any]]:
+    from tqdm import tqdm
+
+    extra = list(args.set)
+    if args.lowlevel:
+        extra.insert(0, f"lowlevel={args.lowlevel}")
+    if args.checkpoint:
+        extra.append(f"lowlevel.checkpoint={args.checkpoint}")
+    total = len(args.classes) * 2 * args.seeds + (args.pairs if args.large else 0)
+    with tqdm(total=total, desc="ant runs", unit="run") as bar:
+        rows = evaluate(args.classes, args.seeds, args.planner, extra, args.large, args.pairs, bar)
+    print(format_table(rows))
+    if args.out:
+        with open(args.out, "w") as f:
+            json.dump(rows, f, indent=2)
+        print(f"wrote {args.out}")
+    return rows
