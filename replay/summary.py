@@ -12,6 +12,11 @@ def summarize(trace: Trace, path: str = "") -> str:
     git = trace.metadata.get("git", {})
     if git:
         lines.append(f"  git commit {git.get('commit', '?')}{' (dirty)' if git.get('dirty') == 'True' else ''}")
+    world = trace.on("/world")
+    if world:
+        w = world[0]
+        lines.append(f"  world: {w.env} {w.layout_name!r}, {len(w.walls[0])}x{len(w.walls)} knowledge cells, "
+                     f"start {tuple(w.start)}, goal {tuple(w.goal)}")
     lines.append("  channels:")
     for ch, n in sorted(trace.counts().items()):
         lines.append(f"    {ch:<24} {n:>7} messages")
