@@ -171,3 +171,13 @@ def test_unreachable_goal_is_a_clear_error(tmp_path):
     mapfile.write_text("..#.\n..#.\n..#.\n")
     with pytest.raises(LayoutError, match="unreachable"):
         build(compose([f"env.map_file={mapfile}", "env.start=[0,0]", "env.goal=[3,2]"]))
+
+
+def test_the_agent_loop_and_the_factory_do_not_import_mcap_or_torch():
+    import subprocess
+    import sys
+
+    code = ("import sys, ink.agent, ink.build, ink.planners.bwts, ink.planners.dstar; "
+            "print(sorted(m for m in ('mcap', 'torch') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and out.stdout.strip() == "[]", out.stdout + out.stderr

@@ -1,10 +1,22 @@
 """Traces: the message types (:mod:`ink.trace.messages`, what the agent loop emits) and their MCAP
-files (:mod:`ink.trace.mcap_io`, writer and reader). The agent imports only the messages."""
+files (:mod:`ink.trace.mcap_io`, writer and reader). Importing the messages does not import mcap:
+the writer and reader names below load :mod:`ink.trace.mcap_io` on first use."""
 
-from ink.trace.mcap_io import STEP_NS, Trace, TraceError, TraceRecord, TraceWriter, read_trace
+from typing import Any
+
 from ink.trace.messages import (BY_CHANNEL, MESSAGE_TYPES, SCHEMA_VERSION, EpisodeMsg, KnowledgeUpdate, MonitorEvent,
                                 Subgoal, WorldMsg, json_schema)
 
-__all__ = ["BY_CHANNEL", "MESSAGE_TYPES", "SCHEMA_VERSION", "STEP_NS", "EpisodeMsg", "KnowledgeUpdate",
-           "MonitorEvent", "Subgoal", "Trace", "TraceError", "TraceRecord", "TraceWriter", "WorldMsg", "json_schema",
-           "read_trace"]
+_IO = ("STEP_NS", "Trace", "TraceError", "TraceRecord", "TraceWriter", "read_trace")
+
+
+def __getattr__(name: str) -> Any:
+    if name in _IO:
+        from ink.trace import mcap_io
+
+        return getattr(mcap_io, name)
+    raise AttributeError(f"module 'ink.trace' has no attribute {name!r}")
+
+
+__all__ = ["BY_CHANNEL", "MESSAGE_TYPES", "SCHEMA_VERSION", "EpisodeMsg", "KnowledgeUpdate", "MonitorEvent", "Subgoal",
+           "WorldMsg", "json_schema", *_IO]
