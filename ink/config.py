@@ -56,6 +56,18 @@ class PathPlannerConf:
 
 
 @dataclass
+class FullGraphConf(PathPlannerConf):
+    """The non-InK protocol: explore the whole graph first (``explore_budget`` decisions at most)."""
+
+    explore_budget: Optional[int] = MISSING
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check(self.explore_budget is None or self.explore_budget >= 0, "planner.explore_budget",
+               f"must be >= 0 decisions or null (explore until the graph is complete), got {self.explore_budget}")
+
+
+@dataclass
 class BWTSConf:
     name: str = MISSING
     belief: Optional[str] = MISSING
@@ -243,7 +255,7 @@ class RunConfig:
 
 SCHEMAS: dict[str, dict[str, type]] = {
     "planner": {"astar": PathPlannerConf, "dstar": PathPlannerConf, "bwts": BWTSConf, "bamcp": BAMCPConf,
-                "exact": ExactConf},
+                "exact": ExactConf, "fullgraph": FullGraphConf},
     "env": {"grid": GridEnvConf, "maze": MazeEnvConf, "pointenv": PointEnvConf},
     "lowlevel": {"policy": PolicyConf, "ant": AntConf, "scripted": ScriptedConf},
 }

@@ -99,8 +99,9 @@ def summary(run: Run, results: list[GoalResult]) -> dict[str, Any]:
             "seconds": round(sum(r.seconds for r in results), 4)}
 
 
-def record(cfg: DictConfig, trace_path: Path) -> tuple[Run, list[GoalResult]]:
-    """Build the run and execute it into a trace at ``trace_path`` (closed whatever happens)."""
+def record(cfg: DictConfig, trace_path: Path, also: Emit | None = None) -> tuple[Run, list[GoalResult]]:
+    """Build the run and execute it into a trace at ``trace_path`` (closed whatever happens);
+    ``also`` sees every message too."""
     from ink.trace import TraceWriter
 
     run = build(cfg)
@@ -109,7 +110,14 @@ def record(cfg: DictConfig, trace_path: Path) -> tuple[Run, list[GoalResult]]:
     if run.checkpoint is not None:
         metadata["lowlevel"] = {"checkpoint": str(run.checkpoint), "sha256": sha256(run.checkpoint)}
     with TraceWriter(trace_path, metadata) as trace:
-        results = execute(run, trace.emit)
+        if also is None:
+            results = execute(run, trace.emit)
+        else:
+            def both(msg: Any) -> None:
+                trace.emit(msg)
+                also(msg)
+
+            results = execute(run, both)
     return run, results
 
 
@@ -202,6 +210,7 @@ def config_error(overrides: list[str]) -> str | None:
 def main() -> None:
     """Entry point: config errors exit 2 with one line (Hydra's own, for a wrong type or an
     unknown key, included); a sweep exits 1 if any job did not reach every goal."""
+    signal.signal(signal.SIGPIPE, signal.SIG_DFL)  # `python -m ink.run | head` ends quietly
     problem = config_error(sys.argv[1:])
     if problem:
         print(f"error: {problem}\n(`python -m ink.run --help` lists the config groups and keys)", file=sys.stderr)

@@ -53,6 +53,7 @@ def test_bench_and_run_build_the_same_planner():
     ("astar", "ink.planners.astar:AStarPlanner"), ("dstar", "ink.planners.dstar:DStarLite"),
     ("bwts", "ink.planners.bwts:BWTSPlanner"), ("bwts", "ink.planners.bwts:InkBWTSPlanner"),
     ("bamcp", "ink.planners.bamcp:BAMCPPlanner"), ("exact", "ink.planners.exact:ExactPlanner"),
+    ("fullgraph", "ink.planners.fullgraph:FullGraphPlanner"),
 ])
 def test_constructor_defaults_match_conf(name, cls_path):
     """Where a planner constructor keeps a default, it is the value in conf/ (defaults cannot drift)."""
@@ -66,7 +67,8 @@ def test_constructor_defaults_match_conf(name, cls_path):
     for k in shared:
         default = params[k].default
         value = conf[k]
-        assert (list(default) if isinstance(default, tuple) else default) == (list(value) if not isinstance(value, (str, int, float)) else value), k
+        plain = list(value) if value is not None and not isinstance(value, (str, int, float)) else value
+        assert (list(default) if isinstance(default, tuple) else default) == plain, k
 
 
 # -- clear errors, no tracebacks, exit 2 ----------------------------------------------------------

@@ -26,9 +26,13 @@ from ink.bench.symbolic import parse_overrides
 from ink.build import build, command, compose
 from ink.envs.layouts import load_layout
 
-PAPER_FIRST = {"four_rooms": 64.9, "medium": 147.8, "hard": 208.9}
-PAPER_AFTER = {"four_rooms": 31.3, "medium": 40.4, "hard": 58.2}
-PAPER_RGL = {"four_rooms": 2080, "medium": 10412, "hard": 17456}
+PAPER_FIRST = {"four_rooms": 64.9, "medium": 147.8, "hard": 208.9}  # InK-D*, from scratch
+PAPER_AFTER = {"four_rooms": 31.3, "medium": 40.4, "hard": 58.2}  # InK-D*, after 75 goals
+PAPER_INK_75 = {"four_rooms": 2936, "medium": 3095, "hard": 4651}  # InK-D*, the 75 goals together
+PAPER_RGL = {"four_rooms": 2080, "medium": 10412, "hard": 17456}  # RGL (non-InK), from scratch
+PAPER_RGL_AFTER = {"four_rooms": 40.1, "medium": 48.3, "hard": 69.8}  # RGL, after training
+PAPER_RGL_TRAIN = {"four_rooms": 100_000, "medium": 150_000, "hard": 300_000}  # RGL, full training
+NON_INK = {"fullgraph"}
 PAPER_ANT = {"dstar": 1507, "bwts": 1134}
 
 
@@ -48,27 +52,35 @@ def run_overrides(env: str, layout: str, planner: str, start: tuple[int, int], g
             *extra]
 
 
-def one_run(overrides: list[str], trace: Path | None = None) -> list[GoalResult]:
-    """One run exactly as ``python -m ink.run OVERRIDES`` makes it (with its trace, if asked)."""
+def one_run(overrides: list[str], trace: Path | None = None) -> tuple[list[GoalResult], int]:
+    """One run exactly as ``python -m ink.run OVERRIDES`` makes it (with its trace, if asked), and
+    its exploration samples (the non-InK protocol's phase 1: decisions marked ``explore``)."""
     from ink.run import execute, record
+    from ink.trace.messages import Subgoal
 
     cfg = compose(overrides)
-    if trace is not None:
-        return record(cfg, trace)[1]
-    return execute(build(cfg), discard)
+    explore = [0]
+
+    def count(msg: Any) -> None:
+        if isinstance(msg, Subgoal) and msg.strategy == "explore":
+            explore[0] += msg.samples
+
+    results = record(cfg, trace, count)[1] if trace is not None else execute(build(cfg), count)
+    return results, explore[0]
 
 
 def run_layout(env_name: str, layout: str, planner: str, seeds: int, n_pairs: int, goals: int,
                extra: list[str], fixed: tuple[tuple[int, int], tuple[int, int]] | None = None,
                traces: Path | None = None, progress: Any = None) -> dict[str, Any]:
-    first, first_reached, after, seconds, runs = [], [], [], [], []
+    first, first_reached, after, seconds, runs, training = [], [], [], [], [], []
     outcomes: dict[str, int] = {}
     lowlevel = "?"
     for i in range(seeds):
         for p, (s, g) in enumerate(pairs(layout, n_pairs, fixed)):
             overrides = run_overrides(env_name, layout, planner, s, g, 1000 * i + p, goals, extra)
             trace = traces / f"{env_name}-{layout}-{planner}-{i}-{p}.mcap" if traces is not None else None
-            results = one_run(overrides, trace)
+            results, explored = one_run(overrides, trace)
+            training.append(explored)
             r = results[0]
             lowlevel = compose(overrides).lowlevel.name if lowlevel == "?" else lowlevel
             seconds.append(r.seconds)
@@ -81,6 +93,7 @@ def run_layout(env_name: str, layout: str, planner: str, seeds: int, n_pairs: in
                 after.append(revisit.samples)
             runs.append({"command": command(overrides), "outcome": r.outcome, "first_goal_samples": r.samples,
                          "after_goals_samples": revisit.samples if revisit else None,
+                         "training_samples": explored, "goal_samples": [g.samples for g in results],
                          "trace": str(trace) if trace is not None else None})
             if progress is not None:
                 progress.update(1)
@@ -92,9 +105,12 @@ def run_layout(env_name: str, layout: str, planner: str, seeds: int, n_pairs: in
             "after_goals_samples_mean": float(np.mean(after)) if after else None,
             "after_goals_samples_std": float(np.std(after)) if after else None, "goals": goals,
             "seconds_per_first_goal": float(np.mean(seconds)),
-            "paper_first": PAPER_FIRST.get(layout) if env_name == "pointenv"
-            else PAPER_ANT.get(planner) if env_name == "antmaze" and layout == "u" else None,
-            "paper_after": PAPER_AFTER.get(layout) if env_name == "pointenv" else None,
+            "prior": None,
+            "training_samples_mean": float(np.mean(training)) if planner in NON_INK else None,
+            "paper_first": ((PAPER_RGL if planner in NON_INK else PAPER_FIRST).get(layout) if env_name == "pointenv"
+                            else PAPER_ANT.get(planner) if env_name == "antmaze" and layout == "u" else None),
+            "paper_after": ((PAPER_RGL_AFTER if planner in NON_INK else PAPER_AFTER).get(layout)
+                            if env_name == "pointenv" else None),
             "overrides": extra, "run_details": runs}
 
 
@@ -114,6 +130,46 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--checkpoint", help="low-level checkpoint name or path (default: the env's shipped one)")
     ap.add_argument("--traces", type=Path, help="write every run's trace into this directory")
     ap.add_argument("--out")
+    ap.add_argument("--plot", help="a PNG: cumulative samples over the goal sequence per layout (InK vs non-InK), "
+                                   "and the from-scratch samples")
+
+
+def plot(rows: list[dict[str, Any]], path: str) -> None:
+    """The paper's Fig. 3 (cumulative samples over the goal sequence, one panel per layout, mean over
+    runs) and a bar chart of the samples to the first goal from scratch."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    layouts = list(dict.fromkeys(r["layout"] for r in rows))
+    fig, axes = plt.subplots(1, len(layouts) + 1, figsize=(4.2 * (len(layouts) + 1), 3.6), squeeze=False)
+    for ax, layout in zip(axes[0], layouts):
+        for r in (r for r in rows if r["layout"] == layout):
+            seqs = [d["goal_samples"] for d in r["run_details"]]
+            n = min(len(s) for s in seqs)
+            curve = np.cumsum(np.mean([s[:n] for s in seqs], axis=0))
+            label = ("non-InK " if r["planner"] in NON_INK else "InK-") + r["planner"]
+            ax.plot(np.arange(1, n + 1), curve, label=label)
+        ax.set_yscale("log")
+        ax.set_title(layout)
+        ax.set_xlabel("goals reached")
+        ax.set_ylabel("cumulative samples (mean)")
+        ax.legend(fontsize=8)
+    bar = axes[0][-1]
+    planners = list(dict.fromkeys(r["planner"] for r in rows))
+    width = 0.8 / len(planners)
+    for i, p in enumerate(planners):
+        vals = [next((r["first_goal_samples_mean"] for r in rows if r["layout"] == lay and r["planner"] == p), 0)
+                for lay in layouts]
+        bar.bar(np.arange(len(layouts)) + i * width, vals, width, label=p)
+    bar.set_xticks(np.arange(len(layouts)) + width * (len(planners) - 1) / 2, layouts)
+    bar.set_yscale("log")
+    bar.set_ylabel("samples to the first goal, from scratch")
+    bar.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def main(args: argparse.Namespace) -> list[dict[str, Any]]:
@@ -150,8 +206,14 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
         print(f"{r['planner']:<8} {r['layout']:<11} {r['runs']:>4} {r['reached_first']:>7} "
               f"{r['first_goal_samples_mean']:>7.1f} +- {r['first_goal_samples_std']:<6.1f} {only:>16} {pf:>7} "
               f"{after:>15} {pa:>6}")
+    for r in rows:
+        if r["training_samples_mean"] is not None:
+            print(f"{r['planner']} {r['layout']}: exploration (phase 1) {r['training_samples_mean']:.1f} samples")
     if args.env == "pointenv":
-        print("paper, RGL from scratch (samples):", PAPER_RGL)
+        print("paper, RGL from scratch (samples):", PAPER_RGL, "after training:", PAPER_RGL_AFTER)
+    if args.plot:
+        plot(rows, args.plot)
+        print(f"wrote {args.plot}")
     if args.out:
         with open(args.out, "w") as f:
             json.dump(rows, f, indent=2)

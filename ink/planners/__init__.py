@@ -43,7 +43,14 @@ def _bamcp(**kw: Any) -> Planner:
     return BAMCPPlanner(**kw)
 
 
-REGISTRY: dict[str, Callable[..., Planner]] = {"astar": _astar, "dstar": _dstar, "bwts": _bwts, "exact": _exact, "bamcp": _bamcp}
+def _fullgraph(**kw: Any) -> Planner:
+    from ink.planners.fullgraph import FullGraphPlanner
+
+    return FullGraphPlanner(**kw)
+
+
+REGISTRY: dict[str, Callable[..., Planner]] = {"astar": _astar, "dstar": _dstar, "bwts": _bwts, "exact": _exact,
+                                               "bamcp": _bamcp, "fullgraph": _fullgraph}
 
 
 def make_planner(name: str, **kwargs: Any) -> Planner:
