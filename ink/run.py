@@ -19,6 +19,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import time
 from importlib import metadata as importlib_metadata
 from pathlib import Path
 from typing import Any
@@ -139,8 +140,6 @@ def _on_signal(signum: int, _frame: Any) -> None:
     raise O.Interrupted(signum)
 
 
-#: jobs of this process that did not reach every goal (a sweep reports them at its end)
-FAILED_JOBS: list[str] = []
 _STARTED = False
 
 
@@ -185,14 +184,16 @@ def _main(cfg: DictConfig) -> None:
         if code:
             sys.exit(code)
         return
-    name = HydraConfig.get().job.override_dirname or "defaults"
+    hc = HydraConfig.get()
+    name = hc.job.override_dirname or "defaults"
     try:  # a sweep goes on past a failed job
         code = job(cfg)
     except Exception as exc:  # a bug in one job: reported, recorded in its trace, the sweep goes on
         print(f"job {name}: {type(exc).__name__}: {exc}", file=sys.stderr)
         code = O.EXIT_ERROR
-    if code:
-        FAILED_JOBS.append(f"{name} (exit {code})")
+    # every launcher (local, joblib, Ray, Slurm) leaves this beside the job's trace; the sweep's
+    # summary reads them back
+    (Path(hc.runtime.output_dir) / "exit.json").write_text(json.dumps({"job": name, "exit": code}))
 
 
 def config_error(overrides: list[str]) -> str | None:
@@ -215,15 +216,34 @@ def main() -> None:
     if problem:
         print(f"error: {problem}\n(`python -m ink.run --help` lists the config groups and keys)", file=sys.stderr)
         sys.exit(O.EXIT_USAGE)
+    started = time.time()
     try:
         _main()
     except SystemExit as exc:
         if exc.code == 1 and not _STARTED:
             sys.exit(O.EXIT_USAGE)
         raise
-    if FAILED_JOBS:
-        print(f"sweep: {len(FAILED_JOBS)} job(s) did not reach every goal: {', '.join(FAILED_JOBS)}", file=sys.stderr)
-        sys.exit(O.EXIT_ERROR)
+    if {"-m", "--multirun"} & set(sys.argv[1:]):
+        failed = sweep_failures(_logs_dir(sys.argv[1:]), started)
+        if failed:
+            print(f"sweep: {len(failed)} job(s) did not reach every goal: {', '.join(failed)}", file=sys.stderr)
+            sys.exit(O.EXIT_ERROR)
+
+
+def _logs_dir(overrides: list[str]) -> Path:
+    given = [o.split("=", 1)[1] for o in overrides if o.startswith("logs_dir=")]
+    return Path(given[-1] if given else str(compose([]).logs_dir))
+
+
+def sweep_failures(logs_dir: Path, since: float) -> list[str]:
+    """Jobs of the sweep started at ``since`` that exited non-zero (from their ``exit.json``)."""
+    out = []
+    for f in sorted((logs_dir / "multirun").glob("*/*/*/exit.json")):
+        if f.stat().st_mtime >= since - 1:
+            job = json.loads(f.read_text())
+            if job["exit"]:
+                out.append(f"{job['job']} (exit {job['exit']})")
+    return out
 
 
 if __name__ == "__main__":

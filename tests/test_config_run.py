@@ -199,6 +199,14 @@ def test_a_sweep_reports_a_failed_job_and_goes_on(tmp_path):
     assert [json.loads(p.read_text())["outcome"] for p in results] == ["no_path", "reached"]
 
 
+def test_a_joblib_sweep_runs_jobs_in_parallel_and_reports_the_failed_one(tmp_path):
+    res = subprocess.run([sys.executable, "-m", "ink.run", "-m", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2",
+                          "planner=exact,dstar", "env.world=v:4:2", f"logs_dir={tmp_path}"], cwd=ROOT,
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == O.EXIT_ERROR and "exit 3" in res.stderr, res.stderr[-2000:]
+    assert len(list(tmp_path.glob("multirun/*/*/*/trace.mcap"))) == 2
+
+
 # -- seeds: a bench row's command re-runs its runs ------------------------------------------------
 
 
