@@ -202,14 +202,21 @@ def build_planner(pc: Any, env_name: str, shape: tuple[int, int], start: Cell, g
     the grid's shape. Prior belief sets are grid worlds: a continuous env refuses them clearly."""
     options = planner_options(pc)
     if options.get("belief") is not None:
-        if env_name != "grid":
-            raise C.ConfigError(f"planner.belief={options['belief']} is a prior over grid worlds; on env={env_name} "
-                                "use InK-BWTS with generated belief sets (planner.belief=null)")
+        name = str(options["belief"])
         try:
-            options["belief"] = named_belief(str(options["belief"]), shape, start, goal)
-            options["belief"].check_solvable(start, goal)
+            belief = named_belief(name, shape, start, goal)
         except ValueError as exc:
             raise C.ConfigError(f"planner.belief: {exc}") from None
+        if belief.shape != tuple(shape):
+            hint = " (e.g. env.layout=four_rooms@12 with planner.belief=w3)" if env_name != "grid" else ""
+            raise C.ConfigError(f"planner.belief={name}: its worlds are {belief.shape[1]}x{belief.shape[0]} cells but "
+                                f"the knowledge map of env={env_name} is {shape[1]}x{shape[0]}; use a maze on the prior's "
+                                f"grid{hint}")
+        try:
+            belief.check_solvable(start, goal)
+        except ValueError as exc:
+            raise C.ConfigError(f"planner.belief={name}: {exc}") from None
+        options["belief"] = belief
     if pc.name in ("bwts", "bamcp", "exact"):
         options["seed"] = seed
     return make_planner(pc.name, **options)

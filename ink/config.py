@@ -37,6 +37,12 @@ def _cell(value: Any, key: str, optional: bool = False) -> None:
            f"expected two integers [x, y] (column, row), got {_show(value)}")
 
 
+def _prior(name: str) -> bool:
+    from pathlib import Path
+
+    return name in ("h", "v", "hv", "w3") or Path(name).is_file()
+
+
 def _show(value: Any) -> str:
     return repr(value) if value is None or isinstance(value, (str, int, float)) else str(list(value))
 
@@ -86,8 +92,8 @@ class BWTSConf:
         _check(self.c_e > 0, "planner.c_e", f"the LCB exploration constant must be > 0, got {self.c_e}")
         _check(self.chance_rule in ("sample", "deterministic"), "planner.chance_rule",
                f"use 'sample' or 'deterministic', got {self.chance_rule!r}")
-        _check(self.belief in (None, "h", "v", "hv"), "planner.belief",
-               f"use null (InK-BWTS, generated belief sets) or a prior: h, v, hv; got {self.belief!r}")
+        _check(self.belief is None or _prior(self.belief), "planner.belief",
+               f"use null (InK-BWTS, generated belief sets), a prior (h, v, hv, w3) or a prior file; got {self.belief!r}")
         _check(len(self.rollout_targets) > 0 and len(self.rollout_sweeps) > 0, "planner.rollout_targets",
                "BWTS needs at least one rollout target and one sweep")
         _check(len(self.offsets) > 0 and min(self.offsets) >= 1, "planner.offsets",
@@ -116,7 +122,7 @@ class ExactConf:
     node_budget: int = MISSING
 
     def __post_init__(self) -> None:
-        _check(self.belief in ("h", "v", "hv"), "planner.belief", f"the exact solver needs a prior: h, v or hv; got {self.belief!r}")
+        _check(_prior(self.belief), "planner.belief", f"the exact solver needs a prior (h, v, hv, w3 or a prior file); got {self.belief!r}")
         _check(self.node_budget >= 1, "planner.node_budget", f"must be >= 1, got {self.node_budget}")
 
 

@@ -37,3 +37,33 @@ def test_explore_budget_stops_phase_1():
     msgs = []
     (r,) = execute(run, msgs.append)
     assert r.reached and sum(isinstance(m, Subgoal) and m.strategy == "explore" for m in msgs) == 5
+
+
+def test_w3_prior_is_the_three_mazes_on_one_grid_and_bwts_uses_it(tmp_path):
+    from ink.belief import named_belief
+    from ink.envs.layouts import load_layout
+
+    b = named_belief("w3")
+    assert len(b) == 3 and b.shape == (12, 12) and b.labels == ["four_rooms@12", "medium@12", "hard@12"]
+    medium = load_layout("medium")
+    assert np.array_equal(b.walls[1][:12, :12], np.kron(medium.walls, np.ones((2, 2), dtype=bool)))
+    assert b.walls[0][11].all() and b.walls[0][:, 11].all(), "11 x 11 mazes are padded with a wall row and column"
+    run = build(compose(["planner=bwts", "planner.belief=w3", "env=pointenv", "env.layout=medium@12",
+                         "env.start=[9,0]", "env.goal=[0,10]", "lowlevel=scripted"]))
+    (r,) = execute(run, lambda m: None)
+    assert r.reached and len(run.planner.belief) == 3
+
+
+def test_a_prior_file_is_a_list_of_layouts(tmp_path):
+    from ink.belief import named_belief
+    from ink.envs.layouts import LayoutError
+
+    f = tmp_path / "prior.txt"
+    f.write_text("# name: open\n...\n...\n---\n# name: blocked middle\n...\n.#.\n...\n")
+    b = named_belief(str(f))
+    assert b.labels == ["open", "blocked middle"] and b.walls.sum() == 1
+    f.write_text("...\n---\n....\n")
+    import pytest
+
+    with pytest.raises(LayoutError, match="different shapes"):
+        named_belief(str(f))

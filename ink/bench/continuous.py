@@ -32,17 +32,35 @@ PAPER_INK_75 = {"four_rooms": 2936, "medium": 3095, "hard": 4651}  # InK-D*, the
 PAPER_RGL = {"four_rooms": 2080, "medium": 10412, "hard": 17456}  # RGL (non-InK), from scratch
 PAPER_RGL_AFTER = {"four_rooms": 40.1, "medium": 48.3, "hard": 69.8}  # RGL, after training
 PAPER_RGL_TRAIN = {"four_rooms": 100_000, "medium": 150_000, "hard": 300_000}  # RGL, full training
+PAPER_W3 = {"bwts": 45.97, "dstar": 87.70}  # the resized mazes, mean over its 10 pairs: InK-BWTS with W_3, InK-D*
 NON_INK = {"fullgraph"}
 PAPER_ANT = {"dstar": 1507, "bwts": 1134}
 
 
-def pairs(layout: str, n: int, fixed: tuple[tuple[int, int], tuple[int, int]] | None) -> list[tuple]:
-    """``n`` random start-goal pairs of distinct free maze cells (numpy seed 0), or the fixed one."""
+def pairs(layout: str, n: int, fixed: tuple[tuple[int, int], tuple[int, int]] | None,
+          prior: str | None = None) -> list[tuple]:
+    """``n`` random start-goal pairs of distinct free maze cells (numpy seed 0), or the fixed one;
+    with a prior belief set, cells free in every world of it, connected in each and at least half
+    the grid's side apart in each."""
     if fixed is not None:
         return [fixed] * n
-    free = load_layout(layout).free_cells()
     rng = np.random.default_rng(0)
-    return [tuple(free[i] for i in rng.choice(len(free), 2, replace=False)) for _ in range(n)]
+    if prior is None:
+        free = load_layout(layout).free_cells()
+        return [tuple(free[i] for i in rng.choice(len(free), 2, replace=False)) for _ in range(n)]
+    from ink.belief import named_belief
+    from ink.search import UNREACHABLE
+
+    belief = named_belief(prior)
+    ys, xs = np.nonzero(~belief.walls.any(0))
+    free = [(int(x), int(y)) for x, y in zip(xs, ys)]
+    out: list[tuple] = []
+    while len(out) < n:
+        s, g = (free[i] for i in rng.choice(len(free), 2, replace=False))
+        d = belief.goal_distances(g)[:, s[1], s[0]]
+        if (d < UNREACHABLE).all() and d.min() >= belief.shape[0] // 2:  # far enough apart to need a plan
+            out.append((s, g))
+    return out
 
 
 def run_overrides(env: str, layout: str, planner: str, start: tuple[int, int], goal: tuple[int, int], seed: int,
@@ -71,13 +89,21 @@ def one_run(overrides: list[str], trace: Path | None = None) -> tuple[list[GoalR
 
 def run_layout(env_name: str, layout: str, planner: str, seeds: int, n_pairs: int, goals: int,
                extra: list[str], fixed: tuple[tuple[int, int], tuple[int, int]] | None = None,
-               traces: Path | None = None, progress: Any = None) -> dict[str, Any]:
+               traces: Path | None = None, progress: Any = None, prior: str | None = None) -> dict[str, Any]:
+    """One row: ``seeds`` runs of each pair. With a ``prior`` (``w3``), every planner runs on the
+    layout resized to the prior's grid (``LAYOUT@12``), on pairs valid in every world of it, and
+    BWTS gets the prior (``planner.belief``)."""
+    if prior is not None:
+        layout_name = f"{layout}@12"
+        extra = [*extra, f"planner.belief={prior}"] if planner in ("bwts", "exact") else extra
+    else:
+        layout_name = layout
     first, first_reached, after, seconds, runs, training = [], [], [], [], [], []
     outcomes: dict[str, int] = {}
     lowlevel = "?"
     for i in range(seeds):
-        for p, (s, g) in enumerate(pairs(layout, n_pairs, fixed)):
-            overrides = run_overrides(env_name, layout, planner, s, g, 1000 * i + p, goals, extra)
+        for p, (s, g) in enumerate(pairs(layout, n_pairs, fixed, prior)):
+            overrides = run_overrides(env_name, layout_name, planner, s, g, 1000 * i + p, goals, extra)
             trace = traces / f"{env_name}-{layout}-{planner}-{i}-{p}.mcap" if traces is not None else None
             results, explored = one_run(overrides, trace)
             training.append(explored)
@@ -105,9 +131,10 @@ def run_layout(env_name: str, layout: str, planner: str, seeds: int, n_pairs: in
             "after_goals_samples_mean": float(np.mean(after)) if after else None,
             "after_goals_samples_std": float(np.std(after)) if after else None, "goals": goals,
             "seconds_per_first_goal": float(np.mean(seconds)),
-            "prior": None,
+            "prior": prior,
             "training_samples_mean": float(np.mean(training)) if planner in NON_INK else None,
-            "paper_first": ((PAPER_RGL if planner in NON_INK else PAPER_FIRST).get(layout) if env_name == "pointenv"
+            "paper_first": (PAPER_W3.get(planner) if prior is not None
+                            else (PAPER_RGL if planner in NON_INK else PAPER_FIRST).get(layout) if env_name == "pointenv"
                             else PAPER_ANT.get(planner) if env_name == "antmaze" and layout == "u" else None),
             "paper_after": ((PAPER_RGL_AFTER if planner in NON_INK else PAPER_AFTER).get(layout)
                             if env_name == "pointenv" else None),
@@ -129,6 +156,8 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--step-cap", type=int, default=None, help="subgoals per goal before it fails (default 10 x cells)")
     ap.add_argument("--checkpoint", help="low-level checkpoint name or path (default: the env's shipped one)")
     ap.add_argument("--traces", type=Path, help="write every run's trace into this directory")
+    ap.add_argument("--prior", choices=["w3"], help="InK-BWTS with this prior belief set (the paper's W_3): every "
+                                                    "planner runs on the mazes resized to its grid, on pairs valid in all")
     ap.add_argument("--out")
     ap.add_argument("--plot", help="a PNG: cumulative samples over the goal sequence per layout (InK vs non-InK), "
                                    "and the from-scratch samples")
@@ -185,14 +214,16 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
     if args.traces is not None:
         args.traces.mkdir(parents=True, exist_ok=True)
     for p in args.planner:  # a bad option fails here, in one line
-        s, g = pairs(args.layouts[0], 1, fixed)[0]
-        build(compose(run_overrides(args.env, args.layouts[0], p, s, g, 0, 0, common + per_planner[p])))
+        s, g = pairs(args.layouts[0], 1, fixed, args.prior)[0]
+        lay = f"{args.layouts[0]}@12" if args.prior else args.layouts[0]
+        prior = [f"planner.belief={args.prior}"] if args.prior and p in ("bwts", "exact") else []
+        build(compose(run_overrides(args.env, lay, p, s, g, 0, 0, common + per_planner[p] + prior)))
     rows = []
     jobs = [(p, lay) for p in args.planner for lay in args.layouts]
     with tqdm(total=len(jobs) * args.seeds * args.pairs, desc="InK runs", unit="run") as bar:
         for p, lay in jobs:
             rows.append(run_layout(args.env, lay, p, args.seeds, args.pairs, args.goals, common + per_planner[p],
-                                   fixed, args.traces, bar))
+                                   fixed, args.traces, bar, args.prior))
     head = (f"{'planner':<8} {'layout':<11} {'runs':>4} {'reached':>7} {'first goal':>16} {'(reached only)':>16} "
             f"{'paper':>7} {'after N goals':>15} {'paper':>6}")
     print(head)

@@ -105,8 +105,26 @@ def read_layout_file(path: Path) -> Layout:
     return parse_layout(text, path.stem)
 
 
+def resized(layout: Layout, size: int) -> Layout:
+    """The layout on a ``size`` x ``size`` grid: each cell repeated ``size // side`` times per axis,
+    then padded with wall rows (top) and columns (right) to the size, so that mazes of different
+    sides share one knowledge grid (the paper's W_3: Four Rooms 11 x 11, Medium 6 x 6, Hard 11 x 11
+    on 12 x 12)."""
+    h, w = layout.shape
+    k = size // max(h, w)
+    if k < 1:
+        raise LayoutError(f"layout {layout.name!r} ({w}x{h}) does not fit a {size}x{size} grid")
+    walls = np.kron(layout.walls, np.ones((k, k), dtype=bool))
+    walls = np.pad(walls, ((0, size - walls.shape[0]), (0, size - walls.shape[1])), constant_values=True)
+    return Layout(f"{layout.name}@{size}", walls)
+
+
 def load_layout(name_or_path: str) -> Layout:
-    """A shipped layout by name (``u``, ``four_rooms``, ``medium``, ``hard``) or a layout file."""
+    """A shipped layout by name (``u``, ``four_rooms``, ``medium``, ``hard``), a layout file, or
+    ``NAME@SIZE``: that layout resized to ``SIZE`` x ``SIZE`` (:func:`resized`)."""
+    base, at, size = name_or_path.rpartition("@")
+    if at and size.isdigit() and base:
+        return resized(load_layout(base), int(size))
     shipped = LAYOUT_DIR / f"{name_or_path}.txt"
     path = shipped if shipped.is_file() else Path(name_or_path)
     if not path.is_file():
