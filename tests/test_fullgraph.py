@@ -44,7 +44,7 @@ def test_w3_prior_is_the_three_mazes_on_one_grid_and_bwts_uses_it(tmp_path):
     from ink.envs.layouts import load_layout
 
     b = named_belief("w3")
-    assert len(b) == 3 and b.shape == (12, 12) and b.labels == ["four_rooms@12", "medium@12", "hard@12"]
+    assert len(b) == 3 and b.shape == (12, 12) and list(b.labels) == ["four_rooms@12", "medium@12", "hard@12"]
     medium = load_layout("medium")
     assert np.array_equal(b.walls[1][:12, :12], np.kron(medium.walls, np.ones((2, 2), dtype=bool)))
     assert b.walls[0][11].all() and b.walls[0][:, 11].all(), "11 x 11 mazes are padded with a wall row and column"
@@ -59,9 +59,9 @@ def test_a_prior_file_is_a_list_of_layouts(tmp_path):
     from ink.envs.layouts import LayoutError
 
     f = tmp_path / "prior.txt"
-    f.write_text("# name: open\n...\n...\n---\n# name: blocked middle\n...\n.#.\n...\n")
+    f.write_text("# name: open\n...\n...\n...\n---\n# name: blocked middle\n...\n.#.\n...\n")
     b = named_belief(str(f))
-    assert b.labels == ["open", "blocked middle"] and b.walls.sum() == 1
+    assert list(b.labels) == ["open", "blocked middle"] and b.walls.sum() == 1
     f.write_text("...\n---\n....\n")
     import pytest
 
