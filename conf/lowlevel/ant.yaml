@@ -5,8 +5,8 @@ defaults:
 name: ant
 checkpoint: null     # null: ink/lowlevel/checkpoints/antmaze.pt
 radius: 0.25
-carrot: 0.6          # the ant walks on, chasing a target 0.6 cells ahead (it freezes at the edge of its 1-cell reach)
-stochastic: true     # act as trained: the deterministic mean can freeze the ant in a still pose
-recenter: null       # cells: farther than this from its cell's centre at a new subgoal, first walk back (null = off: 16/20 vs 14/20 with 0.35 on the U pair)
+carrot: 0.6          # the ant walks on, chasing a target 0.6 cells ahead (null, its 1-cell reach: 17/20 and more samples)
+stochastic: true     # act as trained (deterministic: 15/20 against 18/20 on the U's end-to-end pair both ways)
+recenter: null       # cells: farther than this from its cell's centre at a new subgoal, first walk back (0.35: 17/20 vs 18/20)
 unstick_after: 120   # steps without progress toward the target before ...
 unstick_steps: 20    # ... this many random actions shake the ant out of a still pose (0 = never)
