@@ -46,18 +46,21 @@ def run_metadata(cfg: DictConfig) -> dict[str, dict[str, str]]:
             versions[p] = importlib_metadata.version(p)
         except importlib_metadata.PackageNotFoundError:
             versions[p] = "not installed"
-    try:
+    commit, dirty = "unknown", False
+    try:  # one git call: the commit (branch.oid) and whether tracked files changed
         root = Path(__file__).resolve().parent.parent
-        rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=5)
-        commit = rev.stdout.strip() if rev.returncode == 0 else "unknown"
-        dirty = subprocess.run(["git", "status", "--porcelain"], cwd=root, capture_output=True, text=True,
-                               timeout=5).stdout.strip()
+        st = subprocess.run(["git", "status", "--porcelain=v2", "--branch", "--untracked-files=no"], cwd=root,
+                            capture_output=True, text=True, timeout=5)
+        if st.returncode == 0:
+            lines = st.stdout.splitlines()
+            commit = next((ln.split()[2] for ln in lines if ln.startswith("# branch.oid ")), "unknown")
+            dirty = any(not ln.startswith("#") for ln in lines)
     except (OSError, subprocess.SubprocessError):
-        commit, dirty = "unknown", ""
+        pass
     return {
         "config": {"yaml": OmegaConf.to_yaml(cfg, resolve=True)},
         "versions": versions,
-        "git": {"commit": commit, "dirty": str(bool(dirty))},
+        "git": {"commit": commit, "dirty": str(dirty)},
     }
 
 

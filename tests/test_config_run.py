@@ -84,7 +84,7 @@ def test_constructor_defaults_match_conf(name, cls_path):
     (["env.world=q:1:1"], "world spec 'q:1:1' not understood"),
     (["env=antmaze", "lowlevel=scripted"], "point envs only"),
     (["env=pointenv", "lowlevel.checkpoint=nope"], "python -m ink.train"),
-    (["planner=bwts", "planner.belief=hv", "env=pointenv"], "prior over grid worlds"),
+    (["planner=bwts", "planner.belief=w3", "env=pointenv"], "use a maze on the prior.s grid"),
 ])
 def test_bad_values_are_config_errors(overrides, message):
     with pytest.raises(ConfigError, match=message):

@@ -1,7 +1,8 @@
 """Trace files: the messages of :mod:`ink.trace.messages` in MCAP (jsonschema schemas, json messages).
 
 Any MCAP tool reads them (``mcap info``, Foxglove, the Python reader). Log time is the step
-(``step * STEP_NS``); MCAP's ``sequence`` numbers messages in emission order. The metadata
+(``step * STEP_NS``); messages lie in the file in emission order (one writer, one thread), which
+is the total order replay uses. The metadata
 records ``ink`` (schema version), ``config``, ``versions``, ``git`` and ``lowlevel`` (the
 checkpoint's SHA-256) travel with the trace.
 
@@ -26,7 +27,6 @@ import msgspec
 from mcap.exceptions import McapError
 from mcap.records import Channel, Footer, Header, Message, Metadata
 from mcap.stream_reader import StreamReader
-from mcap.writer import CompressionType, IndexType, Writer
 
 from ink.trace.messages import BY_CHANNEL, MESSAGE_TYPES, SCHEMA_VERSION, json_schema
 
@@ -42,53 +42,54 @@ MAGIC = b"\x89MCAP0\r\n"
 
 class TraceWriter:
     """Write trace messages to an MCAP file; use as a context manager or call :meth:`close`.
-    ``emit`` is the sink the agent loop calls."""
+    ``emit`` is the sink the agent loop calls.
+
+    The file is written by the Foxglove SDK's MCAP writer (Rust, about 1 us a message against
+    about 8 us for the pure-Python ``mcap`` writer: the message rate of a run makes that the cost
+    of tracing); ``mcap`` reads it back."""
 
     def __init__(self, path: str | os.PathLike, metadata: dict[str, dict[str, str]] | None = None,
                  chunk_size: int = 256 * 1024, flush_seconds: float = 0.5) -> None:
+        import foxglove
+        from foxglove.mcap import MCAPCompression, MCAPWriteOptions
+
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = open(self.path, "wb")
-        # chunk indexes and the summary (so indexed readers seek), no per-message indexes: they
-        # cost 16 bytes a message and the chunks are small enough to scan
-        self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD,
-                              index_types=IndexType.CHUNK)
-        self._writer.start(profile=PROFILE, library="ink")
+        self._context = foxglove.Context()  # this trace's own channels, apart from any other sink
+        # chunk indexes and the summary (indexed readers seek), no per-message indexes: they cost
+        # 16 bytes a message and the chunks are small enough to scan
+        options = MCAPWriteOptions(compression=MCAPCompression.Zstd, profile=PROFILE, chunk_size=chunk_size,
+                                   emit_message_indexes=False)
+        self._writer = foxglove.open_mcap(self.path, allow_overwrite=True, context=self._context,
+                                          writer_options=options)
         self._encode = msgspec.json.Encoder().encode
-        self._channels: dict[type, int] = {}
-        self._count = 0
-        self._flush_seconds = flush_seconds
-        self._last_flush = time.monotonic()
-        self.closed = False
-        for t in MESSAGE_TYPES:
-            schema_id = self._writer.register_schema(name=t.__name__, encoding="jsonschema",
-                                                     data=msgspec.json.encode(json_schema(t)))
-            self._channels[t] = self._writer.register_channel(topic=t.channel, message_encoding="json",
-                                                              schema_id=schema_id)
-        self._writer.add_metadata("ink", {"schema_version": str(SCHEMA_VERSION)})
+        self._channels = {t: foxglove.Channel(t.channel, message_encoding="json", context=self._context,
+                                              schema=foxglove.Schema(name=t.__name__, encoding="jsonschema",
+                                                                     data=msgspec.json.encode(json_schema(t))))
+                          for t in MESSAGE_TYPES}
+        self._writer.write_metadata("ink", {"schema_version": str(SCHEMA_VERSION)})
         for name, data in (metadata or {}).items():
-            self._writer.add_metadata(name, {k: str(v) for k, v in data.items()})
+            self._writer.write_metadata(name, {k: str(v) for k, v in data.items()})
+        self._flush_seconds = flush_seconds
         self._flush()
+        self.closed = False
 
     def emit(self, msg: Any) -> None:
         if self.closed:
             raise RuntimeError(f"trace {self.path} is already closed")
-        step_ns = msg.step * STEP_NS
-        self._writer.add_message(channel_id=self._channels[type(msg)], log_time=step_ns, publish_time=step_ns,
-                                 data=self._encode(msg), sequence=self._count)
-        self._count += 1
+        self._channels[type(msg)].log(self._encode(msg), log_time=msg.step * STEP_NS)
         if time.monotonic() - self._last_flush > self._flush_seconds:
             self._flush()
 
     def _flush(self) -> None:
         self._writer.flush()
-        self._file.flush()
         self._last_flush = time.monotonic()
 
     def close(self) -> None:
         if not self.closed:
-            self._writer.finish()
-            self._file.close()
+            self._writer.close()
+            for ch in self._channels.values():
+                ch.close()
             self.closed = True
 
     def __enter__(self) -> "TraceWriter":
@@ -110,13 +111,13 @@ class TraceError(ValueError):
 @dataclass
 class TraceRecord:
     channel: str
-    seq: int  # emission order
+    seq: int  # emission order: the message's place in the file
     message: Any
 
 
 @dataclass
 class Trace:
-    records: list[TraceRecord]  # in emission order
+    records: list[TraceRecord]  # in emission order (the file's order)
     metadata: dict[str, dict[str, str]]
     truncated: bool  # the file ended before MCAP's footer (crash or kill): what came before is kept
     error: str = ""  # why reading stopped, in words
@@ -190,12 +191,12 @@ def read_trace(path: str | os.PathLike) -> Trace:
                         raise TraceError(f"{path}: a message on {'unknown channel id ' + str(rec.channel_id) if ch is None else repr(ch.topic)}, "
                                          "which is not an InK channel")
                     try:
-                        records.append(TraceRecord(dec[0].channel, rec.sequence, dec[1].decode(rec.data)))
+                        records.append(TraceRecord(dec[0].channel, len(records), dec[1].decode(rec.data)))
                     except msgspec.ValidationError as exc:
-                        raise TraceError(f"{path}: message {rec.sequence} on {dec[0].channel} does not fit "
+                        raise TraceError(f"{path}: message {len(records)} on {dec[0].channel} does not fit "
                                          f"{dec[0].__name__}: {exc}") from None
                     except msgspec.DecodeError as exc:
-                        raise TraceError(f"{path}: message {rec.sequence} on {dec[0].channel} is not JSON: {exc}") from None
+                        raise TraceError(f"{path}: message {len(records)} on {dec[0].channel} is not JSON: {exc}") from None
                 elif isinstance(rec, Footer):
                     break
         except TraceError:
@@ -209,7 +210,6 @@ def read_trace(path: str | os.PathLike) -> Trace:
         if header.profile != PROFILE or "ink" not in metadata and not truncated:
             raise TraceError(f"{path} is an MCAP file but not an InK trace (profile {header.profile!r}, "
                              f"library {header.library!r}); InK traces are written by `python -m ink.run`")
-    records.sort(key=lambda r: r.seq)
     return Trace(records, metadata, truncated, error, str(path))
 
 
