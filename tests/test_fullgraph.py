@@ -16,15 +16,14 @@ def test_fullgraph_learns_every_reachable_cell_first_then_walks_shortest_paths()
     assert [r.outcome for r in results] == ["reached"] * 4
     explore = [m for m in msgs if isinstance(m, Subgoal) and m.strategy == "explore"]
     assert explore and all(m.goal_index == 0 for m in explore), "phase 1 happens within the first goal"
-    # after phase 1 every cell is known: the true walls are exactly the learned ones
-    knowledge = run.agent().knowledge  # a fresh map; rebuild the learned one from the updates instead
+    # after phase 1 every cell is known (the map rebuilt from the updates): the learned walls are the true ones
     from ink.grid import FREE, WALL, GridMap
 
     learned = GridMap.unknown(run.env.grid_shape)
     for m in msgs:
         if type(m).__name__ == "KnowledgeUpdate":
             learned.set(tuple(m.cell), FREE if m.value == "free" else WALL)
-    assert not (learned.cells == UNKNOWN).any() and knowledge is not learned
+    assert not (learned.cells == UNKNOWN).any()
     assert np.array_equal(learned.cells == WALL, run.env.walls)
     # later goals: the shortest path in the true world, no bump
     for r in results[1:]:

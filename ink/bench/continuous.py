@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from ink.agent import GoalResult, discard
+from ink.agent import GoalResult
 from ink.bench.symbolic import parse_overrides
 from ink.build import build, command, compose
 from ink.envs.layouts import load_layout
