@@ -201,6 +201,9 @@ def build_planner(pc: Any, env_name: str, shape: tuple[int, int], start: Cell, g
     """A planner from its schema object; a named prior (``planner.belief``) becomes the belief set on
     the grid's shape. Prior belief sets are grid worlds: a continuous env refuses them clearly."""
     options = planner_options(pc)
+    if env_name != "grid" and pc.name == "bwts" and options.get("belief") in ("h", "v", "hv"):
+        # a maze is none of W_hv's worlds: the family models the next wall, and BWTS restarts from it
+        options["restart_prior"] = options.pop("belief")
     if options.get("belief") is not None:
         name = str(options["belief"])
         try:

@@ -66,3 +66,13 @@ def test_a_prior_file_is_a_list_of_layouts(tmp_path):
 
     with pytest.raises(LayoutError, match="different shapes"):
         named_belief(str(f))
+
+
+def test_w_hv_on_a_maze_restarts_from_the_family_at_every_wall():
+    run = build(compose(["planner=bwts", "planner.belief=hv", "env=pointenv", "env.layout=u", "env.start=[0,0]",
+                         "env.goal=[0,2]", "lowlevel=scripted"]))
+    msgs = []
+    (r,) = execute(run, msgs.append)
+    bumps = sum(e.kind == "bump" for m in msgs if isinstance(m, Subgoal) for e in m.events)
+    assert r.reached and bumps >= 1
+    assert run.planner.restarts == 1 + bumps, "the U's inner wall is none of W_hv's worlds: a restart at the start and at each new wall"

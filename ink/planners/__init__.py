@@ -23,6 +23,13 @@ def _bwts(**kw: Any) -> Planner:
     """BWTS over a prior belief set (``belief=BeliefSet``), or InK-BWTS over generated ones (no belief)."""
     from ink.planners.bwts import BWTSPlanner, InkBWTSPlanner
 
+    restart = kw.pop("restart_prior", None)
+    if restart is not None:  # a line-wall prior on a maze: restart from it at every new wall
+        from ink.planners.bwts import RestartingBWTSPlanner
+
+        for generated_only in ("belief", "offsets", "sparse_beyond", "margin"):
+            kw.pop(generated_only, None)
+        return RestartingBWTSPlanner(restart, **kw)
     if kw.get("belief") is None:
         kw.pop("belief", None)
         return InkBWTSPlanner(**kw)

@@ -435,3 +435,56 @@ class InkBWTSPlanner:
         local = GridMap(self.box.crop(knowledge.cells).copy())
         self.inner.reset(local, self.box.to_local(cell), self.box.to_local(self.goal))
         self.generations += 1
+
+
+class RestartingBWTSPlanner:
+    """BWTS with a line-wall prior (W_h, W_v or W_hv) on a maze that is none of its worlds: the prior
+    models where the *next* wall is. At the start and at every new wall the belief set restarts
+    from the family, each world laid over the walls the map knows; worlds that contradict the map,
+    wall the agent's cell or the goal in, or cut the goal off are dropped, and the world "no wall
+    beyond the known ones" is always kept (the paper's no-prior InK-BWTS variant)."""
+
+    name = "bwts"
+
+    def __init__(self, prior: str, **options: object) -> None:
+        if prior not in ("h", "v", "hv"):
+            raise ValueError(f"a restarting prior is a line-wall family h, v or hv, got {prior!r}")
+        self.prior, self.options = prior, options
+        self.restarts = 0
+
+    def reset(self, knowledge: GridMap, start: Cell, goal: Cell) -> None:
+        self.goal = goal
+        self.inner: BWTSPlanner | None = None
+        self.walls_seen = -1
+
+    def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
+        n_walls = int((knowledge.cells == WALL).sum())
+        if self.inner is None or n_walls != self.walls_seen:
+            self._restart(knowledge, cell)
+            self.walls_seen = n_walls
+        assert self.inner is not None
+        return self.inner.decide(knowledge, cell)
+
+    def _restart(self, knowledge: GridMap, cell: Cell) -> None:
+        from ink.belief import line_world
+        from ink.grid import FREE
+        from ink.search import UNREACHABLE, distance_field
+
+        shape = knowledge.shape
+        known_wall, known_free = knowledge.cells == WALL, knowledge.cells == FREE
+        worlds, labels = [known_wall], ["known walls only"]
+        for o in ("h", "v") if self.prior == "hv" else (self.prior,):
+            lines, openings = (shape[0], shape[1]) if o == "h" else (shape[1], shape[0])
+            for line in range(1, lines - 1):
+                for opening in range(openings):
+                    w = line_world(shape, o, line, opening) | known_wall
+                    if (w & known_free).any() or w[cell[1], cell[0]] or w[self.goal[1], self.goal[0]]:
+                        continue
+                    if distance_field(w, self.goal)[cell[1], cell[0]] >= UNREACHABLE:
+                        continue
+                    worlds.append(w)
+                    labels.append(f"{o}:{line}:{opening}")
+        belief = BeliefSet(np.stack(worlds), tuple(labels))
+        self.inner = BWTSPlanner(belief, **self.options)  # type: ignore[arg-type]
+        self.inner.reset(knowledge, cell, self.goal)
+        self.restarts += 1
