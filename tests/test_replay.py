@@ -155,3 +155,16 @@ def test_a_truncated_trace_is_summarised_with_a_warning(tmp_path):
     res = subprocess.run([sys.executable, "-m", "replay", str(cut)], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert res.returncode == 0 and "truncated" in res.stderr and "recovered the" in res.stderr
     assert "episodes:" in res.stdout
+
+
+def test_compare_view_saves_the_candidates_closed_loop_paths(tmp_path):
+    trace = recorded(tmp_path, "planner=dstar", "env.world=h:3:5")
+    rrd = tmp_path / "cmp.rrd"
+    res = subprocess.run([sys.executable, "-m", "replay", "compare", str(trace), "--planners", "dstar", "astar",
+                          "--modes", "closed_loop", "--view", "--save", str(rrd)], cwd=ROOT, capture_output=True,
+                         text=True, timeout=300)
+    assert res.returncode == 0, res.stderr[-2000:]
+    printed = subprocess.run([shutil.which("rerun"), "rrd", "print", str(rrd)], capture_output=True, text=True,
+                             timeout=300).stdout
+    stem = trace.stem
+    assert f"/map/{stem}/dstar/goal_0" in printed and f"/map/{stem}/astar/goal_0" in printed
