@@ -101,9 +101,12 @@ def command(overrides: Sequence[str]) -> str:
 
 
 def build(cfg: DictConfig | C.RunConfig, layout: Layout | None = None) -> Run:
-    """A run from a composed config (validated here: a bad value raises :class:`ConfigError`);
-    ``layout`` replaces the world the config names (replay: the world recorded in a trace)."""
+    """A run from a composed config, or from a resolved one without schemas (a trace's), validated
+    here (a bad value raises :class:`ConfigError`); ``layout`` replaces the world the config names
+    (replay: the world recorded in a trace)."""
     rc = cfg if isinstance(cfg, C.RunConfig) else C.validate(cfg)
+    if not isinstance(rc, C.RunConfig):
+        rc = typed_config(cfg)
     seeds = Seeds.of(rc.seed)
     if rc.env.name == "grid":
         env, start, goal = build_grid(rc.env, layout)
@@ -199,7 +202,8 @@ def planner_options(pc: Any) -> dict[str, Any]:
 
 def build_planner(pc: Any, env_name: str, shape: tuple[int, int], start: Cell, goal: Cell, seed: int) -> Planner:
     """A planner from its schema object; a named prior (``planner.belief``) becomes the belief set on
-    the grid's shape. Prior belief sets are grid worlds: a continuous env refuses them clearly."""
+    the knowledge grid's shape, refused clearly when its grid differs. On a maze a line-wall prior
+    (h, v, hv) is none of the maze's worlds: BWTS then restarts from it at every new wall."""
     options = planner_options(pc)
     if env_name != "grid" and pc.name == "bwts" and options.get("belief") in ("h", "v", "hv"):
         # a maze is none of W_hv's worlds: the family models the next wall, and BWTS restarts from it

@@ -32,6 +32,7 @@ from omegaconf import DictConfig, OmegaConf
 from ink import outcome as O
 from ink.agent import Emit, GoalResult
 from ink.build import USER_ERRORS, Run, build, compose, user_error
+from ink.envs.layouts import Layout
 from ink.trace.messages import WorldMsg, rows_of
 
 PACKAGES = ("ink", "numpy", "hydra-core", "mcap", "rerun-sdk", "mujoco", "gymnasium", "gymnasium-robotics",
@@ -103,12 +104,13 @@ def summary(run: Run, results: list[GoalResult]) -> dict[str, Any]:
             "seconds": round(sum(r.seconds for r in results), 4)}
 
 
-def record(cfg: DictConfig, trace_path: Path, also: Emit | None = None) -> tuple[Run, list[GoalResult]]:
-    """Build the run and execute it into a trace at ``trace_path`` (closed whatever happens);
-    ``also`` sees every message too."""
+def record(cfg: DictConfig, trace_path: Path, also: Emit | None = None,
+           layout: Layout | None = None) -> tuple[Run, list[GoalResult]]:
+    """Build the run (in ``layout`` instead of the config's world, if given) and execute it into a
+    trace at ``trace_path`` (closed whatever happens); ``also`` sees every message too."""
     from ink.trace import TraceWriter
 
-    run = build(cfg)
+    run = build(cfg, layout)
     results: list[GoalResult] = []
     metadata = run_metadata(cfg)
     if run.checkpoint is not None:

@@ -47,14 +47,18 @@ class Row:
     cstar: float | None = None  # the exact optimum over the run's prior belief set (grid traces)
 
 
+def bumps(steps: list[Any]) -> int:
+    """Bumps reported in these ``/subgoal`` records (other messages are skipped)."""
+    return sum(e.kind == "bump" for m in steps if isinstance(m, Subgoal) for e in m.events)
+
+
 def recorded_rows(rec: Recorded) -> list[Row]:
     rows = []
     for ep in rec.episodes:
-        bumps = sum(e.kind == "bump" for d in ep.decisions for e in d.events)
         end = ep.end
         rows.append(Row(rec.path, rec.world.layout_name, ep.goal_index, rec.planner_name, "recorded",
                         outcome=end.outcome if end else "cut", steps=end.steps if end else len(ep.decisions),
-                        samples=end.samples if end else None, bumps=bumps))
+                        samples=end.samples if end else None, bumps=bumps(ep.decisions)))
     return rows
 
 
@@ -100,9 +104,8 @@ def closed_loop(rec: Recorded, name: str, overrides: list[str], lowlevel: bool =
         # each goal from its recorded start; the first reset seeds the env as the run did
         obs, _ = env.reset(seed=seed if ep is rec.episodes[0] else None, options={"start": ep.start, "goal": ep.goal})
         _, r = agent.run_goal(obs, ep.goal, ep.goal_index)
-        bumps = sum(e.kind == "bump" for m in msgs if isinstance(m, Subgoal) for e in m.events)
         rows.append(Row(rec.path, rec.world.layout_name, ep.goal_index, name, "closed_loop", outcome=r.outcome,
-                        steps=r.steps, samples=r.samples if (lowlevel or not continuous) else None, bumps=bumps,
+                        steps=r.steps, samples=r.samples if (lowlevel or not continuous) else None, bumps=bumps(msgs),
                         cstar=cstar))
         if paths is not None:
             paths[(name, ep.goal_index)] = r.path
@@ -113,15 +116,14 @@ def _sim(rec: Recorded, lowlevel: bool) -> tuple[Any, Any, int | None, bool, int
     """The env to re-simulate in (the recorded world's grid, or the real env with a fresh low
     level seeded as the run's), its low level, the step cap, whether the run was continuous, and
     the env seed."""
-    from ink.build import build, typed_config
+    from ink.build import build
     from ink.envs.grid import GridEnv
-    from ink.envs.layouts import parse_layout
     from ink.lowlevel.discrete import DiscreteMove
 
     continuous = rec.world.env != "grid"
     step_cap = rec.config.get("step_cap")
     if lowlevel and continuous:
-        run = build(typed_config(rec.config), parse_layout("\n".join(rec.world.layout), rec.world.layout_name))
+        run = build(rec.config, rec.layout)
         return run.env, run.lowlevel, step_cap, True, run.seeds.env
     grid = GridEnv(rec.true_walls, tuple(rec.world.start), tuple(rec.world.goal))
     return grid, DiscreteMove(), step_cap, continuous, None

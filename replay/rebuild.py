@@ -17,6 +17,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from ink.build import Seeds, build_planner, compose
 from ink.config import validate
+from ink.envs.layouts import Layout, parse_layout
 from ink.grid import FREE, WALL, Cell, GridMap
 from ink.planners.base import Planner
 from ink.trace import EpisodeMsg, KnowledgeUpdate, Subgoal, Trace, TraceError, WorldMsg, read_trace
@@ -54,6 +55,11 @@ class Recorded:
     @property
     def true_walls(self) -> np.ndarray:
         return walls_of(self.world.walls)
+
+    @property
+    def layout(self) -> Layout:
+        """The recorded maze (the grid's world for grid runs), to rebuild the env without any file."""
+        return parse_layout("\n".join(self.world.layout), self.world.layout_name)
 
     @property
     def planner_name(self) -> str:

@@ -16,8 +16,7 @@ from typing import Any
 
 import msgspec
 
-from ink.build import build, typed_config
-from ink.envs.layouts import parse_layout
+from ink.build import build
 from replay.rebuild import load
 
 WALL_CLOCK = ("seconds",)  # fields that measure time, not behaviour
@@ -58,20 +57,14 @@ def _plain(msg: Any) -> dict[str, Any]:
 
 
 def reproduce(path: str | Path, trace_out: str | Path | None = None) -> Report:
-    from ink.run import execute, run_metadata
-    from ink.trace import TraceWriter
+    from ink.run import execute, record
 
     rec = load(path)
-    layout = parse_layout("\n".join(rec.world.layout), rec.world.layout_name)
-    run = build(typed_config(rec.config), layout)
     new: list[Any] = []
     if trace_out is not None:
-        with TraceWriter(trace_out, run_metadata(rec.config)) as w:
-            def emit(m: Any) -> None:
-                new.append(m)
-                w.emit(m)
-            execute(run, emit)
+        run, _ = record(rec.config, Path(trace_out), new.append, rec.layout)
     else:
+        run = build(rec.config, rec.layout)
         execute(run, new.append)
     old = [r.message for r in rec.trace.records]
     first = None
@@ -79,13 +72,14 @@ def reproduce(path: str | Path, trace_out: str | Path | None = None) -> Report:
         if type(a) is not type(b) or _plain(a) != _plain(b):
             first = {"index": i, "step": a.step, "channel": a.channel, "recorded": _plain(a), "new": _plain(b)}
             break
-    return Report(str(path), len(old), len(new), first, _differences(rec.trace.metadata, run))
+    return Report(str(path), len(old), len(new), first, _differences(rec.trace.metadata, rec.config, run))
 
 
-def _differences(meta: dict[str, dict[str, str]], run: Any) -> list[str]:
+def _differences(meta: dict[str, dict[str, str]], config: Any, run: Any) -> list[str]:
+    """What differs between the recorded run's environment and this one's: versions, commit, checkpoint."""
     from ink.run import run_metadata, sha256
 
-    now = run_metadata(_config_of(meta))
+    now = run_metadata(config)
     out = []
     old_v, new_v = meta.get("versions", {}), now["versions"]
     for k in sorted(set(old_v) | set(new_v)):
@@ -98,9 +92,3 @@ def _differences(meta: dict[str, dict[str, str]], run: Any) -> list[str]:
     if run.checkpoint is not None and recorded_sha != sha256(run.checkpoint):
         out.append(f"low-level checkpoint {run.checkpoint}: recorded sha256 {recorded_sha}, now {sha256(run.checkpoint)}")
     return out
-
-
-def _config_of(meta: dict[str, dict[str, str]]) -> Any:
-    from omegaconf import OmegaConf
-
-    return OmegaConf.create(meta["config"]["yaml"])

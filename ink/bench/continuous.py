@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from ink.agent import GoalResult
-from ink.bench.symbolic import parse_overrides
+from ink.bench.symbolic import PRIOR_PLANNERS, parse_overrides
 from ink.build import build, command, compose
 from ink.envs.layouts import load_layout
 
@@ -70,9 +70,17 @@ def run_overrides(env: str, layout: str, planner: str, start: tuple[int, int], g
             *extra]
 
 
-def one_run(overrides: list[str], trace: Path | None = None) -> tuple[list[GoalResult], int]:
-    """One run exactly as ``python -m ink.run OVERRIDES`` makes it (with its trace, if asked), and
-    its exploration samples (the non-InK protocol's phase 1: decisions marked ``explore``)."""
+def with_prior(layout: str, planner: str, extra: list[str], prior: str | None) -> tuple[str, list[str]]:
+    """The layout and overrides of a row with a prior belief set: the maze resized to the prior's
+    grid for every planner (``LAYOUT@12``), the prior itself for the planners that take one."""
+    if prior is None:
+        return layout, extra
+    return f"{layout}@12", [*extra, f"planner.belief={prior}"] if planner in PRIOR_PLANNERS else extra
+
+
+def one_run(overrides: list[str], trace: Path | None = None) -> tuple[list[GoalResult], int, str]:
+    """One run exactly as ``python -m ink.run OVERRIDES`` makes it (with its trace, if asked), its
+    exploration samples (the non-InK protocol's phase 1: decisions marked ``explore``) and its low level."""
     from ink.run import execute, record
     from ink.trace.messages import Subgoal
 
@@ -84,7 +92,7 @@ def one_run(overrides: list[str], trace: Path | None = None) -> tuple[list[GoalR
             explore[0] += msg.samples
 
     results = record(cfg, trace, count)[1] if trace is not None else execute(build(cfg), count)
-    return results, explore[0]
+    return results, explore[0], str(cfg.lowlevel.name)
 
 
 def run_layout(env_name: str, layout: str, planner: str, seeds: int, n_pairs: int, goals: int,
@@ -93,22 +101,17 @@ def run_layout(env_name: str, layout: str, planner: str, seeds: int, n_pairs: in
     """One row: ``seeds`` runs of each pair. With a ``prior`` (``w3``), every planner runs on the
     layout resized to the prior's grid (``LAYOUT@12``), on pairs valid in every world of it, and
     BWTS gets the prior (``planner.belief``)."""
-    if prior is not None:
-        layout_name = f"{layout}@12"
-        extra = [*extra, f"planner.belief={prior}"] if planner in ("bwts", "exact") else extra
-    else:
-        layout_name = layout
+    layout_name, extra = with_prior(layout, planner, extra, prior)
     first, first_reached, after, seconds, runs, training = [], [], [], [], [], []
     outcomes: dict[str, int] = {}
-    lowlevel = "?"
+    lowlevel = ""
     for i in range(seeds):
         for p, (s, g) in enumerate(pairs(layout, n_pairs, fixed, prior)):
             overrides = run_overrides(env_name, layout_name, planner, s, g, 1000 * i + p, goals, extra)
             trace = traces / f"{env_name}-{layout}-{planner}-{i}-{p}.mcap" if traces is not None else None
-            results, explored = one_run(overrides, trace)
+            results, explored, lowlevel = one_run(overrides, trace)
             training.append(explored)
             r = results[0]
-            lowlevel = compose(overrides).lowlevel.name if lowlevel == "?" else lowlevel
             seconds.append(r.seconds)
             first.append(r.samples)
             if r.reached:
@@ -138,6 +141,9 @@ def run_layout(env_name: str, layout: str, planner: str, seeds: int, n_pairs: in
                             else PAPER_ANT.get(planner) if env_name == "antmaze" and layout == "u" else None),
             "paper_after": ((PAPER_RGL_AFTER if planner in NON_INK else PAPER_AFTER).get(layout)
                             if env_name == "pointenv" else None),
+            # RGL's full training, or InK-D*'s samples over the whole goal sequence
+            "paper_training": ((PAPER_RGL_TRAIN if planner in NON_INK else PAPER_INK_75).get(layout)
+                               if env_name == "pointenv" and prior is None else None),
             "overrides": extra, "run_details": runs}
 
 
@@ -215,9 +221,8 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
         args.traces.mkdir(parents=True, exist_ok=True)
     for p in args.planner:  # a bad option fails here, in one line
         s, g = pairs(args.layouts[0], 1, fixed, args.prior)[0]
-        lay = f"{args.layouts[0]}@12" if args.prior else args.layouts[0]
-        prior = [f"planner.belief={args.prior}"] if args.prior and p in ("bwts", "exact") else []
-        build(compose(run_overrides(args.env, lay, p, s, g, 0, 0, common + per_planner[p] + prior)))
+        lay, extra = with_prior(args.layouts[0], p, common + per_planner[p], args.prior)
+        build(compose(run_overrides(args.env, lay, p, s, g, 0, 0, extra)))
     rows = []
     jobs = [(p, lay) for p in args.planner for lay in args.layouts]
     with tqdm(total=len(jobs) * args.seeds * args.pairs, desc="InK runs", unit="run") as bar:

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from collections import deque
 
-from ink.grid import FREE, UNKNOWN, WALL, Cell, GridMap, tie_order
+from ink.grid import FREE, UNKNOWN, WALL, Cell, GridMap, step, tie_order
 from ink.planners.base import Decision, NoPathError
 from ink.search import astar
 
@@ -61,8 +61,7 @@ class FullGraphPlanner:
             u = queue.popleft()
             self.work += 1
             for a in self.order:
-                dx, dy = ((0, 1), (1, 0), (0, -1), (-1, 0))[a]
-                v = (u[0] + dx, u[1] + dy)
+                v = step(u, a)
                 if not (0 <= v[0] < w and 0 <= v[1] < h) or v in parent or v == self.goal:
                     continue
                 if cells[v[1], v[0]] == UNKNOWN:  # an untried edge u -> v: go to u, then try v
