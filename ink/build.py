@@ -254,6 +254,8 @@ def train_config(cfg: DictConfig) -> C.TrainConfig:
         options.update(resize=tc.env.resize, noise=tc.env.noise)
     if tc.env.name not in MAZE_ENVS:
         raise C.ConfigError(f"env={tc.env.name}: low levels are trained for the continuous envs {MAZE_ENVS}")
+    if options["maze_eval_seeds"] and tc.env.name != "antmaze":
+        raise C.ConfigError("train.maze_eval_seeds: the maze evaluation is the ant's (env=antmaze); use 0 for other envs")
     options["net"] = tuple(options["net"])
     options["arena_layouts"] = tuple(options["arena_layouts"])
     return C.TrainConfig(**options)

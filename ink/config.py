@@ -314,6 +314,7 @@ class TrainConfig:
     min_up: float = 0.0  # ant falls when its torso's up axis has a z below this ...
     max_height: float = float("inf")  # ... or its torso rises above this (a jump), besides flipping
     ctrl_cost: float = 0.0  # weight of the squared action norm, subtracted each step
+    tilt_cost: float = 0.0  # ant only: weight of the torso's tilt (1 - z of its up axis), subtracted each step
     normalize: bool = False  # running observation/return normalisation (SB3 VecNormalize)
     goal_switch: float = 0.0  # per-step chance of a new goal mid-episode (the InK loop replans often)
     continue_episodes: float = 0.0  # chance a new episode keeps the body as it is (not fallen): the
@@ -325,6 +326,9 @@ class TrainConfig:
     #                                      arena; vectorised env i trains in layout i mod n (corridors, turns, contact)
     init_from: str = ""  # ppo only: start the actor (and observation statistics) from this weights-only
     #                      checkpoint (a name in ink/lowlevel/checkpoints or a path); the critic starts fresh
+    maze_eval_seeds: int = 0  # antmaze: at every checkpoint, run `python -m ink.bench antmaze` on the snapshot
+    #                           (every U class, both directions, this many seeds each, from seed 500000); the
+    #                           result is then the snapshot that reached most goals there (fewest flips on ties)
 
     def __post_init__(self) -> None:
         _check(self.algo in ("sac", "ppo"), "train.algo", f"use sac or ppo, got {self.algo!r}")

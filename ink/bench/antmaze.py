@@ -27,14 +27,15 @@ CLASSES: dict[str, tuple[tuple[int, int], tuple[int, int]]] = {
 
 
 def evaluate(classes: list[str], seeds: int, planner: str, extra: list[str], large: str | None, pairs: int,
-             progress: Any = None) -> list[dict[str, Any]]:
+             progress: Any = None, seed0: int = 0) -> list[dict[str, Any]]:
+    """One row per class and direction (and one for ``large``); run i of a pair has seed ``seed0 + 1000 i``."""
     rows = []
     for name in classes:
         s, g = CLASSES[name]
         for label, pair in ((f"{name} ->", (s, g)), (f"{name} <-", (g, s))):
-            rows.append(_row(label, run_layout("antmaze", "u", planner, seeds, 1, 0, extra, pair, progress=progress)))
+            rows.append(_row(label, run_layout("antmaze", "u", planner, seeds, 1, 0, extra, pair, progress=progress, seed0=seed0)))
     if large:
-        rows.append(_row(f"{large} random", run_layout("antmaze", large, planner, 1, pairs, 0, extra, progress=progress)))
+        rows.append(_row(f"{large} random", run_layout("antmaze", large, planner, 1, pairs, 0, extra, progress=progress, seed0=seed0)))
     return rows
 
 
@@ -62,7 +63,8 @@ def format_table(rows: list[dict[str, Any]]) -> str:
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--classes", nargs="+", default=list(CLASSES), choices=list(CLASSES))
-    ap.add_argument("--seeds", type=int, default=20, help="runs per pair (seeds 1000 i)")
+    ap.add_argument("--seeds", type=int, default=20, help="runs per pair (seeds SEED0 + 1000 i)")
+    ap.add_argument("--seed0", type=int, default=0, help="first seed (training selects snapshots on seed0=500000, apart from these)")
     ap.add_argument("--planner", default="dstar")
     ap.add_argument("--checkpoint", help="the ant's checkpoint (a name or a path; default: the shipped one)")
     ap.add_argument("--lowlevel", choices=["ant", "policy"], help="default: lowlevel=ant (the ant with its recovery)")
@@ -82,7 +84,7 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
         extra.append(f"lowlevel.checkpoint={args.checkpoint}")
     total = len(args.classes) * 2 * args.seeds + (args.pairs if args.large else 0)
     with tqdm(total=total, desc="ant runs", unit="run") as bar:
-        rows = evaluate(args.classes, args.seeds, args.planner, extra, args.large, args.pairs, bar)
+        rows = evaluate(args.classes, args.seeds, args.planner, extra, args.large, args.pairs, bar, args.seed0)
     print(format_table(rows))
     if args.out:
         with open(args.out, "w") as f:

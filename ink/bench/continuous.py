@@ -97,8 +97,10 @@ def one_run(overrides: list[str], trace: Path | None = None) -> tuple[list[GoalR
 
 def run_layout(env_name: str, layout: str, planner: str, seeds: int, n_pairs: int, goals: int,
                extra: list[str], fixed: tuple[tuple[int, int], tuple[int, int]] | None = None,
-               traces: Path | None = None, progress: Any = None, prior: str | None = None) -> dict[str, Any]:
-    """One row: ``seeds`` runs of each pair. With a ``prior`` (``w3``), every planner runs on the
+               traces: Path | None = None, progress: Any = None, prior: str | None = None,
+               seed0: int = 0) -> dict[str, Any]:
+    """One row: ``seeds`` runs of each pair (run i of pair p has seed ``seed0 + 1000 i + p``).
+    With a ``prior`` (``w3``), every planner runs on the
     layout resized to the prior's grid (``LAYOUT@12``), on pairs valid in every world of it, and
     BWTS gets the prior (``planner.belief``)."""
     layout_name, extra = with_prior(layout, planner, extra, prior)
@@ -107,7 +109,7 @@ def run_layout(env_name: str, layout: str, planner: str, seeds: int, n_pairs: in
     lowlevel = ""
     for i in range(seeds):
         for p, (s, g) in enumerate(pairs(layout, n_pairs, fixed, prior)):
-            overrides = run_overrides(env_name, layout_name, planner, s, g, 1000 * i + p, goals, extra)
+            overrides = run_overrides(env_name, layout_name, planner, s, g, seed0 + 1000 * i + p, goals, extra)
             trace = traces / f"{env_name}-{layout}-{planner}-{i}-{p}.mcap" if traces is not None else None
             results, explored, lowlevel = one_run(overrides, trace)
             training.append(explored)

@@ -129,6 +129,8 @@ class ReachArena(gym.Env):
         reward = float(reached) + self.cfg.shaping * (before - after) - self.cfg.fall_penalty * fell
         if self.cfg.ctrl_cost:
             reward -= self.cfg.ctrl_cost * float(np.sum(np.square(action)))
+        if self.cfg.tilt_cost and self.cfg.env == "antmaze":
+            reward -= self.cfg.tilt_cost * (1.0 - self.env.up_z(self.raw))
         return (self._obs(), reward, reached or fell, self.t >= self.cfg.episode_steps,
                 {"is_success": reached})
 
@@ -174,10 +176,14 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
     norm_file = out_dir / f"{cfg.algo}_normalize.npz"
     curve: list[tuple[int, float]] = []
     curve_file = out_dir / "curve.json"
+    maze: list[dict[str, Any]] = []  # the maze evaluation of each snapshot (train.maze_eval_seeds)
+    maze_file = out_dir / "maze_curve.json"
     if resume and resume_file.is_file():
         model = algo.load(resume_file, env=env)  # our own file from an earlier run of this command
         if curve_file.is_file():
             curve = [tuple(p) for p in json.loads(curve_file.read_text())]
+        if maze_file.is_file():
+            maze = json.loads(maze_file.read_text())
         if norm is not None and norm_file.is_file():
             _load_normalizer(norm, norm_file)
     elif cfg.algo == "ppo":
@@ -203,6 +209,7 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
     def save_state() -> None:
         model.save(resume_file)
         curve_file.write_text(json.dumps(curve))
+        maze_file.write_text(json.dumps(maze, indent=1))
         if norm is not None:
             _save_normalizer(norm, norm_file)
 
@@ -229,6 +236,11 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
                 save_checkpoint(snapshot, actor_weights(model, cfg.algo, norm),
                                 {"env": cfg.env, "algo": cfg.algo, "obs_scale": arenas[0].scale, "train": asdict(cfg),
                                  "steps": int(t), "curve": curve})
+                if cfg.maze_eval_seeds:
+                    maze.append({"steps": int(t), "snapshot": str(snapshot.with_suffix(".pt")),
+                                 **maze_evaluation(snapshot.with_suffix(".pt"), cfg.maze_eval_seeds)})
+                    self.bar.set_postfix(maze=f"{maze[-1]['reached']}/{maze[-1]['runs']}", flips=maze[-1]["flips"])
+                    maze_file.write_text(json.dumps(maze, indent=1))
             return True
 
         def _on_training_end(self) -> None:
@@ -244,10 +256,35 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
     final = {d: success_rate(actor, cfg, d, cfg.final_eval_episodes, seed=20_000) for d in (0.5, 1.0, 1.5)}
     meta = {"env": cfg.env, "algo": cfg.algo, "obs_scale": arenas[0].scale, "train": asdict(cfg), "steps": int(model.num_timesteps),
             "minutes_this_run": round(minutes, 2), "success_at_distance_cells": final, "curve": curve}
-    save_checkpoint(checkpoint_path, actor_weights(model, cfg.algo, norm), meta)
-    plot_curve(curve, out_dir / "success_curve.png", f"{cfg.env}: success at 1 cell")
-    plot_curve(curve, checkpoint_path.with_suffix(".png"), f"{cfg.env}: success at 1 cell")  # shipped beside it
+    weights = actor_weights(model, cfg.algo, norm)
+    if maze:  # ship the snapshot the maze evaluation prefers, not simply the last one
+        best = best_snapshot(maze)
+        import torch
+
+        weights = torch.load(best["snapshot"], map_location="cpu", weights_only=True)
+        meta.update(steps=best["steps"], selected_by=f"most goals reached in the maze evaluation at every checkpoint "
+                    f"(train.maze_eval_seeds={cfg.maze_eval_seeds}): {best['reached']}/{best['runs']}, "
+                    f"{best['flips']} flips", maze_curve=maze)
+    save_checkpoint(checkpoint_path, weights, meta)
+    for path in (out_dir / "success_curve.png", checkpoint_path.with_suffix(".png")):  # the second ships beside it
+        plot_curve(curve, path, f"{cfg.env}: success at 1 cell", maze)
     return meta
+
+
+def maze_evaluation(checkpoint: Path, seeds: int) -> dict[str, Any]:
+    """``python -m ink.bench antmaze --checkpoint CHECKPOINT --seeds SEEDS --seed0 500000``: InK-D*
+    runs over every class of the U, both directions; seeds apart from the bench's own (0, 1000, ...),
+    so that the snapshot chosen here is reported on runs it was not chosen on."""
+    from ink.bench.antmaze import CLASSES, evaluate
+
+    rows = evaluate(list(CLASSES), seeds, "dstar", [f"lowlevel.checkpoint={checkpoint}"], None, 0, seed0=500_000)
+    return {"runs": sum(r["runs"] for r in rows), "reached": sum(r["reached"] for r in rows),
+            "flips": sum(r["flips"] for r in rows), "classes": {r["class"]: r["reached"] for r in rows}}
+
+
+def best_snapshot(maze: list[dict[str, Any]]) -> dict[str, Any]:
+    """The evaluated snapshot with the highest success, then the fewest flips, then the latest."""
+    return max(maze, key=lambda m: (m["reached"] / m["runs"], -m["flips"], m["steps"]))
 
 
 def actor_weights(model: Any, algo: str, norm: Any = None) -> dict[str, Any]:
@@ -299,7 +336,8 @@ def _load_normalizer(norm: Any, path: Path) -> None:
         norm.ret_rms.mean, norm.ret_rms.var, norm.ret_rms.count = z["ret_mean"], z["ret_var"], float(z["ret_count"])
 
 
-def plot_curve(curve: list[tuple[int, float]], path: Path, title: str) -> None:
+def plot_curve(curve: list[tuple[int, float]], path: Path, title: str, maze: list[dict[str, Any]] = ()) -> None:
+    """Arena success at 1 cell over training and, when evaluated, maze success of each snapshot."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -308,7 +346,11 @@ def plot_curve(curve: list[tuple[int, float]], path: Path, title: str) -> None:
     fig, ax = plt.subplots(figsize=(5, 3))
     if curve:
         xs, ys = zip(*curve)
-        ax.plot(xs, ys, marker="o")
+        ax.plot(xs, ys, marker="o", label="arena, goal at 1 cell")
+    if maze:
+        ax.plot([m["steps"] for m in maze], [m["reached"] / m["runs"] for m in maze], marker="s",
+                label="AntMaze U, InK-D* (every class)")
+        ax.legend(loc="lower right", fontsize=7)
     ax.set_xlabel("env steps")
     ax.set_ylabel("success rate")
     ax.set_ylim(0, 1.05)
