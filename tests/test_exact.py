@@ -4,7 +4,7 @@ import pytest
 
 from ink.belief import BeliefSet, named_belief, one_wall_worlds
 from ink.evaluate import evaluate
-from ink.planners.exact import BudgetExceeded, ExactPlanner, ExactSolver
+from ink.planners.exact import BudgetExceeded, ExactPlanner, ExactSolver, compiled_available
 
 
 def hv(shape):
@@ -95,3 +95,64 @@ def test_node_budget_fails_clearly():
     belief, goal = hv((6, 6))
     with pytest.raises(BudgetExceeded, match="budget of 50 nodes"):
         ExactSolver(belief, goal, node_budget=50).value((0, 0))
+
+
+# -- the compiled search against the Python one -----------------------------------------------
+
+needs_c = pytest.mark.skipif(not compiled_available(), reason="the compiled exact solver is not built")
+
+
+@needs_c
+@pytest.mark.parametrize("n", [4, 5, 6, 7])
+def test_compiled_search_matches_python_on_hv(n):
+    belief, goal = hv((n, n))
+    fast = ExactSolver(belief, goal, backend="c")
+    assert fast.backend == "c" and fast._c.symmetric  # W_hv is closed under the transpose
+    assert fast.value((0, 0)) == pytest.approx(ExactSolver(belief, goal, backend="python").value((0, 0)), abs=1e-9)
+
+
+@needs_c
+@pytest.mark.parametrize("start,goal", [((1, 0), (4, 6)), ((5, 6), (2, 0)), ((6, 0), (0, 6)), ((3, 0), (3, 6))])
+def test_compiled_search_matches_python_from_other_placements(start, goal):
+    # (the 10 x 10 mid placements take the Python search a minute or more: 7 x 7 here)
+    belief = named_belief("h", shape=(7, 7), start=start, goal=goal)
+    # C* from the start, and from states the policy reaches after a few known cells
+    c, py = ExactSolver(belief, goal, backend="c"), ExactSolver(belief, goal, backend="python", node_budget=10**6)
+    assert c.value(start) == pytest.approx(py.value(start), abs=1e-9)
+    row1 = np.flatnonzero(belief.walls[:, 1, start[0]] == (start[1] == 0))  # bumped into row 1 / 8 above the start
+    assert c.value(start, row1) == pytest.approx(py.value(start, row1), abs=1e-9)
+
+
+@needs_c
+@pytest.mark.parametrize("seed", range(6))
+def test_compiled_search_matches_value_iteration_on_random_sets(seed):
+    # worlds with random walls (no line structure, no symmetry): an independent oracle
+    rng = np.random.default_rng(seed)
+    shape, start, goal = (4, 4), (0, 0), (3, 3)
+    worlds = []
+    while len(worlds) < 7:
+        w = rng.random(shape) < 0.3
+        w[start[1], start[0]] = w[goal[1], goal[0]] = False
+        from ink.search import UNREACHABLE, distance_field
+
+        if distance_field(w, goal)[start[1], start[0]] < UNREACHABLE:
+            worlds.append(w)
+    belief = BeliefSet(np.stack(worlds), tuple(f"r{i}" for i in range(len(worlds))))
+    solver = ExactSolver(belief, goal, backend="c")
+    assert solver.value(start) == pytest.approx(value_iteration(belief, start, goal), abs=1e-9)
+    ev = evaluate(ExactPlanner(belief), belief, start, goal)  # acting on its choices costs C* on average
+    assert ev.all_reached and ev.mean_steps == pytest.approx(solver.value(start), abs=1e-9)
+
+
+@needs_c
+def test_compiled_additions_do_not_change_the_optimum():
+    belief, goal = hv((6, 6))
+    values = {(s, t): ExactSolver(belief, goal, backend="c", symmetry=s, thresholds=t).value((0, 0))
+              for s in (False, True) for t in (False, True)}
+    assert max(values.values()) - min(values.values()) < 1e-9
+
+
+def test_python_backend_when_asked():
+    belief, goal = hv((4, 4))
+    solver = ExactSolver(belief, goal, backend="python")
+    assert solver.backend == "python" and solver.value((0, 0)) == pytest.approx(8.8125)

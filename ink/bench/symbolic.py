@@ -125,6 +125,9 @@ def format_table(rows: list[Row]) -> str:
         ms = f"{r.mean_steps:.2f}" + (f" +- {r.std_steps:.2f}" if r.seeds > 1 else "")
         paper = f"{r.paper_mean_steps:.2f}" if r.paper_mean_steps is not None else "-"
         lines.append(f"{r.planner:<12} {r.worlds:<6} {r.n_worlds:>4} {ms:>16} {paper:>7} {r.seconds_per_world:>9.4f} {r.failures:>5}")
+    for r in rows:
+        if r.planner == "exact" and not r.failures:  # the optimal policy acted out in every world
+            lines.append(f"C* on W_{r.worlds} = {r.mean_steps:.6f} (the exact policy's mean steps over its {r.n_worlds} worlds)")
     return "\n".join(lines)
 
 

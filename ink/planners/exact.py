@@ -16,6 +16,11 @@ fixed order; if the agent must cross the line, the k remaining candidates cost a
     h(v, W) = mean_{w in W} d_w(v) + sum_groups [line separates v from goal] * k (k - 1) / 2 / |W|.
 
 On W_h from (0, 0) to (9, 9) this bound is 18 + 4.5 = 22.5 = C*, which the search then confirms.
+
+Two searches give the same values: the compiled one (``_exact.c``, built by the install; the
+default wherever it is built, for up to 256 worlds on up to 256 cells), which adds a threshold
+search, bitsets and the transpose symmetry, and this module's Python search (``backend="python"``,
+the reference the tests compare it with, and the fallback where no C compiler was found).
 """
 
 from __future__ import annotations
@@ -74,10 +79,36 @@ class _Choice:
     probe: Cell | None  # uncertain neighbour of u to step into
 
 
-class ExactSolver:
-    """Optimal expected cost and policy over a belief set, for one goal."""
+def transpose_permutation(belief: BeliefSet, goal: Cell) -> np.ndarray | None:
+    """``perm[i]``: the world that is world i transposed, when the belief set is closed under the
+    diagonal transpose and the goal lies on the diagonal (then C*(v, S) = C*(v^T, S^T)); else None."""
+    h, w = belief.shape
+    if h != w or goal[0] != goal[1]:
+        return None
+    index = {world.tobytes(): i for i, world in enumerate(belief.walls)}
+    perm = [index.get(np.ascontiguousarray(world.T).tobytes()) for world in belief.walls]
+    return None if any(p is None for p in perm) else np.array(perm, dtype=np.int16)
 
-    def __init__(self, belief: BeliefSet, goal: Cell, node_budget: int = 2_000_000) -> None:
+
+def compiled_available() -> bool:
+    try:
+        from ink.planners import _exact  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+class ExactSolver:
+    """Optimal expected cost and policy over a belief set, for one goal.
+
+    ``backend``: ``"auto"`` (the compiled search where it is built and fits, else Python),
+    ``"c"`` or ``"python"``. ``progress(nodes, entries)`` is called every 2^20 nodes (compiled only).
+    ``symmetry`` and ``thresholds`` switch the compiled search's additions off, for measuring them."""
+
+    def __init__(self, belief: BeliefSet, goal: Cell, node_budget: int = 2_000_000, backend: str = "auto",
+                 progress=None, symmetry: bool = True, thresholds: bool = True) -> None:
+        if backend not in ("auto", "c", "python"):
+            raise ValueError(f"exact solver backend must be auto, c or python, got {backend!r}")
         self.belief, self.goal, self.node_budget = belief, goal, node_budget
         self.h, self.w = belief.shape
         n = len(belief)
@@ -89,13 +120,36 @@ class ExactSolver:
         self.n_groups = len(closed)
         self.succ = flat_successors(belief.shape)
         self.memo: dict[tuple[int, bytes], _Choice] = {}
-        self.nodes = 0
+        self._nodes = 0
+        fits = len(belief) <= 256 and self.h * self.w <= 256
+        if backend == "c" and not (compiled_available() and fits):
+            raise ValueError("the compiled exact solver is not built (reinstall with a C compiler: pip install -e .) "
+                             "or the belief set is over 256 worlds / cells; use backend='python'")
+        self._c = None
+        if backend != "python" and fits and compiled_available():
+            from ink.planners._exact import Solver
+
+            dist = np.ascontiguousarray(np.minimum(self.dist, UNREACHABLE).astype(np.int32).T)
+            self._c = Solver(np.ascontiguousarray(self.flat, dtype=np.uint8), dist,
+                             self.group_of.astype(np.int16), np.ascontiguousarray(self.must_cross, dtype=np.uint8),
+                             self.n_groups, (self.h, self.w), goal[1] * self.w + goal[0],
+                             transpose_permutation(belief, goal) if symmetry else None, node_budget, progress,
+                             int(not thresholds))
+
+    @property
+    def nodes(self) -> int:
+        """Belief states expanded so far."""
+        return self._c.nodes if self._c is not None else self._nodes
+
+    @property
+    def backend(self) -> str:
+        return "python" if self._c is None else "c"
 
     # -- public API ---------------------------------------------------------------------------
     def value(self, start: Cell, idx: np.ndarray | None = None) -> float:
         """C*(start, W): the optimal expected number of steps (moves + bumps) to the goal."""
-        idx = np.arange(len(self.belief)) if idx is None else np.sort(np.asarray(idx))
-        return self._solve(start[1] * self.w + start[0], idx).value
+        idx = np.arange(len(self.belief)) if idx is None else idx
+        return self.choice(start, idx).value
 
     def bound(self, cell: int, idx: np.ndarray) -> float:
         """The admissible lower bound h(v, W) described in the module docstring."""
@@ -105,7 +159,17 @@ class ExactSolver:
         return float(base + bumps / len(idx))
 
     def choice(self, cell: Cell, idx: np.ndarray) -> _Choice:
-        return self._solve(cell[1] * self.w + cell[0], np.sort(np.asarray(idx)))
+        v, idx = cell[1] * self.w + cell[0], np.sort(np.asarray(idx, dtype=np.int64))
+        if self._c is None:
+            return self._solve(v, idx)
+        from ink.planners._exact import BudgetError
+
+        try:
+            value, u, c = self._c.choice(v, idx)
+        except BudgetError as exc:
+            raise BudgetExceeded(str(exc)) from None
+        cells = [None if k < 0 else (k % self.w, k // self.w) for k in (u, c)]
+        return _Choice(value, cells[0], cells[1])
 
     # -- search -------------------------------------------------------------------------------
     def _solve(self, v: int, idx: np.ndarray) -> _Choice:
@@ -113,8 +177,8 @@ class ExactSolver:
         hit = self.memo.get(key)
         if hit is not None:
             return hit
-        self.nodes += 1
-        if self.nodes > self.node_budget:
+        self._nodes += 1
+        if self._nodes > self.node_budget:
             raise BudgetExceeded(
                 f"exact search exceeded its budget of {self.node_budget} nodes on a belief of "
                 f"{len(self.belief)} worlds; raise node_budget or use a smaller belief set"
