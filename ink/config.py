@@ -107,8 +107,12 @@ class BAMCPConf:
     simulations: int = MISSING
     exploration: float = MISSING
     horizon: int = MISSING
+    transitions: str = MISSING
+    rollout: str = MISSING
 
     def __post_init__(self) -> None:
+        _check(self.transitions in ("cell", "attempt"), "planner.transitions", f"use cell or attempt, got {self.transitions!r}")
+        _check(self.rollout in ("random", "shortest"), "planner.rollout", f"use random or shortest, got {self.rollout!r}")
         _check(0.0 <= self.prior <= 1.0, "planner.prior", f"p(free) of an unknown cell must be in [0, 1], got {self.prior}")
         _check(self.simulations >= 1, "planner.simulations", f"must be >= 1, got {self.simulations}")
         _check(self.exploration >= 0, "planner.exploration", f"the UCT constant must be >= 0, got {self.exploration}")

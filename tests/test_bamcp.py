@@ -3,7 +3,7 @@ import pytest
 
 from ink.belief import named_belief
 from ink.evaluate import evaluate, run_world
-from ink.grid import GridMap
+from ink.grid import FREE, WALL, GridMap
 from ink.planners.bamcp import BAMCPPlanner
 
 
@@ -42,3 +42,42 @@ def test_a_world_alone_runs_as_within_a_sweep():
 def test_prior_must_be_a_probability():
     with pytest.raises(ValueError, match="prior"):
         BAMCPPlanner(prior=1.5)
+
+
+def test_attempt_transitions_succeed_with_the_prior_and_learn_nothing():
+    p = BAMCPPlanner(prior=0.6, seed=1, transitions="attempt")
+    p.reset(GridMap.unknown((3, 3)), (0, 0), (2, 2))
+    world = [-1] * 9
+    walls = sum(p._wall(world, 4) for _ in range(20_000))
+    assert abs(walls / 20_000 - 0.4) < 0.015  # binomial sd 0.0035
+    assert world[4] == -1  # an attempt does not fix the cell for the rest of the simulation
+    cell = BAMCPPlanner(prior=0.6, seed=1, transitions="cell")
+    cell.reset(GridMap.unknown((3, 3)), (0, 0), (2, 2))
+    first = cell._wall(world, 4)
+    assert all(cell._wall(world, 4) == first for _ in range(50))  # a sampled wall stays
+
+
+def test_expected_distances_charge_unknown_cells_one_over_the_prior():
+    m = GridMap.unknown((1, 5))
+    m.cells[0, 1] = FREE
+    p = BAMCPPlanner(prior=0.5, transitions="attempt", rollout="shortest")
+    p.reset(m, (0, 0), (4, 0))
+    base = [(1 if v == WALL else 0 if v else -1) for v in m.cells.reshape(-1).tolist()]
+    # entering (1,0) costs 1 (known free), (2,0), (3,0), (4,0) cost 2 each (unknown, p = 0.5)
+    assert p._expected_distances(base)[0] == pytest.approx(1 + 3 * 2)
+    m.cells[0, 2] = WALL
+    base = [(1 if v == WALL else 0 if v else -1) for v in m.cells.reshape(-1).tolist()]
+    assert p._expected_distances(base)[0] == float("inf")
+
+
+def test_shortest_rollouts_walk_a_shortest_path_when_nothing_is_in_the_way():
+    walls = np.zeros((10, 10), dtype=bool)
+    steps, outcome, _ = run_world(BAMCPPlanner(prior=0.6, seed=0, rollout="shortest"), walls, (0, 0), (9, 9))
+    assert outcome == "reached" and steps == 18
+
+
+def test_unknown_options_are_refused():
+    with pytest.raises(ValueError, match="transitions"):
+        BAMCPPlanner(transitions="magic")
+    with pytest.raises(ValueError, match="rollout"):
+        BAMCPPlanner(rollout="greedy")

@@ -7,3 +7,5 @@ prior: 0.6          # p(free) of an unknown cell (the paper: 1.0, 0.9, 0.6)
 simulations: 500    # per decision
 exploration: 3.0    # UCT constant (costs are in steps)
 horizon: 60         # tree depth and rollout length
+transitions: attempt  # each try into an unknown cell succeeds with p = prior (the paper's p_move / p_stay); cell: a sampled wall stays a wall in its simulation
+rollout: random     # random (the paper's); shortest: follow a shortest path in the sampled world (the standard informed rollout)

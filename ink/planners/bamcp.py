@@ -1,17 +1,28 @@
 """BAMCP (Guez, Silver & Dayan): Bayes-adaptive MCTS with root sampling, the baseline.
 
-The prior treats every unknown cell independently: free with probability ``prior`` (1.0, 0.9
-and 0.6 in the paper) and a wall otherwise; a cell the agent has observed is certain. Each
-simulation samples one world from this posterior lazily (a cell is drawn the first time the
-simulation touches it), descends a UCT tree over action/observation histories, and finishes with
-a uniformly random rollout up to the horizon. An independent-cell prior cannot say "exactly one
-wall line with one opening", which is why this baseline loses to BWTS on W_h / W_v / W_hv.
+The prior treats every unknown cell independently: free with probability ``prior`` (the paper's
+p_move: 1.0, 0.9 and 0.6) and a wall otherwise; a cell the agent has observed is certain. Each
+simulation descends a UCT tree over action/observation histories from the root (root sampling)
+and finishes with a rollout up to the horizon. Two transition models (``transitions``):
+
+- ``"cell"``: each simulation samples one world from the posterior lazily (a cell is drawn the
+  first time the simulation touches it) and keeps it: a sampled wall stays a wall;
+- ``"attempt"``: the paper's p_move / p_stay reading of BAMCP's per-(state, action) model: every
+  attempt to enter an unknown cell succeeds with probability ``prior``, independently.
+
+Two rollout policies (``rollout``): ``"random"`` (uniform actions, the paper's) and
+``"shortest"`` (the standard informed rollout: follow a shortest path to the goal in the sampled
+world: for ``cell`` the world is completed by sampling and searched; for ``attempt`` an unknown
+cell costs 1 / prior expected steps). An independent-cell prior cannot say "exactly one wall line
+with one opening", which is why this baseline loses to BWTS on W_h / W_v / W_hv.
 """
 
 from __future__ import annotations
 
+import heapq
 import math
 import random
+from collections import deque
 
 from ink.grid import WALL, Cell, GridMap, flat_successors
 from ink.planners.base import Decision, NoPathError
@@ -33,9 +44,15 @@ class BAMCPPlanner:
     name = "bamcp"
 
     def __init__(self, prior: float = 0.6, simulations: int = 500, exploration: float = 3.0,
-                 horizon: int = 60, seed: int = 0) -> None:
+                 horizon: int = 60, seed: int = 0, transitions: str = "attempt", rollout: str = "random") -> None:
         if not 0.0 <= prior <= 1.0:
             raise ValueError(f"prior is p(free) for an unknown cell and must be in [0, 1], got {prior}")
+        if transitions not in ("cell", "attempt") or rollout not in ("random", "shortest"):
+            raise ValueError(f"BAMCP: transitions must be cell or attempt, rollout random or shortest; "
+                             f"got {transitions!r} / {rollout!r}")
+        if transitions == "attempt" and rollout == "shortest" and prior == 0.0:
+            raise ValueError("BAMCP: shortest rollouts under attempt transitions need prior > 0")
+        self.transitions, self.rollout = transitions, rollout
         self.prior, self.simulations, self.c, self.horizon = float(prior), int(simulations), float(exploration), int(horizon)
         self.seed = seed
         self.rng = random.Random(seed)
@@ -53,6 +70,9 @@ class BAMCPPlanner:
         v0 = cell[1] * self.w + cell[0]
         if all(s < 0 or base[s] == 1 for s in self.succ[v0]):
             raise NoPathError(f"every move from {cell} is blocked")
+        self._base = base
+        if self.rollout == "shortest" and self.transitions == "attempt":
+            self._togo = self._expected_distances(base)  # the same for every simulation of this decision
         for _ in range(self.simulations):
             world = base[:]
             self._simulate(root, v0, world, 0)
@@ -70,6 +90,8 @@ class BAMCPPlanner:
             return True
         v = world[c]
         if v < 0:
+            if self.transitions == "attempt":  # this attempt only; the cell stays unknown
+                return self.rng.random() >= self.prior
             v = world[c] = 0 if self.rng.random() < self.prior else 1
         return v == 1
 
@@ -104,7 +126,13 @@ class BAMCPPlanner:
 
     def _rollout(self, v: int, world: list[int], depth: int) -> float:
         """Uniformly random actions for up to ``horizon`` steps from the leaf; a rollout that does
-        not reach the goal costs the full horizon (so a deep leaf's failure is not cheaper)."""
+        not reach the goal costs the full horizon (so a deep leaf's failure is not cheaper).
+        ``rollout="shortest"``: the cost of a shortest path in the sampled world instead (capped
+        at the horizon)."""
+        if self.rollout == "shortest":
+            if self.transitions == "attempt":
+                return min(float(self.horizon), self._togo[v])
+            return min(float(self.horizon), self._sampled_distance(v, world))
         rand = self.rng.random
         succ, goal = self.succ, self.goal
         for steps in range(self.horizon):
@@ -114,3 +142,39 @@ class BAMCPPlanner:
             if not self._wall(world, target):
                 v = target
         return float(self.horizon)
+
+    def _sampled_distance(self, v: int, world: list[int]) -> float:
+        """Moves from ``v`` to the goal in the sampled world, drawing its unsampled cells (BFS)."""
+        succ, goal, wall = self.succ, self.goal, self._wall
+        seen = {v: 0}
+        queue = deque([v])
+        while queue:
+            x = queue.popleft()
+            if x == goal:
+                return float(seen[x])
+            for y in succ[x]:
+                if y >= 0 and y not in seen and not wall(world, y):
+                    seen[y] = seen[x] + 1
+                    queue.append(y)
+        return math.inf
+
+    def _expected_distances(self, base: list[int]) -> list[float]:
+        """Expected steps to the goal from every cell under attempt transitions when walking a
+        cheapest path: a known free cell costs 1, an unknown one 1 / prior (retries until it
+        succeeds), a known wall is impassable (Dijkstra from the goal)."""
+        n = len(base)
+        cost = [math.inf if b == 1 else 1.0 if b == 0 else 1.0 / self.prior for b in base]
+        dist = [math.inf] * n
+        dist[self.goal] = 0.0
+        heap = [(0.0, self.goal)]
+        while heap:
+            d, x = heapq.heappop(heap)
+            if d > dist[x]:
+                continue
+            for y in self.succ[x]:
+                if y >= 0 and base[y] != 1:
+                    nd = d + cost[x]  # entering x from y costs x's cost
+                    if nd < dist[y]:
+                        dist[y] = nd
+                        heapq.heappush(heap, (nd, y))
+        return dist
