@@ -99,3 +99,29 @@ def test_continued_episodes_keep_the_body_and_renew_the_goal():
     assert np.allclose(env.raw[:2], pos) and not np.allclose(env.goal, goal) and env.t == 0
     env.reset(seed=5)  # an explicit seed always starts afresh
     assert env.t == 0 and not np.allclose(env.raw[:2], pos)
+
+
+def test_tilt_cost_charges_the_torso_tilt_each_step():
+    base = dict(env="antmaze", arena=3, seed=1)
+    plain, tilted = ReachArena(TrainConfig(**base)), ReachArena(TrainConfig(**base, tilt_cost=2.0))
+    for env in (plain, tilted):
+        env.reset(seed=1)
+    r0, r1 = plain.step(np.zeros(8))[1], tilted.step(np.zeros(8))[1]
+    assert r1 - r0 == pytest.approx(-2.0 * (1.0 - tilted.env.up_z(tilted.raw)))
+
+
+def test_the_maze_evaluation_picks_the_best_snapshot():
+    from ink.lowlevel.train import best_snapshot
+
+    curve = [{"steps": 1, "runs": 30, "reached": 24, "flips": 6}, {"steps": 2, "runs": 30, "reached": 26, "flips": 4},
+             {"steps": 3, "runs": 30, "reached": 26, "flips": 3}, {"steps": 4, "runs": 30, "reached": 26, "flips": 3},
+             {"steps": 5, "runs": 30, "reached": 25, "flips": 0}]
+    assert best_snapshot(curve)["steps"] == 4  # most reached, then fewest flips, then the latest
+
+
+def test_the_maze_evaluation_is_the_ants_only():
+    from ink.build import compose, train_config
+    from ink.config import ConfigError
+
+    with pytest.raises(ConfigError, match="maze_eval_seeds"):
+        train_config(compose(["env=pointenv", "train.maze_eval_seeds=2"], config_name="train"))
