@@ -70,7 +70,6 @@ class BAMCPPlanner:
         v0 = cell[1] * self.w + cell[0]
         if all(s < 0 or base[s] == 1 for s in self.succ[v0]):
             raise NoPathError(f"every move from {cell} is blocked")
-        self._base = base
         if self.rollout == "shortest" and self.transitions == "attempt":
             self._togo = self._expected_distances(base)  # the same for every simulation of this decision
         for _ in range(self.simulations):
