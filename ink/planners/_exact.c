@@ -191,8 +191,8 @@ static int cmp_probe(const void *pa, const void *pb) {
 
 static double solve(Solver *s, int v, const set_t *a, double cap);
 
-/* Search (v, a) below cap; fills the entry. */
-static double search(Solver *s, int v, const set_t *a, double cap, entry_t **slot) {
+/* Search (v, a) below cap; fills its memo entry (exact value and choice, or a lower bound >= cap). */
+static double search(Solver *s, int v, const set_t *a, double cap) {
     int n = set_count(s, a), ncell = s->ncell;
     uint8_t freec[MAXC], unc[MAXC];
     int32_t d[MAXC];
@@ -290,7 +290,6 @@ static double search(Solver *s, int v, const set_t *a, double cap, entry_t **slo
     /* the lookups below may have grown the table: find the entry again */
     entry_t *e = lookup(s, v, a, 1);
     if (!e) { s->failed = 2; PyErr_NoMemory(); return INFINITY; }
-    *slot = e;
     if (best < cap - EPS) {  /* every other choice is proved >= best */
         e->exact = 1;
         e->value = best;
@@ -324,8 +323,7 @@ static double solve(Solver *s, int v, const set_t *a, double cap) {
             Py_DECREF(r);
         }
     }
-    entry_t *slot = NULL;
-    return search(s, v, a, cap, &slot);
+    return search(s, v, a, cap);
 }
 
 /* -- the Python type ----------------------------------------------------------------------- */
