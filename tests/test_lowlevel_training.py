@@ -125,3 +125,15 @@ def test_the_maze_evaluation_is_the_ants_only():
 
     with pytest.raises(ConfigError, match="maze_eval_seeds"):
         train_config(compose(["env=pointenv", "train.maze_eval_seeds=2"], config_name="train"))
+
+
+def test_turn_goals_lie_behind_the_ant():
+    from ink.lowlevel.policy import heading_yaw
+
+    env = ReachArena(TrainConfig(env="antmaze", arena=6, seed=2, turn_goals=1.0, min_goal=0.3, max_goal_start=0.6))
+    env.reset(seed=2)
+    yaw = heading_yaw(env.raw[3:7])
+    for _ in range(20):
+        to_goal = env._draw_goal() - env.raw[:2]
+        ahead = float(to_goal @ np.array([np.cos(yaw), np.sin(yaw)])) / np.linalg.norm(to_goal)
+        assert ahead <= -0.5 + 1e-9  # within 60 degrees of straight behind

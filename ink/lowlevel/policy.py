@@ -69,7 +69,8 @@ class ActorNet(nn.Module):
         return torch.tanh(out) if self.algo == "sac" else torch.clamp(out, -1.0, 1.0)
 
 
-def _yaw(quat: np.ndarray) -> float:
+def heading_yaw(quat: np.ndarray) -> float:
+    """The yaw (rotation about z) of an orientation quaternion [w, x, y, z]."""
     w, x, y, z = quat
     return float(np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
 
@@ -91,7 +92,7 @@ def goal_observation(raw: np.ndarray, target: np.ndarray, scale: float, frame: s
         rel *= reach / norm
     rest = raw[2:].copy()
     if frame == "heading":
-        yaw = _yaw(rest[1:5])
+        yaw = heading_yaw(rest[1:5])
         c, s = np.cos(yaw), np.sin(yaw)
         rot = np.array([[c, s], [-s, c]])  # world -> heading frame
         rel = rot @ rel

@@ -22,7 +22,7 @@ import numpy as np
 from ink.config import TrainConfig
 from ink.envs.layouts import Layout, load_layout
 from ink.envs.pointenv import PointEnv
-from ink.lowlevel.policy import goal_observation
+from ink.lowlevel.policy import goal_observation, heading_yaw
 
 
 class ReachArena(gym.Env):
@@ -96,9 +96,11 @@ class ReachArena(gym.Env):
         """A free point at the curriculum's distance from the agent, inside the arena."""
         rng, pos = self.np_random, self.raw[:2]
         margin = 0.15 * self.scale
+        # the ant: sometimes a goal behind it (within 60 degrees of its back), so that it turns round
+        behind = self.cfg.env == "antmaze" and self.cfg.turn_goals and rng.random() < self.cfg.turn_goals
         for _ in range(100):
             d = rng.uniform(self.cfg.min_goal, max(self.max_goal, self.cfg.min_goal + 1e-3)) * self.scale
-            ang = rng.uniform(0, 2 * np.pi)
+            ang = heading_yaw(self.raw[3:7]) + np.pi + rng.uniform(-np.pi / 3, np.pi / 3) if behind else rng.uniform(0, 2 * np.pi)
             goal = pos + d * np.array([np.cos(ang), np.sin(ang)])
             if ((goal > self.low + margin) & (goal < self.high - margin)).all() and self._in_sight(goal):
                 break
