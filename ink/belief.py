@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ink.grid import FREE, WALL, Cell, GridMap
-from ink.search import UNREACHABLE, distance_field
+from ink.search import UNREACHABLE, distance_field, distance_fields
 
 
 @dataclass(frozen=True)
@@ -111,7 +111,7 @@ class BeliefSet:
         """``int32[n, H, W]``: shortest distance to ``goal`` in each world (cached per goal)."""
         cache = self.__dict__.setdefault("_dist_cache", {})
         if goal not in cache:
-            cache[goal] = np.stack([distance_field(w, goal) for w in self.walls])
+            cache[goal] = distance_fields(self.walls, goal)
         return cache[goal]
 
     def check_solvable(self, start: Cell, goal: Cell) -> None:
@@ -281,5 +281,5 @@ def generate(
     _, first = np.unique(stack.reshape(len(stack), -1), axis=0, return_index=True)
     first.sort()
     stack, labels = stack[first], [labels[i] for i in first]
-    reach = np.array([distance_field(wd, lg)[la[1], la[0]] < UNREACHABLE for wd in stack])
+    reach = distance_fields(stack, lg)[:, la[1], la[0]] < UNREACHABLE  # one wavefront over every world
     return BeliefSet(stack[reach], tuple(lab for lab, r in zip(labels, reach) if r), (box.x0, box.y0))

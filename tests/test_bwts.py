@@ -95,3 +95,35 @@ def test_rollout_set_is_configurable():
         simulate(b.walls, (0, 0), (9, 9), targets=("middle",))
     ev = evaluate(BWTSPlanner(b, iterations=200, rollout_targets=("goal",), rollout_sweeps=("right",)), b)
     assert ev.all_reached and ev.mean_steps >= 22.5
+
+
+def _rollouts_built() -> bool:
+    try:
+        from ink.planners import _rollouts  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+@pytest.mark.skipif(not _rollouts_built(), reason="the compiled rollouts are not built")
+@pytest.mark.parametrize("seed", range(4))
+def test_compiled_rollouts_equal_the_numpy_reference(seed):
+    # random worlds, starts, goals, step caps and strategy subsets: the same costs and the same actions
+    rng = np.random.default_rng(seed)
+    for _ in range(40):
+        h, w = (int(v) for v in rng.integers(3, 12, size=2))
+        walls = rng.random((int(rng.integers(1, 15)), h, w)) < rng.uniform(0.0, 0.4)
+        start, goal = (int(rng.integers(w)), int(rng.integers(h))), (int(rng.integers(w)), int(rng.integers(h)))
+        walls[:, start[1], start[0]] = walls[:, goal[1], goal[0]] = False
+        cap = None if rng.random() < 0.7 else int(rng.integers(1, 40))
+        targets = ("goal", "left_mid", "right_mid", "bottom_mid", "top_mid") if rng.random() < 0.7 else ("top_mid", "goal")
+        sweeps = ("left", "right") if rng.random() < 0.7 else ("right",)
+        ref = simulate(walls, start, goal, cap, True, targets, sweeps, backend="numpy")
+        fast = simulate(walls, start, goal, cap, True, targets, sweeps, backend="c")
+        assert np.array_equal(ref[0], fast[0]) and np.array_equal(ref[1], fast[1])
+
+
+def test_batched_goal_distances_equal_one_bfs_per_world():
+    b = named_belief("hv")
+    ref = np.stack([distance_field(w, (9, 9)) for w in b.walls])
+    assert np.array_equal(b.goal_distances((9, 9)), ref)

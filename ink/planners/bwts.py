@@ -232,12 +232,13 @@ class BWTS:
         for u, ch in reversed(path):
             if ch is not None and ch.q != INF:
                 self._update_chance(ch, u.size)
-            best = u.rollout if u.untried or not all(c.complete for c in u.children) else INF
+            done = not u.untried and all(c.complete for c in u.children)
+            best = INF if done else u.rollout  # an unfinished node may still follow its strategy
             for c in u.children:
                 if 1.0 + c.q < best:
                     best = 1.0 + c.q
             u.q = best
-            if not u.untried and all(c.complete for c in u.children):
+            if done:
                 u.complete = True
 
     # -- policy -------------------------------------------------------------------------------

@@ -46,7 +46,7 @@ def _targets(shape: tuple[int, int], goal: Cell, names: Sequence[str]) -> np.nda
 
 def simulate(walls: np.ndarray, start: Cell, goal: Cell, max_steps: int | None = None,
              record: bool = False, targets: Sequence[str] = TARGETS,
-             sweeps: Sequence[str] = SWEEPS) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+             sweeps: Sequence[str] = SWEEPS, backend: str = "auto") -> np.ndarray | tuple[np.ndarray, np.ndarray]:
     """Cost (moves + bumps) of every strategy in every world from ``start``: ``float[S, n]`` for the
     ``S = len(targets) x len(sweeps)`` strategies (10 by default), in ``strategy_names`` order.
 
@@ -57,12 +57,52 @@ def simulate(walls: np.ndarray, start: Cell, goal: Cell, max_steps: int | None =
     A strategy that has not reached the goal after ``max_steps`` (default 2 x cells), or that walks
     ``2 (H + W)`` steps without learning a wall (it is circling on what it knows), is charged
     ``max_steps``; BWTS only ever uses the minimum over strategies, so such a failure just loses.
+
+    ``backend``: ``"auto"`` (the compiled rollouts, ``_rollouts.c``, where the install built them),
+    ``"c"`` or ``"numpy"`` (this module's vectorised version, the reference).
     """
-    n, h, w = walls.shape
-    max_steps = max_steps or 2 * h * w
+    if backend not in ("auto", "c", "numpy"):
+        raise ValueError(f"rollout backend must be auto, c or numpy, got {backend!r}")
+    if backend != "numpy":
+        try:
+            from ink.planners import _rollouts
+        except ImportError:
+            if backend == "c":
+                raise ValueError("the compiled rollouts are not built (reinstall with a C compiler: pip install -e .)")
+        else:
+            return _simulate_c(_rollouts, walls, start, goal, max_steps, record, targets, sweeps)
+    return _simulate_numpy(walls, start, goal, max_steps, record, targets, sweeps)
+
+
+def _check_rules(targets: Sequence[str], sweeps: Sequence[str]) -> None:
     bad = [sw for sw in sweeps if sw not in SWEEPS]
     if bad or not sweeps or not targets:
         raise ValueError(f"rollout sweeps must be a non-empty subset of {SWEEPS} (got {list(sweeps)}), targets non-empty")
+
+
+def _simulate_c(module, walls: np.ndarray, start: Cell, goal: Cell, max_steps: int | None, record: bool,
+                targets: Sequence[str], sweeps: Sequence[str]):
+    n, h, w = walls.shape
+    max_steps = max_steps or 2 * h * w
+    _check_rules(targets, sweeps)
+    padded = np.ascontiguousarray(np.pad(walls, ((0, 0), (1, 1), (1, 1)), constant_values=True), dtype=np.uint8)
+    where = np.ascontiguousarray(_targets((h, w), goal, targets), dtype=np.int64)
+    heads = np.array([t == "goal" for t in targets], dtype=np.uint8)
+    codes = np.array([SWEEPS.index(sw) for sw in sweeps], dtype=np.int64)
+    cost, acts = module.simulate(padded, h, w, int(start[0]), int(start[1]), int(goal[0]), int(goal[1]), where, heads,
+                                 codes, int(max_steps), bool(record))
+    n_s = len(targets) * len(sweeps)
+    cost = np.frombuffer(cost, dtype=np.float64).reshape(n_s, n).copy()
+    if record:
+        return cost, np.frombuffer(acts, dtype=np.int8).reshape(n_s, n, max_steps).copy()
+    return cost
+
+
+def _simulate_numpy(walls: np.ndarray, start: Cell, goal: Cell, max_steps: int | None, record: bool,
+                    targets: Sequence[str], sweeps: Sequence[str]):
+    n, h, w = walls.shape
+    max_steps = max_steps or 2 * h * w
+    _check_rules(targets, sweeps)
     n_sw = len(sweeps)
     n_s = len(targets) * n_sw
     B = n_s * n
