@@ -85,6 +85,7 @@ class BWTSConf:
     rollout_sweeps: list[str] = MISSING
     offsets: list[int] = MISSING
     sparse_beyond: int = MISSING
+    reuse: bool = MISSING
 
     def __post_init__(self) -> None:
         _check(self.iterations >= 1, "planner.iterations", f"must be >= 1, got {self.iterations}")

@@ -127,3 +127,20 @@ def test_batched_goal_distances_equal_one_bfs_per_world():
     b = named_belief("hv")
     ref = np.stack([distance_field(w, (9, 9)) for w in b.walls])
     assert np.array_equal(b.goal_distances((9, 9)), ref)
+
+
+@pytest.mark.parametrize("world", ["h:5:3", "h:6:6", "v:5:5"])
+def test_ink_bwts_reuse_keeps_the_belief_set_for_foreseen_walls(world):
+    from ink.belief import world_from_spec
+    from ink.evaluate import run_world
+    from ink.planners.bwts import InkBWTSPlanner
+
+    walls = world_from_spec(world)
+    runs = {}
+    for reuse in (False, True):
+        p = InkBWTSPlanner(iterations=500, rebuild_iterations=200, reuse=reuse)
+        steps, outcome, _ = run_world(p, walls, (0, 0), (9, 9))
+        runs[reuse] = (steps, outcome, p.generations)
+    assert runs[False][1] == runs[True][1] == "reached"
+    # the true wall is one of the generated worlds' lines: with reuse its bumps need no new set
+    assert runs[True][2] < runs[False][2]

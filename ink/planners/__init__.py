@@ -27,13 +27,13 @@ def _bwts(**kw: Any) -> Planner:
     if restart is not None:  # a line-wall prior on a maze: restart from it at every new wall
         from ink.planners.bwts import RestartingBWTSPlanner
 
-        for generated_only in ("belief", "offsets", "sparse_beyond", "margin"):
+        for generated_only in ("belief", "offsets", "sparse_beyond", "margin", "reuse"):
             kw.pop(generated_only, None)
         return RestartingBWTSPlanner(restart, **kw)
     if kw.get("belief") is None:
         kw.pop("belief", None)
         return InkBWTSPlanner(**kw)
-    for generated_only in ("offsets", "sparse_beyond", "margin"):
+    for generated_only in ("offsets", "sparse_beyond", "margin", "reuse"):
         kw.pop(generated_only, None)
     return BWTSPlanner(**kw)
 

@@ -391,7 +391,9 @@ class InkBWTSPlanner:
     At each decision: if no tree exists, a wall was learned since it was built, or the agent left
     its box, run A* on the map, take the bounding box of that provisional path (grown by
     ``margin`` cells), generate the belief set there (Alg. 3) and search it with BWTS; then follow
-    that tree (in box coordinates) like :class:`BWTSPlanner`.
+    that tree (in box coordinates) like :class:`BWTSPlanner`. With ``reuse``, a learned wall that
+    some world of the current belief set has (the tree's own "wall" branch) keeps that set and its
+    tree and rollout tables; only a wall no world foresaw regenerates.
     """
 
     name = "bwts"
@@ -399,10 +401,11 @@ class InkBWTSPlanner:
     def __init__(self, iterations: int = 2000, rebuild_iterations: int | None = 500, c_e: float = 1.5,
                  seed: int = 0, chance_rule: str = "sample", offsets: tuple[int, ...] = tuple(range(2, 9)),
                  sparse_beyond: int = 5, margin: int = 1, rollout_targets: Sequence[str] = TARGETS,
-                 rollout_sweeps: Sequence[str] = SWEEPS) -> None:
+                 rollout_sweeps: Sequence[str] = SWEEPS, reuse: bool = False) -> None:
         self.options = dict(iterations=iterations, rebuild_iterations=rebuild_iterations, c_e=c_e, seed=seed,
                             chance_rule=chance_rule, rollout_targets=rollout_targets, rollout_sweeps=rollout_sweeps)
         self.offsets, self.sparse_beyond, self.margin = tuple(offsets), sparse_beyond, margin
+        self.reuse = reuse
         self.generations = 0
 
     def reset(self, knowledge: GridMap, start: Cell, goal: Cell) -> None:
@@ -413,9 +416,13 @@ class InkBWTSPlanner:
 
     def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
         n_walls = int((knowledge.cells == WALL).sum())
-        if self.inner is None or n_walls != self.walls_seen or not self.box.contains(cell):  # type: ignore[union-attr]
+        stale = self.inner is None or not self.box.contains(cell)  # type: ignore[union-attr]
+        if not stale and n_walls != self.walls_seen:
+            stale = not (self.reuse and self.inner.belief.consistent_with(  # type: ignore[union-attr]
+                GridMap(self.box.crop(knowledge.cells))).any())  # type: ignore[union-attr]
+        if stale:
             self._generate(knowledge, cell)
-            self.walls_seen = n_walls
+        self.walls_seen = n_walls
         box, inner = self.box, self.inner
         assert box is not None and inner is not None
         local = GridMap(box.crop(knowledge.cells).copy())
