@@ -110,6 +110,7 @@ class BAMCPConf:
     horizon: int = MISSING
     transitions: str = MISSING
     rollout: str = MISSING
+    keep_tree: bool = MISSING
 
     def __post_init__(self) -> None:
         _check(self.transitions in ("cell", "attempt"), "planner.transitions", f"use cell or attempt, got {self.transitions!r}")

@@ -81,3 +81,17 @@ def test_unknown_options_are_refused():
         BAMCPPlanner(transitions="magic")
     with pytest.raises(ValueError, match="rollout"):
         BAMCPPlanner(rollout="greedy")
+
+
+def test_keep_tree_starts_from_the_subtree_of_what_happened():
+    m = GridMap.unknown((6, 6))
+    p = BAMCPPlanner(simulations=300, seed=0, keep_tree=True)
+    p.reset(m, (0, 0), (5, 5))
+    d = p.decide(m, (0, 0))
+    last, taken = p._next
+    child = last.kids[taken][d.subgoal[1] * 6 + d.subgoal[0]]  # the move succeeded
+    before = child.visits
+    assert before > 0
+    m.cells[d.subgoal[1], d.subgoal[0]] = FREE
+    p.decide(m, d.subgoal)
+    assert p._next[0] is child and child.visits == before + 300  # searched on, not rebuilt

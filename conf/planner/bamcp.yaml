@@ -9,3 +9,4 @@ exploration: 3.0    # UCT constant (costs are in steps)
 horizon: 60         # tree depth and rollout length
 transitions: attempt  # each try into an unknown cell succeeds with p = prior (the paper's p_move / p_stay); cell: a sampled wall stays a wall in its simulation
 rollout: random     # random (the paper's); shortest: follow a shortest path in the sampled world (the standard informed rollout)
+keep_tree: false    # true: start each decision from the subtree of the last action and what it led to (POMCP's reuse)

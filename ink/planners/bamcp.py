@@ -44,7 +44,8 @@ class BAMCPPlanner:
     name = "bamcp"
 
     def __init__(self, prior: float = 0.6, simulations: int = 500, exploration: float = 3.0,
-                 horizon: int = 60, seed: int = 0, transitions: str = "attempt", rollout: str = "random") -> None:
+                 horizon: int = 60, seed: int = 0, transitions: str = "attempt", rollout: str = "random",
+                 keep_tree: bool = False) -> None:
         if not 0.0 <= prior <= 1.0:
             raise ValueError(f"prior is p(free) for an unknown cell and must be in [0, 1], got {prior}")
         if transitions not in ("cell", "attempt") or rollout not in ("random", "shortest"):
@@ -52,7 +53,7 @@ class BAMCPPlanner:
                              f"got {transitions!r} / {rollout!r}")
         if transitions == "attempt" and rollout == "shortest" and prior == 0.0:
             raise ValueError("BAMCP: shortest rollouts under attempt transitions need prior > 0")
-        self.transitions, self.rollout = transitions, rollout
+        self.transitions, self.rollout, self.keep_tree = transitions, rollout, keep_tree
         self.prior, self.simulations, self.c, self.horizon = float(prior), int(simulations), float(exploration), int(horizon)
         self.seed = seed
         self.rng = random.Random(seed)
@@ -63,11 +64,16 @@ class BAMCPPlanner:
         self.succ = flat_successors(knowledge.shape)
         # every episode draws from the same stream: a world's run does not depend on the episodes before it
         self.rng = random.Random(self.seed)
+        self._next: tuple[_Node, int] | None = None  # (last root, action taken), for keep_tree
 
     def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
         base = [(1 if v == WALL else 0 if v else -1) for v in knowledge.cells.reshape(-1).tolist()]
-        root = _Node()
         v0 = cell[1] * self.w + cell[0]
+        root = None
+        if self.keep_tree and self._next is not None:  # POMCP's reuse: the subtree of what happened
+            last, taken = self._next
+            root = last.kids[taken].get(v0)
+        root = root or _Node()
         if all(s < 0 or base[s] == 1 for s in self.succ[v0]):
             raise NoPathError(f"every move from {cell} is blocked")
         if self.rollout == "shortest" and self.transitions == "attempt":
@@ -80,6 +86,7 @@ class BAMCPPlanner:
         if not choices:
             choices = [a for a in range(4) if root.n[a] > 0]
         a = min(choices, key=lambda i: root.q[i])
+        self._next = (root, a)
         nxt = self.succ[v0][a]
         return Decision((nxt % self.w, nxt // self.w), None, float(root.q[a]), self.simulations)
 
