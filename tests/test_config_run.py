@@ -207,6 +207,18 @@ def test_a_joblib_sweep_runs_jobs_in_parallel_and_reports_the_failed_one(tmp_pat
     assert len(list(tmp_path.glob("multirun/*/*/*/trace.mcap"))) == 2
 
 
+def test_a_local_ray_sweep_runs_both_jobs_and_reports_the_failed_one(tmp_path):
+    pytest.importorskip("hydra_plugins.hydra_ray_launcher")
+    env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0", "RAY_ENABLE_UV_RUN_RUNTIME_ENV": "0"}
+    res = subprocess.run([sys.executable, "-m", "ink.run", "-m", "hydra/launcher=ray",
+                          "+hydra.launcher.ray.init.num_cpus=2", "planner=exact,dstar", "env.world=v:4:2",
+                          f"logs_dir={tmp_path}"], cwd=ROOT, capture_output=True, text=True, timeout=300, env=env)
+    assert res.returncode == O.EXIT_ERROR and "exit 3" in res.stderr, res.stderr[-2000:]
+    results = sorted(tmp_path.glob("multirun/*/*/*/result.json"))
+    assert sorted(json.loads(p.read_text())["outcome"] for p in results) == ["no_path", "reached"]
+    assert len(list(tmp_path.glob("multirun/*/*/*/trace.mcap"))) == 2
+
+
 # -- seeds: a bench row's command re-runs its runs ------------------------------------------------
 
 
