@@ -132,10 +132,11 @@ def sha256(path: Path) -> str:
 
 
 def publish(trace_path: Path, logs_dir: Path) -> Path:
-    """Copy the trace to ``logs/run.mcap`` atomically (readers never see half a file)."""
+    """Copy the trace to ``logs/run.mcap`` atomically (readers never see half a file; the jobs of a
+    parallel sweep each copy to a file of their own first, and the last to finish wins)."""
     logs_dir.mkdir(parents=True, exist_ok=True)
     latest = logs_dir / "run.mcap"
-    tmp = logs_dir / ".run.mcap.tmp"
+    tmp = logs_dir / f".run.mcap.{os.getpid()}.tmp"
     shutil.copyfile(trace_path, tmp)
     os.replace(tmp, latest)
     return latest

@@ -204,6 +204,7 @@ def test_a_joblib_sweep_runs_jobs_in_parallel_and_reports_the_failed_one(tmp_pat
                           "planner=exact,dstar", "env.world=v:4:2", f"logs_dir={tmp_path}"], cwd=ROOT,
                          capture_output=True, text=True, timeout=300)
     assert res.returncode == O.EXIT_ERROR and "exit 3" in res.stderr, res.stderr[-2000:]
+    assert "1 job(s) did not reach every goal" in res.stderr  # the other job is fine (both publish logs/run.mcap)
     assert len(list(tmp_path.glob("multirun/*/*/*/trace.mcap"))) == 2
 
 
