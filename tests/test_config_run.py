@@ -314,3 +314,17 @@ def test_a_bad_bench_option_is_one_line():
     res = subprocess.run([sys.executable, "-m", "ink.bench", "symbolic", "--planner", "bwts", "--worlds", "h",
                           "--set", "bwts.c_e=-1"], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert res.returncode == 2 and "planner.c_e" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_the_continuous_bench_as_a_sweep_gives_the_rows_it_gives_inline(tmp_path):
+    from ink.bench.continuous import assemble_row, plan_layout, run_layout, sweep_runs
+
+    args = ("pointenv", "four_rooms", "dstar", 2, 2, 1, ["lowlevel=scripted"])
+    inline = run_layout(*args)
+    planned = plan_layout(*args)
+    swept = assemble_row("pointenv", "four_rooms", "dstar", 1, None, ["lowlevel=scripted"], planned,
+                         sweep_runs([r["overrides"] for r in planned], "joblib", ["hydra.launcher.n_jobs=2"], tmp_path))
+    for key in ("runs", "reached_first", "outcomes_first", "first_goal_samples_mean", "after_goals_samples_mean"):
+        assert inline[key] == swept[key], key
+    assert [d["goal_samples"] for d in inline["run_details"]] == [d["goal_samples"] for d in swept["run_details"]]
+    assert len(list(tmp_path.glob("multirun/*/trace.mcap"))) == 4

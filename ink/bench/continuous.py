@@ -10,12 +10,21 @@ For each layout, seed and start-goal pair, one ``python -m ink.run`` run built t
 goals"). Run ``i`` of pair ``p`` has ``seed = 1000 * i + p``; every run's exact command is in the
 row's ``runs`` (and ``--traces DIR`` writes its trace). Prints mean +- std samples beside the
 paper's InK-D* figures.
+
+``--launcher joblib|ray|submitit_slurm`` runs the same runs as the jobs of one Hydra multirun (the
+``ink_list`` sweeper in ``hydra_plugins/``) and reads each job's trace back, so the rows are the
+same; ``--launcher-set`` passes the launcher's options, e.g.
+
+    python -m ink.bench continuous --launcher joblib --launcher-set hydra.launcher.n_jobs=8 ...
+    python -m ink.bench continuous --launcher ray --launcher-set +hydra.launcher.ray.init.address=HEAD:6379 ...
+    python -m ink.bench continuous --launcher submitit_slurm --launcher-set hydra.launcher.partition=P ...
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import shutil
 from pathlib import Path
 from typing import Any
 
@@ -95,39 +104,55 @@ def one_run(overrides: list[str], trace: Path | None = None) -> tuple[list[GoalR
     return results, explore[0], str(cfg.lowlevel.name)
 
 
+def plan_layout(env_name: str, layout: str, planner: str, seeds: int, n_pairs: int, goals: int,
+                extra: list[str], fixed: tuple[tuple[int, int], tuple[int, int]] | None = None,
+                traces: Path | None = None, prior: str | None = None, seed0: int = 0) -> list[dict[str, Any]]:
+    """The runs of one row: their ``python -m ink.run`` overrides (run i of pair p has seed
+    ``seed0 + 1000 i + p``) and trace paths. With a ``prior`` (``w3``), every planner runs on the
+    layout resized to the prior's grid (``LAYOUT@12``), on pairs valid in every world of it, and
+    BWTS gets the prior (``planner.belief``)."""
+    layout_name, extra = with_prior(layout, planner, extra, prior)
+    return [{"overrides": run_overrides(env_name, layout_name, planner, s, g, seed0 + 1000 * i + p, goals, extra),
+             "trace": traces / f"{env_name}-{layout}-{planner}-{i}-{p}.mcap" if traces is not None else None}
+            for i in range(seeds) for p, (s, g) in enumerate(pairs(layout, n_pairs, fixed, prior))]
+
+
 def run_layout(env_name: str, layout: str, planner: str, seeds: int, n_pairs: int, goals: int,
                extra: list[str], fixed: tuple[tuple[int, int], tuple[int, int]] | None = None,
                traces: Path | None = None, progress: Any = None, prior: str | None = None,
                seed0: int = 0) -> dict[str, Any]:
-    """One row: ``seeds`` runs of each pair (run i of pair p has seed ``seed0 + 1000 i + p``).
-    With a ``prior`` (``w3``), every planner runs on the
-    layout resized to the prior's grid (``LAYOUT@12``), on pairs valid in every world of it, and
-    BWTS gets the prior (``planner.belief``)."""
-    layout_name, extra = with_prior(layout, planner, extra, prior)
+    """One row, its runs made here one after another (:func:`plan_layout`, :func:`one_run`)."""
+    planned = plan_layout(env_name, layout, planner, seeds, n_pairs, goals, extra, fixed, traces, prior, seed0)
+    done = []
+    for run in planned:
+        done.append(one_run(run["overrides"], run["trace"]))
+        if progress is not None:
+            progress.update(1)
+    return assemble_row(env_name, layout, planner, goals, prior, extra, planned, done)
+
+
+def assemble_row(env_name: str, layout: str, planner: str, goals: int, prior: str | None, extra: list[str],
+                 planned: list[dict[str, Any]], done: list[tuple[list[GoalResult], int, str]]) -> dict[str, Any]:
+    """A row from its planned runs and what each gave (goal results, exploration samples, low level)."""
     first, first_reached, after, seconds, runs, training = [], [], [], [], [], []
     outcomes: dict[str, int] = {}
     lowlevel = ""
-    for i in range(seeds):
-        for p, (s, g) in enumerate(pairs(layout, n_pairs, fixed, prior)):
-            overrides = run_overrides(env_name, layout_name, planner, s, g, seed0 + 1000 * i + p, goals, extra)
-            trace = traces / f"{env_name}-{layout}-{planner}-{i}-{p}.mcap" if traces is not None else None
-            results, explored, lowlevel = one_run(overrides, trace)
-            training.append(explored)
-            r = results[0]
-            seconds.append(r.seconds)
-            first.append(r.samples)
-            if r.reached:
-                first_reached.append(r.samples)
-            outcomes[r.outcome] = outcomes.get(r.outcome, 0) + 1
-            revisit = results[-1] if goals and len(results) == goals + 2 else None
-            if revisit is not None:
-                after.append(revisit.samples)
-            runs.append({"command": command(overrides), "outcome": r.outcome, "first_goal_samples": r.samples,
-                         "after_goals_samples": revisit.samples if revisit else None,
-                         "training_samples": explored, "goal_samples": [g.samples for g in results],
-                         "trace": str(trace) if trace is not None else None})
-            if progress is not None:
-                progress.update(1)
+    for run, (results, explored, lowlevel) in zip(planned, done):
+        training.append(explored)
+        r = results[0]
+        seconds.append(r.seconds)
+        first.append(r.samples)
+        if r.reached:
+            first_reached.append(r.samples)
+        outcomes[r.outcome] = outcomes.get(r.outcome, 0) + 1
+        revisit = results[-1] if goals and len(results) == goals + 2 else None
+        if revisit is not None:
+            after.append(revisit.samples)
+        trace = run["trace"]
+        runs.append({"command": command(run["overrides"]), "outcome": r.outcome, "first_goal_samples": r.samples,
+                     "after_goals_samples": revisit.samples if revisit else None,
+                     "training_samples": explored, "goal_samples": [g.samples for g in results],
+                     "trace": str(trace) if trace is not None else None})
     return {"env": env_name, "layout": layout, "planner": planner, "lowlevel": lowlevel, "runs": len(first),
             "reached_first": len(first_reached), "outcomes_first": outcomes, "first_goal_samples_mean": float(np.mean(first)),
             "first_goal_samples_std": float(np.std(first)),
@@ -149,6 +174,41 @@ def run_layout(env_name: str, layout: str, planner: str, seeds: int, n_pairs: in
             "overrides": extra, "run_details": runs}
 
 
+def sweep_runs(overrides: list[list[str]], launcher: str, launcher_set: list[str],
+               directory: Path) -> list[tuple[list[GoalResult], int, str]]:
+    """Every run as one job of a Hydra multirun through ``hydra/launcher=LAUNCHER`` (the
+    ``ink_list`` sweeper launches exactly these override lists), read back from each job's trace."""
+    import subprocess
+    import sys
+
+    directory.mkdir(parents=True, exist_ok=True)
+    (directory / "runs.json").write_text(json.dumps(overrides, indent=1))
+    cmd = [sys.executable, "-m", "ink.run", "-m", "hydra/sweeper=ink_list", f"hydra.sweeper.runs={directory / 'runs.json'}",
+           f"hydra/launcher={launcher}", *launcher_set, f"hydra.sweep.dir={directory / 'multirun'}",
+           f"logs_dir={directory}"]
+    print("sweep:", command(["-m", *cmd[4:]]), flush=True)
+    res = subprocess.run(cmd, text=True, capture_output=True)
+    if res.returncode not in (0, 1):  # 1: some job did not reach every goal (each job's trace tells)
+        raise SystemExit(f"the sweep failed (exit {res.returncode}): {res.stderr.strip().splitlines()[-1:]}")
+    return [results_from_trace(directory / "multirun" / str(i) / "trace.mcap", o) for i, o in enumerate(overrides)]
+
+
+def results_from_trace(path: Path, overrides: list[str]) -> tuple[list[GoalResult], int, str]:
+    """What :func:`one_run` returns, read from a run's trace: its goals' results, its exploration
+    samples and its low level. A job that left no trace counts as one ``error`` goal."""
+    from ink.trace import read_trace
+    from ink.trace.messages import EpisodeMsg, Subgoal
+
+    lowlevel = str(compose(overrides).lowlevel.name)
+    if not path.is_file():
+        return [GoalResult((0, 0), (0, 0), "error", 0, 0, 0.0, 0.0)], 0, lowlevel
+    trace = read_trace(path)
+    ends = [m for m in trace.on(EpisodeMsg.channel) if m.outcome != "running"]
+    explored = sum(m.samples for m in trace.on(Subgoal.channel) if m.strategy == "explore")
+    results = [GoalResult(tuple(m.start), tuple(m.goal), m.outcome, m.steps, m.samples, m.seconds, 0.0) for m in ends]
+    return results or [GoalResult((0, 0), (0, 0), "error", 0, 0, 0.0, 0.0)], explored, lowlevel
+
+
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--env", default="pointenv", choices=["pointenv", "pointmaze", "antmaze"])
     ap.add_argument("--layouts", nargs="+", default=["four_rooms", "medium", "hard"])
@@ -166,6 +226,10 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--traces", type=Path, help="write every run's trace into this directory")
     ap.add_argument("--prior", choices=["w3"], help="InK-BWTS with this prior belief set (the paper's W_3): every "
                                                     "planner runs on the mazes resized to its grid, on pairs valid in all")
+    ap.add_argument("--launcher", help="run every run as a job of one Hydra multirun through this launcher (joblib, "
+                                       "ray, submitit_slurm; its extra installed): the same rows, read from the traces")
+    ap.add_argument("--launcher-set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a launcher override, e.g. hydra.launcher.n_jobs=8 or +hydra.launcher.ray.init.address=HOST:6379")
     ap.add_argument("--out")
     ap.add_argument("--plot", help="a PNG: cumulative samples over the goal sequence per layout (InK vs non-InK), "
                                    "and the from-scratch samples")
@@ -227,10 +291,29 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
         build(compose(run_overrides(args.env, lay, p, s, g, 0, 0, extra)))
     rows = []
     jobs = [(p, lay) for p in args.planner for lay in args.layouts]
-    with tqdm(total=len(jobs) * args.seeds * args.pairs, desc="InK runs", unit="run") as bar:
+    if args.launcher:  # one multirun for every row's runs; the traces are the jobs' own
+        import time
+
+        planned = {(p, lay): plan_layout(args.env, lay, p, args.seeds, args.pairs, args.goals, common + per_planner[p],
+                                         fixed, args.traces, args.prior) for p, lay in jobs}
+        flat = [run for p, lay in jobs for run in planned[(p, lay)]]
+        where = Path("logs") / "bench" / time.strftime("%Y-%m-%d_%H-%M-%S")
+        done = iter(sweep_runs([r["overrides"] for r in flat], args.launcher, args.launcher_set, where))
+        for i, run in enumerate(flat):
+            job_trace = where / "multirun" / str(i) / "trace.mcap"
+            if run["trace"] is not None and job_trace.is_file():
+                shutil.copyfile(job_trace, run["trace"])
+            else:
+                run["trace"] = job_trace
         for p, lay in jobs:
-            rows.append(run_layout(args.env, lay, p, args.seeds, args.pairs, args.goals, common + per_planner[p],
-                                   fixed, args.traces, bar, args.prior))
+            got = [next(done) for _ in planned[(p, lay)]]
+            rows.append(assemble_row(args.env, lay, p, args.goals, args.prior, common + per_planner[p],
+                                     planned[(p, lay)], got))
+    else:
+        with tqdm(total=len(jobs) * args.seeds * args.pairs, desc="InK runs", unit="run") as bar:
+            for p, lay in jobs:
+                rows.append(run_layout(args.env, lay, p, args.seeds, args.pairs, args.goals, common + per_planner[p],
+                                       fixed, args.traces, bar, args.prior))
     head = (f"{'planner':<8} {'layout':<11} {'runs':>4} {'reached':>7} {'first goal':>16} {'(reached only)':>16} "
             f"{'paper':>7} {'after N goals':>15} {'paper':>6}")
     print(head)
