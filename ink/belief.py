@@ -180,12 +180,15 @@ def one_wall_worlds(
 
 #: the paper's W_3: the three mazes on one 12 x 12 knowledge grid (``ink.envs.layouts.resized``)
 W3 = ("four_rooms@12", "medium@12", "hard@12")
-PRIORS = ("h", "v", "hv", "w3")
+#: shipped prior files (``ink/envs/layouts/priors/NAME.txt``), usable by name
+PRIOR_DIR = Path(__file__).parent / "envs" / "layouts" / "priors"
+PRIORS = ("h", "v", "hv", "w3", *sorted(p.stem for p in PRIOR_DIR.glob("*.txt")))
 
 
 def named_belief(name: str, shape: tuple[int, int] = (10, 10), start: Cell = (0, 0), goal: Cell = (9, 9)) -> BeliefSet:
     """``"h"``, ``"v"`` or ``"hv"`` (W_h, W_v, W_h union W_v on ``shape``), ``"w3"`` (the paper's
-    three mazes, 12 x 12), or the path of a prior file (:func:`prior_file`)."""
+    three mazes, 12 x 12), a shipped prior file's name (``u_shapes``), or the path of a prior file
+    (:func:`prior_file`)."""
     if name == "h" or name == "v":
         return one_wall_worlds(name, shape, start, goal)
     if name == "hv":
@@ -195,6 +198,8 @@ def named_belief(name: str, shape: tuple[int, int] = (10, 10), start: Cell = (0,
     if name == "w3":
         layouts = [load_layout(n) for n in W3]
         return BeliefSet(np.stack([lay.walls for lay in layouts]), [lay.name for lay in layouts])
+    if (PRIOR_DIR / f"{name}.txt").is_file():
+        return prior_file(PRIOR_DIR / f"{name}.txt")
     if Path(name).is_file():
         return prior_file(Path(name))
     raise ValueError(f"unknown belief set {name!r}: choose one of {', '.join(PRIORS)} or give a prior file")

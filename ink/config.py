@@ -40,7 +40,9 @@ def _cell(value: Any, key: str, optional: bool = False) -> None:
 def _prior(name: str) -> bool:
     from pathlib import Path
 
-    return name in ("h", "v", "hv", "w3") or Path(name).is_file()
+    from ink.belief import PRIORS
+
+    return name in PRIORS or Path(name).is_file()
 
 
 def _show(value: Any) -> str:

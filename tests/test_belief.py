@@ -62,3 +62,25 @@ def test_generate_belief_set_is_consistent_and_cropped():
     assert [lab for lab in b.labels if lab.startswith("h:3:")] == ["h:3:4"]
     reduced = generate(m, box, (2, 2), (10, 10), offsets=(1, 2, 5, 9))
     assert len(reduced) < len(b)
+
+
+def test_the_shipped_u_prior_holds_the_four_orientations_of_the_u():
+    from ink.envs.layouts import load_layout
+    from ink.search import UNREACHABLE, distance_field
+
+    b = named_belief("u_shapes")
+    u = load_layout("u").walls
+    assert len(b) == 4 and b.shape == (3, 3)
+    rotations = {np.rot90(u, k).tobytes() for k in range(4)}
+    assert {w.tobytes() for w in b.walls} == rotations  # exactly the U turned four ways, the true one included
+    for w in b.walls:  # every world: 7 free cells, all connected
+        free = np.argwhere(~w)
+        d = distance_field(w, (int(free[0][1]), int(free[0][0])))
+        assert len(free) == 7 and (d[~w] < UNREACHABLE).all()
+
+
+def test_a_shipped_prior_is_accepted_by_name():
+    from ink.build import build, compose
+
+    run = build(compose(["planner=bwts", "planner.belief=u_shapes", "env=pointmaze", "env.layout=u", "lowlevel=scripted"]))
+    assert len(run.planner.belief) == 4
