@@ -187,9 +187,9 @@ def sweep_runs(overrides: list[list[str]], launcher: str, launcher_set: list[str
            f"hydra/launcher={launcher}", *launcher_set, f"hydra.sweep.dir={directory / 'multirun'}",
            f"logs_dir={directory}"]
     print("sweep:", command(["-m", *cmd[4:]]), flush=True)
-    res = subprocess.run(cmd, text=True, capture_output=True)
-    if res.returncode not in (0, 1):  # 1: some job did not reach every goal (each job's trace tells)
-        raise SystemExit(f"the sweep failed (exit {res.returncode}): {res.stderr.strip().splitlines()[-1:]}")
+    code = subprocess.run(cmd).returncode  # the launcher's own progress and each job's summary go to the console
+    if code not in (0, 1):  # 1: some job did not reach every goal (each job's trace tells)
+        raise SystemExit(f"the sweep failed (exit {code}); its output is above")
     return [results_from_trace(directory / "multirun" / str(i) / "trace.mcap", o) for i, o in enumerate(overrides)]
 
 
@@ -200,13 +200,14 @@ def results_from_trace(path: Path, overrides: list[str]) -> tuple[list[GoalResul
     from ink.trace.messages import EpisodeMsg, Subgoal
 
     lowlevel = str(compose(overrides).lowlevel.name)
+    crashed = [GoalResult((0, 0), (0, 0), "error", 0, 0, 0.0, 0.0)]
     if not path.is_file():
-        return [GoalResult((0, 0), (0, 0), "error", 0, 0, 0.0, 0.0)], 0, lowlevel
+        return crashed, 0, lowlevel
     trace = read_trace(path)
     ends = [m for m in trace.on(EpisodeMsg.channel) if m.outcome != "running"]
     explored = sum(m.samples for m in trace.on(Subgoal.channel) if m.strategy == "explore")
     results = [GoalResult(tuple(m.start), tuple(m.goal), m.outcome, m.steps, m.samples, m.seconds, 0.0) for m in ends]
-    return results or [GoalResult((0, 0), (0, 0), "error", 0, 0, 0.0, 0.0)], explored, lowlevel
+    return results or crashed, explored, lowlevel
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
