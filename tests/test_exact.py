@@ -147,8 +147,8 @@ def test_compiled_search_matches_value_iteration_on_random_sets(seed):
 @needs_c
 def test_compiled_additions_do_not_change_the_optimum():
     belief, goal = hv((6, 6))
-    values = {(s, t): ExactSolver(belief, goal, backend="c", symmetry=s, thresholds=t).value((0, 0))
-              for s in (False, True) for t in (False, True)}
+    values = {(s, t, g): ExactSolver(belief, goal, backend="c", symmetry=s, thresholds=t, group_values=g).value((0, 0))
+              for s in (False, True) for t in (False, True) for g in (False, True)}
     assert max(values.values()) - min(values.values()) < 1e-9
 
 

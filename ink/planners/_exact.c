@@ -51,6 +51,9 @@ typedef struct {
     PyObject *progress;     /* called every 2^20 nodes with (nodes, memo entries), or NULL */
     int failed;             /* 1: node budget exceeded, 2: a Python exception (e.g. Ctrl-C) */
     int plain;              /* 1: no thresholds (children solved exactly, as the Python search does): for measuring */
+    int16_t *gworlds;       /* gworlds[g * gmax + i]: the i-th world of group g */
+    int *gsize, gmax;       /* worlds per group, their maximum */
+    double *gvalue;         /* gvalue[(g * ncell + v) << gmax | local mask]: C* of that group's sub-belief, or NAN */
 } Solver;
 
 /* -- sets ---------------------------------------------------------------------------------- */
@@ -142,7 +145,7 @@ static entry_t *lookup(Solver *s, int v, const set_t *a, int insert) {
 
 /* h(v, S): mean shortest distance over the worlds plus, per line group the agent must cross,
  * the k (k - 1) / 2 bumps its k remaining candidate openings cost at least (exact.py's docstring). */
-static double bound(const Solver *s, int v, const set_t *a, int k) {
+static double closed_bound(const Solver *s, int v, const set_t *a, int k) {
     const int32_t *d = s->dist + (size_t)v * s->n;
     double sum = 0.0;
     for (int i = 0; i < s->nwords; i++) {
@@ -158,6 +161,46 @@ static double bound(const Solver *s, int v, const set_t *a, int k) {
         set_and(s, &m, a, &s->groupmask[g]);
         int kg = set_count(s, &m);
         sum += 0.5 * kg * (kg - 1);
+    }
+    return sum / k;
+}
+
+static double solve(Solver *s, int v, const set_t *a, double cap);
+
+/* With worlds from several groups, a tighter bound: being told the group can only help, so
+ * C*(v, S) >= sum_g |S_g| / |S| C*(v, S_g), each group's own optimum solved exactly (once, cached);
+ * it charges the walking back and forth along a line that the closed form leaves out. */
+static double bound(Solver *s, int v, const set_t *a, int k) {
+    if (!s->gvalue) return closed_bound(s, v, a, k);
+    double sum = 0.0;
+    int groups = 0;
+    for (int g = 0; g < s->ngroups && groups < 2; g++) {
+        set_t m;
+        set_and(s, &m, a, &s->groupmask[g]);
+        if (set_count(s, &m)) groups++;
+    }
+    if (groups < 2) return closed_bound(s, v, a, k);
+    for (int g = 0; g < s->ngroups; g++) {
+        set_t m;
+        set_and(s, &m, a, &s->groupmask[g]);
+        int kg = set_count(s, &m);
+        if (!kg) continue;
+        if (kg == 1) {
+            sum += s->dist[(size_t)v * s->n + first_world(s, &m)];
+            continue;
+        }
+        unsigned local = 0;
+        for (int i = 0; i < s->gsize[g]; i++) {
+            int w = s->gworlds[g * s->gmax + i];
+            if (m.b[w >> 6] >> (w & 63) & 1) local |= 1u << i;
+        }
+        double *slot = &s->gvalue[(((size_t)g * s->ncell + v) << s->gmax) | local];
+        if (isnan(*slot)) {
+            double value = solve(s, v, &m, INFINITY);
+            if (s->failed) return 0.0;  /* the caller stops on failed */
+            *slot = value;
+        }
+        sum += kg * *slot;
     }
     return sum / k;
 }
@@ -188,8 +231,6 @@ static int cmp_probe(const void *pa, const void *pb) {
     if (a->u != b->u) return a->u - b->u;
     return a->c - b->c;
 }
-
-static double solve(Solver *s, int v, const set_t *a, double cap);
 
 /* Search (v, a) below cap; fills its memo entry (exact value and choice, or a lower bound >= cap). */
 static double search(Solver *s, int v, const set_t *a, double cap) {
@@ -239,6 +280,7 @@ static double search(Solver *s, int v, const set_t *a, double cap) {
             np++;
         }
     }
+    if (s->failed) { free(probes); return INFINITY; }  /* a group value's search ran out of budget */
     qsort(probes, np, sizeof(probe_t), cmp_probe);
     double limit = best < cap ? best : cap;
     double lower = INFINITY;  /* least proven lower bound among refuted probes */
@@ -342,13 +384,13 @@ static int read_buffer(PyObject *obj, Py_buffer *view, Py_ssize_t itemsize, Py_s
 
 /* Solver(walls: uint8[n, H*W], dist: int32[H*W, n], group_of: int16[n], cross: uint8[G, H*W],
  *        shape: (H, W), goal: int, perm: int16[n] | None, budget: int, progress: callable | None,
- *        plain: int) */
+ *        plain: int, tight: int (group-value bound, where groups are small enough)) */
 static int Solver_init(Solver *s, PyObject *args, PyObject *kw) {
     PyObject *walls, *dist, *group_of, *cross, *perm, *progress;
-    int h, w, goal, ngroups, plain = 0;
+    int h, w, goal, ngroups, plain = 0, tight = 1;
     long long budget;
-    if (!PyArg_ParseTuple(args, "OOOOi(ii)iOLO|i", &walls, &dist, &group_of, &cross, &ngroups, &h, &w, &goal,
-                          &perm, &budget, &progress, &plain))
+    if (!PyArg_ParseTuple(args, "OOOOi(ii)iOLO|ii", &walls, &dist, &group_of, &cross, &ngroups, &h, &w, &goal,
+                          &perm, &budget, &progress, &plain, &tight))
         return -1;
     Py_buffer bw, bd, bg, bc;
     if (PyObject_GetBuffer(walls, &bw, PyBUF_C_CONTIGUOUS) < 0) return -1;
@@ -383,6 +425,21 @@ static int Solver_init(Solver *s, PyObject *args, PyObject *kw) {
     memcpy(s->cross, bc.buf, (size_t)ngroups * ncell);
     const int16_t *go = (const int16_t *)bg.buf;
     for (int k = 0; k < n; k++) s->groupmask[go[k]].b[k >> 6] |= 1ull << (k & 63);
+    s->gsize = (int *)calloc(ngroups ? ngroups : 1, sizeof(int));
+    s->gmax = 0;
+    for (int k = 0; k < n; k++) s->gsize[go[k]]++;
+    for (int g = 0; g < ngroups; g++) if (s->gsize[g] > s->gmax) s->gmax = s->gsize[g];
+    s->gworlds = NULL;
+    s->gvalue = NULL;
+    size_t cells = (size_t)ngroups * ncell << (s->gmax < 16 ? s->gmax : 16);
+    if (tight && s->gmax >= 2 && s->gmax <= 12 && cells * sizeof(double) <= (256u << 20)) {
+        s->gworlds = (int16_t *)malloc(sizeof(int16_t) * (size_t)ngroups * s->gmax);
+        s->gvalue = (double *)malloc(cells * sizeof(double));
+        for (size_t i = 0; i < cells; i++) s->gvalue[i] = NAN;
+        int *fill = (int *)calloc(ngroups, sizeof(int));
+        for (int k = 0; k < n; k++) s->gworlds[go[k] * s->gmax + fill[go[k]]++] = (int16_t)k;
+        free(fill);
+    }
     PyBuffer_Release(&bw); PyBuffer_Release(&bd); PyBuffer_Release(&bg); PyBuffer_Release(&bc);
     s->perm = NULL;
     if (perm != Py_None) {
@@ -410,6 +467,7 @@ static int Solver_init(Solver *s, PyObject *args, PyObject *kw) {
 
 static void Solver_dealloc(Solver *s) {
     free(s->dist); free(s->groupmask); free(s->cross); free(s->perm); free(s->table);
+    free(s->gsize); free(s->gworlds); free(s->gvalue);
     Py_XDECREF(s->progress);
     Py_TYPE(s)->tp_free((PyObject *)s);
 }

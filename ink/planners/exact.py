@@ -103,10 +103,11 @@ class ExactSolver:
 
     ``backend``: ``"auto"`` (the compiled search where it is built and fits, else Python),
     ``"c"`` or ``"python"``. ``progress(nodes, entries)`` is called every 2^20 nodes (compiled only).
-    ``symmetry`` and ``thresholds`` switch the compiled search's additions off, for measuring them."""
+    ``symmetry``, ``thresholds`` and ``group_values`` switch the compiled search's additions off,
+    for measuring them."""
 
     def __init__(self, belief: BeliefSet, goal: Cell, node_budget: int = 2_000_000, backend: str = "auto",
-                 progress=None, symmetry: bool = True, thresholds: bool = True) -> None:
+                 progress=None, symmetry: bool = True, thresholds: bool = True, group_values: bool = True) -> None:
         if backend not in ("auto", "c", "python"):
             raise ValueError(f"exact solver backend must be auto, c or python, got {backend!r}")
         self.belief, self.goal, self.node_budget = belief, goal, node_budget
@@ -134,7 +135,7 @@ class ExactSolver:
                              self.group_of.astype(np.int16), np.ascontiguousarray(self.must_cross, dtype=np.uint8),
                              self.n_groups, (self.h, self.w), goal[1] * self.w + goal[0],
                              transpose_permutation(belief, goal) if symmetry else None, node_budget, progress,
-                             int(not thresholds))
+                             int(not thresholds), int(group_values))
 
     @property
     def nodes(self) -> int:
