@@ -1,6 +1,6 @@
 """C* on n x n W_hv (one horizontal or vertical wall, one opening) versus D* and BWTS.
 
-    python benchmarks/exact_hv.py 4 5 6 7 8 9 10          # the compiled search (the default)
+    python benchmarks/exact_hv.py 4 5 6 7 8 9 10 11 12    # the compiled search (the default)
     python benchmarks/exact_hv.py --backend python 4 5 6 7  # the Python reference search
 
 Shows how far below D* the optimum lies as the grid grows. ``nodes`` are belief states expanded
