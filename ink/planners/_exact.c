@@ -8,7 +8,8 @@
  *    too dear; the memo keeps lower bounds from refuted searches and exact values;
  *  - symmetry: when the belief set is closed under the diagonal transpose and the goal lies on
  *    the diagonal, (v, S) and its transpose share one memo entry;
- *  - worlds as bitsets (up to 256) and per-cell tables, so a bound costs a few popcounts.
+ *  - worlds as bitsets (up to 256) and per-cell tables, so a bound costs a few popcounts;
+ *  - where a belief mixes line groups, the groups' own optima as the bound (see `bound`).
  *
  * The Python search stays the reference (tests compare both on small sets).
  */

@@ -19,8 +19,10 @@ On W_h from (0, 0) to (9, 9) this bound is 18 + 4.5 = 22.5 = C*, which the searc
 
 Two searches give the same values: the compiled one (``_exact.c``, built by the install; the
 default wherever it is built, for up to 256 worlds on up to 256 cells), which adds a threshold
-search, bitsets and the transpose symmetry, and this module's Python search (``backend="python"``,
-the reference the tests compare it with, and the fallback where no C compiler was found).
+search, bitsets, the transpose symmetry and a tighter bound for beliefs that mix line groups
+(sum over groups of |S_g| / |S| C*(v, S_g), each group solved exactly), and this module's Python
+search (``backend="python"``, the reference the tests compare it with, and the fallback where no
+C compiler was found).
 """
 
 from __future__ import annotations
