@@ -77,6 +77,8 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> list[dict[str, Any]]:
     from tqdm import tqdm
 
+    if args.seeds < 1 or args.pairs < 1:
+        raise SystemExit("error: --seeds and --pairs must be >= 1 (use --classes to run fewer pair classes)")
     extra = list(args.set)
     if args.lowlevel:
         extra.insert(0, f"lowlevel={args.lowlevel}")
