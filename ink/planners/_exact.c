@@ -295,29 +295,23 @@ static double search(Solver *s, int v, const set_t *a, double cap) {
         int km = set_count(s, &minus), kp = n - km;
         double pm = (double)km / n, pp = (double)kp / n, base = d[u] + 1;
         double hm = bound(s, u, &minus, km), hp = bound(s, c, &plus, kp);
-        /* the outcome with the larger share first: it decides more of the probe's value */
-        double vm, vp, value;
-        if (pm >= pp) {
-            vm = solve(s, u, &minus, s->plain ? INFINITY : (limit - base - pp * hp) / pm);
-            if (s->failed) break;
-            if (base + pm * vm + pp * hp >= limit - EPS) {
-                value = base + pm * vm + pp * hp;
-                if (value < lower) lower = value;
-                continue;
-            }
-            vp = solve(s, c, &plus, s->plain ? INFINITY : (limit - base - pm * vm) / pp);
-        } else {
-            vp = solve(s, c, &plus, s->plain ? INFINITY : (limit - base - pm * hm) / pp);
-            if (s->failed) break;
-            if (base + pm * hm + pp * vp >= limit - EPS) {
-                value = base + pm * hm + pp * vp;
-                if (value < lower) lower = value;
-                continue;
-            }
-            vm = solve(s, u, &minus, s->plain ? INFINITY : (limit - base - pp * vp) / pm);
-        }
+        /* the outcome with the larger share first (f), then the other (o): the first decides more
+         * of the probe's value, and each is searched only below what would still beat `limit` */
+        const int cell[2] = {u, c};
+        const set_t *sub[2] = {&minus, &plus};
+        const double p[2] = {pm, pp}, hb[2] = {hm, hp};
+        const int f = pm >= pp ? 0 : 1, o = 1 - f;
+        double val[2], value;
+        val[f] = solve(s, cell[f], sub[f], s->plain ? INFINITY : (limit - base - p[o] * hb[o]) / p[f]);
         if (s->failed) break;
-        value = base + pm * vm + pp * vp;
+        if (base + p[f] * val[f] + p[o] * hb[o] >= limit - EPS) {
+            value = base + p[f] * val[f] + p[o] * hb[o];
+            if (value < lower) lower = value;
+            continue;
+        }
+        val[o] = solve(s, cell[o], sub[o], s->plain ? INFINITY : (limit - base - p[f] * val[f]) / p[o]);
+        if (s->failed) break;
+        value = base + pm * val[0] + pp * val[1];
         if (value < limit - EPS) {
             best = value;
             best_u = u;
