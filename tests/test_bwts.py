@@ -4,6 +4,7 @@ import pytest
 from ink.belief import BeliefSet, named_belief, one_wall_worlds
 from ink.evaluate import evaluate
 from ink.planners.bwts import BWTS, BWTSPlanner
+from ink.planners.compiled import compiled
 from ink.planners.dstar import DStarLite
 from ink.planners.exact import ExactSolver
 from ink.planners.rollouts import simulate, strategy_names
@@ -97,15 +98,7 @@ def test_rollout_set_is_configurable():
     assert ev.all_reached and ev.mean_steps >= 22.5
 
 
-def _rollouts_built() -> bool:
-    try:
-        from ink.planners import _rollouts  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
-@pytest.mark.skipif(not _rollouts_built(), reason="the compiled rollouts are not built")
+@pytest.mark.skipif(compiled("_rollouts") is None, reason="the compiled rollouts are not built")
 @pytest.mark.parametrize("seed", range(4))
 def test_compiled_rollouts_equal_the_numpy_reference(seed):
     # random worlds, starts, goals, step caps and strategy subsets: the same costs and the same actions

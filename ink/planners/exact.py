@@ -34,6 +34,7 @@ import numpy as np
 from ink.belief import BeliefSet
 from ink.grid import DELTAS, Cell, GridMap, flat_successors
 from ink.planners.base import Decision, NoPathError
+from ink.planners.compiled import compiled, not_built
 from ink.search import UNREACHABLE, distance_field
 
 
@@ -93,11 +94,7 @@ def transpose_permutation(belief: BeliefSet, goal: Cell) -> np.ndarray | None:
 
 
 def compiled_available() -> bool:
-    try:
-        from ink.planners import _exact  # noqa: F401
-    except ImportError:
-        return False
-    return True
+    return compiled("_exact") is not None
 
 
 class ExactSolver:
@@ -125,13 +122,13 @@ class ExactSolver:
         self.memo: dict[tuple[int, bytes], _Choice] = {}
         self._nodes = 0
         fits = len(belief) <= 256 and self.h * self.w <= 256
-        if backend == "c" and not (compiled_available() and fits):
-            raise ValueError("the compiled exact solver is not built (reinstall with a C compiler: pip install -e .) "
-                             "or the belief set is over 256 worlds / cells; use backend='python'")
+        if backend == "c" and not compiled_available():
+            raise not_built("exact solver")
+        if backend == "c" and not fits:
+            raise ValueError("the compiled exact solver takes up to 256 worlds on up to 256 cells; use backend='python'")
         self._c = None
         if backend != "python" and fits and compiled_available():
-            from ink.planners._exact import Solver
-
+            Solver = compiled("_exact").Solver
             dist = np.ascontiguousarray(np.minimum(self.dist, UNREACHABLE).astype(np.int32).T)
             self._c = Solver(np.ascontiguousarray(self.flat, dtype=np.uint8), dist,
                              self.group_of.astype(np.int16), np.ascontiguousarray(self.must_cross, dtype=np.uint8),
@@ -165,8 +162,7 @@ class ExactSolver:
         v, idx = cell[1] * self.w + cell[0], np.sort(np.asarray(idx, dtype=np.int64))
         if self._c is None:
             return self._solve(v, idx)
-        from ink.planners._exact import BudgetError
-
+        BudgetError = compiled("_exact").BudgetError
         try:
             value, u, c = self._c.choice(v, idx)
         except BudgetError as exc:

@@ -23,6 +23,7 @@ import numpy as np
 
 from ink.belief import BeliefSet
 from ink.grid import DELTAS, Cell
+from ink.planners.compiled import compiled, not_built
 
 SWEEPS = ("left", "right")
 TARGETS = ("goal", "left_mid", "right_mid", "bottom_mid", "top_mid")
@@ -63,14 +64,11 @@ def simulate(walls: np.ndarray, start: Cell, goal: Cell, max_steps: int | None =
     """
     if backend not in ("auto", "c", "numpy"):
         raise ValueError(f"rollout backend must be auto, c or numpy, got {backend!r}")
-    if backend != "numpy":
-        try:
-            from ink.planners import _rollouts
-        except ImportError:
-            if backend == "c":
-                raise ValueError("the compiled rollouts are not built (reinstall with a C compiler: pip install -e .)")
-        else:
-            return _simulate_c(_rollouts, walls, start, goal, max_steps, record, targets, sweeps)
+    module = compiled("_rollouts") if backend != "numpy" else None
+    if backend == "c" and module is None:
+        raise not_built("rollouts")
+    if module is not None:
+        return _simulate_c(module, walls, start, goal, max_steps, record, targets, sweeps)
     return _simulate_numpy(walls, start, goal, max_steps, record, targets, sweeps)
 
 
