@@ -88,8 +88,11 @@ class BWTSConf:
     offsets: list[int] = MISSING
     sparse_beyond: int = MISSING
     reuse: bool = MISSING
+    backend: str = MISSING
 
     def __post_init__(self) -> None:
+        _check(self.backend in ("auto", "c", "python"), "planner.backend",
+               f"use auto (compiled where built), c or python, got {self.backend!r}")
         _check(self.iterations >= 1, "planner.iterations", f"must be >= 1, got {self.iterations}")
         _check(self.rebuild_iterations >= 1, "planner.rebuild_iterations", f"must be >= 1, got {self.rebuild_iterations}")
         _check(self.c_e > 0, "planner.c_e", f"the LCB exploration constant must be > 0, got {self.c_e}")

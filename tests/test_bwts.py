@@ -18,10 +18,15 @@ def two_worlds() -> BeliefSet:
     return BeliefSet(np.stack([a, np.zeros((2, 3), dtype=bool)]), ("A", "B"))
 
 
-def test_chance_and_decision_recursion_by_hand():
+BACKENDS = ["python", pytest.param("c", marks=pytest.mark.skipif(compiled("_bwts") is None,
+                                                                  reason="the compiled BWTS search is not built"))]
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_chance_and_decision_recursion_by_hand(backend):
     # right first: A bumps (1) then goes round (4), B arrives in 2: chance Q = (4 + 1)/2, decision 1 + 2.5
     b = two_worlds()
-    bw = BWTS(b, (2, 0), seed=0)
+    bw = BWTS(b, (2, 0), seed=0, backend=backend)
     root = bw.root((0, 0))
     stats = bw.search(root, 10_000)
     assert stats.complete and root.complete
@@ -44,11 +49,12 @@ def hv(shape):
     return one_wall_worlds("h", shape, (0, 0), goal).union(one_wall_worlds("v", shape, (0, 0), goal)), goal
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("shape", [(4, 4), (5, 5), (4, 5)])
-def test_bwts_reaches_cstar_on_small_grids(shape):
+def test_bwts_reaches_cstar_on_small_grids(shape, backend):
     belief, goal = hv(shape)
     cstar = ExactSolver(belief, goal).value((0, 0))
-    ev = evaluate(BWTSPlanner(belief, iterations=3000, seed=1), belief, (0, 0), goal)
+    ev = evaluate(BWTSPlanner(belief, iterations=3000, seed=1, backend=backend), belief, (0, 0), goal)
     assert ev.all_reached
     assert ev.mean_steps == pytest.approx(cstar)
 
@@ -59,18 +65,69 @@ def hv6():
     return belief, goal, ExactSolver(belief, goal).value((0, 0))
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_bwts_never_beats_cstar_and_never_loses_to_dstar(seed, hv6):
+def test_bwts_never_beats_cstar_and_never_loses_to_dstar(seed, backend, hv6):
     belief, goal, cstar = hv6
-    ev = evaluate(BWTSPlanner(belief, iterations=300, seed=seed), belief, (0, 0), goal)
+    ev = evaluate(BWTSPlanner(belief, iterations=300, seed=seed, backend=backend), belief, (0, 0), goal)
     assert ev.all_reached and ev.mean_steps >= cstar - 1e-9
     assert ev.mean_steps <= evaluate(DStarLite(), belief, (0, 0), goal).mean_steps + 1e-9
 
 
-def test_bwts_on_wh_is_optimal():
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_bwts_on_wh_is_optimal(backend):
     b = named_belief("h")
-    ev = evaluate(BWTSPlanner(b, iterations=500, seed=0), b)
+    ev = evaluate(BWTSPlanner(b, iterations=500, seed=0, backend=backend), b)
     assert ev.mean_steps == pytest.approx(22.5)
+
+
+def tree_shape(node):
+    """A complete tree as nested tuples: (cell, size, q, complete, ((action, q, minus, plus), ...))."""
+    kids = tuple(sorted((c.action, c.q, tree_shape(c.minus) if c.minus else None,
+                         tree_shape(c.plus) if c.plus else None) for c in node.children))
+    return (node.cell, node.size, node.q, node.complete, kids)
+
+
+@pytest.mark.skipif(compiled("_bwts") is None, reason="the compiled BWTS search is not built")
+@pytest.mark.parametrize("case", ["two", "hv3", "hv3x4", "hv4_half", "hv3_x12"])
+def test_compiled_search_builds_the_python_tree_when_complete(case):
+    # the two searches draw different random numbers, but a complete tree does not depend on them:
+    # the same nodes, the same Q everywhere, and the root's Q is C* (an independent solver)
+    start = (0, 0)
+    if case == "two":
+        belief, goal = two_worlds(), (2, 0)
+    elif case == "hv3":
+        belief, goal = hv((3, 3))
+    elif case == "hv3x4":
+        belief, goal = hv((3, 4))
+    elif case == "hv4_half":
+        full, goal = hv((4, 4))
+        belief = full.subset(list(range(0, len(full), 2)))
+    else:  # 72 worlds (each of hv3's 6 twelve times): belief subsets of two 64-bit words
+        one, goal = hv((3, 3))
+        belief = BeliefSet(np.concatenate([one.walls] * 12), tuple(f"{k}:{lab}" for k in range(12) for lab in one.labels))
+    shapes = []
+    for backend in ("python", "c"):
+        bw = BWTS(belief, goal, seed=3, backend=backend)
+        root = bw.root(start)
+        stats = bw.search(root, 200_000)
+        assert stats.complete and root.complete
+        shapes.append(tree_shape(root))
+    assert shapes[0] == shapes[1]
+    assert shapes[1][2] == pytest.approx(ExactSolver(belief, goal).value(start))
+
+
+@pytest.mark.skipif(compiled("_bwts") is None, reason="the compiled BWTS search is not built")
+def test_compiled_clone_is_a_private_copy():
+    belief, goal = hv((6, 6))
+    bw = BWTS(belief, goal, seed=0, backend="c")
+    root = bw.root((0, 0))
+    bw.search(root, 200)
+    before = tree_shape(root), root.visits
+    copy = bw.clone(root)
+    assert (tree_shape(copy), copy.visits) == before
+    bw.search(copy, 500)
+    assert copy.visits == before[1] + 500 and (tree_shape(root), root.visits) == before
 
 
 def test_goal_left_rollout_is_the_up_first_sweep():

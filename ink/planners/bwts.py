@@ -19,6 +19,10 @@ is still "follow a rollout strategy" (a part of the tree never expanded), search
 (v, W) keeping its subtree (a rebuild of ``rebuild_iterations``); if the strategy is still best,
 execute it to the goal. So the policy's expected cost is the root's Q, never worse than the best
 strategy. Trees are cached by (v, W), so one policy serves every world of a belief set.
+
+Two implementations of the search: ``ink/planners/_bwts.c`` (the default where the install built
+it; its nodes are read through :class:`TreeNode`) and the Python one here (``backend="python"``,
+the reference). They follow the same rules but draw different random numbers.
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ import numpy as np
 from ink.belief import BeliefSet, Box, generate
 from ink.grid import WALL, Cell, GridMap, flat_successors
 from ink.planners.base import Decision, NoPathError
+from ink.planners.compiled import compiled, not_built
 from ink.planners.rollouts import SWEEPS, TARGETS, RolloutTable, strategy_names
 from ink.search import astar
 
@@ -42,7 +47,7 @@ INF = float("inf")
 class DNode:
     """Decision node (v, W)."""
 
-    __slots__ = ("cell", "mask", "idx", "size", "visits", "rollout", "q", "children", "untried", "complete")
+    __slots__ = ("cell", "mask", "idx", "size", "visits", "rollout", "q", "children", "untried", "complete", "open")
 
     def __init__(self, cell: int, mask: int, idx: np.ndarray, rollout: float, complete: bool) -> None:
         self.cell, self.mask, self.idx, self.size = cell, mask, idx, len(idx)
@@ -52,6 +57,7 @@ class DNode:
         self.children: list[CNode] = []
         self.untried: list[int] = [] if complete else [0, 1, 2, 3]
         self.complete = complete
+        self.open = 0  # children not complete (kept by expansion and backpropagation)
 
 
 class CNode:
@@ -83,6 +89,55 @@ def clone(node: DNode) -> DNode:
     return out
 
 
+class TreeNode:
+    """A decision node of a compiled tree (``_bwts.Tree``), read through the tree: the attributes of
+    :class:`DNode` that the policy uses."""
+
+    __slots__ = ("tree", "id", "_idx")
+
+    def __init__(self, tree: object, id: int) -> None:
+        self.tree, self.id, self._idx = tree, id, None
+
+    def _info(self, k: int) -> object:
+        return self.tree.info(self.id)[k]  # type: ignore[attr-defined]
+
+    cell = property(lambda self: self._info(0))
+    size = property(lambda self: self._info(1))
+    visits = property(lambda self: self._info(2))
+    rollout = property(lambda self: self._info(3))
+    q = property(lambda self: self._info(4))
+    complete = property(lambda self: self._info(5))
+
+    @property
+    def mask(self) -> int:
+        return int.from_bytes(self.tree.mask(self.id), "little")  # type: ignore[attr-defined]
+
+    @property
+    def idx(self) -> np.ndarray:
+        if self._idx is None:
+            bits = np.unpackbits(np.frombuffer(self.tree.mask(self.id), np.uint8), bitorder="little")  # type: ignore[attr-defined]
+            self._idx = np.flatnonzero(bits)
+        return self._idx
+
+    @property
+    def children(self) -> list[TreeChance]:
+        node = lambda i: TreeNode(self.tree, i) if i >= 0 else None  # noqa: E731
+        return [TreeChance(a, q, done, visits, node(m), node(p))
+                for a, q, done, visits, m, p in self.tree.children(self.id)]  # type: ignore[attr-defined]
+
+
+@dataclass(frozen=True)
+class TreeChance:
+    """A chance node of a compiled tree, as read (see :class:`CNode`)."""
+
+    action: int
+    q: float
+    complete: bool
+    visits: int
+    minus: TreeNode | None
+    plus: TreeNode | None
+
+
 @dataclass
 class SearchStats:
     iterations: int = 0
@@ -95,10 +150,16 @@ class BWTS:
     """One BWTS search over a belief set toward a goal; :meth:`search` grows the tree from a root."""
 
     def __init__(self, belief: BeliefSet, goal: Cell, c_e: float = 1.5, chance_rule: str = "sample",
-                 seed: int = 0, rollouts: RolloutTable | None = None) -> None:
-        """``rollouts`` sets the strategy set (default: all 10 of :mod:`ink.planners.rollouts`)."""
+                 seed: int = 0, rollouts: RolloutTable | None = None, backend: str = "auto") -> None:
+        """``rollouts`` sets the strategy set (default: all 10 of :mod:`ink.planners.rollouts`);
+        ``backend``: ``"c"`` (the compiled search), ``"python"``, or ``"auto"`` (C where built)."""
         if chance_rule not in ("sample", "deterministic"):
             raise ValueError(f"chance_rule must be 'sample' or 'deterministic', got {chance_rule!r}")
+        if backend not in ("auto", "c", "python"):
+            raise ValueError(f"backend must be 'auto', 'c' or 'python', got {backend!r}")
+        lib = compiled("_bwts") if backend != "python" else None
+        if backend == "c" and lib is None:
+            raise not_built("BWTS search")
         self.belief, self.goal = belief, goal
         self.h, self.w = belief.shape
         self.goal_index = goal[1] * self.w + goal[0]
@@ -109,12 +170,25 @@ class BWTS:
         n = len(belief)
         flat = belief.walls.reshape(n, -1)
         self.flat = flat
-        # wall_bits[c]: bitmask of the worlds with a wall at flat cell c
-        weights = [1 << i for i in range(n)]
-        self.wall_bits = [sum(weights[i] for i in np.flatnonzero(flat[:, c])) for c in range(self.h * self.w)]
         self.dist = belief.goal_distances(goal).reshape(n, -1)
         self.succ = flat_successors((self.h, self.w))  # successor per action, -1 off the grid
         self.stats = SearchStats()
+        self.tree = None if lib is None else self._compiled_tree(lib)
+        if self.tree is None:  # wall_bits[c]: bitmask of the worlds with a wall at flat cell c
+            weights = [1 << i for i in range(n)]
+            self.wall_bits = [sum(weights[i] for i in np.flatnonzero(flat[:, c])) for c in range(self.h * self.w)]
+
+    def _compiled_tree(self, lib: object) -> object:
+        n, ncells = self.flat.shape
+        nwords = (n + 63) // 64
+        bits = np.zeros((ncells, nwords * 64), dtype=bool)
+        bits[:, :n] = self.flat.T
+        wall_bits = np.packbits(bits, axis=1, bitorder="little")  # little-endian words of worlds
+        n_strat = len(strategy_names(self.rollouts.targets, self.rollouts.sweeps))
+        costs = lambda c: np.ascontiguousarray(self.rollouts.costs(c), dtype=np.float64)  # noqa: E731
+        return lib.Tree(n, ncells, self.goal_index, float(self.c_e), self.chance_rule == "sample",  # type: ignore[attr-defined]
+                        n_strat, wall_bits, np.ascontiguousarray(self.dist, dtype=np.float64),
+                        np.asarray(self.succ, dtype=np.int32), costs)
 
     # -- nodes --------------------------------------------------------------------------------
     def node(self, cell: int, mask: int, idx: np.ndarray) -> DNode:
@@ -124,18 +198,36 @@ class BWTS:
             return DNode(cell, mask, idx, float(self.dist[idx[0], cell]), True)
         return DNode(cell, mask, idx, self.rollouts.value(cell, idx), False)
 
-    def root(self, cell: Cell, idx: np.ndarray | None = None) -> DNode:
+    def root(self, cell: Cell, idx: np.ndarray | None = None) -> DNode | TreeNode:
         idx = np.arange(len(self.belief)) if idx is None else np.sort(np.asarray(idx, dtype=np.int64))
+        flat_cell = cell[1] * self.w + cell[0]
+        if self.tree is not None:
+            bits = np.zeros(-(-len(self.belief) // 64) * 64, dtype=bool)
+            bits[idx] = True
+            return TreeNode(self.tree, self.tree.new_node(flat_cell, np.packbits(bits, bitorder="little").tobytes()))  # type: ignore[attr-defined]
         mask = sum(1 << int(i) for i in idx)
-        return self.node(cell[1] * self.w + cell[0], mask, idx)
+        return self.node(flat_cell, mask, idx)
+
+    def clone(self, node: DNode | TreeNode) -> DNode | TreeNode:
+        """A private copy of a node's subtree (see :func:`clone`)."""
+        if isinstance(node, TreeNode):
+            return TreeNode(node.tree, node.tree.clone(node.id))  # type: ignore[attr-defined]
+        return clone(node)
 
     # -- the four stages ----------------------------------------------------------------------
-    def search(self, root: DNode, iterations: int) -> SearchStats:
+    def search(self, root: DNode | TreeNode, iterations: int) -> SearchStats:
         t0 = time.perf_counter()
         stats = self.stats = SearchStats()
         # seeded by the root: a search's result does not depend on the searches made before it,
         # so a world's episode is the same alone (python -m ink.run) or within a benchmark sweep
-        self.rng = np.random.default_rng([self.seed, root.cell, root.mask, root.visits])
+        entropy = [self.seed, root.cell, root.mask, root.visits]
+        if isinstance(root, TreeNode):
+            seed = int(np.random.SeedSequence(entropy).generate_state(1, np.uint64)[0])
+            stats.iterations, complete, stats.nodes = root.tree.search(root.id, iterations, seed)  # type: ignore[attr-defined]
+            stats.complete = bool(complete)
+            stats.seconds = time.perf_counter() - t0
+            return stats
+        self.rng = np.random.default_rng(entropy)
         for _ in range(iterations):
             if root.complete:
                 break
@@ -146,57 +238,53 @@ class BWTS:
         return stats
 
     def _iterate(self, root: DNode) -> None:
-        # 1. selection
+        # The hot loop: selection is written out here (not split into helper calls), which halves
+        # a search's time in CPython; the decisions and the random draws are the same.
+        # 1. selection: LCB at decision nodes, the chance rule at chance nodes
         path: list[tuple[DNode, CNode | None]] = []
-        on_path: set[tuple[int, int]] = set()
+        c_e, sqrt = self.c_e, math.sqrt
+        sample = self.chance_rule == "sample"
         u = root
         while True:
             u.visits += 1
-            on_path.add((u.cell, u.mask))
             if u.untried:
                 break
-            ch = self._select_action(u)
-            if ch is None:  # every action is solved: this node is complete
+            best, best_score = None, INF
+            log_n = math.log(u.visits)
+            for c in u.children:
+                if not c.complete:
+                    score = c.q - c_e * sqrt(log_n / c.visits)
+                    if score < best_score:
+                        best, best_score = c, score
+            if best is None:  # every action is solved: this node is complete
+                # (incomplete children with q = inf can only be cycles, which are complete)
                 u.complete = True
                 path.append((u, None))
                 self._backpropagate(path)
                 return
-            ch.visits += 1
-            path.append((u, ch))
-            u = self._select_child(ch)
+            best.visits += 1
+            path.append((u, best))
+            m, p = best.minus, best.plus
+            if m is None or m.complete:
+                u = p  # type: ignore[assignment]
+            elif p is None or p.complete:
+                u = m
+            elif sample:
+                u = m if self.rng.random() * (m.size + p.size) < m.size else p
+            else:  # deterministic: argmin N(child) * |W \ child|
+                u = m if m.visits * p.size <= p.visits * m.size else p
         # 2. expansion
         a = u.untried.pop(int(self.rng.integers(len(u.untried))))
+        on_path = {(n.cell, n.mask) for n, _ in path}
+        on_path.add((u.cell, u.mask))
         ch = self._expand(u, a, on_path)
         u.children.append(ch)
+        if not ch.complete:
+            u.open += 1
         ch.visits += 1
         path.append((u, ch))
         # 3. rollouts happened when the children were created; 4. backpropagation
         self._backpropagate(path)
-
-    def _select_action(self, u: DNode) -> CNode | None:
-        best, best_score = None, INF
-        log_n = math.log(u.visits)
-        for ch in u.children:
-            if ch.complete:
-                continue
-            score = ch.q - self.c_e * math.sqrt(log_n / ch.visits)
-            if score < best_score:
-                best, best_score = ch, score
-        if best is None:
-            # incomplete children with q = inf can only be cycles, which are complete; so all done
-            return None
-        return best
-
-    def _select_child(self, ch: CNode) -> DNode:
-        m, p = ch.minus, ch.plus
-        if m is None or m.complete:
-            return p  # type: ignore[return-value]
-        if p is None or p.complete:
-            return m
-        if self.chance_rule == "sample":
-            return m if self.rng.random() * (m.size + p.size) < m.size else p
-        # deterministic: argmin N(child) * |W \ child|
-        return m if m.visits * p.size <= p.visits * m.size else p
 
     def _expand(self, u: DNode, a: int, on_path: set[tuple[int, int]]) -> CNode:
         target = self.succ[u.cell][a]
@@ -231,8 +319,11 @@ class BWTS:
     def _backpropagate(self, path: list[tuple[DNode, CNode | None]]) -> None:
         for u, ch in reversed(path):
             if ch is not None and ch.q != INF:
+                was = ch.complete
                 self._update_chance(ch, u.size)
-            done = not u.untried and all(c.complete for c in u.children)
+                if ch.complete and not was:
+                    u.open -= 1
+            done = not u.untried and not u.open
             best = INF if done else u.rollout  # an unfinished node may still follow its strategy
             for c in u.children:
                 if 1.0 + c.q < best:
@@ -275,8 +366,9 @@ class BWTSPlanner:
 
     def __init__(self, belief: BeliefSet, iterations: int = 2000, c_e: float = 1.5, seed: int = 0,
                  chance_rule: str = "sample", rebuild_iterations: int | None = 500,
-                 rollout_targets: Sequence[str] = TARGETS, rollout_sweeps: Sequence[str] = SWEEPS) -> None:
-        self.belief = belief
+                 rollout_targets: Sequence[str] = TARGETS, rollout_sweeps: Sequence[str] = SWEEPS,
+                 backend: str = "auto") -> None:
+        self.belief, self.backend = belief, backend
         self.rollout_set = (tuple(rollout_targets), tuple(rollout_sweeps))
         self.iterations = int(iterations)
         self.rebuild_iterations = int(rebuild_iterations if rebuild_iterations is not None else iterations)
@@ -292,7 +384,7 @@ class BWTSPlanner:
         self.goal = goal
         if goal not in self.searches:
             table = RolloutTable(self.belief, goal, *self.rollout_set)
-            self.searches[goal] = BWTS(self.belief, goal, self.c_e, self.chance_rule, self.seed, table)
+            self.searches[goal] = BWTS(self.belief, goal, self.c_e, self.chance_rule, self.seed, table, self.backend)
         self.bwts = self.searches[goal]
         self.node: DNode | None = None
         self.pending: CNode | None = None
@@ -321,7 +413,7 @@ class BWTSPlanner:
         if ch is None:  # the policy left the expanded tree: search on from here, keeping the subtree
             # in a private copy: the cached trees stay as first built, so an episode does not depend
             # on the episodes before it (a world alone runs as within a benchmark sweep)
-            node = clone(node)
+            node = bw.clone(node)
             self._search(node, self.rebuild_iterations)
             self.rebuilds += 1
             ch = bw.best_action(node)
@@ -401,9 +493,10 @@ class InkBWTSPlanner:
     def __init__(self, iterations: int = 2000, rebuild_iterations: int | None = 500, c_e: float = 1.5,
                  seed: int = 0, chance_rule: str = "sample", offsets: tuple[int, ...] = tuple(range(2, 9)),
                  sparse_beyond: int = 5, margin: int = 1, rollout_targets: Sequence[str] = TARGETS,
-                 rollout_sweeps: Sequence[str] = SWEEPS, reuse: bool = False) -> None:
+                 rollout_sweeps: Sequence[str] = SWEEPS, reuse: bool = False, backend: str = "auto") -> None:
         self.options = dict(iterations=iterations, rebuild_iterations=rebuild_iterations, c_e=c_e, seed=seed,
-                            chance_rule=chance_rule, rollout_targets=rollout_targets, rollout_sweeps=rollout_sweeps)
+                            chance_rule=chance_rule, rollout_targets=rollout_targets, rollout_sweeps=rollout_sweeps,
+                            backend=backend)
         self.offsets, self.sparse_beyond, self.margin = tuple(offsets), sparse_beyond, margin
         self.reuse = reuse
         self.generations = 0

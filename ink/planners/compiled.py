@@ -1,4 +1,4 @@
-"""The compiled parts of the planners (``_exact.c``, ``_rollouts.c``, built by ``setup.py``), where
+"""The compiled parts of the planners (``_exact.c``, ``_rollouts.c``, ``_bwts.c``, built by ``setup.py``), where
 the install could build them; each has a Python / numpy version beside it that is used otherwise."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from types import ModuleType
 
 @cache
 def compiled(name: str) -> ModuleType | None:
-    """``ink.planners.<name>`` (``"_exact"`` or ``"_rollouts"``), or None where it was not built."""
+    """``ink.planners.<name>`` (``"_exact"``, ``"_rollouts"`` or ``"_bwts"``), or None where it was not built."""
     try:
         return importlib.import_module(f"ink.planners.{name}")
     except ImportError:
