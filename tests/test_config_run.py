@@ -76,6 +76,7 @@ def test_constructor_defaults_match_conf(name, cls_path):
 
 @pytest.mark.parametrize("overrides,message", [
     (["planner=bwts", "planner.c_e=-5"], "planner.c_e: the LCB exploration constant must be > 0"),
+    (["planner=bwts", "planner.backend=cuda"], "planner.backend: use auto"),
     (["goals=-1"], "goals: the number of goals in sequence must be >= 1"),
     (["goals=0"], "goals: the number of goals"),
     (["env=pointenv", "env.noise=-1"], "env.noise: the action noise std must be >= 0"),

@@ -311,6 +311,7 @@ static int copy_buffer(PyObject *obj, void **dst, Py_ssize_t len, const char *wh
 static int Tree_init(Tree *t, PyObject *args, PyObject *kw) {
     PyObject *wb, *dist, *succ, *fn;
     int sample;
+    if (t->costs_fn) { PyErr_SetString(PyExc_RuntimeError, "Tree is already initialised"); return -1; }
     if (!PyArg_ParseTuple(args, "iiidpiOOOO", &t->n, &t->ncells, &t->goal, &t->c_e, &sample, &t->n_strat,
                           &wb, &dist, &succ, &fn))
         return -1;
