@@ -118,6 +118,21 @@ def test_compiled_search_builds_the_python_tree_when_complete(case):
 
 
 @pytest.mark.skipif(compiled("_bwts") is None, reason="the compiled BWTS search is not built")
+def test_a_compiled_search_is_freed_with_its_planner():
+    # InK-BWTS builds a search per generated belief set: none may outlive its planner
+    import gc
+    import weakref
+
+    belief, goal = hv((5, 5))
+    bw = BWTS(belief, goal, seed=0, backend="c")
+    bw.search(bw.root((0, 0)), 100)
+    ref = weakref.ref(bw)
+    del bw
+    gc.collect()
+    assert ref() is None
+
+
+@pytest.mark.skipif(compiled("_bwts") is None, reason="the compiled BWTS search is not built")
 def test_compiled_clone_is_a_private_copy():
     belief, goal = hv((6, 6))
     bw = BWTS(belief, goal, seed=0, backend="c")

@@ -185,7 +185,8 @@ class BWTS:
         bits[:, :n] = self.flat.T
         wall_bits = np.packbits(bits, axis=1, bitorder="little")  # little-endian words of worlds
         n_strat = len(strategy_names(self.rollouts.targets, self.rollouts.sweeps))
-        costs = lambda c: np.ascontiguousarray(self.rollouts.costs(c), dtype=np.float64)  # noqa: E731
+        table = self.rollouts  # not self: the tree (not garbage-collected) must not hold a cycle back to it
+        costs = lambda c: np.ascontiguousarray(table.costs(c), dtype=np.float64)  # noqa: E731
         return lib.Tree(n, ncells, self.goal_index, float(self.c_e), self.chance_rule == "sample",  # type: ignore[attr-defined]
                         n_strat, wall_bits, np.ascontiguousarray(self.dist, dtype=np.float64),
                         np.asarray(self.succ, dtype=np.int32), costs)
