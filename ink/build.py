@@ -70,7 +70,7 @@ class Run:
 
     config: C.RunConfig
     env: Any
-    planner: Planner
+    planner: Planner | None  # None for planner=sorb (its own loop, ink.sorb)
     lowlevel: LowLevel
     start: Cell  # knowledge cells
     goal: Cell
@@ -78,7 +78,13 @@ class Run:
     seeds: Seeds
     checkpoint: Path | None = None  # the low level's weights, if it has any
 
-    def agent(self, emit: Emit = discard) -> Agent:
+    def agent(self, emit: Emit = discard) -> Any:
+        """The InK loop (:class:`ink.agent.Agent`), or SoRB's own (:class:`ink.sorb.SorbAgent`)."""
+        if self.config.planner.name == "sorb":
+            from ink.sorb import SorbAgent
+
+            return SorbAgent(self.env, self.lowlevel, self.checkpoint, planner_options(self.config.planner),
+                             self.seeds.planner, emit, self.config.step_cap)
         return Agent(self.env, self.planner, self.lowlevel, GridMap.unknown(self.env.grid_shape), emit,
                      self.config.step_cap)
 
@@ -119,9 +125,26 @@ def build(cfg: DictConfig | C.RunConfig, layout: Layout | None = None) -> Run:
         lowlevel, checkpoint = build_lowlevel(rc.lowlevel, rc.env, env, seeds.lowlevel)
     else:
         raise C.ConfigError(f"env.name: {rc.env.name!r} is not an env; use env=grid, pointenv, pointmaze or antmaze")
-    planner = build_planner(rc.planner, rc.env.name, env.grid_shape, start, goal, seeds.planner)
+    if rc.planner.name == "sorb":
+        check_sorb(rc, checkpoint)
+        planner: Any = None  # SoRB plans over states, not cells: Run.agent builds its own loop
+    else:
+        planner = build_planner(rc.planner, rc.env.name, env.grid_shape, start, goal, seeds.planner)
     return Run(rc, env, planner, lowlevel, start, goal, goal_sequence(env, goal, rc.goals, seeds.goals), seeds,
                checkpoint)
+
+
+def check_sorb(rc: C.RunConfig, checkpoint: Path | None) -> None:
+    """SoRB needs a point env and a SAC low level that shipped its critic."""
+    if rc.env.name not in ("pointenv", "pointmaze") or checkpoint is None:
+        raise C.ConfigError(f"planner=sorb runs on the point envs with a trained SAC low level (lowlevel=policy); "
+                            f"got env={rc.env.name}, lowlevel={rc.lowlevel.name}")
+    from ink.lowlevel.critic import Critic
+
+    try:
+        Critic(checkpoint)
+    except ValueError as exc:
+        raise C.ConfigError(f"planner=sorb: {exc}") from None
 
 
 def grid_walls(ec: C.GridEnvConf) -> Layout:

@@ -127,6 +127,24 @@ class BAMCPConf:
 
 
 @dataclass
+class SorbConf:
+    """SoRB, the non-InK state graph (:mod:`ink.sorb`): exploration budget, graph size, MaxDist."""
+
+    name: str = MISSING
+    explore_samples: int = MISSING
+    explore_reach: float = MISSING
+    nodes: int = MISSING
+    max_distance: float = MISSING
+    prune_failed: bool = MISSING
+
+    def __post_init__(self) -> None:
+        _check(self.explore_samples >= 1, "planner.explore_samples", f"must be >= 1 env step, got {self.explore_samples}")
+        _check(self.explore_reach > 0, "planner.explore_reach", f"must be > 0 cells, got {self.explore_reach}")
+        _check(self.nodes >= 2, "planner.nodes", f"the graph needs >= 2 states, got {self.nodes}")
+        _check(self.max_distance > 0, "planner.max_distance", f"must be > 0 steps, got {self.max_distance}")
+
+
+@dataclass
 class ExactConf:
     name: str = MISSING
     belief: str = MISSING
@@ -272,7 +290,7 @@ class RunConfig:
 
 SCHEMAS: dict[str, dict[str, type]] = {
     "planner": {"astar": PathPlannerConf, "dstar": PathPlannerConf, "bwts": BWTSConf, "bamcp": BAMCPConf,
-                "exact": ExactConf, "fullgraph": FullGraphConf},
+                "exact": ExactConf, "fullgraph": FullGraphConf, "sorb": SorbConf},
     "env": {"grid": GridEnvConf, "maze": MazeEnvConf, "pointenv": PointEnvConf},
     "lowlevel": {"policy": PolicyConf, "ant": AntConf, "scripted": ScriptedConf},
 }

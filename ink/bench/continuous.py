@@ -42,7 +42,7 @@ PAPER_RGL = {"four_rooms": 2080, "medium": 10412, "hard": 17456}  # RGL (non-InK
 PAPER_RGL_AFTER = {"four_rooms": 40.1, "medium": 48.3, "hard": 69.8}  # RGL, after training
 PAPER_RGL_TRAIN = {"four_rooms": 100_000, "medium": 150_000, "hard": 300_000}  # RGL, full training
 PAPER_W3 = {"bwts": 45.97, "dstar": 87.70}  # the resized mazes, mean over its 10 pairs: InK-BWTS with W_3, InK-D*
-NON_INK = {"fullgraph"}
+NON_INK = {"fullgraph", "sorb"}
 PAPER_ANT = {"dstar": 1507, "bwts": 1134}
 
 

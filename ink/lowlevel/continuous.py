@@ -68,8 +68,14 @@ class MonitoredExecutor:
                 known: GridMap | None = None) -> tuple[np.ndarray, Execution]:
         """Drive toward ``subgoal``; with the knowledge map ``known``, brushing a wall that is already
         known (the ant's legs along a corridor side) is not news and does not end the execution."""
+        return self.execute_to(env, obs, env.abstraction.center(subgoal), subgoal, known)
+
+    def execute_to(self, env: Any, obs: np.ndarray, target: np.ndarray, subgoal: Cell,
+                   known: GridMap | None = None) -> tuple[np.ndarray, Execution]:
+        """Drive toward the world position ``target`` (``subgoal``: the cell its events name), e.g. a
+        state waypoint of ``planner=sorb``; the same monitor as :meth:`execute`."""
         ab = env.abstraction
-        target = ab.center(subgoal)
+        target = np.asarray(target, dtype=np.float64)
         radius = self.radius * ab.cell_size
         self.controller.start(env.controller_obs(obs), target)
         positions, extras, passed = [], [], []

@@ -290,12 +290,14 @@ def best_snapshot(maze: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def actor_weights(model: Any, algo: str, norm: Any = None) -> dict[str, Any]:
-    """The tensors :class:`ink.lowlevel.policy.ActorNet` acts with: the actor only (no critic; PPO's
-    action log std) and, when trained under VecNormalize, its frozen observation statistics."""
+    """The tensors :class:`ink.lowlevel.policy.ActorNet` acts with (the actor; PPO's action log std)
+    and, when trained under VecNormalize, its frozen observation statistics; SAC's twin critic rides
+    along as ``critic.*`` (SoRB's distance estimate, :mod:`ink.lowlevel.critic`)."""
     import torch
 
     if algo == "sac":
         state = dict(model.policy.actor.state_dict())
+        state.update({f"critic.{k}": v for k, v in model.policy.critic.state_dict().items()})
     else:
         state = {k: v for k, v in model.policy.state_dict().items()
                  if k.startswith(("mlp_extractor.policy_net.", "action_net.")) or k == "log_std"}
