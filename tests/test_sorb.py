@@ -83,3 +83,13 @@ def test_sorb_without_cleanup_ends_honestly(tmp_path):
 def test_sorb_config_errors_name_the_fix(overrides, message):
     with pytest.raises(ConfigError, match=message):
         build(compose(overrides))
+
+
+def test_a_sorb_run_reproduces_from_its_trace(tmp_path):
+    from ink.run import record
+    from replay.reproduce import reproduce
+
+    path = tmp_path / "t.mcap"
+    record(compose([*SORB, "env.layout=four_rooms", "seed=2", "planner.explore_samples=500", "planner.nodes=200"]), path)
+    report = reproduce(path)
+    assert report.identical and report.old == report.new > 100, report.text()

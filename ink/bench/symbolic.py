@@ -24,7 +24,6 @@ from ink.belief import named_belief
 from ink.build import Seeds, build_planner, command, compose
 from ink.config import validate
 from ink.evaluate import evaluate
-from ink.planners import REGISTRY
 
 #: The paper's Tables 1 and 4 (expected steps), keyed by (planner label, worlds).
 PAPER: dict[tuple[str, str], float] = {
@@ -163,6 +162,13 @@ def write_traces(rows: list[Row], directory: Path) -> list[Path]:
     return out
 
 
+def planner_names() -> set[str]:
+    """The ``planner=`` choices of ``conf/planner/`` (the cell planners and SoRB's own loop)."""
+    from ink.build import CONF_DIR
+
+    return {p.stem for p in (Path(CONF_DIR) / "planner").glob("*.yaml")}
+
+
 def parse_overrides(items: list[str], planners: list[str]) -> dict[str, list[str]]:
     """``--set`` items as Hydra overrides per planner: ``bwts.iterations=2000`` is
     ``planner.iterations=2000`` for BWTS's runs; any other ``KEY=VALUE`` applies to every run."""
@@ -172,7 +178,7 @@ def parse_overrides(items: list[str], planners: list[str]) -> dict[str, list[str
         if not sep or not key:
             raise SystemExit(f"--set {item!r}: expected PLANNER.KEY=VALUE (e.g. bwts.iterations=2000) or KEY=VALUE")
         head, dot, rest = key.partition(".")
-        if dot and head in REGISTRY:
+        if dot and head in planner_names():
             if head in out:
                 out[head].append(f"planner.{rest}={value}")
         else:
