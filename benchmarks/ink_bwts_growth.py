@@ -27,7 +27,7 @@ from tqdm import tqdm
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from ink.trace import read_trace  # noqa: E402
+from ink.trace import read_trace
 
 
 def one_run(resolution: int, backend: str, seed: int, logs: Path) -> dict:

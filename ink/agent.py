@@ -12,15 +12,23 @@ is recorded as ``error`` with its message (and re-raised), Ctrl-C / SIGTERM as `
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Any, Callable, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
 from ink.grid import FREE, VALUE_NAMES, Cell, GridMap
 from ink.monitor import Execution, observations
 from ink.planners.base import Decision, NoPathError, Planner
-from ink.trace.messages import EpisodeMsg, KnowledgeUpdate, MonitorEvent, Subgoal, flat_rounded
+from ink.trace.messages import (
+    EpisodeMsg,
+    KnowledgeUpdate,
+    MonitorEvent,
+    Subgoal,
+    flat_rounded,
+)
 
 Emit = Callable[[Any], None]
 
@@ -54,6 +62,39 @@ class GoalResult:
         return self.outcome == "reached"
 
 
+@dataclass
+class Tally:
+    """An episode as it goes; :func:`episode` records how it ended, whatever happens."""
+
+    outcome: str = "running"
+    message: str = ""
+    steps: int = 0
+    samples: int = 0
+    seconds: float = 0.0
+
+
+@contextmanager
+def episode(emit: Emit, clock: Callable[[], int], start: Cell, goal: Cell, goal_index: int,
+            shape: tuple[int, int]) -> Iterator[Tally]:
+    """The ``/episode`` records of one goal: ``running`` at the start, and at the end the truth: the
+    loop's own outcome, or ``interrupted`` (Ctrl-C / SIGTERM) or ``error`` (an exception, re-raised).
+    ``clock()`` is the trace step now (the loop's sample counter)."""
+    emit(EpisodeMsg(clock(), list(start), list(goal), "running", 0, 0, 0.0, goal_index, list(shape)))
+    tally, t0 = Tally(), time.perf_counter()
+    try:
+        yield tally
+    except KeyboardInterrupt as exc:
+        tally.outcome, tally.message = "interrupted", f"interrupted ({exc or 'SIGINT'})"
+        raise
+    except Exception as exc:
+        tally.outcome, tally.message = "error", f"{type(exc).__name__}: {exc}"
+        raise
+    finally:
+        tally.seconds = time.perf_counter() - t0
+        emit(EpisodeMsg(clock(), list(start), list(goal), tally.outcome, tally.steps, tally.samples, tally.seconds,
+                        goal_index, list(shape), tally.message))
+
+
 class Agent:
     """Runs goals in an env with a planner and a low level, keeping the knowledge map between goals."""
 
@@ -69,51 +110,38 @@ class Agent:
     def run_goal(self, obs: np.ndarray, goal: Cell, goal_index: int = 0) -> tuple[np.ndarray, GoalResult]:
         env, planner, knowledge, emit = self.env, self.planner, self.knowledge, self.emit
         cell = start = env.cell_of(obs)
-        emit(EpisodeMsg(self.t, list(start), list(goal), "running", 0, 0, 0.0, goal_index, list(knowledge.shape)))
-        t_start, planning, steps, samples = time.perf_counter(), 0.0, 0, 0
-        path = [cell]
+        planning, path = 0.0, [cell]
         self._path = []
-        outcome, message = "running", ""
-        try:
+        with episode(emit, lambda: self.t, start, goal, goal_index, knowledge.shape) as ep:
             self._learn([(cell, FREE)])
             planner.reset(knowledge, cell, goal)
             while cell != goal:
-                if steps >= self.step_cap:
-                    outcome, message = "step_cap", f"{self.step_cap} high-level actions without reaching the goal"
+                if ep.steps >= self.step_cap:
+                    ep.outcome, ep.message = "step_cap", f"{self.step_cap} high-level actions without reaching the goal"
                     break
                 t0 = time.perf_counter()
                 try:
                     decision = planner.decide(knowledge, cell)
                 except NoPathError as exc:
-                    outcome, message = "no_path", str(exc)
+                    ep.outcome, ep.message = "no_path", str(exc)
                     break
                 seconds = time.perf_counter() - t0
                 planning += seconds
                 obs, ex = self.lowlevel.execute(env, obs, decision.subgoal, knowledge)
-                emit(subgoal_message(self.t, goal_index, steps, cell, decision, planner.name, seconds,
+                emit(subgoal_message(self.t, goal_index, ep.steps, cell, decision, planner.name, seconds,
                                      self._new_path(cell, decision.path), ex))
                 self.t += max(ex.samples, 1)
-                samples += ex.samples
-                steps += 1
+                ep.samples += ex.samples
+                ep.steps += 1
                 self._learn(observations(ex))
                 cell = ex.cell
                 path.append(cell)
                 if any(e.kind == "failed" for e in ex.events):
-                    outcome, message = "failed", f"the low level cannot go on at {cell} (monitor: failed)"
+                    ep.outcome, ep.message = "failed", f"the low level cannot go on at {cell} (monitor: failed)"
                     break
             else:
-                outcome = "reached"
-        except KeyboardInterrupt as exc:
-            outcome, message = "interrupted", f"interrupted ({exc or 'SIGINT'})"
-            raise
-        except Exception as exc:
-            outcome, message = "error", f"{type(exc).__name__}: {exc}"
-            raise
-        finally:
-            seconds = time.perf_counter() - t_start
-            emit(EpisodeMsg(self.t, list(start), list(goal), outcome, steps, samples, seconds, goal_index,
-                            list(knowledge.shape), message))
-        return obs, GoalResult(start, goal, outcome, steps, samples, seconds, planning, path)
+                ep.outcome = "reached"
+        return obs, GoalResult(start, goal, ep.outcome, ep.steps, ep.samples, ep.seconds, planning, path)
 
     def _new_path(self, cell: Cell, path: list[Cell] | None) -> list[list[int]] | None:
         """The planned path when it changed (None when it is the rest of the last one recorded)."""

@@ -31,12 +31,11 @@ from typing import Any
 import numpy as np
 from scipy.sparse.csgraph import shortest_path
 
-from ink.agent import Emit, GoalResult, discard, subgoal_message
+from ink.agent import Emit, GoalResult, discard, episode, subgoal_message
 from ink.grid import Cell
 from ink.lowlevel.critic import Critic
 from ink.monitor import Execution
 from ink.planners.base import Decision
-from ink.trace.messages import EpisodeMsg
 
 
 @dataclass
@@ -192,63 +191,49 @@ class SorbAgent:
 
     # -- a goal -----------------------------------------------------------------------------------
     def run_goal(self, obs: np.ndarray, goal: Cell, goal_index: int = 0) -> tuple[np.ndarray, GoalResult]:
-        env, emit, ab = self.env, self.emit, self.env.abstraction
+        env, ab = self.env, self.env.abstraction
         start = env.cell_of(obs)
-        shape = list(env.grid_shape)
-        emit(EpisodeMsg(self.t, list(start), list(goal), "running", 0, 0, 0.0, goal_index, shape))
-        t_start, planning, steps, samples = time.perf_counter(), 0.0, 0, 0
-        outcome, message, path = "running", "", [start]
+        planning, path = 0.0, [start]
         target = np.asarray(ab.center(goal), dtype=np.float64)
         radius = self.lowlevel.radius * ab.cell_size
-        try:
+        max_distance = float(self.o["max_distance"])
+        with episode(self.emit, lambda: self.t, start, goal, goal_index, env.grid_shape) as ep:
             if self.graph is None:
-                obs, steps, samples = self._explore(obs, goal_index)
+                obs, ep.steps, ep.samples = self._explore(obs, goal_index)
                 planning += self.graph_seconds
             waypoints = 0
-            finish = to_goal(self.graph, self.critic, target, float(self.o["max_distance"]))  # the same all goal long
+            finish = to_goal(self.graph, self.critic, target, max_distance)  # the same all goal long
             failed: list[tuple[np.ndarray, int]] = []  # (where the agent was, the node it failed to reach)
             while True:
                 if float(np.linalg.norm(env.position(obs) - target)) <= radius:
-                    outcome = "reached"
+                    ep.outcome = "reached"
                     break
                 if waypoints >= self.step_cap:
-                    outcome, message = "step_cap", f"{self.step_cap} waypoints without reaching the goal"
+                    ep.outcome, ep.message = "step_cap", f"{self.step_cap} waypoints without reaching the goal"
                     break
                 t0 = time.perf_counter()
-                avoid = self._failed_from(env.position(obs), failed)
-                nodes, cost = plan(self.graph, self.critic, obs, target, float(self.o["max_distance"]), avoid, finish)
+                here, start_pos = env.cell_of(obs), env.position(obs)
+                nodes, cost = plan(self.graph, self.critic, obs, target, max_distance,
+                                   self._failed_from(start_pos, failed), finish)
                 seconds = time.perf_counter() - t0
                 planning += seconds
                 if not np.isfinite(cost):
-                    outcome, message = "no_path", ("the replay buffer's graph does not join the agent to the goal "
-                                                   "(more exploration: planner.explore_samples)")
+                    ep.outcome, ep.message = "no_path", ("the replay buffer's graph does not join the agent to the goal "
+                                                         "(more exploration: planner.explore_samples)")
                     break
                 waypoints += 1
                 waypoint = self.graph.positions[nodes[0]] if nodes else target
                 cell = ab.cell_of(waypoint)
-                here = env.cell_of(obs)
-                start_pos = env.position(obs)
                 obs, ex = self.lowlevel.execute_to(env, obs, waypoint, cell)
                 if nodes and not ex.reached and self.o["prune_failed"]:
                     failed.append((start_pos, nodes[0]))
                     self._prune(start_pos, nodes[0])
-                expected = float(cost) if np.isfinite(cost) else None
-                self._record(goal_index, steps, here, cell, ex, seconds,
-                             Decision(cell, None, expected, len(self.graph.positions)))
-                steps += 1
-                samples += ex.samples
+                self._record(goal_index, ep.steps, here, cell, ex, seconds,
+                             Decision(cell, None, float(cost), len(self.graph.positions)))
+                ep.steps += 1
+                ep.samples += ex.samples
                 path.append(ex.cell)
                 if any(e.kind == "failed" for e in ex.events):
-                    outcome, message = "failed", f"the low level cannot go on at {ex.cell} (monitor: failed)"
+                    ep.outcome, ep.message = "failed", f"the low level cannot go on at {ex.cell} (monitor: failed)"
                     break
-        except KeyboardInterrupt as exc:
-            outcome, message = "interrupted", f"interrupted ({exc or 'SIGINT'})"
-            raise
-        except Exception as exc:
-            outcome, message = "error", f"{type(exc).__name__}: {exc}"
-            raise
-        finally:
-            seconds = time.perf_counter() - t_start
-            emit(EpisodeMsg(self.t, list(start), list(goal), outcome, steps, samples, seconds, goal_index, shape,
-                            message))
-        return obs, GoalResult(start, goal, outcome, steps, samples, seconds, planning, path)
+        return obs, GoalResult(start, goal, ep.outcome, ep.steps, ep.samples, ep.seconds, planning, path)
