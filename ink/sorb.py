@@ -46,12 +46,12 @@ class Graph:
     positions: np.ndarray  # [n, 2]
     weights: np.ndarray  # [n, n] edge weights (critic steps; inf: no edge)
     dist: np.ndarray  # [n, n] shortest path lengths (inf: no path)
-    succ: np.ndarray  # [n, n] predecessor matrix of scipy's shortest_path (for path recovery)
+    pred: np.ndarray  # [n, n] predecessor matrix of scipy's shortest_path (for path recovery)
 
     def update(self) -> None:
         """All-pairs shortest paths of the current edges."""
         dense = np.where(np.isinf(self.weights), 0.0, self.weights)  # csgraph: 0 = no edge
-        self.dist, self.succ = shortest_path(dense, method="D", directed=True, return_predecessors=True)
+        self.dist, self.pred = shortest_path(dense, method="D", directed=True, return_predecessors=True)
 
 
 def edges(critic: Critic, raw: np.ndarray, positions: np.ndarray, max_distance: float) -> np.ndarray:
@@ -101,7 +101,7 @@ def plan(graph: Graph, critic: Critic, raw: np.ndarray, goal: np.ndarray, max_di
         return [], np.inf
     path = [int(j)]
     while path[-1] != i:
-        path.append(int(graph.succ[i, path[-1]]))
+        path.append(int(graph.pred[i, path[-1]]))
     return path[::-1], best
 
 
