@@ -54,14 +54,17 @@ class Graph:
         self.dist, self.pred = shortest_path(dense, method="D", directed=True, return_predecessors=True)
 
 
+def within(critic: Critic, raw: np.ndarray, targets: np.ndarray, max_distance: float) -> np.ndarray:
+    """Critic steps from the state ``raw`` to each position of ``targets`` (``[n, 2]``) where at most
+    ``max_distance`` (SoRB's MaxDist), else inf."""
+    d = critic.steps(critic.observe(raw, targets))
+    return np.where(d <= max_distance, d, np.inf)
+
+
 def edges(critic: Critic, raw: np.ndarray, positions: np.ndarray, max_distance: float) -> np.ndarray:
     """``[n, n]`` critic steps from node i to node j where at most ``max_distance``, else inf."""
-    n = len(raw)
-    w = np.full((n, n), np.inf)
-    for i in range(n):
-        d = critic.steps(critic.observe(raw[i], positions))
-        w[i] = np.where(d <= max_distance, d, np.inf)
-        w[i, i] = 0.0
+    w = np.stack([within(critic, r, positions, max_distance) for r in raw])
+    np.fill_diagonal(w, 0.0)
     return w
 
 
@@ -84,14 +87,12 @@ def plan(graph: Graph, critic: Critic, raw: np.ndarray, goal: np.ndarray, max_di
     """Node indices of the shortest path from the state ``raw`` to the position ``goal`` through the
     graph (``[]``: the goal directly), and its length in critic steps (inf: no path); nodes where
     ``avoid`` is true are not taken as the first waypoint; ``from_nodes``: :func:`to_goal`, if known."""
-    to_nodes = critic.steps(critic.observe(raw, graph.positions))
-    to_nodes = np.where(to_nodes <= max_distance, to_nodes, np.inf)
+    to_nodes = within(critic, raw, graph.positions, max_distance)
     if avoid is not None:
         to_nodes[avoid] = np.inf
     if from_nodes is None:
         from_nodes = to_goal(graph, critic, goal, max_distance)
-    direct = float(critic.steps(critic.observe(raw, goal[None]))[0])
-    direct = direct if direct <= max_distance else np.inf
+    direct = float(within(critic, raw, goal[None], max_distance)[0])
     total = to_nodes[:, None] + graph.dist + from_nodes[None, :]
     i, j = np.unravel_index(int(np.argmin(total)), total.shape)
     best = float(total[i, j])
@@ -175,8 +176,7 @@ class SorbAgent:
         """Graph cleanup after a failed waypoint (as SGM does; ``prune_failed``): the edges into node
         ``j`` from the nodes within reach of where the attempt started are dropped."""
         g = self.graph
-        d = self.critic.steps(self.critic.observe(pos, g.positions))
-        g.weights[d <= float(self.o["max_distance"]), j] = np.inf
+        g.weights[np.isfinite(within(self.critic, pos, g.positions, float(self.o["max_distance"]))), j] = np.inf
         g.update()
 
     @staticmethod

@@ -89,6 +89,14 @@ def clone(node: DNode) -> DNode:
     return out
 
 
+def bitset(flags: np.ndarray) -> np.ndarray:
+    """World sets as ``_bwts.c`` reads them: the last axis (one flag per world) packed into
+    little-endian 64-bit words, zero-padded (``uint8[..., 8 * words]``)."""
+    pad = -flags.shape[-1] % 64
+    padded = np.concatenate([flags, np.zeros(flags.shape[:-1] + (pad,), dtype=bool)], axis=-1)
+    return np.packbits(padded, axis=-1, bitorder="little")
+
+
 class TreeNode:
     """A decision node of a compiled tree (``_bwts.Tree``), read through the tree: the attributes of
     :class:`DNode` that the policy uses."""
@@ -180,10 +188,7 @@ class BWTS:
 
     def _compiled_tree(self, lib: object) -> object:
         n, ncells = self.flat.shape
-        nwords = (n + 63) // 64
-        bits = np.zeros((ncells, nwords * 64), dtype=bool)
-        bits[:, :n] = self.flat.T
-        wall_bits = np.packbits(bits, axis=1, bitorder="little")  # little-endian words of worlds
+        wall_bits = bitset(self.flat.T)  # per cell: the worlds with a wall there
         n_strat = len(strategy_names(self.rollouts.targets, self.rollouts.sweeps))
         table = self.rollouts  # not self: the tree (not garbage-collected) must not hold a cycle back to it
         costs = lambda c: np.ascontiguousarray(table.costs(c), dtype=np.float64)  # noqa: E731
@@ -203,9 +208,9 @@ class BWTS:
         idx = np.arange(len(self.belief)) if idx is None else np.sort(np.asarray(idx, dtype=np.int64))
         flat_cell = cell[1] * self.w + cell[0]
         if self.tree is not None:
-            bits = np.zeros(-(-len(self.belief) // 64) * 64, dtype=bool)
-            bits[idx] = True
-            return TreeNode(self.tree, self.tree.new_node(flat_cell, np.packbits(bits, bitorder="little").tobytes()))  # type: ignore[attr-defined]
+            member = np.zeros(len(self.belief), dtype=bool)
+            member[idx] = True
+            return TreeNode(self.tree, self.tree.new_node(flat_cell, bitset(member).tobytes()))  # type: ignore[attr-defined]
         mask = sum(1 << int(i) for i in idx)
         return self.node(flat_cell, mask, idx)
 
