@@ -344,6 +344,7 @@ class TrainConfig:
     max_height: float = float("inf")  # ... or its torso rises above this (a jump), besides flipping
     ctrl_cost: float = 0.0  # weight of the squared action norm, subtracted each step
     tilt_cost: float = 0.0  # ant only: weight of the torso's tilt (1 - z of its up axis), subtracted each step
+    smooth_cost: float = 0.0  # weight of the squared change of the action since the last step (a calmer gait)
     turn_goals: float = 0.0  # ant only: chance a goal is drawn behind the ant (within 60 degrees of its
     #                          back): the InK loop often sends it back the way it came
     normalize: bool = False  # running observation/return normalisation (SB3 VecNormalize)

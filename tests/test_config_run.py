@@ -245,6 +245,7 @@ def test_a_pointenv_bench_row_is_rerun_by_its_command(tmp_path):
 
     row = run_layout("pointenv", "four_rooms", "dstar", 2, 2, 2, [], traces=tmp_path)
     assert row["runs"] == 4 and row["reached_first"] == 4 and row["after_goals_samples_mean"] is not None
+    assert row["after_goals_runs"] == sum(r["after_goals_samples"] is not None for r in row["run_details"]) == 4
     for r in row["run_details"]:
         results = _rerun(r["command"])
         assert (results[0].samples, results[-1].samples) == (r["first_goal_samples"], r["after_goals_samples"])

@@ -110,6 +110,19 @@ def test_tilt_cost_charges_the_torso_tilt_each_step():
     assert r1 - r0 == pytest.approx(-2.0 * (1.0 - tilted.env.up_z(tilted.raw)))
 
 
+def test_smooth_cost_charges_the_change_of_action_and_forgets_it_on_a_fresh_body():
+    base = dict(env="antmaze", arena=3, seed=1)
+    plain, smooth = ReachArena(TrainConfig(**base)), ReachArena(TrainConfig(**base, smooth_cost=0.5))
+    a, b = np.full(8, 0.2), np.array([1.0, -1.0, 0, 0, 0, 0, 0, 0.5])
+    for env in (plain, smooth):
+        env.reset(seed=1)
+    rewards = [(plain.step(x)[1], smooth.step(x)[1]) for x in (a, b)]
+    assert rewards[0][1] == pytest.approx(rewards[0][0])  # the first action has nothing to change from
+    assert rewards[1][1] - rewards[1][0] == pytest.approx(-0.5 * float(np.sum((b - a) ** 2)))
+    smooth.reset(seed=2)  # a fresh body starts without a last action
+    assert smooth.last_action is None
+
+
 def test_the_maze_evaluation_picks_the_best_snapshot():
     from ink.lowlevel.train import best_snapshot
 

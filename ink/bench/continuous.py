@@ -160,6 +160,7 @@ def assemble_row(env_name: str, layout: str, planner: str, goals: int, prior: st
             "reached_samples_std": float(np.std(first_reached)) if first_reached else None,
             "after_goals_samples_mean": float(np.mean(after)) if after else None,
             "after_goals_samples_std": float(np.std(after)) if after else None, "goals": goals,
+            "after_goals_runs": len(after),  # runs that reached every goal and so have an "after N goals" figure
             "seconds_per_first_goal": float(np.mean(seconds)),
             "prior": prior,
             "training_samples_mean": float(np.mean(training)) if planner in NON_INK else None,
@@ -320,7 +321,9 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
     print(head)
     print("-" * len(head))
     for r in rows:
-        after = f"{r['after_goals_samples_mean']:.1f} +- {r['after_goals_samples_std']:.1f}" if r["goals"] else "-"
+        after = ("-" if not r["goals"] else "none" if r["after_goals_samples_mean"] is None else
+                 f"{r['after_goals_samples_mean']:.1f} +- {r['after_goals_samples_std']:.1f}"
+                 + (f" ({r['after_goals_runs']}/{r['runs']})" if r["after_goals_runs"] < r["runs"] else ""))
         pf = f"{r['paper_first']}" if r["paper_first"] is not None else "-"
         pa = f"{r['paper_after']}" if r["paper_after"] is not None else "-"
         only = (f"{r['reached_samples_mean']:.1f} +- {r['reached_samples_std']:.1f}"

@@ -58,6 +58,7 @@ class ReachArena(gym.Env):
         self.max_goal = cfg.max_goal_start
         self.t = 0
         self.raw = sample
+        self.last_action: np.ndarray | None = None  # for smooth_cost; kept while the body goes on
 
     def _obs(self) -> np.ndarray:
         return goal_observation(self.raw, self.goal, self.scale, self.cfg.obs_frame, self.cfg.max_goal_end)
@@ -83,6 +84,7 @@ class ReachArena(gym.Env):
         free = self.env.layout.free_cells()
         cell = free[int(rng.integers(len(free)))]
         self.raw, _ = self.env.reset(seed=None if seed is None else int(seed), options={"start": cell, "goal": cell})
+        self.last_action = None
         if self.cfg.env == "pointenv":  # anywhere in the cell, not only its centre
             self.env.pos = self.raw = self.raw + rng.uniform(-0.4, 0.4, size=2) * self.scale
         self.goal, self.t = self._draw_goal(), 0
@@ -133,6 +135,10 @@ class ReachArena(gym.Env):
             reward -= self.cfg.ctrl_cost * float(np.sum(np.square(action)))
         if self.cfg.tilt_cost and self.cfg.env == "antmaze":
             reward -= self.cfg.tilt_cost * (1.0 - self.env.up_z(self.raw))
+        if self.cfg.smooth_cost:
+            last = self.last_action if self.last_action is not None else action
+            reward -= self.cfg.smooth_cost * float(np.sum(np.square(np.asarray(action) - last)))
+        self.last_action = np.array(action, dtype=np.float64)
         return (self._obs(), reward, reached or fell, self.t >= self.cfg.episode_steps,
                 {"is_success": reached})
 
