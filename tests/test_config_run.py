@@ -16,6 +16,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from ink import outcome as O
@@ -330,3 +331,15 @@ def test_the_continuous_bench_as_a_sweep_gives_the_rows_it_gives_inline(tmp_path
         assert inline[key] == swept[key], key
     assert [d["goal_samples"] for d in inline["run_details"]] == [d["goal_samples"] for d in swept["run_details"]]
     assert len(list(tmp_path.glob("multirun/*/trace.mcap"))) == 4
+
+
+def test_the_continuous_plot_draws_rows_whose_runs_stopped_early(tmp_path):
+    from ink.bench.continuous import plot
+
+    def row(planner, seqs):
+        return {"layout": "hard", "planner": planner, "first_goal_samples_mean": float(np.mean([s[0] for s in seqs])),
+                "run_details": [{"goal_samples": s} for s in seqs]}
+
+    out = tmp_path / "fig.png"
+    plot([row("dstar", [[60, 30, 20], [70, 25, 22]]), row("sorb", [[5000], [5010, 40, 30]])], str(out))
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

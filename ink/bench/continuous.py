@@ -253,7 +253,10 @@ def plot(rows: list[dict[str, Any]], path: str) -> None:
             n = min(len(s) for s in seqs)
             curve = np.cumsum(np.mean([s[:n] for s in seqs], axis=0))
             label = ("non-InK " if r["planner"] in NON_INK else "InK-") + r["planner"]
-            ax.plot(np.arange(1, n + 1), curve, label=label)
+            if n < max(len(s) for s in seqs):  # the mean is over every run, so it stops where the first run stopped
+                label += f" (a run stopped at goal {n})"
+            ax.plot(np.arange(1, n + 1), curve, label=label, marker="x" if n < max(len(s) for s in seqs) else None,
+                    markevery=[n - 1])
         ax.set_yscale("log")
         ax.set_title(layout)
         ax.set_xlabel("goals reached")
