@@ -358,6 +358,8 @@ class TrainConfig:
     #                                      arena; vectorised env i trains in layout i mod n (corridors, turns, contact)
     init_from: str = ""  # ppo only: start the actor (and observation statistics) from this weights-only
     #                      checkpoint (a name in ink/lowlevel/checkpoints or a path); the critic starts fresh
+    critic_warmup: int = 0  # with init_from: env steps during which only the fresh critic learns (the
+    #                         actor is frozen), so that its first updates do not follow an untrained value baseline
     maze_eval_seeds: int = 0  # antmaze: at every checkpoint, run `python -m ink.bench antmaze` on the snapshot
     #                           (every U class, both directions, this many seeds each, from seed 500000); the
     #                           result is then the snapshot that reached most goals there (fewest flips on ties)
@@ -368,6 +370,8 @@ class TrainConfig:
         _check(self.total_steps >= 1, "train.total_steps", f"must be >= 1, got {self.total_steps}")
         _check(0 < self.min_goal <= self.max_goal_end, "train.min_goal", "need 0 < min_goal <= max_goal_end")
         _check(self.episode_steps >= 1 and self.n_envs >= 1, "train.episode_steps", "episode_steps and n_envs must be >= 1")
+        _check(self.critic_warmup == 0 or (self.init_from and self.algo == "ppo"), "train.critic_warmup",
+               "freezes a warm-started actor: it needs train.algo=ppo and train.init_from=CHECKPOINT")
         _check(self.arena >= 1 and 0 <= self.arena_walls < self.arena ** 2, "train.arena_walls",
                f"need arena >= 1 and 0 <= arena_walls < arena^2, got {self.arena} / {self.arena_walls}")
 

@@ -150,3 +150,39 @@ def test_turn_goals_lie_behind_the_ant():
         to_goal = env._draw_goal() - env.raw[:2]
         ahead = float(to_goal @ np.array([np.cos(yaw), np.sin(yaw)])) / np.linalg.norm(to_goal)
         assert ahead <= -0.5 + 1e-9  # within 60 degrees of straight behind
+
+
+def test_a_frozen_actor_stays_put_while_the_critic_learns():
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from ink.lowlevel.train import set_actor_trainable
+
+    vec = DummyVecEnv([lambda: ReachArena(TrainConfig(env="pointenv", arena=3, episode_steps=10, seed=3))])
+    model = PPO("MlpPolicy", vec, n_steps=64, batch_size=32, n_epochs=2, policy_kwargs={"net_arch": [16, 16]}, seed=0)
+
+    def snap():
+        return {k: v.clone() for k, v in model.policy.state_dict().items()}
+
+    def moved(a, b, prefix):
+        return any(not torch.equal(a[k], b[k]) for k in a if k.startswith(prefix))
+
+    set_actor_trainable(model, False)
+    before = snap()
+    model.learn(128)
+    frozen = snap()
+    assert not moved(before, frozen, "mlp_extractor.policy_net") and not moved(before, frozen, "action_net")
+    assert torch.equal(before["log_std"], frozen["log_std"])
+    assert moved(before, frozen, "mlp_extractor.value_net") and moved(before, frozen, "value_net")
+    set_actor_trainable(model, True)
+    model.learn(128, reset_num_timesteps=False)
+    assert moved(frozen, snap(), "action_net")
+
+
+def test_critic_warmup_needs_a_warm_started_ppo():
+    from ink.build import compose, train_config
+    from ink.config import ConfigError
+
+    with pytest.raises(ConfigError, match="critic_warmup"):
+        train_config(compose(["env=pointenv", "train.critic_warmup=100"], config_name="train"))

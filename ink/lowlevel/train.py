@@ -208,6 +208,7 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
                     gradient_steps=cfg.gradient_steps, policy_kwargs={"net_arch": list(cfg.net)}, seed=cfg.seed,
                     verbose=0)
     done = int(model.num_timesteps)
+    set_actor_trainable(model, done >= cfg.critic_warmup)
 
     def actor(obs: np.ndarray) -> np.ndarray:
         if norm is not None:
@@ -234,6 +235,8 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
                 arena.max_goal = cfg.max_goal_start + frac * (cfg.max_goal_end - cfg.max_goal_start)
             step = len(arenas)
             self.bar.update(step)
+            if cfg.critic_warmup and cfg.critic_warmup <= t < cfg.critic_warmup + step:
+                set_actor_trainable(self.model, True)  # the critic has had its warm-up: the actor learns again
             if t % cfg.eval_every < step:
                 sr = success_rate(actor, cfg, 1.0, cfg.eval_episodes, seed=10_000)
                 curve.append((t, sr))
@@ -312,6 +315,16 @@ def actor_weights(model: Any, algo: str, norm: Any = None) -> dict[str, Any]:
                      obs_std=torch.as_tensor(np.sqrt(norm.obs_rms.var + norm.epsilon), dtype=torch.float32),
                      obs_clip=torch.tensor(float(norm.clip_obs)))
     return state
+
+
+def set_actor_trainable(model: Any, trainable: bool) -> None:
+    """Freeze or free PPO's actor (its MLP, action head and log std); the value network always learns.
+    Frozen tensors get no gradient, so the shared optimiser leaves them as they are."""
+    if not hasattr(model.policy, "action_net"):
+        return  # SAC: no warm start, nothing to freeze
+    pi = model.policy
+    for param in [*pi.mlp_extractor.policy_net.parameters(), *pi.action_net.parameters(), pi.log_std]:
+        param.requires_grad_(trainable)
 
 
 def _init_actor(model: Any, norm: Any, checkpoint: str) -> None:
