@@ -211,8 +211,18 @@ def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seed: int) -> tuple[Low
         if lc.name == "ant":
             from ink.lowlevel.recovery import Recovery
 
+            righting = None
+            if lc.righting:
+                try:
+                    righting = PolicyController(lc.righting, stochastic=lc.stochastic, seed=seed + 2)
+                except (FileNotFoundError, ValueError) as exc:
+                    raise C.ConfigError(f"lowlevel.righting: {exc}") from None
+                if righting.meta.get("train", {}).get("task") != "right":
+                    raise C.ConfigError(f"lowlevel.righting: {righting.path} was not trained with train.task=right")
+                env.flip_height, env.flip_up = 0.0, lc.give_up  # it can get up from its side: failed only on its back
             controller = Recovery(controller, env.abstraction, env.action_space, lc.radius, lc.recenter,
-                                  lc.unstick_after, lc.unstick_steps, seed + 1)
+                                  lc.unstick_after, lc.unstick_steps, seed + 1, righting=righting,
+                                  up=env.up_z, right_below=lc.right_below, right_until=lc.right_until)
     return MonitoredExecutor(controller, lc.radius, ec.executor.stall_steps, ec.executor.budget), checkpoint
 
 
@@ -279,7 +289,10 @@ def train_config(cfg: DictConfig) -> C.TrainConfig:
         raise C.ConfigError(f"env={tc.env.name}: low levels are trained for the continuous envs {MAZE_ENVS}")
     if options["maze_eval_seeds"] and tc.env.name != "antmaze":
         raise C.ConfigError("train.maze_eval_seeds: the maze evaluation is the ant's (env=antmaze); use 0 for other envs")
+    if options["task"] == "right" and tc.env.name != "antmaze":
+        raise C.ConfigError("train.task=right trains the ant's recovery from a fall: it needs env=antmaze")
     options["net"] = tuple(options["net"])
+    options["right_tilt"] = tuple(options["right_tilt"])
     options["arena_layouts"] = tuple(options["arena_layouts"])
     return C.TrainConfig(**options)
 

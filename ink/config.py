@@ -245,12 +245,18 @@ class AntConf(PolicyConf):
     recenter: Optional[float] = MISSING
     unstick_after: int = MISSING
     unstick_steps: int = MISSING
+    righting: Optional[str] = MISSING  # a checkpoint trained with train.task=right, or null (no recovery from falls)
+    right_below: float = MISSING  # righting takes over when the torso's up-z falls below this ...
+    right_until: float = MISSING  # ... and hands back above this
+    give_up: float = MISSING  # with righting, the run fails only when up-z falls below this (on its back)
 
     def __post_init__(self) -> None:
         super().__post_init__()
         _check(self.recenter is None or self.recenter > 0, "lowlevel.recenter", f"must be > 0 cells or null, got {self.recenter}")
         _check(self.unstick_steps >= 0 and self.unstick_after >= 1, "lowlevel.unstick_steps",
                f"need unstick_steps >= 0 and unstick_after >= 1, got {self.unstick_steps} / {self.unstick_after}")
+        _check(-1.0 <= self.give_up < self.right_below < self.right_until <= 1.0, "lowlevel.right_below",
+               f"need -1 <= give_up < right_below < right_until <= 1, got {self.give_up} / {self.right_below} / {self.right_until}")
 
 
 @dataclass
@@ -360,6 +366,9 @@ class TrainConfig:
     #                      checkpoint (a name in ink/lowlevel/checkpoints or a path); the critic starts fresh
     critic_warmup: int = 0  # with init_from: env steps during which only the fresh critic learns (the
     #                         actor is frozen), so that its first updates do not follow an untrained value baseline
+    task: str = "reach"  # "reach": goals (the walking policy); "right" (ant only): start tilted over, get back
+    #                      on its feet (the learned recovery from a fall, lowlevel.righting)
+    right_tilt: tuple[float, float] = (50.0, 140.0)  # task=right: the start's tilt from upright, degrees
     maze_eval_seeds: int = 0  # antmaze: at every checkpoint, run `python -m ink.bench antmaze` on the snapshot
     #                           (every U class, both directions, this many seeds each, from seed 500000); the
     #                           result is then the snapshot that reached most goals there (fewest flips on ties)
@@ -370,6 +379,9 @@ class TrainConfig:
         _check(self.total_steps >= 1, "train.total_steps", f"must be >= 1, got {self.total_steps}")
         _check(0 < self.min_goal <= self.max_goal_end, "train.min_goal", "need 0 < min_goal <= max_goal_end")
         _check(self.episode_steps >= 1 and self.n_envs >= 1, "train.episode_steps", "episode_steps and n_envs must be >= 1")
+        _check(self.task in ("reach", "right"), "train.task", f"use reach or right, got {self.task!r}")
+        _check(self.task == "reach" or not self.maze_eval_seeds, "train.task",
+               "task=right trains the ant's recovery from a fall: the maze evaluation does not apply (maze_eval_seeds=0)")
         _check(self.critic_warmup == 0 or (self.init_from and self.algo == "ppo"), "train.critic_warmup",
                "freezes a warm-started actor: it needs train.algo=ppo and train.init_from=CHECKPOINT")
         _check(self.arena >= 1 and 0 <= self.arena_walls < self.arena ** 2, "train.arena_walls",

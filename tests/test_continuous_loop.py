@@ -116,6 +116,36 @@ def test_recovery_shakes_a_stalled_body_with_monitored_random_actions():
     assert [e.kind for e in ex.events] == ["bump"] and ex.samples < 50
 
 
+def test_righting_takes_over_below_its_threshold_and_hands_back_when_upright():
+    from ink.lowlevel.recovery import Recovery
+
+    class Marked:  # a controller whose action says who acted
+        name = "m"
+
+        def __init__(self, value):
+            self.value, self.targets = value, []
+
+        def start(self, obs, target):
+            pass
+
+        def act(self, obs, target):
+            self.targets.append(np.asarray(target).copy())
+            return np.full(2, self.value)
+
+    env = PointEnv(parse_layout("...\n"), resize=2, noise=0.0)
+    walker, righter = Marked(0.1), Marked(-0.1)
+    ctrl = Recovery(walker, env.abstraction, env.action_space, 0.25, None, 1000, 0, seed=0, righting=righter,
+                    up=lambda obs: float(obs[2]), right_below=0.3, right_until=0.8)
+    target = np.array([5.0, 1.0])
+    ctrl.start(np.array([1.0, 1.0, 1.0]), target)
+    ups = [1.0, 0.5, 0.2, 0.5, 0.79, 0.81, 0.5, 0.1, 0.9]
+    acted = [float(ctrl.act(np.array([1.0 + i, 1.0, u]), target)[0]) for i, u in enumerate(ups)]
+    assert acted == [0.1, 0.1, -0.1, -0.1, -0.1, 0.1, 0.1, -0.1, 0.1], "the righting keeps the ant until up-z > 0.8"
+    assert ctrl.rightings == 2
+    assert all(np.allclose(t, [1.0 + i, 1.0]) for i, t in zip((2, 3, 4, 7), righter.targets)), \
+        "the righting policy is shown its own position as the target"
+
+
 def test_recovery_walks_back_to_the_cell_centre_first():
     from ink.lowlevel.recovery import Recovery
 

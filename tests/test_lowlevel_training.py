@@ -186,3 +186,18 @@ def test_critic_warmup_needs_a_warm_started_ppo():
 
     with pytest.raises(ConfigError, match="critic_warmup"):
         train_config(compose(["env=pointenv", "train.critic_warmup=100"], config_name="train"))
+
+
+def test_the_righting_arena_starts_tilted_and_shows_no_target():
+    from ink.lowlevel.train import RightingArena, arena
+
+    cfg = TrainConfig(env="antmaze", task="right", right_tilt=(60.0, 100.0), episode_steps=50, seed=2)
+    env = arena(cfg)
+    assert isinstance(env, RightingArena)
+    for seed in range(4):
+        obs, _ = env.reset(seed=seed)
+        up = env.env.up_z(env.raw)
+        assert np.cos(np.radians(100)) - 0.1 < up < np.cos(np.radians(60)) + 0.1, "tilted as configured"
+        assert np.allclose(obs[:2], 0.0), "the target is the ant's own position"
+        _, reward, term, _, info = env.step(np.zeros(8))
+        assert info["is_success"] == (env.env.up_z(env.raw) > 0.9) and term == (info["is_success"] or env.env.up_z(env.raw) < -0.9)

@@ -42,8 +42,11 @@ class MuJoCoMaze(gym.Env):
     metadata = {"render_modes": []}
 
     def __init__(self, layout: Layout, kind: str = "point", resolution: int = 1, seed: int | None = None,
-                 flip_height: float = 0.3) -> None:
-        self.layout, self.kind, self.flip_height = layout, kind, flip_height
+                 flip_height: float = 0.3, flip_up: float = 0.0) -> None:
+        # the ant has failed when its torso is below flip_height or its up axis's z below flip_up
+        # (0: past lying on its side); an ant that can right itself fails only on its back
+        # (ink.lowlevel.recovery, lowlevel.righting)
+        self.layout, self.kind, self.flip_height, self.flip_up = layout, kind, flip_height, flip_up
         maze_map = layout.maze_map(border=True)
         if kind == "point":
             from gymnasium_robotics.envs.maze.point_maze import PointMazeEnv
@@ -129,7 +132,7 @@ class MuJoCoMaze(gym.Env):
         """The ant's torso is too low or upside down: it cannot walk on."""
         if self.kind != "ant":
             return False
-        return bool(obs[2] < self.flip_height or self.up_z(obs) < 0.0)
+        return bool(obs[2] < self.flip_height or self.up_z(obs) < self.flip_up)
 
     # -- gymnasium API ---------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):

@@ -8,6 +8,11 @@ its own policy holds. Two remedies, both options of ``lowlevel=ant`` (``conf/low
 - ``unstick_after`` / ``unstick_steps``: after that many steps without progress toward its aim,
   that many uniformly random actions shake it loose.
 
+And one learned behaviour: ``righting``, a policy trained to get the ant back on its feet from a
+tilt (``python -m ink.train ... train.task=right``), takes over when the torso's up-z falls below
+``right_below`` and hands back above ``right_until``; the env then counts the ant as failed only
+on its back (``give_up``).
+
 They are ordinary steps of the execution: the monitor sees their contacts, cells and falls. The
 generic executor knows nothing of them (:class:`ink.lowlevel.continuous.MonitoredExecutor`).
 """
@@ -26,7 +31,8 @@ class Recovery:
 
     def __init__(self, inner: Any, abstraction: Abstraction, action_space: Any, radius: float,
                  recenter: float | None, unstick_after: int, unstick_steps: int, seed: int,
-                 min_progress: float = 0.02) -> None:
+                 min_progress: float = 0.02, righting: Any = None, up: Any = None,
+                 right_below: float = 0.3, right_until: float = 0.8) -> None:
         self.inner, self.ab = inner, abstraction
         self.name = f"{inner.name}+recovery"
         self.low, self.high = action_space.low, action_space.high
@@ -36,6 +42,11 @@ class Recovery:
         self.rng = np.random.default_rng(seed)
         self.aims: list[np.ndarray] = []
         self.best, self.since, self.shaking = np.inf, 0, 0
+        if righting is not None and up is None:
+            raise ValueError("righting needs the env's up(obs), the z of the torso's up axis")
+        self.righting, self.up, self.right_below, self.right_until = righting, up, right_below, right_until
+        self.uprighting = False  # the righting policy has the ant now
+        self.rightings = 0  # times it took over (a fall caught)
 
     def start(self, obs: np.ndarray, target: np.ndarray) -> None:
         pos = np.asarray(obs[:2], dtype=np.float64)
@@ -46,6 +57,15 @@ class Recovery:
         self.inner.start(obs, self.aims[0])
 
     def act(self, obs: np.ndarray, target: np.ndarray) -> np.ndarray:
+        if self.righting is not None:
+            up = self.up(obs)
+            if not self.uprighting and up < self.right_below:
+                self.uprighting, self.rightings = True, self.rightings + 1
+            elif self.uprighting and up > self.right_until:
+                self.uprighting = False
+                self.best, self.since = np.inf, 0  # walking again: progress counts from here
+            if self.uprighting:
+                return self.righting.act(obs, np.asarray(obs[:2], dtype=np.float64))
         if self.shaking:
             self.shaking -= 1
             return self.rng.uniform(self.low, self.high)

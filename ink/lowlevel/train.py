@@ -143,9 +143,55 @@ class ReachArena(gym.Env):
                 {"is_success": reached})
 
 
+class RightingArena(ReachArena):
+    """The ant starts tilted over (``right_tilt`` degrees from upright, about a random horizontal
+    axis, tumbling a little) and must get back on its feet: reward for the rise of its up axis, 1 on
+    standing (up-z above 0.9), the episode lost when it lies on its back (up-z below -0.9). It sees
+    what the walking policy sees with the target at its own position, so one observation serves both."""
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        gym.Env.reset(self, seed=seed)
+        import mujoco
+
+        rng = self.np_random
+        free = self.env.layout.free_cells()
+        cell = free[int(rng.integers(len(free)))]
+        self.raw, _ = self.env.reset(seed=None if seed is None else int(seed), options={"start": cell, "goal": cell})
+        model, data = self.env.model, self.env.data
+        tilt = np.radians(rng.uniform(*self.cfg.right_tilt))
+        axis = rng.normal(size=2)
+        axis /= np.linalg.norm(axis)
+        half = np.sin(tilt / 2)
+        data.qpos[3:7] = [np.cos(tilt / 2), axis[0] * half, axis[1] * half, 0.0]
+        data.qpos[2] = 1.3  # clear of the floor whatever the tilt: it lands as a fall does
+        data.qvel[:] = 0.0
+        data.qvel[3:5] = rng.normal(0.0, 0.5, size=2)  # a fall is still turning
+        mujoco.mj_forward(model, data)
+        self.raw = self.env.step(np.zeros(self.action_space.shape))[0]
+        self.goal, self.t, self.last_action = self.raw[:2].copy(), 0, None
+        return self._obs(), {}
+
+    def step(self, action: np.ndarray):
+        before = self.env.up_z(self.raw)
+        self.raw, _, _, _, _ = self.env.step(action)
+        self.goal = self.raw[:2].copy()
+        self.t += 1
+        up = self.env.up_z(self.raw)
+        righted, lost = up > 0.9, up < -0.9
+        reward = float(righted) - float(lost) + 2.0 * (up - before)
+        if self.cfg.ctrl_cost:
+            reward -= self.cfg.ctrl_cost * float(np.sum(np.square(action)))
+        return self._obs(), reward, righted or lost, self.t >= self.cfg.episode_steps, {"is_success": righted}
+
+
+def arena(cfg: TrainConfig) -> ReachArena:
+    """The training env of ``cfg.task``."""
+    return RightingArena(cfg) if cfg.task == "right" else ReachArena(cfg)
+
+
 def success_rate(actor: Any, cfg: TrainConfig, distance: float, episodes: int, seed: int) -> float:
     """Fraction of goals at exactly ``distance`` cells reached within an episode by ``actor(obs)``."""
-    env = ReachArena(cfg)
+    env = arena(cfg)
     env.cfg = TrainConfig(**{**asdict(cfg), "min_goal": distance, "max_goal_start": distance,
                              "goal_switch": 0.0, "wall_goals": 0.0})  # one free goal per episode
     env.max_goal = distance
@@ -174,7 +220,7 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     n_envs = cfg.n_envs if cfg.algo == "ppo" else 1
-    vec = DummyVecEnv([lambda i=i: ReachArena(TrainConfig(**{**asdict(cfg), "seed": cfg.seed + i}))
+    vec = DummyVecEnv([lambda i=i: arena(TrainConfig(**{**asdict(cfg), "seed": cfg.seed + i}))
                        for i in range(n_envs)])
     arenas = list(vec.envs)
     norm = VecNormalize(vec, gamma=cfg.gamma) if cfg.normalize else None
