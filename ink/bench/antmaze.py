@@ -41,7 +41,10 @@ def evaluate(classes: list[str], seeds: int, planner: str, extra: list[str], lar
 
 def _row(label: str, r: dict[str, Any]) -> dict[str, Any]:
     reached = [d["first_goal_samples"] for d in r["run_details"] if d["outcome"] == "reached"]
+    # a tumble: the ant went past lying on its side (up-z < 0), which ends a run unless it can right itself
+    tumbles = sum(d["lowest_up"] is not None and d["lowest_up"] < 0.0 for d in r["run_details"])
     return {"class": label, "runs": r["runs"], "reached": r["reached_first"], "flips": r["outcomes_first"].get("failed", 0),
+            "tumbles": tumbles,
             "step_cap": r["outcomes_first"].get("step_cap", 0), "success": r["reached_first"] / r["runs"],
             "samples_mean": float(np.mean(reached)) if reached else None,
             "samples_std": float(np.std(reached)) if reached else None, "layout": r["layout"], "lowlevel": r["lowlevel"],
@@ -49,15 +52,19 @@ def _row(label: str, r: dict[str, Any]) -> dict[str, Any]:
 
 
 def format_table(rows: list[dict[str, Any]]) -> str:
-    head = f"{'class':<20} {'runs':>4} {'reached':>7} {'flips':>5} {'capped':>6} {'success':>7} {'samples (reached)':>20}"
+    head = (f"{'class':<20} {'runs':>4} {'reached':>7} {'flips':>5} {'tumbles':>7} {'capped':>6} {'success':>7} "
+            f"{'samples (reached)':>20}")
     lines = [head, "-" * len(head)]
     for r in rows:
         samples = f"{r['samples_mean']:.1f} +- {r['samples_std']:.1f}" if r["samples_mean"] is not None else "-"
-        lines.append(f"{r['class']:<20} {r['runs']:>4} {r['reached']:>7} {r['flips']:>5} {r['step_cap']:>6} "
-                     f"{r['success']:>7.2f} {samples:>20}")
+        lines.append(f"{r['class']:<20} {r['runs']:>4} {r['reached']:>7} {r['flips']:>5} {r['tumbles']:>7} "
+                     f"{r['step_cap']:>6} {r['success']:>7.2f} {samples:>20}")
     total = sum(r["runs"] for r in rows)
     lines.append(f"{'all':<20} {total:>4} {sum(r['reached'] for r in rows):>7} {sum(r['flips'] for r in rows):>5} "
-                 f"{sum(r['step_cap'] for r in rows):>6} {sum(r['reached'] for r in rows) / total:>7.2f}")
+                 f"{sum(r['tumbles'] for r in rows):>7} {sum(r['step_cap'] for r in rows):>6} "
+                 f"{sum(r['reached'] for r in rows) / total:>7.2f}")
+    lines.append("flips: runs a fall ended; tumbles: runs whose ant went past lying on its side (up-z < 0), "
+                 "caught or not")
     return "\n".join(lines)
 
 

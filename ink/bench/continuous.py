@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -87,21 +88,44 @@ def with_prior(layout: str, planner: str, extra: list[str], prior: str | None) -
     return f"{layout}@12", [*extra, f"planner.belief={prior}"] if planner in PRIOR_PLANNERS else extra
 
 
-def one_run(overrides: list[str], trace: Path | None = None) -> tuple[list[GoalResult], int, str]:
-    """One run exactly as ``python -m ink.run OVERRIDES`` makes it (with its trace, if asked), its
-    exploration samples (the non-InK protocol's phase 1: decisions marked ``explore``) and its low level."""
+@dataclass
+class RunResult:
+    """What a bench row needs of one run."""
+
+    goals: list[GoalResult]
+    explored: int  # the non-InK protocol's phase 1: samples of decisions marked ``explore``
+    lowlevel: str
+    lowest_up: float | None = None  # the ant: the lowest z of its torso's up axis (below 0: it was past its side)
+
+
+class _Tally:
+    """Reads a run's subgoal records as they are emitted (or from its trace) for :class:`RunResult`."""
+
+    def __init__(self) -> None:
+        self.explored, self.lowest_up = 0, None
+
+    def __call__(self, msg: Any) -> None:
+        from ink.trace.messages import Subgoal
+
+        if not isinstance(msg, Subgoal):
+            return
+        if msg.strategy == "explore":
+            self.explored += msg.samples
+        if msg.orientation:
+            from ink.envs.mujoco import torso_up_z
+
+            low = float(np.min(torso_up_z(np.reshape(msg.orientation, (-1, 4)))))
+            self.lowest_up = low if self.lowest_up is None else min(self.lowest_up, low)
+
+
+def one_run(overrides: list[str], trace: Path | None = None) -> RunResult:
+    """One run exactly as ``python -m ink.run OVERRIDES`` makes it (with its trace, if asked)."""
     from ink.run import execute, record
-    from ink.trace.messages import Subgoal
 
     cfg = compose(overrides)
-    explore = [0]
-
-    def count(msg: Any) -> None:
-        if isinstance(msg, Subgoal) and msg.strategy == "explore":
-            explore[0] += msg.samples
-
-    results = record(cfg, trace, count)[1] if trace is not None else execute(build(cfg), count)
-    return results, explore[0], str(cfg.lowlevel.name)
+    tally = _Tally()
+    results = record(cfg, trace, tally)[1] if trace is not None else execute(build(cfg), tally)
+    return RunResult(results, tally.explored, str(cfg.lowlevel.name), tally.lowest_up)
 
 
 def plan_layout(env_name: str, layout: str, planner: str, seeds: int, n_pairs: int, goals: int,
@@ -132,12 +156,13 @@ def run_layout(env_name: str, layout: str, planner: str, seeds: int, n_pairs: in
 
 
 def assemble_row(env_name: str, layout: str, planner: str, goals: int, prior: str | None, extra: list[str],
-                 planned: list[dict[str, Any]], done: list[tuple[list[GoalResult], int, str]]) -> dict[str, Any]:
+                 planned: list[dict[str, Any]], done: list[RunResult]) -> dict[str, Any]:
     """A row from its planned runs and what each gave (goal results, exploration samples, low level)."""
     first, first_reached, after, seconds, runs, training = [], [], [], [], [], []
     outcomes: dict[str, int] = {}
     lowlevel = ""
-    for run, (results, explored, lowlevel) in zip(planned, done):
+    for run, res in zip(planned, done):
+        results, explored, lowlevel = res.goals, res.explored, res.lowlevel
         training.append(explored)
         r = results[0]
         seconds.append(r.seconds)
@@ -152,6 +177,7 @@ def assemble_row(env_name: str, layout: str, planner: str, goals: int, prior: st
         runs.append({"command": command(run["overrides"]), "outcome": r.outcome, "first_goal_samples": r.samples,
                      "after_goals_samples": revisit.samples if revisit else None,
                      "training_samples": explored, "goal_samples": [g.samples for g in results],
+                     "lowest_up": res.lowest_up,
                      "trace": str(trace) if trace is not None else None})
     return {"env": env_name, "layout": layout, "planner": planner, "lowlevel": lowlevel, "runs": len(first),
             "reached_first": len(first_reached), "outcomes_first": outcomes, "first_goal_samples_mean": float(np.mean(first)),
@@ -176,7 +202,7 @@ def assemble_row(env_name: str, layout: str, planner: str, goals: int, prior: st
 
 
 def sweep_runs(overrides: list[list[str]], launcher: str, launcher_set: list[str],
-               directory: Path) -> list[tuple[list[GoalResult], int, str]]:
+               directory: Path) -> list[RunResult]:
     """Every run as one job of a Hydra multirun through ``hydra/launcher=LAUNCHER`` (the
     ``ink_list`` sweeper launches exactly these override lists), read back from each job's trace."""
     import subprocess
@@ -194,21 +220,23 @@ def sweep_runs(overrides: list[list[str]], launcher: str, launcher_set: list[str
     return [results_from_trace(directory / "multirun" / str(i) / "trace.mcap", o) for i, o in enumerate(overrides)]
 
 
-def results_from_trace(path: Path, overrides: list[str]) -> tuple[list[GoalResult], int, str]:
-    """What :func:`one_run` returns, read from a run's trace: its goals' results, its exploration
-    samples and its low level. A job that left no trace counts as one ``error`` goal."""
+def results_from_trace(path: Path, overrides: list[str]) -> RunResult:
+    """What :func:`one_run` returns, read from a run's trace. A job that left no trace counts as
+    one ``error`` goal."""
     from ink.trace import read_trace
     from ink.trace.messages import EpisodeMsg, Subgoal
 
     lowlevel = str(compose(overrides).lowlevel.name)
     crashed = [GoalResult((0, 0), (0, 0), "error", 0, 0, 0.0, 0.0)]
     if not path.is_file():
-        return crashed, 0, lowlevel
+        return RunResult(crashed, 0, lowlevel)
     trace = read_trace(path)
     ends = [m for m in trace.on(EpisodeMsg.channel) if m.outcome != "running"]
-    explored = sum(m.samples for m in trace.on(Subgoal.channel) if m.strategy == "explore")
+    tally = _Tally()
+    for m in trace.on(Subgoal.channel):
+        tally(m)
     results = [GoalResult(tuple(m.start), tuple(m.goal), m.outcome, m.steps, m.samples, m.seconds, 0.0) for m in ends]
-    return results or crashed, explored, lowlevel
+    return RunResult(results or crashed, tally.explored, lowlevel, tally.lowest_up)
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:

@@ -36,6 +36,13 @@ def _drop_adroit_notice() -> None:
 _drop_adroit_notice()
 
 
+def torso_up_z(quaternion: np.ndarray) -> np.ndarray:
+    """The z of the up axis of a body with orientation ``quaternion`` (MuJoCo's w, x, y, z; any
+    leading shape): 1 upright, 0 on its side, -1 upside down."""
+    q = np.asarray(quaternion, dtype=np.float64)
+    return 1.0 - 2.0 * (q[..., 1] ** 2 + q[..., 2] ** 2)
+
+
 class MuJoCoMaze(gym.Env):
     """Common wrapper; ``kind`` is ``"point"`` or ``"ant"``."""
 
@@ -125,8 +132,7 @@ class MuJoCoMaze(gym.Env):
     @staticmethod
     def up_z(obs: np.ndarray) -> float:
         """The z component of the ant torso's up axis (1 upright, 0 on its side, -1 on its back)."""
-        _, qx, qy, _ = obs[3:7]
-        return float(1.0 - 2.0 * (qx * qx + qy * qy))
+        return float(torso_up_z(np.asarray(obs[3:7], dtype=np.float64)))
 
     def flipped(self, obs: np.ndarray) -> bool:
         """The ant's torso is too low or upside down: it cannot walk on."""
