@@ -369,6 +369,8 @@ class TrainConfig:
     task: str = "reach"  # "reach": goals (the walking policy); "right" (ant only): start tilted over, get back
     #                      on its feet (the learned recovery from a fall, lowlevel.righting)
     right_tilt: tuple[float, float] = (50.0, 140.0)  # task=right: the start's tilt from upright, degrees
+    right_starts: str = ""  # task=right: an .npz of recorded falls (python -m ink.lowlevel.falls); half the
+    #                         episodes start from one of them, the others from a tilt
     maze_eval_seeds: int = 0  # antmaze: at every checkpoint, run `python -m ink.bench antmaze` on the snapshot
     #                           (every U class, both directions, this many seeds each, from seed 500000); the
     #                           result is then the snapshot that reached most goals there (fewest flips on ties)

@@ -201,3 +201,20 @@ def test_the_righting_arena_starts_tilted_and_shows_no_target():
         assert np.allclose(obs[:2], 0.0), "the target is the ant's own position"
         _, reward, term, _, info = env.step(np.zeros(8))
         assert info["is_success"] == (env.env.up_z(env.raw) > 0.9) and term == (info["is_success"] or env.env.up_z(env.raw) < -0.9)
+
+
+def test_righting_starts_from_recorded_falls_moved_to_a_free_cell(tmp_path):
+    from ink.lowlevel.train import RightingArena
+
+    base = RightingArena(TrainConfig(env="antmaze", task="right", seed=3))
+    base.reset(seed=1)
+    qpos, qvel = base.env.data.qpos.copy(), base.env.data.qvel.copy()
+    qpos[:2] = [1e3, 1e3]  # far outside any arena: the reset must move it
+    np.savez(tmp_path / "falls.npz", qpos=qpos[None], qvel=qvel[None], steps=1)
+    env = RightingArena(TrainConfig(env="antmaze", task="right", seed=3, right_starts=str(tmp_path / "falls.npz")))
+    recorded = 0
+    for seed in range(12):
+        env.reset(seed=seed)
+        if np.allclose(env.env.data.qpos[2:7], qpos[2:7], atol=0.1) and abs(env.env.data.qpos[0]) < 100:
+            recorded += 1
+    assert 2 <= recorded <= 10, "about half the starts are the recorded fall, placed in the arena"

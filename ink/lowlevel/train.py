@@ -149,6 +149,13 @@ class RightingArena(ReachArena):
     standing (up-z above 0.9), the episode lost when it lies on its back (up-z below -0.9). It sees
     what the walking policy sees with the target at its own position, so one observation serves both."""
 
+    def __init__(self, cfg: TrainConfig) -> None:
+        super().__init__(cfg)
+        self.falls = None
+        if cfg.right_starts:
+            with np.load(cfg.right_starts, allow_pickle=False) as z:
+                self.falls = (z["qpos"], z["qvel"])
+
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         gym.Env.reset(self, seed=seed)
         import mujoco
@@ -158,14 +165,21 @@ class RightingArena(ReachArena):
         cell = free[int(rng.integers(len(free)))]
         self.raw, _ = self.env.reset(seed=None if seed is None else int(seed), options={"start": cell, "goal": cell})
         model, data = self.env.model, self.env.data
-        tilt = np.radians(rng.uniform(*self.cfg.right_tilt))
-        axis = rng.normal(size=2)
-        axis /= np.linalg.norm(axis)
-        half = np.sin(tilt / 2)
-        data.qpos[3:7] = [np.cos(tilt / 2), axis[0] * half, axis[1] * half, 0.0]
-        data.qpos[2] = 1.3  # clear of the floor whatever the tilt: it lands as a fall does
-        data.qvel[:] = 0.0
-        data.qvel[3:5] = rng.normal(0.0, 0.5, size=2)  # a fall is still turning
+        if self.falls is not None and rng.random() < 0.5:  # a recorded fall, moved to this cell
+            k = int(rng.integers(len(self.falls[0])))
+            xy = data.qpos[:2].copy()
+            data.qpos[:] = self.falls[0][k]
+            data.qpos[:2] = xy
+            data.qvel[:] = self.falls[1][k]
+        else:
+            tilt = np.radians(rng.uniform(*self.cfg.right_tilt))
+            axis = rng.normal(size=2)
+            axis /= np.linalg.norm(axis)
+            half = np.sin(tilt / 2)
+            data.qpos[3:7] = [np.cos(tilt / 2), axis[0] * half, axis[1] * half, 0.0]
+            data.qpos[2] = 1.3  # clear of the floor whatever the tilt: it lands as a fall does
+            data.qvel[:] = 0.0
+            data.qvel[3:5] = rng.normal(0.0, 0.5, size=2)  # a fall is still turning
         mujoco.mj_forward(model, data)
         self.raw = self.env.step(np.zeros(self.action_space.shape))[0]
         self.goal, self.t, self.last_action = self.raw[:2].copy(), 0, None
