@@ -115,6 +115,10 @@ def record(cfg: DictConfig, trace_path: Path, also: Emit | None = None,
     metadata = run_metadata(cfg)
     if run.checkpoint is not None:
         metadata["lowlevel"] = {"checkpoint": str(run.checkpoint), "sha256": sha256(run.checkpoint)}
+        righting = getattr(getattr(run.lowlevel, "controller", None), "righting", None)  # the ant's learned recovery
+        if righting is not None:
+            metadata["lowlevel"].update(righting_checkpoint=str(Path(righting.path).resolve()),
+                                        righting_sha256=sha256(righting.path))
     with TraceWriter(trace_path, metadata) as trace:
         if also is None:
             results = execute(run, trace.emit)
