@@ -218,3 +218,16 @@ def test_righting_starts_from_recorded_falls_moved_to_a_free_cell(tmp_path):
         if np.allclose(env.env.data.qpos[2:7], qpos[2:7], atol=0.1) and abs(env.env.data.qpos[0]) < 100:
             recorded += 1
     assert 2 <= recorded <= 10, "about half the starts are the recorded fall, placed in the arena"
+
+
+def test_recorded_falls_are_the_states_below_the_threshold_and_are_written_as_they_come(tmp_path):
+    from ink.envs.mujoco import torso_up_z
+    from ink.lowlevel.falls import record_falls
+
+    out = tmp_path / "falls.npz"
+    qpos, qvel, steps = record_falls("antmaze", 3, below=0.995, carrot=0.6, layouts=("u",), seed=0, progress=False,
+                                     out=out, every=2)
+    assert qpos.shape == (3, 15) and qvel.shape == (3, 14) and steps >= 3
+    assert (torso_up_z(qpos[:, 3:7]) < 0.995).all()
+    with np.load(out, allow_pickle=False) as z:
+        assert np.array_equal(z["qpos"], qpos) and int(z["steps"]) == steps

@@ -5,7 +5,7 @@
 The shipped ant (or ``--checkpoint``) walks as it does in use (sampling its policy, a target at most
 ``--carrot`` cells ahead) after goals in the maze arenas it was trained in, one body for as long as it
 stands; whenever its torso's up-z drops below ``--below`` the MuJoCo state (qpos, qvel) is kept, and
-a new body starts. The file holds plain arrays (no pickle).
+a new body starts. The file holds plain arrays (no pickle), written every 10 falls and on Ctrl-C.
 """
 
 from __future__ import annotations
@@ -21,8 +21,10 @@ from ink.lowlevel.train import ReachArena
 
 
 def record_falls(checkpoint: str, falls: int, below: float, carrot: float, layouts: tuple[str, ...],
-                 seed: int, progress: bool = True) -> tuple[np.ndarray, np.ndarray, int]:
-    """``falls`` fall states (qpos and qvel rows) and the env steps it took to see them."""
+                 seed: int, progress: bool = True, out: Path | None = None,
+                 every: int = 10) -> tuple[np.ndarray, np.ndarray, int]:
+    """``falls`` fall states (qpos and qvel rows) and the env steps it took to see them; with
+    ``out``, what is recorded so far is written there every ``every`` falls and on Ctrl-C."""
     walker = PolicyController(checkpoint, carrot=carrot, stochastic=True, seed=seed)
     arenas = [ReachArena(TrainConfig(env="antmaze", arena_layouts=layouts, seed=seed + i, min_goal=0.2,
                                      max_goal_start=1.0, max_goal_end=1.0, goal_switch=0.02, wall_goals=0.3,
@@ -37,24 +39,39 @@ def record_falls(checkpoint: str, falls: int, below: float, carrot: float, layou
     for env in arenas:
         env.reset(seed=seed)
     i = 0
-    while len(qpos) < falls:
-        env = arenas[i % len(arenas)]
-        i += 1
-        for _ in range(300):
-            env.step(walker.act(env.raw, env.goal))
-            steps += 1
-            if env.env.up_z(env.raw) < below:
-                qpos.append(env.env.data.qpos.copy())
-                qvel.append(env.env.data.qvel.copy())
-                if bar is not None:
-                    bar.update(1)
-                env.reset(seed=int(np.random.default_rng(seed + steps).integers(1 << 30)))  # a fresh body
-                break
-        else:
-            env.reset()  # a new goal; the same body goes on (continue_episodes)
-    if bar is not None:
-        bar.close()
+    try:
+        while len(qpos) < falls:
+            env = arenas[i % len(arenas)]
+            i += 1
+            for _ in range(300):
+                env.step(walker.act(env.raw, env.goal))
+                steps += 1
+                if env.env.up_z(env.raw) < below:
+                    qpos.append(env.env.data.qpos.copy())
+                    qvel.append(env.env.data.qvel.copy())
+                    if bar is not None:
+                        bar.update(1)
+                    if out is not None and len(qpos) % every == 0:
+                        save(out, qpos, qvel, steps)
+                    env.reset(seed=int(np.random.default_rng(seed + steps).integers(1 << 30)))  # a fresh body
+                    break
+            else:
+                env.reset()  # a new goal; the same body goes on (continue_episodes)
+    except KeyboardInterrupt:
+        if out is None:
+            raise
+        print(f"interrupted: keeping the {len(qpos)} falls recorded so far")
+    finally:
+        if bar is not None:
+            bar.close()
+    if out is not None:
+        save(out, qpos, qvel, steps)
     return np.array(qpos), np.array(qvel), steps
+
+
+def save(out: Path, qpos: list[np.ndarray], qvel: list[np.ndarray], steps: int) -> None:
+    out.parent.mkdir(parents=True, exist_ok=True)
+    np.savez(out, qpos=np.array(qpos), qvel=np.array(qvel), steps=steps)
 
 
 def main() -> None:
@@ -67,9 +84,8 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, required=True)
     args = ap.parse_args()
-    qpos, qvel, steps = record_falls(args.checkpoint, args.falls, args.below, args.carrot, tuple(args.layouts), args.seed)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    np.savez(args.out, qpos=qpos, qvel=qvel, steps=steps)
+    qpos, qvel, steps = record_falls(args.checkpoint, args.falls, args.below, args.carrot, tuple(args.layouts),
+                                     args.seed, out=args.out)
     print(f"{len(qpos)} falls in {steps} env steps (one in {steps / max(len(qpos), 1):.0f}); wrote {args.out}")
 
 
