@@ -81,10 +81,7 @@ class ReachArena(gym.Env):
                 and rng.random() < self.cfg.continue_episodes):
             self.goal, self.t = self._draw_goal(), 0  # the same body, a new goal
             return self._obs(), {}
-        free = self.env.layout.free_cells()
-        cell = free[int(rng.integers(len(free)))]
-        self.raw, _ = self.env.reset(seed=None if seed is None else int(seed), options={"start": cell, "goal": cell})
-        self.last_action = None
+        self._fresh_body(seed)
         if self.cfg.env == "pointenv":  # anywhere in the cell, not only its centre
             self.env.pos = self.raw = self.raw + rng.uniform(-0.4, 0.4, size=2) * self.scale
         self.goal, self.t = self._draw_goal(), 0
@@ -93,6 +90,22 @@ class ReachArena(gym.Env):
             y, x = walls[int(rng.integers(len(walls)))]
             self.goal = self.env.abstraction.center((int(x), int(y)))
         return self._obs(), {}
+
+    def _fresh_body(self, seed: int | None) -> None:
+        """A new body in a random free cell (the env's own reset noise)."""
+        free = self.env.layout.free_cells()
+        cell = free[int(self.np_random.integers(len(free)))]
+        self.raw, _ = self.env.reset(seed=None if seed is None else int(seed), options={"start": cell, "goal": cell})
+        self.last_action = None
+
+    def _action_cost(self, action: np.ndarray) -> float:
+        """``ctrl_cost`` on the action's size and ``smooth_cost`` on its change since the last step."""
+        cost = self.cfg.ctrl_cost * float(np.sum(np.square(action))) if self.cfg.ctrl_cost else 0.0
+        if self.cfg.smooth_cost:
+            last = self.last_action if self.last_action is not None else action
+            cost += self.cfg.smooth_cost * float(np.sum(np.square(np.asarray(action) - last)))
+        self.last_action = np.array(action, dtype=np.float64)
+        return cost
 
     def _draw_goal(self) -> np.ndarray:
         """A free point at the curriculum's distance from the agent, inside the arena."""
@@ -131,14 +144,9 @@ class ReachArena(gym.Env):
         reached = after <= self.cfg.goal_radius
         fell = self.fell()
         reward = float(reached) + self.cfg.shaping * (before - after) - self.cfg.fall_penalty * fell
-        if self.cfg.ctrl_cost:
-            reward -= self.cfg.ctrl_cost * float(np.sum(np.square(action)))
+        reward -= self._action_cost(action)
         if self.cfg.tilt_cost and self.cfg.env == "antmaze":
             reward -= self.cfg.tilt_cost * (1.0 - self.env.up_z(self.raw))
-        if self.cfg.smooth_cost:
-            last = self.last_action if self.last_action is not None else action
-            reward -= self.cfg.smooth_cost * float(np.sum(np.square(np.asarray(action) - last)))
-        self.last_action = np.array(action, dtype=np.float64)
         return (self._obs(), reward, reached or fell, self.t >= self.cfg.episode_steps,
                 {"is_success": reached})
 
@@ -161,9 +169,7 @@ class RightingArena(ReachArena):
         import mujoco
 
         rng = self.np_random
-        free = self.env.layout.free_cells()
-        cell = free[int(rng.integers(len(free)))]
-        self.raw, _ = self.env.reset(seed=None if seed is None else int(seed), options={"start": cell, "goal": cell})
+        self._fresh_body(seed)
         model, data = self.env.model, self.env.data
         if self.falls is not None and rng.random() < 0.5:  # a recorded fall, moved to this cell
             k = int(rng.integers(len(self.falls[0])))
@@ -182,7 +188,7 @@ class RightingArena(ReachArena):
             data.qvel[3:5] = rng.normal(0.0, 0.5, size=2)  # a fall is still turning
         mujoco.mj_forward(model, data)
         self.raw = self.env.step(np.zeros(self.action_space.shape))[0]
-        self.goal, self.t, self.last_action = self.raw[:2].copy(), 0, None
+        self.goal, self.t = self.raw[:2].copy(), 0
         return self._obs(), {}
 
     def step(self, action: np.ndarray):
@@ -192,9 +198,7 @@ class RightingArena(ReachArena):
         self.t += 1
         up = self.env.up_z(self.raw)
         righted, lost = up > 0.9, up < -0.9
-        reward = float(righted) - float(lost) + 2.0 * (up - before)
-        if self.cfg.ctrl_cost:
-            reward -= self.cfg.ctrl_cost * float(np.sum(np.square(action)))
+        reward = float(righted) - float(lost) + 2.0 * (up - before) - self._action_cost(action)
         return self._obs(), reward, righted or lost, self.t >= self.cfg.episode_steps, {"is_success": righted}
 
 
