@@ -364,3 +364,15 @@ def test_an_ant_run_reports_its_lowest_up_axis_alike_live_and_from_its_trace(tmp
                            {"outcome": "reached", "first_goal_samples": 300, "lowest_up": -0.2},
                            {"outcome": "failed", "first_goal_samples": 50, "lowest_up": -0.05}]}
     assert _row("x", row)["tumbles"] == 2 and _row("x", row)["flips"] == 1
+
+
+def test_the_ant_runs_with_its_shipped_righting_policy_and_its_trace_names_it(tmp_path):
+    from ink.bench.continuous import one_run
+    from ink.lowlevel.policy import CHECKPOINT_DIR
+    from ink.run import sha256
+    from ink.trace import read_trace
+
+    one_run(["env=antmaze", "env.start=[0,0]", "env.goal=[1,0]", "seed=4", "goals=1"], tmp_path / "t.mcap")
+    low = read_trace(tmp_path / "t.mcap").metadata["lowlevel"]
+    shipped = CHECKPOINT_DIR / "antmaze_right.pt"
+    assert Path(low["righting_checkpoint"]) == shipped.resolve() and low["righting_sha256"] == sha256(shipped)
