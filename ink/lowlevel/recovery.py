@@ -46,7 +46,7 @@ class Recovery:
             raise ValueError("righting needs the env's up(obs), the z of the torso's up axis")
         self.righting, self.up, self.right_below, self.right_until = righting, up, right_below, right_until
         self.uprighting = False  # the righting policy has the ant now
-        self.rightings = 0  # times it took over (a fall caught)
+        self.rightings = 0  # times it took over (whether or not the ant then got up)
 
     def start(self, obs: np.ndarray, target: np.ndarray) -> None:
         pos = np.asarray(obs[:2], dtype=np.float64)
