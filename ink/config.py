@@ -351,6 +351,8 @@ class TrainConfig:
     ctrl_cost: float = 0.0  # weight of the squared action norm, subtracted each step
     tilt_cost: float = 0.0  # ant only: weight of the torso's tilt (1 - z of its up axis), subtracted each step
     smooth_cost: float = 0.0  # weight of the squared change of the action since the last step (a calmer gait)
+    action_scale: float = 1.0  # the env receives this times the policy's action (in [-1, 1]): a weaker ant
+    #                            (gear 150 at 1) cannot jump or throw itself over; the checkpoint keeps it for use
     turn_goals: float = 0.0  # ant only: chance a goal is drawn behind the ant (within 60 degrees of its
     #                          back): the InK loop often sends it back the way it came
     normalize: bool = False  # running observation/return normalisation (SB3 VecNormalize)
@@ -381,6 +383,7 @@ class TrainConfig:
         _check(self.total_steps >= 1, "train.total_steps", f"must be >= 1, got {self.total_steps}")
         _check(0 < self.min_goal <= self.max_goal_end, "train.min_goal", "need 0 < min_goal <= max_goal_end")
         _check(self.episode_steps >= 1 and self.n_envs >= 1, "train.episode_steps", "episode_steps and n_envs must be >= 1")
+        _check(0 < self.action_scale <= 1, "train.action_scale", f"must be in (0, 1], got {self.action_scale}")
         _check(self.task in ("reach", "right"), "train.task", f"use reach or right, got {self.task!r}")
         _check(self.task == "reach" or not self.maze_eval_seeds, "train.task",
                "task=right trains the ant's recovery from a fall: the maze evaluation does not apply (maze_eval_seeds=0)")

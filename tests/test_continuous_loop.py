@@ -116,6 +116,21 @@ def test_recovery_shakes_a_stalled_body_with_monitored_random_actions():
     assert [e.kind for e in ex.events] == ["bump"] and ex.samples < 50
 
 
+def test_recovery_shakes_within_the_walkers_own_torque():
+    from ink.lowlevel.recovery import Recovery
+
+    class Weak(Frozen):
+        action_scale = 0.3  # a walker trained with train.action_scale=0.3
+
+    env = PointEnv(parse_layout("\n".join(["....."] * 5)), resize=2, noise=0.0)
+    obs, _ = env.reset(options={"start": (2, 2), "goal": (4, 2)})
+    for inner, bound in ((Frozen(), env.action_space.high), (Weak(), 0.3 * env.action_space.high)):
+        ctrl = Recovery(inner, env.abstraction, env.action_space, 0.25, None, 1, 200, seed=0)
+        ctrl.start(obs, np.array([9.0, 9.0]))
+        shakes = np.array([ctrl.act(obs, np.array([9.0, 9.0])) for _ in range(200)])[2:]
+        assert np.all(np.abs(shakes) <= bound) and np.abs(shakes).max() > 0.8 * bound.max()
+
+
 def test_righting_takes_over_below_its_threshold_and_hands_back_when_upright():
     from ink.lowlevel.recovery import Recovery
 

@@ -231,3 +231,33 @@ def test_recorded_falls_are_the_states_below_the_threshold_and_are_written_as_th
     assert (torso_up_z(qpos[:, 3:7]) < 0.995).all()
     with np.load(out, allow_pickle=False) as z:
         assert np.array_equal(z["qpos"], qpos) and int(z["steps"]) == steps
+
+
+def test_action_scale_weakens_the_ant_in_training_and_in_use_alike(tmp_path):
+    import json
+    import shutil
+
+    from ink.config import ConfigError
+    from ink.lowlevel.policy import CHECKPOINT_DIR, PolicyController
+
+    a = np.array([1.0, -1.0, 0.8, -0.6, 0.4, 1.0, -1.0, 0.2])
+    weak, full = ReachArena(TrainConfig(env="antmaze", arena=3, seed=1, action_scale=0.5)), \
+        ReachArena(TrainConfig(env="antmaze", arena=3, seed=1))
+    weak.reset(seed=1)
+    full.reset(seed=1)
+    for _ in range(5):
+        weak.step(a)
+        full.step(0.5 * a)
+    assert np.allclose(weak.raw, full.raw)  # the env got half the torque
+    # a checkpoint trained at a scale acts at it
+    shutil.copy(CHECKPOINT_DIR / "antmaze.pt", tmp_path / "weak.pt")
+    meta = json.loads((CHECKPOINT_DIR / "antmaze.json").read_text())
+    meta["train"]["action_scale"] = 0.5
+    (tmp_path / "weak.json").write_text(json.dumps(meta))
+    obs, target = weak.raw, weak.goal
+    shipped, scaled = PolicyController("antmaze"), PolicyController(tmp_path / "weak.pt")
+    assert np.abs(shipped.act(obs, target)).max() > 0.1
+    assert np.allclose(scaled.act(obs, target), 0.5 * shipped.act(obs, target))
+    for bad in (0.0, 1.5):
+        with pytest.raises(ConfigError, match="train.action_scale"):
+            TrainConfig(action_scale=bad)

@@ -140,6 +140,7 @@ class PolicyController:
         # targets farther than the curriculum's last goal distance are out of the training
         # distribution: the policy is shown a point that far along the line instead (a carrot)
         self.reach = float(self.meta.get("train", {}).get("max_goal_end", np.inf))
+        self.action_scale = float(self.meta.get("train", {}).get("action_scale", 1.0))  # as trained (train.action_scale)
         if carrot is not None:  # a closer carrot keeps the agent walking (the ant freezes near the edge of its reach)
             if not 0 < carrot <= self.reach:
                 raise ValueError(f"carrot={carrot} must be in (0, {self.reach}] cells, the policy's trained reach")
@@ -161,4 +162,5 @@ class PolicyController:
         if self.stochastic:
             noise = torch.from_numpy(self.rng.standard_normal(self.net.log_std.shape).astype(np.float32))
         with torch.no_grad():
-            return self.net(torch.from_numpy(x)[None], noise)[0].numpy().astype(np.float64)
+            action = self.net(torch.from_numpy(x)[None], noise)[0].numpy().astype(np.float64)
+        return self.action_scale * action

@@ -35,7 +35,10 @@ class Recovery:
                  right_below: float = 0.3, right_until: float = 0.8) -> None:
         self.inner, self.ab = inner, abstraction
         self.name = f"{inner.name}+recovery"
-        self.low, self.high = action_space.low, action_space.high
+        # random actions within the walker's own torque (a checkpoint trained with train.action_scale):
+        # full-torque shakes throw a weakened ant over
+        scale = float(getattr(inner, "action_scale", 1.0))
+        self.low, self.high = scale * action_space.low, scale * action_space.high
         self.radius, self.recenter = radius * abstraction.cell_size, recenter
         self.unstick_after, self.unstick_steps = unstick_after, unstick_steps
         self.min_progress = min_progress * abstraction.cell_size

@@ -135,7 +135,7 @@ class ReachArena(gym.Env):
         if self.cfg.goal_switch and self.np_random.random() < self.cfg.goal_switch:
             self.goal = self._draw_goal()
         before = self._distance()
-        self.raw, _, _, _, info = self.env.step(action)
+        self.raw, _, _, _, info = self.env.step(self.cfg.action_scale * np.asarray(action))
         if info.get("collision") is not None and self._in_wall(self.goal):
             self.goal = self._draw_goal()  # the bump: turn to a free goal, as the InK loop would
             before = self._distance()
@@ -193,7 +193,7 @@ class RightingArena(ReachArena):
 
     def step(self, action: np.ndarray):
         before = self.env.up_z(self.raw)
-        self.raw, _, _, _, _ = self.env.step(action)
+        self.raw, _, _, _, _ = self.env.step(self.cfg.action_scale * np.asarray(action))
         self.goal = self.raw[:2].copy()
         self.t += 1
         up = self.env.up_z(self.raw)
