@@ -283,12 +283,15 @@ def test_train_writes_under_logs_and_keeps_the_shipped_checkpoint(tmp_path):
     shipped = (CHECKPOINT_DIR / "pointenv.pt").read_bytes()
     res = subprocess.run([sys.executable, "-m", "ink.train", "env=pointenv", "train.total_steps=200",
                           "train.learning_starts=100", "train.eval_every=100", "train.eval_episodes=2",
-                          "train.checkpoint_every=100", "train.final_eval_episodes=2", f"logs_dir={tmp_path}"],
+                          "train.checkpoint_every=100", "train.final_eval_episodes=2", "train.max_goal_end=1.0",
+                          f"logs_dir={tmp_path}"],
                          cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr[-2000:]
     assert (CHECKPOINT_DIR / "pointenv.pt").read_bytes() == shipped
     out = tmp_path / "train" / "pointenv"
-    assert (out / "pointenv.pt").is_file() and json.loads((out / "pointenv.json").read_text())["steps"] == 200
+    meta = json.loads((out / "pointenv.json").read_text())
+    assert (out / "pointenv.pt").is_file() and meta["steps"] == 200
+    assert set(meta["success_at_distance_cells"]) == {"0.5", "1.0"}  # evaluated up to its trained reach only
 
 
 def test_the_grid_config_carries_no_executor_settings():

@@ -250,14 +250,15 @@ def test_action_scale_weakens_the_ant_in_training_and_in_use_alike(tmp_path):
         full.step(0.5 * a)
     assert np.allclose(weak.raw, full.raw)  # the env got half the torque
     # a checkpoint trained at a scale acts at it
-    shutil.copy(CHECKPOINT_DIR / "antmaze.pt", tmp_path / "weak.pt")
     meta = json.loads((CHECKPOINT_DIR / "antmaze.json").read_text())
-    meta["train"]["action_scale"] = 0.5
-    (tmp_path / "weak.json").write_text(json.dumps(meta))
+    for name, scale in (("strong", 1.0), ("weak", 0.5)):  # one actor, two recorded scales
+        shutil.copy(CHECKPOINT_DIR / "antmaze.pt", tmp_path / f"{name}.pt")
+        meta["train"]["action_scale"] = scale
+        (tmp_path / f"{name}.json").write_text(json.dumps(meta))
     obs, target = weak.raw, weak.goal
-    shipped, scaled = PolicyController("antmaze"), PolicyController(tmp_path / "weak.pt")
-    assert np.abs(shipped.act(obs, target)).max() > 0.1
-    assert np.allclose(scaled.act(obs, target), 0.5 * shipped.act(obs, target))
+    strong, scaled = PolicyController(tmp_path / "strong.pt"), PolicyController(tmp_path / "weak.pt")
+    assert np.abs(strong.act(obs, target)).max() > 0.1
+    assert np.allclose(scaled.act(obs, target), 0.5 * strong.act(obs, target))
     for bad in (0.0, 1.5):
         with pytest.raises(ConfigError, match="train.action_scale"):
             TrainConfig(action_scale=bad)

@@ -328,7 +328,8 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
         model.learn(cfg.total_steps - done, callback=Progress(), reset_num_timesteps=False)
     minutes = (time.perf_counter() - t0) / 60
     save_state()
-    final = {d: success_rate(actor, cfg, d, cfg.final_eval_episodes, seed=20_000) for d in (0.5, 1.0, 1.5)}
+    final = {d: success_rate(actor, cfg, d, cfg.final_eval_episodes, seed=20_000)
+             for d in (0.5, 1.0, 1.5) if d <= cfg.max_goal_end}  # not past the distance it was trained to
     meta = {"env": cfg.env, "algo": cfg.algo, "obs_scale": arenas[0].scale, "train": asdict(cfg), "steps": int(model.num_timesteps),
             "minutes_this_run": round(minutes, 2), "success_at_distance_cells": final, "curve": curve}
     weights = actor_weights(model, cfg.algo, norm)
