@@ -19,15 +19,24 @@
     python -m ink.train env=antmaze $ANT train.episode_steps=300 train.fall_penalty=5 train.arena_walls=2 \
         train.goal_switch=0.02 train.wall_goals=0.3 train.continue_episodes=0.95 train.seed=5 \
         train.total_steps=3100000 train.curriculum_fraction=0.3
-    # then copy ink/lowlevel/checkpoints/antmaze_ant.{pt,json,png} to antmaze.*
-    # (the shipped run: stages 1 and 2 were stopped at those step counts from longer runs with the
-    # same curriculum schedule; 45.5, 22.4 and 29.1 minutes on 2 cores, two runs sharing them)
-
-
-    # the result is logs/train/antmaze_ant/antmaze_ant.{pt,json,png}; to ship it as the ant, copy it to
-    # ink/lowlevel/checkpoints/antmaze.* (install=true copies it to ink/lowlevel/checkpoints/antmaze_ant.*)
-    # (the shipped run: stages 1 and 2 were stopped at those step counts from longer runs with the
-    # same curriculum schedule; 45.5, 22.4 and 29.1 minutes on 2 cores, two runs sharing them)
+    # (stages 1 and 2 were stopped at those step counts from longer runs with the same curriculum
+    # schedule; 45.5, 22.4 and 29.1 minutes on 2 cores, two runs sharing them)
+    # 4. maze arenas, warm-started from stage 3 with a fresh critic (shipped as antmaze_stage4.pt)
+    MAZE="train.algo=ppo train.net=[256,256] train.gamma=0.99 train.batch_size=512 train.min_goal=0.2 \
+          train.max_goal_start=1.0 train.max_goal_end=1.0 train.eval_episodes=20 train.obs_frame=heading \
+          train.normalize=true train.shaping=4 train.min_up=0.3 train.max_height=1.0 train.ctrl_cost=0.002 \
+          train.episode_steps=300 train.fall_penalty=5 train.goal_switch=0.02 train.wall_goals=0.3 \
+          train.continue_episodes=0.95 train.arena_layouts=[u,four_rooms,medium]"
+    python -m ink.train env=antmaze name=ant_maze $MAZE train.learning_rate=0.0001 train.eval_every=100000 \
+        train.checkpoint_every=100000 train.init_from=antmaze_ant train.seed=11 train.total_steps=8000000
+    #    (stopped at 6.49M; its 3M snapshot won on the maze)
+    # 5. the shipped ant (antmaze.pt): stage 4 at 0.6 of the ant's torque, goals behind it, the snapshot
+    #    chosen by the maze evaluation (60 runs at every checkpoint)
+    python -m ink.train env=antmaze name=ant_scale06 $MAZE train.learning_rate=0.00005 train.eval_every=250000 \
+        train.checkpoint_every=250000 train.turn_goals=0.3 train.init_from=antmaze_stage4 train.action_scale=0.6 \
+        train.seed=37 train.total_steps=2000000 train.maze_eval_seeds=10
+    # the result is logs/train/<name>/<name>.{pt,json,png}; install=true copies it to
+    # ink/lowlevel/checkpoints/<name>.*; to ship it as the ant, copy it to ink/lowlevel/checkpoints/antmaze.*
 
 Resumable: rerunning the same command continues from the periodic checkpoint in
 ``logs/train/<name>/`` (``name`` defaults to the env). The weights-only result, its metadata and

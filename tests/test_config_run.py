@@ -369,13 +369,14 @@ def test_an_ant_run_reports_its_lowest_up_axis_alike_live_and_from_its_trace(tmp
     assert _row("x", row)["tumbles"] == 2 and _row("x", row)["flips"] == 1
 
 
-def test_the_ant_runs_with_its_shipped_righting_policy_and_its_trace_names_it(tmp_path):
+def test_the_ant_runs_with_the_shipped_righting_policy_and_its_trace_names_it(tmp_path):
     from ink.bench.continuous import one_run
     from ink.lowlevel.policy import CHECKPOINT_DIR
     from ink.run import sha256
     from ink.trace import read_trace
 
-    one_run(["env=antmaze", "env.start=[0,0]", "env.goal=[1,0]", "seed=4", "goals=1"], tmp_path / "t.mcap")
+    one_run(["env=antmaze", "env.start=[0,0]", "env.goal=[1,0]", "seed=4", "goals=1", "lowlevel.righting=antmaze_right"],
+            tmp_path / "t.mcap")
     low = read_trace(tmp_path / "t.mcap").metadata["lowlevel"]
     shipped = CHECKPOINT_DIR / "antmaze_right.pt"
     assert Path(low["righting_checkpoint"]) == shipped.resolve() and low["righting_sha256"] == sha256(shipped)
