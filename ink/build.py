@@ -222,7 +222,8 @@ def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seed: int) -> tuple[Low
                 env.flip_height, env.flip_up = 0.0, lc.give_up  # it can get up from its side: failed only on its back
             controller = Recovery(controller, env.abstraction, env.action_space, lc.radius, lc.recenter,
                                   lc.unstick_after, lc.unstick_steps, seed + 1, righting=righting,
-                                  up=env.up_z, right_below=lc.right_below, right_until=lc.right_until)
+                                  up=env.up_z, right_below=lc.right_below, right_until=lc.right_until,
+                                  unstick=lc.unstick)
     return MonitoredExecutor(controller, lc.radius, ec.executor.stall_steps, ec.executor.budget), checkpoint
 
 

@@ -245,6 +245,7 @@ class AntConf(PolicyConf):
     recenter: Optional[float] = MISSING
     unstick_after: int = MISSING
     unstick_steps: int = MISSING
+    unstick: str = MISSING  # "random" actions, or "wander": the walker aimed half a cell off in a random direction
     righting: Optional[str] = MISSING  # a checkpoint trained with train.task=right, or null (no recovery from falls)
     right_below: float = MISSING  # righting takes over when the torso's up-z falls below this ...
     right_until: float = MISSING  # ... and hands back above this
@@ -255,6 +256,7 @@ class AntConf(PolicyConf):
         _check(self.recenter is None or self.recenter > 0, "lowlevel.recenter", f"must be > 0 cells or null, got {self.recenter}")
         _check(self.unstick_steps >= 0 and self.unstick_after >= 1, "lowlevel.unstick_steps",
                f"need unstick_steps >= 0 and unstick_after >= 1, got {self.unstick_steps} / {self.unstick_after}")
+        _check(self.unstick in ("random", "wander"), "lowlevel.unstick", f"use random or wander, got {self.unstick!r}")
         _check(-1.0 <= self.give_up < self.right_below < self.right_until <= 1.0, "lowlevel.right_below",
                f"need -1 <= give_up < right_below < right_until <= 1, got {self.give_up} / {self.right_below} / {self.right_until}")
 

@@ -85,6 +85,7 @@ def test_constructor_defaults_match_conf(name, cls_path):
     (["planner=bamcp", "planner.prior=1.5"], r"planner.prior: p\(free\) of an unknown cell must be in \[0, 1\]"),
     (["env.world=q:1:1"], "world spec 'q:1:1' not understood"),
     (["env=antmaze", "lowlevel=scripted"], "point envs only"),
+    (["env=antmaze", "lowlevel.unstick=jiggle"], "lowlevel.unstick: use random or wander"),
     (["env=pointenv", "lowlevel.checkpoint=nope"], "python -m ink.train"),
     (["planner=bwts", "planner.belief=w3", "env=pointenv"], "use a maze on the prior.s grid"),
 ])

@@ -131,6 +131,35 @@ def test_recovery_shakes_within_the_walkers_own_torque():
         assert np.all(np.abs(shakes) <= bound) and np.abs(shakes).max() > 0.8 * bound.max()
 
 
+def test_wander_unsticks_with_the_walkers_own_gait_toward_a_point_half_a_cell_off():
+    from ink.lowlevel.recovery import Recovery
+
+    class Aims(Frozen):  # never moves; records where it is sent
+        def __init__(self):
+            self.aims = []
+
+        def act(self, obs, target):
+            self.aims.append(np.asarray(target, dtype=float).copy())
+            return np.zeros(2)
+
+    env = PointEnv(parse_layout("\n".join(["....."] * 5)), resize=2, noise=0.0)
+    obs, _ = env.reset(options={"start": (2, 2), "goal": (4, 2)})
+    goal = np.array([9.0, 9.0])
+    walker = Aims()
+    ctrl = Recovery(walker, env.abstraction, env.action_space, 0.25, None, 3, 4, seed=0, unstick="wander")
+    ctrl.start(obs, goal)
+    actions = [ctrl.act(obs, goal) for _ in range(14)]
+    assert all(np.allclose(a, 0.0) for a in actions), "every action is the walker's: no random torque"
+    off = [np.linalg.norm(a - obs[:2]) for a in walker.aims]
+    aimed_at_goal = [np.allclose(a, goal) for a in walker.aims]
+    # 3 steps toward the goal (the first sets the best distance), then the stall's step and 3 more
+    # toward one wander point, then the goal again
+    assert all(aimed_at_goal[:3]) and not any(aimed_at_goal[3:7]) and aimed_at_goal[7]
+    assert np.allclose(off[3:7], 0.5 * env.abstraction.cell_size) and all(np.allclose(walker.aims[3], a) for a in walker.aims[3:7])
+    with pytest.raises(ValueError, match="wander"):
+        Recovery(walker, env.abstraction, env.action_space, 0.25, None, 3, 4, seed=0, unstick="jiggle")
+
+
 def test_righting_takes_over_below_its_threshold_and_hands_back_when_upright():
     from ink.lowlevel.recovery import Recovery
 

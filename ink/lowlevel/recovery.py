@@ -32,7 +32,7 @@ class Recovery:
     def __init__(self, inner: Any, abstraction: Abstraction, action_space: Any, radius: float,
                  recenter: float | None, unstick_after: int, unstick_steps: int, seed: int,
                  min_progress: float = 0.02, righting: Any = None, up: Any = None,
-                 right_below: float = 0.3, right_until: float = 0.8) -> None:
+                 right_below: float = 0.3, right_until: float = 0.8, unstick: str = "random") -> None:
         self.inner, self.ab = inner, abstraction
         self.name = f"{inner.name}+recovery"
         # random actions within the walker's own torque (a checkpoint trained with train.action_scale):
@@ -41,6 +41,9 @@ class Recovery:
         self.low, self.high = scale * action_space.low, scale * action_space.high
         self.radius, self.recenter = radius * abstraction.cell_size, recenter
         self.unstick_after, self.unstick_steps = unstick_after, unstick_steps
+        if unstick not in ("random", "wander"):
+            raise ValueError(f"unknown unstick {unstick!r}: use random or wander")
+        self.unstick, self.wander_aim = unstick, np.zeros(2)
         self.min_progress = min_progress * abstraction.cell_size
         self.rng = np.random.default_rng(seed)
         self.aims: list[np.ndarray] = []
@@ -71,7 +74,7 @@ class Recovery:
                 return self.righting.act(obs, np.asarray(obs[:2], dtype=np.float64))
         if self.shaking:
             self.shaking -= 1
-            return self.rng.uniform(self.low, self.high)
+            return self._shake(obs)
         pos = np.asarray(obs[:2], dtype=np.float64)
         if len(self.aims) > 1 and np.linalg.norm(pos - self.aims[0]) <= self.radius:
             self.aims.pop(0)  # back at the centre: now the subgoal
@@ -84,5 +87,14 @@ class Recovery:
             self.since += 1
             if self.unstick_steps and self.since >= self.unstick_after:
                 self.since, self.shaking = 0, self.unstick_steps - 1
-                return self.rng.uniform(self.low, self.high)
+                angle = self.rng.uniform(0.0, 2 * np.pi)  # wander: half a cell off in a random direction
+                self.wander_aim = pos + 0.5 * self.ab.cell_size * np.array([np.cos(angle), np.sin(angle)])
+                return self._shake(obs)
         return self.inner.act(obs, aim)
+
+    def _shake(self, obs: np.ndarray) -> np.ndarray:
+        """One step of unsticking: a uniformly random action, or the walker's own gait toward a
+        random point half a cell away (``wander``: no torque it was not trained to produce)."""
+        if self.unstick == "wander":
+            return self.inner.act(obs, self.wander_aim)
+        return self.rng.uniform(self.low, self.high)
