@@ -9,8 +9,8 @@ carrot: 0.6          # the ant walks on, chasing a target 0.6 cells ahead (null,
 stochastic: true     # act as trained (deterministic: 15/20 against 18/20 on the U's end-to-end pair both ways)
 recenter: null       # cells: farther than this from its cell's centre at a new subgoal, first walk back (0.35: 17/20 vs 18/20)
 unstick_after: 120   # steps without progress toward the target before ...
-unstick_steps: 20    # ... this many random actions shake the ant out of a still pose (0 = never)
-unstick: random      # random: uniform actions within the walker's torque; wander: the walker aimed half a cell off at random
+unstick_steps: 20    # ... this many steps unstick it (0 = never) ...
+unstick: wander      # ... by wander: the walker aimed half a cell off at random (139/140); random: uniform actions within its torque (136/140)
 righting: null       # the learned recovery from falls (antmaze_right, a train.task=right checkpoint; README "A learned recovery from falls"); off: the shipped ant gave 136/140 with and without it; null: a fall ends the run
 right_below: 0.5     # up-z (1 upright, 0 on its side) below which the righting policy takes over (the falls it trains on are recorded below 0.5) ...
 right_until: 0.8     # ... until the ant is this upright again

@@ -5,8 +5,10 @@ its own policy holds. Two remedies, both options of ``lowlevel=ant`` (``conf/low
 
 - ``recenter``: at the start of an execution, an ant farther than this (cells) from its own
   cell's centre first walks back to that centre, so that it turns in the open;
-- ``unstick_after`` / ``unstick_steps``: after that many steps without progress toward its aim,
-  that many uniformly random actions shake it loose.
+- ``unstick_after`` / ``unstick_steps`` / ``unstick``: after that many steps without progress
+  toward its aim, that many steps shake it loose: the walker's own gait toward a random point half
+  a cell off (``wander``, the default), or uniformly random actions within the walker's torque
+  (``random``; random full torque threw the weaker stage-5 ant over).
 
 And one learned behaviour: ``righting``, a policy trained to get the ant back on its feet from a
 tilt (``python -m ink.train ... train.task=right``), takes over when the torso's up-z falls below
