@@ -89,8 +89,9 @@ class Recovery:
             self.since += 1
             if self.unstick_steps and self.since >= self.unstick_after:
                 self.since, self.shaking = 0, self.unstick_steps - 1
-                angle = self.rng.uniform(0.0, 2 * np.pi)  # wander: half a cell off in a random direction
-                self.wander_aim = pos + 0.5 * self.ab.cell_size * np.array([np.cos(angle), np.sin(angle)])
+                if self.unstick == "wander":  # half a cell off in a random direction (random draws nothing here)
+                    angle = self.rng.uniform(0.0, 2 * np.pi)
+                    self.wander_aim = pos + 0.5 * self.ab.cell_size * np.array([np.cos(angle), np.sin(angle)])
                 return self._shake(obs)
         return self.inner.act(obs, aim)
 
