@@ -377,7 +377,7 @@ class TrainConfig:
     #                         episodes start from one of them, the others from a tilt
     maze_eval_seeds: int = 0  # antmaze: at every checkpoint, run `python -m ink.bench antmaze` on the snapshot
     #                           (every U class, both directions, this many seeds each, from seed 500000); the
-    #                           result is then the snapshot that reached most goals there (fewest flips on ties)
+    #                           result is then the snapshot that reached most goals there (then fewest flips, fewest samples)
 
     def __post_init__(self) -> None:
         _check(self.algo in ("sac", "ppo"), "train.algo", f"use sac or ppo, got {self.algo!r}")

@@ -130,6 +130,8 @@ def test_the_maze_evaluation_picks_the_best_snapshot():
              {"steps": 3, "runs": 30, "reached": 26, "flips": 3}, {"steps": 4, "runs": 30, "reached": 26, "flips": 3},
              {"steps": 5, "runs": 30, "reached": 25, "flips": 0}]
     assert best_snapshot(curve)["steps"] == 4  # most reached, then fewest flips, then the latest
+    curve[2]["samples_mean"], curve[3]["samples_mean"] = 900.0, 1100.0  # recorded: the faster of the two
+    assert best_snapshot(curve)["steps"] == 3
 
 
 def test_the_maze_evaluation_is_the_ants_only():

@@ -354,13 +354,18 @@ def maze_evaluation(checkpoint: Path, seeds: int) -> dict[str, Any]:
     from ink.bench.antmaze import CLASSES, evaluate
 
     rows = evaluate(list(CLASSES), seeds, "dstar", [f"lowlevel.checkpoint={checkpoint}"], None, 0, seed0=500_000)
+    samples = [d["first_goal_samples"] for r in rows for d in r["run_details"] if d["outcome"] == "reached"]
     return {"runs": sum(r["runs"] for r in rows), "reached": sum(r["reached"] for r in rows),
-            "flips": sum(r["flips"] for r in rows), "classes": {r["class"]: r["reached"] for r in rows}}
+            "flips": sum(r["flips"] for r in rows), "classes": {r["class"]: r["reached"] for r in rows},
+            "samples": {r["class"]: r["samples_mean"] for r in rows},  # mean over the reached runs
+            "samples_mean": float(np.mean(samples)) if samples else None}
 
 
 def best_snapshot(maze: list[dict[str, Any]]) -> dict[str, Any]:
-    """The evaluated snapshot with the highest success, then the fewest flips, then the latest."""
-    return max(maze, key=lambda m: (m["reached"] / m["runs"], -m["flips"], m["steps"]))
+    """The evaluated snapshot with the highest success, then the fewest flips, then the fewest mean
+    samples over its reached runs (where recorded), then the latest."""
+    return max(maze, key=lambda m: (m["reached"] / m["runs"], -m["flips"],
+                                    -(m.get("samples_mean") or 0.0), m["steps"]))
 
 
 def actor_weights(model: Any, algo: str, norm: Any = None) -> dict[str, Any]:
