@@ -363,6 +363,8 @@ class TrainConfig:
     #                                 InK loop runs one body for thousands of steps, not 200 from a fresh pose
     wall_goals: float = 0.0  # chance an episode first aims at a wall cell's centre; contact then switches
     #                          the goal to a free one, as a bump does in the InK loop (needs arena_walls)
+    cell_goals: float = 0.0  # chance a new goal is the centre of a 4-neighbour of the agent's cell, wall or
+    #                          free, as InK's subgoals are (after a bump: a free neighbour, often along the wall)
     log_std_init: float = 0.0  # ppo only: initial log std of the Gaussian actions (lower = calmer exploration)
     arena_layouts: tuple[str, ...] = ()  # maze arenas: shipped layouts (or files) that replace the square
     #                                      arena; vectorised env i trains in layout i mod n (corridors, turns, contact)
@@ -386,6 +388,7 @@ class TrainConfig:
         _check(0 < self.min_goal <= self.max_goal_end, "train.min_goal", "need 0 < min_goal <= max_goal_end")
         _check(self.episode_steps >= 1 and self.n_envs >= 1, "train.episode_steps", "episode_steps and n_envs must be >= 1")
         _check(0 < self.action_scale <= 1, "train.action_scale", f"must be in (0, 1], got {self.action_scale}")
+        _check(0 <= self.cell_goals <= 1, "train.cell_goals", f"a chance in [0, 1], got {self.cell_goals}")
         _check(self.task in ("reach", "right"), "train.task", f"use reach or right, got {self.task!r}")
         _check(self.task == "reach" or not self.maze_eval_seeds, "train.task",
                "task=right trains the ant's recovery from a fall: the maze evaluation does not apply (maze_eval_seeds=0)")

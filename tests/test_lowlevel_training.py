@@ -79,6 +79,31 @@ def test_a_wall_goal_turns_into_a_free_goal_on_contact():
     assert not env._in_wall(env.goal) and not np.allclose(env.goal, wall_goal), "contact switched the goal"
 
 
+def test_cell_goals_are_neighbour_centres_and_a_bump_turns_to_a_free_one():
+    cfg = TrainConfig(env="pointenv", arena=3, arena_walls=3, cell_goals=1.0, noise=0.0, episode_steps=200, seed=1)
+    env = ReachArena(cfg)
+    walls, ab = env.env.layout.walls, env.env.abstraction
+    seen_wall = False
+    for episode in range(30):
+        env.reset(seed=episode)
+        x, y = ab.cell_of(env.raw[:2])
+        cell = ab.cell_of(env.goal)
+        assert abs(cell[0] - x) + abs(cell[1] - y) == 1 and np.allclose(env.goal, ab.center(cell))
+        if not walls[cell[1], cell[0]]:
+            continue
+        seen_wall = True
+        wall_goal = env.goal.copy()
+        for _ in range(200):  # walk into the wall goal until contact switches it
+            env.step(np.clip(env.goal - env.raw[:2], -1, 1))
+            if not np.allclose(env.goal, wall_goal):
+                break
+        new = ab.cell_of(env.goal)
+        here = ab.cell_of(env.raw[:2])
+        assert not walls[new[1], new[0]], "after the bump: a free cell"
+        assert abs(new[0] - here[0]) + abs(new[1] - here[1]) == 1 and np.allclose(env.goal, ab.center(new))
+    assert seen_wall, "some episode aimed at a wall neighbour"
+
+
 def test_goal_switch_draws_new_goals_mid_episode():
     env = ReachArena(TrainConfig(env="pointenv", arena=4, goal_switch=1.0, noise=0.0, seed=0))
     env.reset(seed=0)

@@ -107,9 +107,14 @@ class ReachArena(gym.Env):
         self.last_action = np.array(action, dtype=np.float64)
         return cost
 
-    def _draw_goal(self) -> np.ndarray:
-        """A free point at the curriculum's distance from the agent, inside the arena."""
+    def _draw_goal(self, free: bool = False) -> np.ndarray:
+        """A free point at the curriculum's distance from the agent, inside the arena; or (``cell_goals``)
+        the centre of a neighbour of its cell, as the InK loop's subgoals (``free``: not a wall cell)."""
         rng, pos = self.np_random, self.raw[:2]
+        if self.cfg.cell_goals and rng.random() < self.cfg.cell_goals:
+            cells = self._neighbours(free)
+            if cells:
+                return self.env.abstraction.center(cells[int(rng.integers(len(cells)))])
         margin = 0.15 * self.scale
         # the ant: sometimes a goal behind it (within 60 degrees of its back), so that it turns round
         behind = self.cfg.env == "antmaze" and self.cfg.turn_goals and rng.random() < self.cfg.turn_goals
@@ -120,6 +125,13 @@ class ReachArena(gym.Env):
             if ((goal > self.low + margin) & (goal < self.high - margin)).all() and self._in_sight(goal):
                 break
         return goal
+
+    def _neighbours(self, free: bool) -> list[tuple[int, int]]:
+        """The 4-neighbours (x, y) of the agent's cell inside the arena, wall cells too unless ``free``."""
+        x, y = ((self.raw[:2] - self.low) // self.scale).astype(int)
+        h, w = self.env.layout.walls.shape
+        return [(x + dx, y + dy) for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1))
+                if 0 <= x + dx < w and 0 <= y + dy < h and not (free and self.env.layout.walls[y + dy, x + dx])]
 
     def _in_sight(self, goal: np.ndarray) -> bool:
         """No wall cell on the straight line from the agent to ``goal`` (the goal included)."""
@@ -137,7 +149,7 @@ class ReachArena(gym.Env):
         before = self._distance()
         self.raw, _, _, _, info = self.env.step(self.cfg.action_scale * np.asarray(action))
         if info.get("collision") is not None and self._in_wall(self.goal):
-            self.goal = self._draw_goal()  # the bump: turn to a free goal, as the InK loop would
+            self.goal = self._draw_goal(free=True)  # the bump: turn to a free goal, as the InK loop would
             before = self._distance()
         self.t += 1
         after = self._distance()
@@ -211,7 +223,7 @@ def success_rate(actor: Any, cfg: TrainConfig, distance: float, episodes: int, s
     """Fraction of goals at exactly ``distance`` cells reached within an episode by ``actor(obs)``."""
     env = arena(cfg)
     env.cfg = TrainConfig(**{**asdict(cfg), "min_goal": distance, "max_goal_start": distance,
-                             "goal_switch": 0.0, "wall_goals": 0.0})  # one free goal per episode
+                             "goal_switch": 0.0, "wall_goals": 0.0, "cell_goals": 0.0})  # one free goal per episode
     env.max_goal = distance
     wins = 0
     for i in range(episodes):
