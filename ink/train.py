@@ -30,11 +30,16 @@
     python -m ink.train env=antmaze name=ant_maze $MAZE train.learning_rate=0.0001 train.eval_every=100000 \
         train.checkpoint_every=100000 train.init_from=antmaze_ant train.seed=11 train.total_steps=8000000
     #    (stopped at 6.49M; its 3M snapshot won on the maze)
-    # 5. the shipped ant (antmaze.pt): stage 4 at 0.6 of the ant's torque, goals behind it, the snapshot
-    #    chosen by the maze evaluation (60 runs at every checkpoint)
+    # 5. stage 4 at 0.6 of the ant's torque, goals behind it, the snapshot chosen by the maze evaluation
+    #    (60 runs at every checkpoint; shipped as antmaze_stage5.pt)
     python -m ink.train env=antmaze name=ant_scale06 $MAZE train.learning_rate=0.00005 train.eval_every=250000 \
         train.checkpoint_every=250000 train.turn_goals=0.3 train.init_from=antmaze_stage4 train.action_scale=0.6 \
         train.seed=37 train.total_steps=2000000 train.maze_eval_seeds=10
+    # 6. the shipped ant (antmaze.pt): stage 5 at 0.7 of the torque with twice the progress reward (the
+    #    later train.shaping=8 overrides the 4 in $MAZE)
+    python -m ink.train env=antmaze name=ant_speed8_07 $MAZE train.learning_rate=0.00005 train.eval_every=250000 \
+        train.checkpoint_every=250000 train.turn_goals=0.3 train.init_from=antmaze_stage5 train.action_scale=0.7 \
+        train.shaping=8 train.seed=44 train.total_steps=1500000 train.maze_eval_seeds=10
     # the result is logs/train/<name>/<name>.{pt,json,png}; install=true copies it to
     # ink/lowlevel/checkpoints/<name>.*; to ship it as the ant, copy it to ink/lowlevel/checkpoints/antmaze.*
 
