@@ -128,7 +128,7 @@ class ReachArena(gym.Env):
 
     def _neighbours(self, free: bool) -> list[tuple[int, int]]:
         """The 4-neighbours (x, y) of the agent's cell inside the arena, wall cells too unless ``free``."""
-        x, y = ((self.raw[:2] - self.low) // self.scale).astype(int)
+        x, y = self._layout_cell(self.raw[:2])
         h, w = self.env.layout.walls.shape
         return [(x + dx, y + dy) for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1))
                 if 0 <= x + dx < w and 0 <= y + dy < h and not (free and self.env.layout.walls[y + dy, x + dx])]
@@ -138,8 +138,13 @@ class ReachArena(gym.Env):
         pos = self.raw[:2]
         return not any(self._in_wall(pos + f * (goal - pos)) for f in np.linspace(0.0, 1.0, 17)[1:])
 
-    def _in_wall(self, point: np.ndarray) -> bool:
+    def _layout_cell(self, point: np.ndarray) -> tuple[int, int]:
+        """The layout cell (x, y) a point lies in, unclamped (outside the arena: out of range)."""
         gx, gy = ((point - self.low) // self.scale).astype(int)
+        return int(gx), int(gy)
+
+    def _in_wall(self, point: np.ndarray) -> bool:
+        gx, gy = self._layout_cell(point)
         h, w = self.env.layout.walls.shape
         return bool(0 <= gx < w and 0 <= gy < h and self.env.layout.walls[gy, gx])
 
