@@ -73,7 +73,8 @@ def blueprint() -> Any:
                          rrb.TimeSeriesView(origin="/plots/planner", name="belief-set size, expected cost"),
                          rrb.TextLogView(origin="/log", name="events"), row_shares=[2, 2, 3]),
             column_shares=[1, 1]),
-        rrb.TimePanel(timeline="step", play_state="following", state="collapsed"),  # open at the end; scrub back
+        # (rerun 0.45 moved the play state out of the blueprint: the viewer opens the step timeline as it likes)
+        rrb.TimePanel(timeline="step", state="collapsed"),
         collapse_panels=True)
 
 

@@ -91,10 +91,12 @@ def clone(node: DNode) -> DNode:
 
 def bitset(flags: np.ndarray) -> np.ndarray:
     """World sets as ``_bwts.c`` reads them: the last axis (one flag per world) packed into
-    little-endian 64-bit words, zero-padded (``uint8[..., 8 * words]``)."""
+    little-endian 64-bit words, zero-padded (``uint8[..., 8 * words]``), C-contiguous whatever the
+    input's layout (``packbits`` of a transposed array is a strided view)."""
+    flags = np.asarray(flags, dtype=bool)
     pad = -flags.shape[-1] % 64
     padded = np.concatenate([flags, np.zeros(flags.shape[:-1] + (pad,), dtype=bool)], axis=-1)
-    return np.packbits(padded, axis=-1, bitorder="little")
+    return np.ascontiguousarray(np.packbits(padded, axis=-1, bitorder="little"))
 
 
 class TreeNode:
@@ -194,7 +196,7 @@ class BWTS:
         costs = lambda c: np.ascontiguousarray(table.costs(c), dtype=np.float64)  # noqa: E731
         return lib.Tree(n, ncells, self.goal_index, float(self.c_e), self.chance_rule == "sample",  # type: ignore[attr-defined]
                         n_strat, wall_bits, np.ascontiguousarray(self.dist, dtype=np.float64),
-                        np.asarray(self.succ, dtype=np.int32), costs)
+                        np.ascontiguousarray(self.succ, dtype=np.int32), costs)
 
     # -- nodes --------------------------------------------------------------------------------
     def node(self, cell: int, mask: int, idx: np.ndarray) -> DNode:

@@ -83,14 +83,22 @@ class _Choice:
 
 
 def transpose_permutation(belief: BeliefSet, goal: Cell) -> np.ndarray | None:
-    """``perm[i]``: the world that is world i transposed, when the belief set is closed under the
-    diagonal transpose and the goal lies on the diagonal (then C*(v, S) = C*(v^T, S^T)); else None."""
+    """``perm[i]``: the world that is world i transposed (a permutation, also where the set repeats a
+    world), when the belief set is closed under the diagonal transpose and the goal lies on the
+    diagonal (then C*(v, S) = C*(v^T, S^T)); else None."""
     h, w = belief.shape
     if h != w or goal[0] != goal[1]:
         return None
-    index = {world.tobytes(): i for i, world in enumerate(belief.walls)}
-    perm = [index.get(np.ascontiguousarray(world.T).tobytes()) for world in belief.walls]
-    return None if any(p is None for p in perm) else np.array(perm, dtype=np.int16)
+    copies: dict[bytes, list[int]] = {}  # a world's bytes -> the indices of its copies (a set may repeat a world)
+    for i, world in enumerate(belief.walls):
+        copies.setdefault(world.tobytes(), []).append(i)
+    perm = np.empty(len(belief), dtype=np.int16)
+    for i, world in enumerate(belief.walls):
+        mine, theirs = copies[world.tobytes()], copies.get(np.ascontiguousarray(world.T).tobytes(), [])
+        if len(theirs) != len(mine):
+            return None
+        perm[i] = theirs[mine.index(i)]  # the k-th copy of a world <-> the k-th copy of its transpose: a bijection
+    return perm
 
 
 def compiled_available() -> bool:
@@ -131,7 +139,8 @@ class ExactSolver:
             Solver = compiled("_exact").Solver
             dist = np.ascontiguousarray(np.minimum(self.dist, UNREACHABLE).astype(np.int32).T)
             self._c = Solver(np.ascontiguousarray(self.flat, dtype=np.uint8), dist,
-                             self.group_of.astype(np.int16), np.ascontiguousarray(self.must_cross, dtype=np.uint8),
+                             np.ascontiguousarray(self.group_of, dtype=np.int16),
+                             np.ascontiguousarray(self.must_cross, dtype=np.uint8),
                              self.n_groups, (self.h, self.w), goal[1] * self.w + goal[0],
                              transpose_permutation(belief, goal) if symmetry else None, node_budget, progress,
                              int(not thresholds), int(group_values))
@@ -164,7 +173,7 @@ class ExactSolver:
             return self._solve(v, idx)
         BudgetError = compiled("_exact").BudgetError
         try:
-            value, u, c = self._c.choice(v, idx)
+            value, u, c = self._c.choice(v, np.ascontiguousarray(idx, dtype=np.int64))
         except BudgetError as exc:
             raise BudgetExceeded(str(exc)) from None
         cells = [None if k < 0 else (k % self.w, k // self.w) for k in (u, c)]

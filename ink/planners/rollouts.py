@@ -85,8 +85,8 @@ def _simulate_c(module, walls: np.ndarray, start: Cell, goal: Cell, max_steps: i
     _check_rules(targets, sweeps)
     padded = np.ascontiguousarray(np.pad(walls, ((0, 0), (1, 1), (1, 1)), constant_values=True), dtype=np.uint8)
     where = np.ascontiguousarray(_targets((h, w), goal, targets), dtype=np.int64)
-    heads = np.array([t == "goal" for t in targets], dtype=np.uint8)
-    codes = np.array([SWEEPS.index(sw) for sw in sweeps], dtype=np.int64)
+    heads = np.ascontiguousarray([t == "goal" for t in targets], dtype=np.uint8)
+    codes = np.ascontiguousarray([SWEEPS.index(sw) for sw in sweeps], dtype=np.int64)
     cost, acts = module.simulate(padded, h, w, int(start[0]), int(start[1]), int(goal[0]), int(goal[1]), where, heads,
                                  codes, int(max_steps), bool(record))
     n_s = len(targets) * len(sweeps)
