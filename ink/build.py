@@ -200,8 +200,9 @@ def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seed: int) -> tuple[Low
         controller: Any = ScriptedController(gain, damping, env.velocity)
         checkpoint = None
     else:
-        from ink.lowlevel.policy import PolicyController
+        from ink.lowlevel.policy import PolicyController, set_threads
 
+        set_threads(lc.threads)
         try:
             controller = PolicyController(lc.checkpoint or ec.name, carrot=lc.carrot, stochastic=lc.stochastic,
                                           seed=seed)

@@ -232,10 +232,12 @@ class PolicyConf:
     radius: float = MISSING
     carrot: Optional[float] = MISSING
     stochastic: bool = MISSING
+    threads: int = MISSING  # torch's threads for the policy's inference (process-wide)
 
     def __post_init__(self) -> None:
         _check(self.radius > 0, "lowlevel.radius", f"must be > 0 cells, got {self.radius}")
         _check(self.carrot is None or self.carrot > 0, "lowlevel.carrot", f"must be > 0 cells or null, got {self.carrot}")
+        _check(self.threads >= 1, "lowlevel.threads", f"must be >= 1 thread, got {self.threads}")
 
 
 @dataclass

@@ -20,7 +20,6 @@ import signal
 import subprocess
 import sys
 import time
-from importlib import metadata as importlib_metadata
 from pathlib import Path
 from typing import Any
 
@@ -35,18 +34,13 @@ from ink.build import USER_ERRORS, Run, build, compose, user_error
 from ink.envs.layouts import Layout
 from ink.trace.messages import WorldMsg, rows_of
 
-PACKAGES = ("ink", "numpy", "hydra-core", "mcap", "rerun-sdk", "mujoco", "gymnasium", "gymnasium-robotics",
-            "torch", "stable-baselines3")
 
 
 def run_metadata(cfg: DictConfig) -> dict[str, dict[str, str]]:
     """Resolved config, package versions and git commit, for the trace's MCAP metadata."""
-    versions = {}
-    for p in PACKAGES:
-        try:
-            versions[p] = importlib_metadata.version(p)
-        except importlib_metadata.PackageNotFoundError:
-            versions[p] = "not installed"
+    from ink.versions import installed
+
+    versions = installed()
     commit, dirty = "unknown", False
     try:  # one git call: the commit (branch.oid) and whether tracked files changed
         root = Path(__file__).resolve().parent.parent

@@ -4,6 +4,10 @@
     python -m replay compare TRACE... --planners dstar astar bwts    offline re-evaluation (open and closed loop)
     python -m replay view logs/run.mcap [--save out.rrd]             the rerun view
     python -m replay reproduce logs/run.mcap                         re-execute and compare the message streams
+
+compare and reproduce first print one line per package whose installed version differs from the
+one the trace recorded. Exit status: 0; 1 when reproduce diverged or a compare candidate failed (its
+rows say FAILED, the other candidates' rows, table and --out stand); 2 bad input (a file, a flag).
 """
 
 from __future__ import annotations
@@ -34,12 +38,20 @@ def _compare(args: argparse.Namespace) -> int:
     from replay import compare as C
     from replay.rebuild import load, trace_paths
 
+    from ink.versions import change_lines
+
     records = [load(p) for p in trace_paths(args.traces)]
+    for line in change_lines({r.path: r.trace.metadata.get("versions", {}) for r in records}):
+        print(line, file=sys.stderr)
     planners = args.planners or sorted({r.planner_name for r in records})
     modes = [m for m in C.MODES if m in args.modes]
     paths: dict | None = {} if args.view else None
     rows = C.compare(records, planners, parse_overrides(args.set, planners), modes, args.lowlevel, paths=paths)
     print(C.format_table(rows))
+    failed = C.errors(rows)
+    if failed:
+        print(f"error: {len(failed)} of {len(records) * len(planners) * len(modes)} candidate runs failed "
+              f"({', '.join(sorted({r.planner for r in failed}))}: the FAILED rows); the other rows stand", file=sys.stderr)
     for r in rows:
         if r.mode == "open_loop" and r.first_divergence is not None and len(records) == 1:
             d = r.first_divergence
@@ -57,7 +69,7 @@ def _compare(args: argparse.Namespace) -> int:
         from replay.view import compare_view
 
         compare_view(records, paths or {}, save=args.save)
-    return 0
+    return 1 if failed else 0
 
 
 def _view(args: argparse.Namespace) -> int:

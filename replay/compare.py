@@ -32,7 +32,7 @@ MODES = ("open_loop", "closed_loop")
 class Row:
     trace: str
     world: str
-    goal_index: int
+    goal_index: int | None  # None on an error row
     planner: str
     mode: str  # recorded | open_loop | closed_loop
     decisions: int | None = None
@@ -45,6 +45,7 @@ class Row:
     samples: int | None = None  # env steps; None on the symbolic abstraction of a continuous run
     bumps: int | None = None
     cstar: float | None = None  # the exact optimum over the run's prior belief set (grid traces)
+    error: str | None = None  # the candidate failed on this trace in this mode: the error's line
 
 
 def bumps(steps: list[Any]) -> int:
@@ -156,10 +157,14 @@ def compare(records: list[Recorded], planners: list[str], overrides: dict[str, l
     for rec in records:
         rows += recorded_rows(rec)
     for rec, p, mode in jobs:
-        if mode == "open_loop":
-            rows += open_loop(rec, p, overrides.get(p, []))
-        else:
-            rows += closed_loop(rec, p, overrides.get(p, []), lowlevel, None if paths is None else paths.setdefault(rec.path, {}))
+        try:
+            if mode == "open_loop":
+                rows += open_loop(rec, p, overrides.get(p, []))
+            else:
+                rows += closed_loop(rec, p, overrides.get(p, []), lowlevel,
+                                    None if paths is None else paths.setdefault(rec.path, {}))
+        except Exception as exc:  # noqa: BLE001 - one candidate's failure is its row; the others go on
+            rows.append(Row(rec.path, rec.world.layout_name, None, p, mode, error=error_line(exc)))
         if bar is not None:
             bar.update(1)
     if bar is not None:
@@ -167,10 +172,22 @@ def compare(records: list[Recorded], planners: list[str], overrides: dict[str, l
     return rows
 
 
+def error_line(exc: BaseException) -> str:
+    """An exception in one line: its type and the first line of its message."""
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
+
+
+def errors(rows: list[Row]) -> list[Row]:
+    return [r for r in rows if r.error is not None]
+
+
 def aggregate(rows: list[Row]) -> list[dict[str, Any]]:
-    """One line per (world, planner, mode): means over traces and goals."""
+    """One line per (world, planner, mode): means over traces and goals (error rows aside)."""
     groups: dict[tuple[str, str, str], list[Row]] = {}
     for r in rows:
+        if r.error is not None:
+            continue
         groups.setdefault((r.world, r.planner, r.mode), []).append(r)
     out = []
     for (world, planner, mode), rs in groups.items():
@@ -196,6 +213,8 @@ def format_table(rows: list[Row]) -> str:
         lines.append(f"{a['world'][:12]:<12} {a['planner']:<8} {a['mode']:<11} {a['goals']:>5} {f(a['reached'], 'd'):>7} "
                      f"{f(a['agreement'], '.3f'):>6} {f(a['seconds_per_decision'], '.5f'):>10} {f(a['steps'], '.2f'):>8} "
                      f"{f(a['samples'], '.1f'):>8} {f(a['bumps'], '.2f'):>6} {f(a['cstar'], '.3f'):>7}")
+    for r in errors(rows):
+        lines.append(f"{r.world[:12]:<12} {r.planner:<8} {r.mode:<11} FAILED on {r.trace}: {r.error}")
     return "\n".join(lines)
 
 
@@ -231,5 +250,5 @@ def rows_json(rows: list[Row]) -> list[dict[str, Any]]:
     return [asdict(r) for r in rows]
 
 
-__all__ = ["MODES", "Row", "aggregate", "closed_loop", "compare", "format_table", "open_loop", "plot",
+__all__ = ["MODES", "Row", "aggregate", "closed_loop", "compare", "error_line", "errors", "format_table", "open_loop", "plot",
            "recorded_rows", "rows_json"]

@@ -27,7 +27,9 @@ class Report:
     trace: str
     old: int  # messages recorded
     new: int  # messages of the re-execution
-    first: dict[str, Any] | None  # the first divergence: index, step, channel, recorded, new
+    # the first divergence: index, step, channel, field (its path in the message), recorded_value,
+    # new_value, and both whole messages (recorded, new)
+    first: dict[str, Any] | None
     differences: list[str] = field(default_factory=list)  # versions, commit, checkpoint that differ
 
     @property
@@ -40,13 +42,40 @@ class Report:
             lines.append("  identical (wall-clock seconds aside)")
         elif self.first is not None:
             f = self.first
-            lines.append(f"  first divergence at message {f['index']} (step {f['step']}, {f['channel']}):")
-            lines.append(f"    recorded: {f['recorded']}")
-            lines.append(f"    new:      {f['new']}")
+            lines.append(f"  first divergence at message {f['index']} (step {f['step']}, {f['channel']}), "
+                         f"field {f['field']}:")
+            lines.append(f"    recorded: {_short(f['recorded_value'])}")
+            lines.append(f"    new:      {_short(f['new_value'])}")
         else:
             lines.append("  the shorter stream is a prefix of the longer one")
-        lines += [f"  differs: {d}" for d in self.differences] or ["  same versions, commit and checkpoint"]
+        lines += [f"  {d}" for d in self.differences] or ["  same versions, commit and checkpoint"]
         return "\n".join(lines)
+
+
+def _short(value: Any, limit: int = 200) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + f"... ({len(text)} characters)"
+
+
+def first_difference(a: Any, b: Any, path: str = "") -> tuple[str, Any, Any] | None:
+    """The first place where two plain values (dicts, lists, scalars) differ: its path in the
+    message (``states[3]``, ``events[0].kind``) and both values there; None where they are equal.
+    A list that is a prefix of the other differs at its length (``states.length``)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in list(a) + [k for k in b if k not in a]:
+            if k not in a or k not in b:
+                return (f"{path}.{k}" if path else k, a.get(k, "(absent)"), b.get(k, "(absent)"))
+            got = first_difference(a[k], b[k], f"{path}.{k}" if path else k)
+            if got is not None:
+                return got
+        return None
+    if isinstance(a, list) and isinstance(b, list):
+        for i, (x, y) in enumerate(zip(a, b)):
+            got = first_difference(x, y, f"{path}[{i}]")
+            if got is not None:
+                return got
+        return None if len(a) == len(b) else (f"{path}.length", len(a), len(b))
+    return None if a == b and type(a) is type(b) else (path or "(value)", a, b)
 
 
 def _plain(msg: Any) -> dict[str, Any]:
@@ -69,8 +98,10 @@ def reproduce(path: str | Path, trace_out: str | Path | None = None) -> Report:
     old = [r.message for r in rec.trace.records]
     first = None
     for i, (a, b) in enumerate(zip(old, new)):
-        if type(a) is not type(b) or _plain(a) != _plain(b):
-            first = {"index": i, "step": a.step, "channel": a.channel, "recorded": _plain(a), "new": _plain(b)}
+        diff = ("channel", a.channel, b.channel) if type(a) is not type(b) else first_difference(_plain(a), _plain(b))
+        if diff is not None:
+            first = {"index": i, "step": a.step, "channel": a.channel, "field": diff[0], "recorded_value": diff[1],
+                     "new_value": diff[2], "recorded": _plain(a), "new": _plain(b)}
             break
     return Report(str(path), len(old), len(new), first, _differences(rec.trace.metadata, rec.config, run))
 
@@ -78,17 +109,14 @@ def reproduce(path: str | Path, trace_out: str | Path | None = None) -> Report:
 def _differences(meta: dict[str, dict[str, str]], config: Any, run: Any) -> list[str]:
     """What differs between the recorded run's environment and this one's: versions, commit, checkpoint."""
     from ink.run import run_metadata, sha256
+    from ink.versions import changes
 
+    out = [c.line() for c in changes(meta.get("versions", {}))]
     now = run_metadata(config)
-    out = []
-    old_v, new_v = meta.get("versions", {}), now["versions"]
-    for k in sorted(set(old_v) | set(new_v)):
-        if old_v.get(k) != new_v.get(k):
-            out.append(f"version of {k}: recorded {old_v.get(k)}, now {new_v.get(k)}")
     old_git, new_git = meta.get("git", {}), now["git"]
     if old_git.get("commit") != new_git.get("commit"):
-        out.append(f"git commit: recorded {old_git.get('commit')}, now {new_git.get('commit')}")
+        out.append(f"git commit differs: recorded {old_git.get('commit')}, now {new_git.get('commit')}")
     recorded_sha = meta.get("lowlevel", {}).get("sha256")
     if run.checkpoint is not None and recorded_sha != sha256(run.checkpoint):
-        out.append(f"low-level checkpoint {run.checkpoint}: recorded sha256 {recorded_sha}, now {sha256(run.checkpoint)}")
+        out.append(f"low-level checkpoint differs: {run.checkpoint} recorded sha256 {recorded_sha}, now {sha256(run.checkpoint)}")
     return out

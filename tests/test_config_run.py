@@ -86,12 +86,27 @@ def test_constructor_defaults_match_conf(name, cls_path):
     (["env.world=q:1:1"], "world spec 'q:1:1' not understood"),
     (["env=antmaze", "lowlevel=scripted"], "point envs only"),
     (["env=antmaze", "lowlevel.unstick=jiggle"], "lowlevel.unstick: use random or wander"),
+    (["env=pointenv", "lowlevel.threads=0"], "lowlevel.threads: must be >= 1 thread"),
     (["env=pointenv", "lowlevel.checkpoint=nope"], "python -m ink.train"),
     (["planner=bwts", "planner.belief=w3", "env=pointenv"], "use a maze on the prior.s grid"),
 ])
 def test_bad_values_are_config_errors(overrides, message):
     with pytest.raises(ConfigError, match=message):
         build(compose(overrides))
+
+
+def test_a_policy_run_infers_on_the_configured_threads_one_by_default():
+    import torch
+
+    before = torch.get_num_threads()
+    try:
+        for overrides, threads in ((["env=pointenv", "lowlevel.threads=2"], 2), (["env=pointenv"], 1),
+                                   (["env=antmaze"], 1), (["env=pointenv", "lowlevel.threads=3"], 3)):
+            torch.set_num_threads(2 if threads == 1 else 1)
+            built = build(compose(overrides))
+            assert built.checkpoint is not None and torch.get_num_threads() == threads, overrides
+    finally:
+        torch.set_num_threads(before)
 
 
 @pytest.mark.parametrize("overrides,message", [

@@ -18,6 +18,14 @@ from replay.rebuild import load
 ROOT = Path(__file__).resolve().parent.parent
 
 
+def rerun_cli() -> str:
+    """The rerun CLI of this environment (beside its python, also when the venv is not activated)."""
+    here = Path(sys.executable).parent / "rerun"
+    found = str(here) if here.is_file() else shutil.which("rerun")
+    assert found, "the rerun CLI ships with rerun-sdk"
+    return found
+
+
 def recorded(tmp_path: Path, *overrides: str) -> Path:
     path = tmp_path / f"{abs(hash(overrides))}.mcap"
     record(compose(list(overrides)), path)
@@ -96,8 +104,7 @@ def test_view_saves_a_recording_that_rerun_verifies(tmp_path):
     res = subprocess.run([sys.executable, "-m", "replay", "view", str(trace), "--save", str(rrd)], cwd=ROOT,
                          capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr[-2000:]
-    rerun = shutil.which("rerun")
-    assert rerun, "the rerun CLI ships with rerun-sdk"
+    rerun = rerun_cli()
     verify = subprocess.run([rerun, "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=300)
     assert verify.returncode == 0, verify.stderr[-2000:]
     printed = subprocess.run([rerun, "rrd", "print", str(rrd)], capture_output=True, text=True, timeout=300).stdout
@@ -135,6 +142,74 @@ def test_reproduce_reports_the_first_divergence(tmp_path):
     res = subprocess.run([sys.executable, "-m", "replay", "reproduce", str(tampered)], cwd=ROOT, capture_output=True,
                          text=True, timeout=120)
     assert res.returncode == 1 and "first divergence at message 6" in res.stdout
+    # the report names the field that differs and both values, not two whole messages
+    field = report.first["field"]
+    assert field in ("cell[0]", "cell[1]") and report.first["recorded_value"] == 9
+    assert f"field {field}:" in res.stdout and "recorded: 9" in res.stdout
+    assert all(len(line) < 300 for line in res.stdout.splitlines())
+
+
+def test_first_difference_names_the_path_and_both_values():
+    from replay.reproduce import first_difference
+
+    a = {"step": 3, "events": [{"kind": "bump", "cell": [1, 2]}], "states": [0.5, 1.0]}
+    assert first_difference(a, json.loads(json.dumps(a))) is None
+    assert first_difference(a, {**a, "events": [{"kind": "reached", "cell": [1, 2]}]}) == ("events[0].kind", "bump", "reached")
+    assert first_difference(a, {**a, "states": [0.5, 1.0, 2.0]}) == ("states.length", 2, 3)
+    assert first_difference(a, {**a, "states": [0.5, 1.5]}) == ("states[1]", 1.0, 1.5)
+    assert first_difference(a, {**a, "step": 3.0}) == ("step", 3, 3.0)  # a type change is a difference
+    assert first_difference({"x": 1}, {"x": 1, "y": 2}) == ("y", "(absent)", 2)
+
+
+def with_versions(tmp_path: Path, trace: Path, **versions: str) -> Path:
+    """A copy of a trace whose metadata records other package versions."""
+    from ink.trace import TraceWriter, read_trace
+
+    t = read_trace(trace)
+    out = tmp_path / f"versions-{trace.name}"
+    with TraceWriter(out, {**t.metadata, "versions": {**t.metadata["versions"], **versions}}) as w:
+        for r in t.records:
+            w.emit(r.message)
+    return out
+
+
+def test_reproduce_and_compare_print_each_package_whose_version_differs(tmp_path):
+    from importlib.metadata import version
+
+    trace = with_versions(tmp_path, recorded(tmp_path, "planner=dstar", "env.world=h:3:5"), numpy="1.0.0", mcap="0.1")
+    res = subprocess.run([sys.executable, "-m", "replay", "reproduce", str(trace)], cwd=ROOT, capture_output=True,
+                         text=True, timeout=120)
+    assert res.returncode == 0, res.stdout + res.stderr  # same behaviour, other versions
+    lines = [ln.strip() for ln in res.stdout.splitlines() if "version differs" in ln]
+    assert lines == [f"version differs: mcap recorded 0.1, now {version('mcap')}",
+                     f"version differs: numpy recorded 1.0.0, now {version('numpy')}"]
+    two = [trace, with_versions(tmp_path, recorded(tmp_path, "planner=astar", "env.world=h:3:5"), numpy="1.0.0")]
+    res = subprocess.run([sys.executable, "-m", "replay", "compare", *map(str, two), "--planners", "dstar"], cwd=ROOT,
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    lines = [ln for ln in res.stderr.splitlines() if "version differs" in ln]
+    assert lines == [f"version differs: mcap recorded 0.1 (1 of 2 traces), now {version('mcap')}",
+                     f"version differs: numpy recorded 1.0.0 (2 of 2 traces), now {version('numpy')}"]
+
+
+def test_compare_isolates_a_failing_candidate(tmp_path):
+    # sorb plans over a replay buffer's states, not a knowledge map: it cannot be re-planned on a
+    # trace; dstar's rows, the table and --out must still come, and the exit status says one failed
+    trace = recorded(tmp_path, "planner=dstar", "env.world=h:3:5")
+    out = tmp_path / "rows.json"
+    res = subprocess.run([sys.executable, "-m", "replay", "compare", str(trace), "--planners", "sorb", "dstar",
+                          "--out", str(out)], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert res.returncode == 1 and "Traceback" not in res.stderr
+    assert "2 of 4 candidate runs failed (sorb" in res.stderr
+    rows = json.loads(out.read_text())
+    failed = [r for r in rows if r["error"]]
+    assert {(r["planner"], r["mode"]) for r in failed} == {("sorb", "open_loop"), ("sorb", "closed_loop")}
+    assert all("unknown planner 'sorb'" in r["error"] and "\n" not in r["error"] for r in failed)
+    dstar = [r for r in rows if r["planner"] == "dstar"]
+    assert {r["mode"] for r in dstar} == {"recorded", "open_loop", "closed_loop"} and not any(r["error"] for r in dstar)
+    table = res.stdout.splitlines()
+    assert sum("FAILED" in ln and "sorb" in ln for ln in table) == 2
+    assert any(ln.split()[1:3] == ["dstar", "closed_loop"] for ln in table)
 
 
 def test_replay_on_bad_files_is_a_clear_error(tmp_path):
@@ -164,7 +239,7 @@ def test_compare_view_saves_the_candidates_closed_loop_paths(tmp_path):
                           "--modes", "closed_loop", "--view", "--save", str(rrd)], cwd=ROOT, capture_output=True,
                          text=True, timeout=300)
     assert res.returncode == 0, res.stderr[-2000:]
-    printed = subprocess.run([shutil.which("rerun"), "rrd", "print", str(rrd)], capture_output=True, text=True,
+    printed = subprocess.run([rerun_cli(), "rrd", "print", str(rrd)], capture_output=True, text=True,
                              timeout=300).stdout
     stem = trace.stem
     assert f"/map/{stem}/dstar/goal_0" in printed and f"/map/{stem}/astar/goal_0" in printed

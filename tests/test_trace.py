@@ -121,6 +121,51 @@ def test_a_trace_cut_anywhere_gives_a_prefix_of_its_messages(tmp_path):
     assert recovered == sorted(recovered) and recovered[-1] > 2500
 
 
+def test_every_chunk_has_its_message_indexes(tmp_path):
+    """Indexed readers (the TypeScript @mcap/core under Foxglove) need each chunk's message indexes:
+    one per channel in the chunk, one entry per message, pointing at that message."""
+    import struct
+
+    from mcap.records import Chunk, ChunkIndex, MessageIndex
+    from mcap.stream_reader import StreamReader, get_chunk_data_stream
+
+    path = tmp_path / "t.mcap"
+    msgs = sample_messages() * 300
+    write(path, msgs, chunk_size=4096)
+    chunks, indexes, chunk_index = [], {}, []
+    with open(path, "rb") as f:
+        for rec in StreamReader(f, emit_chunks=True).records:
+            if isinstance(rec, Chunk):
+                chunks.append(rec)
+            elif isinstance(rec, MessageIndex):
+                indexes.setdefault(len(chunks) - 1, []).append(rec)
+            elif isinstance(rec, ChunkIndex):
+                chunk_index.append(rec)
+    assert len(chunks) > 5 and len(chunk_index) == len(chunks)
+    total = 0
+    for i, chunk in enumerate(chunks):
+        stream, size = get_chunk_data_stream(chunk)
+        data = stream.read(size)
+        per_channel: dict[int, int] = {}
+        at = 0
+        while at < len(data):  # the messages in the chunk, by channel
+            op, length = struct.unpack_from("<BQ", data, at)
+            if op == 0x05:
+                channel = struct.unpack_from("<H", data, at + 9)[0]
+                per_channel[channel] = per_channel.get(channel, 0) + 1
+            at += 9 + length
+        got = {ix.channel_id: ix for ix in indexes.get(i, [])}
+        assert set(got) == set(per_channel), f"chunk {i}: message indexes for {sorted(got)}, messages on {sorted(per_channel)}"
+        for channel, ix in got.items():
+            assert len(ix.records) == per_channel[channel]
+            for log_time, offset in ix.records:
+                op, _, ch, _, t = struct.unpack_from("<BQHIQ", data, offset)
+                assert (op, ch, t) == (0x05, channel, log_time)
+        assert set(chunk_index[i].message_index_offsets) == set(per_channel)
+        total += sum(per_channel.values())
+    assert total == len(msgs)
+
+
 def test_sigkill_loses_at_most_the_last_second(tmp_path):
     """A hard kill mid-run: the file on disk already holds what was emitted up to ``flush_seconds`` ago."""
     import time

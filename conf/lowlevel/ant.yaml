@@ -8,6 +8,7 @@ checkpoint: null     # null: ink/lowlevel/checkpoints/antmaze.pt
 radius: 0.25         # cells: reached within this of the subgoal's centre (0.4 with unsticking after 40: fewer samples on one seed set, 2 flips on another)
 carrot: 0.6          # the ant walks on, chasing a target 0.6 cells ahead (null, its 1-cell reach: stage-5 ant 138/140 and more samples)
 stochastic: true     # act as trained (stage-4 ant, deterministic: 15/20 against 18/20 on the U's end-to-end pair both ways)
+threads: 1           # torch threads for the policy's inference: 1 keeps parallel runs (sweeps, benches' jobs) from oversubscribing the cores; a lone run is no faster with more (README "Parallel runs")
 recenter: null       # cells: farther than this from its cell's centre at a new subgoal, first walk back (0.35: the same outcomes)
 unstick_after: 120   # steps without progress toward the target before ...
 unstick_steps: 20    # ... this many steps unstick it (0 = never) ...

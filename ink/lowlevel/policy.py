@@ -125,6 +125,14 @@ def checkpoint_path(checkpoint: str | Path) -> Path:
     return path
 
 
+def set_threads(n: int) -> None:
+    """Torch's intra-op threads for this process's inference (``lowlevel.threads``). Torch's
+    default, one per core, makes N concurrent runs on N cores fight over N x N threads; a policy's
+    forward pass is a few small matrix products, no faster on more than one."""
+    if torch.get_num_threads() != n:
+        torch.set_num_threads(n)
+
+
 class PolicyController:
     """Acts with a trained goal-conditioned actor on :func:`goal_observation`, the relative target
     clipped to ``carrot`` cells (default: the distance the policy was trained on)."""

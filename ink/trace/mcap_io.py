@@ -56,10 +56,11 @@ class TraceWriter:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._context = foxglove.Context()  # this trace's own channels, apart from any other sink
-        # chunk indexes and the summary (indexed readers seek), no per-message indexes: they cost
-        # 16 bytes a message and the chunks are small enough to scan
+        # chunk indexes, message indexes and the summary: indexed readers seek with them, and some
+        # need the message indexes (the TypeScript @mcap/core under Foxglove refuses a chunk index
+        # without them); they cost 16 bytes a message, uncompressed
         options = MCAPWriteOptions(compression=MCAPCompression.Zstd, profile=PROFILE, chunk_size=chunk_size,
-                                   emit_message_indexes=False)
+                                   emit_message_indexes=True)
         self._writer = foxglove.open_mcap(self.path, allow_overwrite=True, context=self._context,
                                           writer_options=options)
         self._encode = msgspec.json.Encoder().encode

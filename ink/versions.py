@@ -1,0 +1,70 @@
+"""The package versions a run records in its trace's metadata, and which of them differ now.
+
+A run records ``ink`` and every distribution that ink's install declares (pyproject's
+``[project] dependencies``, extras aside); ``replay reproduce`` and ``replay compare`` print one
+line per recorded package whose installed version is another (or that is no longer installed).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from functools import cache
+from importlib import metadata
+
+NOT_INSTALLED = "not installed"
+#: recorded where ink's own metadata cannot be read (a source tree that was never installed)
+FALLBACK = ("ink", "numpy", "hydra-core", "mcap", "rerun-sdk", "mujoco", "gymnasium", "gymnasium-robotics",
+            "torch", "stable-baselines3")
+
+
+@cache
+def recorded_packages() -> tuple[str, ...]:
+    """``ink`` and the distributions it declares, in declaration order."""
+    try:
+        requires = metadata.requires("ink") or []
+    except metadata.PackageNotFoundError:
+        return FALLBACK
+    names = [re.split(r"[\s<>=!~;\[(]", r, maxsplit=1)[0] for r in requires if "extra ==" not in r]
+    return ("ink", *dict.fromkeys(names))
+
+
+def installed(packages: tuple[str, ...] | None = None) -> dict[str, str]:
+    """Package -> installed version (:data:`NOT_INSTALLED` where it is not)."""
+    out = {}
+    for p in packages or recorded_packages():
+        try:
+            out[p] = metadata.version(p)
+        except metadata.PackageNotFoundError:
+            out[p] = NOT_INSTALLED
+    return out
+
+
+@dataclass(frozen=True)
+class Change:
+    package: str
+    recorded: str
+    installed: str
+
+    def line(self, where: str = "") -> str:
+        return f"version differs: {self.package} recorded {self.recorded}{where}, now {self.installed}"
+
+
+def changes(recorded: dict[str, str]) -> list[Change]:
+    """The recorded packages whose installed version differs, by name."""
+    now = installed(tuple(sorted(recorded)))
+    return [Change(p, recorded[p], now[p]) for p in sorted(recorded) if recorded[p] != now[p]]
+
+
+def change_lines(by_trace: dict[str, dict[str, str]]) -> list[str]:
+    """One line per (package, recorded version, installed version) over several traces' recorded
+    versions (``trace -> versions``), saying how many of the traces recorded it."""
+    counts: dict[Change, int] = {}
+    for versions in by_trace.values():
+        for c in changes(versions):
+            counts[c] = counts.get(c, 0) + 1
+    many = len(by_trace) > 1
+    return [c.line(f" ({n} of {len(by_trace)} traces)" if many else "") for c, n in counts.items()]
+
+
+__all__ = ["NOT_INSTALLED", "Change", "change_lines", "changes", "installed", "recorded_packages"]
