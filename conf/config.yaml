@@ -18,9 +18,9 @@ rrd: false              # also write the rerun view of the trace, logs/run.rrd (
 
 hydra:
   run:
-    dir: ${logs_dir}/runs/${now:%Y-%m-%d}/${now:%H-%M-%S}-${hydra:runtime.choices.planner}-${hydra:runtime.choices.env}
+    dir: ${logs_dir}/runs/${now:%Y-%m-%d}/${now:%H-%M-%S}-${ink.pid:}-${hydra:runtime.choices.planner}-${hydra:runtime.choices.env}  # the process id: runs started together get their own
   sweep:
-    dir: ${logs_dir}/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    dir: ${logs_dir}/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}-${ink.pid:}
     subdir: ${hydra:job.num}
   job:
     chdir: false
@@ -39,7 +39,7 @@ hydra:
         python -m ink.run env=pointenv env.layout=hard goals=75 seed=3
         python -m ink.run -m planner=dstar,bwts seed=0,1      a sweep; one trace per job
 
-      Traces: the Hydra run directory (logs/runs/DATE/TIME-PLANNER-ENV/trace.mcap) and logs/run.mcap
+      Traces: the Hydra run directory (logs/runs/DATE/TIME-PID-PLANNER-ENV/trace.mcap) and logs/run.mcap
       (the latest run). Read one with: python -m replay logs/run.mcap
 
       Exit status: 0 every goal reached; 1 internal error (a bug: traceback shown, the trace says

@@ -14,6 +14,6 @@ train: {}
 
 hydra:
   run:
-    dir: ${logs_dir}/train/hydra/${now:%Y-%m-%d_%H-%M-%S}
+    dir: ${logs_dir}/train/hydra/${now:%Y-%m-%d_%H-%M-%S}-${ink.pid:}
   job:
     chdir: false

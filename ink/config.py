@@ -12,6 +12,7 @@ traceback, and exits with :data:`ink.outcome.EXIT_USAGE`.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from typing import Any, Optional
 
@@ -308,6 +309,8 @@ SCHEMAS: dict[str, dict[str, type]] = {
 
 def register() -> None:
     """Put the schemas in Hydra's ConfigStore (idempotent): ``schema/<group>/<name>`` and ``schema/run``."""
+    if not OmegaConf.has_resolver("ink.pid"):  # run and sweep directories: runs started in the same second differ
+        OmegaConf.register_new_resolver("ink.pid", lambda: str(os.getpid()))
     cs = ConfigStore.instance()
     for group, schemas in SCHEMAS.items():
         for name, node in schemas.items():
