@@ -11,6 +11,7 @@ import signal
 #: reached the goal; the goal is cut off on the map; the step cap ran out; the low level broke down
 #: (the ant fell); an exception (a bug) inside the goal; stopped by Ctrl-C or SIGTERM.
 OUTCOMES = ("reached", "no_path", "step_cap", "failed", "error", "interrupted")
+INTERRUPTED = "interrupted"
 
 EXIT_OK = 0
 EXIT_ERROR = 1  # an internal error: a bug (its traceback is printed; the trace says "error")

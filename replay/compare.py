@@ -55,7 +55,7 @@ def bumps(steps: list[Any]) -> int:
 
 def recorded_rows(rec: Recorded) -> list[Row]:
     rows = []
-    for ep in rec.episodes:
+    for ep in rec.finished:
         end = ep.end
         rows.append(Row(rec.path, rec.world.layout_name, ep.goal_index, rec.planner_name, "recorded",
                         outcome=end.outcome if end else "cut", steps=end.steps if end else len(ep.decisions),
@@ -68,6 +68,8 @@ def open_loop(rec: Recorded, name: str, overrides: list[str]) -> list[Row]:
     per: dict[int, dict[str, Any]] = {}
     current = None
     for ep, d, knowledge in rec.maps_at_decisions():
+        if not ep.finished:
+            continue
         if ep is not current:
             current = ep
             planner.reset(knowledge, ep.start, ep.goal)
@@ -99,7 +101,7 @@ def closed_loop(rec: Recorded, name: str, overrides: list[str], lowlevel: bool =
     env, ll, step_cap, continuous, seed = _sim(rec, lowlevel)
     cstar = _cstar(rec)
     rows = []
-    for ep in rec.episodes:
+    for ep in rec.finished:
         msgs: list[Any] = []
         agent = Agent(env, planner, ll, ep.initial.copy(), msgs.append, step_cap)
         # each goal from its recorded start; the first reset seeds the env as the run did

@@ -19,6 +19,7 @@ from ink.build import Seeds, build_planner, compose
 from ink.config import validate
 from ink.envs.layouts import Layout, parse_layout
 from ink.grid import FREE, WALL, Cell, GridMap
+from ink.outcome import INTERRUPTED
 from ink.planners.base import Planner
 from ink.trace import EpisodeMsg, KnowledgeUpdate, Subgoal, Trace, TraceError, WorldMsg, read_trace
 from ink.trace.messages import walls_of
@@ -36,6 +37,11 @@ class Episode:
     end: EpisodeMsg | None  # None: the run ended (crash, kill) before the goal did
     decisions: list[Subgoal] = field(default_factory=list)
     initial: GridMap | None = None  # the knowledge map when the episode started (before its start cell)
+
+    @property
+    def finished(self) -> bool:
+        """The goal ran to its end: not cut off by the end of the file (a kill) nor interrupted."""
+        return self.end is not None and self.end.outcome != INTERRUPTED
 
 
 @dataclass
@@ -60,6 +66,21 @@ class Recorded:
     def layout(self) -> Layout:
         """The recorded maze (the grid's world for grid runs), to rebuild the env without any file."""
         return parse_layout("\n".join(self.world.layout), self.world.layout_name)
+
+    @property
+    def finished(self) -> list[Episode]:
+        """The episodes that ran to their end (replay's rows are over these)."""
+        return [ep for ep in self.episodes if ep.finished]
+
+    def left_out(self) -> str:
+        """A warning naming the goals that did not finish (empty if every goal did)."""
+        out = [ep for ep in self.episodes if not ep.finished]
+        if not out:
+            return ""
+        why = self.trace.warning.removeprefix("warning: ") if self.trace.truncated else f"{self.path}: interrupted"
+        goals = ", ".join(f"{ep.goal_index} ({'cut off' if ep.end is None else ep.end.outcome})" for ep in out)
+        return (f"warning: {why}; {len(out)} unfinished goal{'s' if len(out) > 1 else ''} left out of the rows: "
+                f"goal {goals}")
 
     @property
     def planner_name(self) -> str:

@@ -31,3 +31,27 @@ def test_runs_started_together_get_their_own_directories_and_traces(tmp_path):
     assert seeds == {"seed: 0", "seed: 1", "seed: 2"}
     latest = read_trace(tmp_path / "run.mcap")  # one complete trace of one of them
     assert not latest.truncated and (tmp_path / "run.mcap").read_bytes() in [(d / "trace.mcap").read_bytes() for d in dirs]
+
+
+def test_compare_on_a_cut_trace_leaves_the_unfinished_goal_out_and_says_so(tmp_path):
+    from ink.build import compose
+    from ink.run import record
+
+    trace = tmp_path / "t.mcap"
+    record(compose(["env=pointenv", "env.layout=hard", "goals=20", "lowlevel=scripted"]), trace)
+    data = trace.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[:len(data) // 2])
+    out = tmp_path / "rows.json"
+    res = subprocess.run([sys.executable, "-m", "replay", "compare", str(cut), "--planners", "dstar", "--out", str(out)],
+                         cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    warning = [ln for ln in res.stderr.splitlines() if "left out of the rows" in ln]
+    assert len(warning) == 1 and "truncated" in warning[0] and "(cut off)" in warning[0]
+    rows = json.loads(out.read_text())
+    recorded = [r for r in rows if r["mode"] == "recorded"]
+    closed = [r for r in rows if r["mode"] == "closed_loop"]
+    finished = [m for m in read_trace(cut).on("/episode") if m.outcome != "running"]
+    assert 0 < len(recorded) == len(finished) < 20 and len(closed) == len(recorded)
+    # the recorded planner reproduces itself on every goal that finished
+    assert [r["steps"] for r in recorded] == [r["steps"] for r in closed]

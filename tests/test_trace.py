@@ -166,21 +166,46 @@ def test_every_chunk_has_its_message_indexes(tmp_path):
     assert total == len(msgs)
 
 
-def test_sigkill_loses_at_most_the_last_second(tmp_path):
-    """A hard kill mid-run: the file on disk already holds what was emitted up to ``flush_seconds`` ago."""
+def test_sigkill_loses_at_most_the_last_flush_interval(tmp_path):
+    """A hard kill mid-run: the file on disk already holds what was emitted up to ``flush_seconds``
+    ago, also when the run then emits nothing for a while (a long planning step)."""
     import time
 
     path = tmp_path / "t.mcap"
     w = TraceWriter(path, flush_seconds=0.2)
+    w.emit(sample_messages()[0])  # /world: on disk at once
+    snapshot = tmp_path / "killed.mcap"
+    snapshot.write_bytes(path.read_bytes())
+    assert [type(r.message).__name__ for r in read_trace(snapshot).records] == ["WorldMsg"]
     for i in range(200):
         w.emit(KnowledgeUpdate(i, [0, 0], "free"))
-    time.sleep(0.3)
-    w.emit(KnowledgeUpdate(200, [0, 0], "free"))  # 0.3 s after the last write: this message flushes
-    snapshot = tmp_path / "killed.mcap"
+    time.sleep(0.6)  # no message: the writer's own thread flushes the 200
     snapshot.write_bytes(path.read_bytes())  # what a SIGKILL now would leave
     w.close()
     trace = read_trace(snapshot)
-    assert trace.truncated and [r.message.step for r in trace.records] == list(range(201))
+    assert trace.truncated and [r.message.step for r in trace.records[1:]] == list(range(200))
+
+
+def test_a_cut_inside_a_chunk_recovers_its_whole_compressed_blocks(tmp_path):
+    # one 2 MiB chunk after /world's: zstd compresses it in blocks of 128 KiB, and a cut keeps the
+    # messages of the blocks before it (a block the cut goes through is lost: the format's limit)
+    path = tmp_path / "t.mcap"
+    many = [sample_messages()[0]] + [KnowledgeUpdate(i, [i % 10, i // 10 % 10], "free") for i in range(20000)]
+    with TraceWriter(path, {"config": {"yaml": "a: 1"}}, flush_seconds=60, chunk_size=1 << 21) as w:
+        for m in many:
+            w.emit(m)
+    data = path.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    got = []
+    for frac in (0.1, 0.2, 0.3):
+        cut.write_bytes(data[:int(len(data) * frac)])
+        trace = read_trace(cut)
+        now = [r.message for r in trace.records]
+        assert now == many[:len(now)] and len(now) > len(got), frac  # a prefix, longer the later the cut
+        assert trace.metadata["config"] == {"yaml": "a: 1"} and "the chunk it cut" in trace.warning
+        assert "the file ends in the middle of a record" in trace.warning
+        got = now
+    assert len(got) > 10000
 
 
 def test_run_writes_a_self_contained_trace_and_latest(tmp_path):
