@@ -47,9 +47,9 @@ hydra:
       5 the low level failed (the ant fell); 130 interrupted (Ctrl-C); 143 terminated (SIGTERM).
 
       == Config groups (GROUP=OPTION) ==
-      planner: astar, dstar, bwts, bamcp, exact
-      env: grid, pointenv, pointmaze, antmaze
-      lowlevel: policy, ant, scripted      (the continuous envs; env=antmaze selects ant)
+      planner: ${ink.options:planner}
+      env: ${ink.options:env}
+      lowlevel: ${ink.options:lowlevel}      (the continuous envs; env=antmaze selects ant)
 
       == Config (override any key with KEY=VALUE) ==
       $CONFIG

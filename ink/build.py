@@ -29,7 +29,7 @@ from ink.envs.layouts import Layout, LayoutError, load_layout
 from ink.grid import Cell, GridMap
 from ink.planners import Planner, make_planner
 
-CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
+CONF_DIR = C.CONF_DIR
 MAZE_ENVS = ("pointenv", "pointmaze", "antmaze")
 #: the errors a user can fix (a value, a file, a world, a checkpoint; Hydra's composition errors):
 #: one or two lines, exit 2
@@ -101,6 +101,37 @@ def compose(overrides: Sequence[str] = (), config_name: str = "config") -> DictC
         return hydra_compose(config_name, overrides=list(overrides))
 
 
+def config_error(args: list[str], config_name: str = "config") -> str | None:
+    """Hydra's own verdict on a run's overrides (a wrong type, an unknown key or option), in one
+    line, or None when they compose. A sweep (``-m``) is checked value by value: each value of each
+    swept key with the others at their first. Other Hydra flags are left to Hydra."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    flags = [a for a in args if a.startswith("-")]
+    if set(flags) - {"-m", "--multirun"}:
+        return None
+    overrides = [a for a in args if not a.startswith("-")]
+    try:
+        parsed = OverridesParser.create().parse_overrides(overrides)
+    except USER_ERRORS as exc:
+        return user_error(exc)
+    if not flags:
+        candidates = [overrides]
+    else:  # the sweep's values, one key at a time
+        first = [o.input_line if not o.is_sweep_override() else f"{o.get_key_element()}={next(iter(o.sweep_string_iterator()))}"
+                 for o in parsed]
+        candidates = [first]
+        for i, o in enumerate(parsed):
+            if o.is_sweep_override():
+                candidates += [first[:i] + [f"{o.get_key_element()}={v}"] + first[i + 1:] for v in o.sweep_string_iterator()]
+    for candidate in candidates:
+        try:
+            compose([c for c in candidate if not c.lstrip("+~").startswith(("hydra/", "hydra."))], config_name)
+        except USER_ERRORS as exc:
+            return user_error(exc)
+    return None
+
+
 def command(overrides: Sequence[str]) -> str:
     """The shell command that runs these overrides."""
     return " ".join(["python", "-m", "ink.run", *(shlex.quote(o) for o in overrides)])
@@ -130,7 +161,7 @@ def build(cfg: DictConfig | C.RunConfig, layout: Layout | None = None) -> Run:
         planner: Any = None  # SoRB plans over states, not cells: Run.agent builds its own loop
     else:
         planner = build_planner(rc.planner, rc.env.name, env.grid_shape, start, goal, seeds.planner)
-    return Run(rc, env, planner, lowlevel, start, goal, goal_sequence(env, goal, rc.goals, seeds.goals), seeds,
+    return Run(rc, env, planner, lowlevel, start, goal, goal_sequence(env, start, goal, rc.goals, seeds.goals), seeds,
                checkpoint)
 
 
@@ -264,20 +295,28 @@ def build_planner(pc: Any, env_name: str, shape: tuple[int, int], start: Cell, g
     return make_planner(pc.name, **options)
 
 
-def goal_sequence(env: Any, goal: Cell, n: int, seed: int) -> list[Cell]:
-    """The first goal, then ``n - 1`` random free knowledge cells."""
+def goal_sequence(env: Any, start: Cell, goal: Cell, n: int, seed: int) -> list[Cell]:
+    """The first goal, then ``n - 1`` random free knowledge cells that the start can reach (a maze
+    with a walled-off pocket never draws a goal in it)."""
+    from ink.search import UNREACHABLE, distance_field
+
     goals = [goal]
     if n > 1:
-        free = free_cells(env)
+        reach = distance_field(true_walls(env), start) < UNREACHABLE
+        free = [c for c in free_cells(env) if reach[c[1], c[0]]]
         rng = np.random.default_rng(seed)
         goals += [free[rng.integers(len(free))] for _ in range(n - 1)]
     return goals
 
 
+def true_walls(env: Any) -> np.ndarray:
+    """The env's true walls in knowledge cells (the grid's, or the maze's refined)."""
+    return env.abstraction.refine(env.layout.walls) if hasattr(env, "abstraction") else env.walls
+
+
 def free_cells(env: Any) -> list[Cell]:
-    """The env's free knowledge-map cells ``(x, y)``, row by row (the grid's or the maze's, refined)."""
-    walls = env.abstraction.refine(env.layout.walls) if hasattr(env, "abstraction") else env.walls
-    return [(int(x), int(y)) for y, x in np.argwhere(~walls)]
+    """The env's free knowledge-map cells ``(x, y)``, row by row."""
+    return [(int(x), int(y)) for y, x in np.argwhere(~true_walls(env))]
 
 
 def train_config(cfg: DictConfig) -> C.TrainConfig:

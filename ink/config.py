@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Optional
 
 from hydra.core.config_store import ConfigStore
@@ -307,10 +308,20 @@ SCHEMAS: dict[str, dict[str, type]] = {
 }
 
 
+CONF_DIR = Path(__file__).resolve().parent.parent / "conf"  # config.yaml and its groups
+
+
+def group_options(group: str) -> str:
+    """The options of a config group (``conf/<group>/*.yaml``), comma-separated."""
+    return ", ".join(sorted(p.stem for p in (CONF_DIR / group).glob("*.yaml")))
+
+
 def register() -> None:
     """Put the schemas in Hydra's ConfigStore (idempotent): ``schema/<group>/<name>`` and ``schema/run``."""
     if not OmegaConf.has_resolver("ink.pid"):  # run and sweep directories: runs started in the same second differ
         OmegaConf.register_new_resolver("ink.pid", lambda: str(os.getpid()))
+    if not OmegaConf.has_resolver("ink.options"):  # --help lists each config group's real options
+        OmegaConf.register_new_resolver("ink.options", group_options)
     cs = ConfigStore.instance()
     for group, schemas in SCHEMAS.items():
         for name, node in schemas.items():

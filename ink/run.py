@@ -12,13 +12,23 @@ says ``interrupted``). The exit status is documented in :mod:`ink.outcome`.
 
 from __future__ import annotations
 
+import signal
+import sys
+
+if __name__ == "__main__":  # Ctrl-C or SIGTERM while Python still imports (a second or so): one line, no traceback
+    def _before_start(signum: int, _frame: object) -> None:
+        print(f"interrupted by {signal.Signals(signum).name} before the run began: no trace written "
+              "(logs/run.mcap is still the previous run's)", file=sys.stderr)
+        sys.exit(128 + signum)
+
+    signal.signal(signal.SIGINT, _before_start)
+    signal.signal(signal.SIGTERM, _before_start)
+
 import hashlib
 import json
 import os
 import shutil
-import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -30,10 +40,14 @@ from omegaconf import DictConfig, OmegaConf
 
 from ink import outcome as O
 from ink.agent import Emit, GoalResult
-from ink.build import USER_ERRORS, Run, build, compose, user_error
+from ink.build import USER_ERRORS, Run, build, compose, config_error, user_error
 from ink.envs.layouts import Layout
 from ink.trace.messages import WorldMsg, rows_of
 
+
+
+#: the metadata record of a run interrupted before it began (its trace has no /world)
+INTERRUPTED_META = "interrupted"
 
 
 def run_metadata(cfg: DictConfig) -> dict[str, dict[str, str]]:
@@ -91,10 +105,14 @@ def execute(run: Run, emit: Emit) -> list[GoalResult]:
 
 
 def summary(run: Run, results: list[GoalResult]) -> dict[str, Any]:
-    last = results[-1] if results else None
+    """The run in one line: its outcome (the last goal's), goals reached, steps and samples over all
+    goals, the first and the last goal's own, and the goals' seconds."""
+    first, last = (results[0], results[-1]) if results else (None, None)
     return {"outcome": last.outcome if last else "interrupted", "goals_reached": sum(r.reached for r in results),
-            "goals": len(run.goals) + int(run.config.revisit), "steps": last.steps if last else 0,
-            "samples": last.samples if last else 0, "first_goal_samples": results[0].samples if results else 0,
+            "goals": len(run.goals) + int(run.config.revisit), "steps": sum(r.steps for r in results),
+            "samples": sum(r.samples for r in results),
+            "first_goal_steps": first.steps if first else 0, "first_goal_samples": first.samples if first else 0,
+            "last_goal_steps": last.steps if last else 0, "last_goal_samples": last.samples if last else 0,
             "seconds": round(sum(r.seconds for r in results), 4)}
 
 
@@ -104,16 +122,21 @@ def record(cfg: DictConfig, trace_path: Path, also: Emit | None = None,
     trace at ``trace_path`` (closed whatever happens); ``also`` sees every message too."""
     from ink.trace import TraceWriter
 
-    run = build(cfg, layout)
     results: list[GoalResult] = []
-    metadata = run_metadata(cfg)
-    if run.checkpoint is not None:
-        metadata["lowlevel"] = {"checkpoint": str(run.checkpoint), "sha256": sha256(run.checkpoint)}
-        righting = getattr(getattr(run.lowlevel, "controller", None), "righting", None)  # the ant's learned recovery
-        if righting is not None:
-            metadata["lowlevel"].update(righting_checkpoint=str(Path(righting.path).resolve()),
-                                        righting_sha256=sha256(righting.path))
-    with TraceWriter(trace_path, metadata) as trace:
+    # the trace opens first, so an interrupt while the run is built (seconds for the ant) still
+    # leaves a trace that says so (metadata ``interrupted``)
+    with TraceWriter(trace_path, run_metadata(cfg)) as trace:
+        try:
+            run = build(cfg, layout)
+        except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM as O.Interrupted
+            trace.write_metadata(INTERRUPTED_META, {"signal": str(exc) or "SIGINT", "when": "while the run was built"})
+            raise
+        if run.checkpoint is not None:
+            lowlevel = {"checkpoint": str(run.checkpoint), "sha256": sha256(run.checkpoint)}
+            righting = getattr(getattr(run.lowlevel, "controller", None), "righting", None)  # the ant's learned recovery
+            if righting is not None:
+                lowlevel.update(righting_checkpoint=str(Path(righting.path).resolve()), righting_sha256=sha256(righting.path))
+            trace.write_metadata("lowlevel", lowlevel)
         if also is None:
             results = execute(run, trace.emit)
         else:
@@ -140,6 +163,20 @@ def publish(trace_path: Path, logs_dir: Path) -> Path:
     return latest
 
 
+def discard_run_dir(out_dir: Path, trace_path: Path) -> None:
+    """Remove the trace of a run that never began (a usage error) and its Hydra run directory, if
+    nothing else is in it (a sweep's job directory keeps its ``exit.json``)."""
+    trace_path.unlink(missing_ok=True)
+    if HydraConfig.get().mode == RunMode.MULTIRUN:
+        return
+    if all(p.name == ".hydra" or p.suffix == ".log" and p.stat().st_size == 0 for p in out_dir.iterdir()):
+        shutil.rmtree(out_dir, ignore_errors=True)
+        try:
+            out_dir.parent.rmdir()  # the day's directory, if this was its only run
+        except OSError:
+            pass
+
+
 def _on_signal(signum: int, _frame: Any) -> None:
     raise O.Interrupted(signum)
 
@@ -162,7 +199,8 @@ def job(cfg: DictConfig) -> int:
         (out_dir / "result.json").write_text(json.dumps(info))
         return O.run_exit_code([r.outcome for r in results])
     except USER_ERRORS as exc:
-        print(f"error: {user_error(exc)}", file=sys.stderr)
+        discard_run_dir(out_dir, trace_path)  # nothing ran: no trace, no empty run directory
+        print(f"error: {user_error(exc)} (no trace written)", file=sys.stderr)
         return O.EXIT_USAGE
     except O.Interrupted as exc:
         print(f"interrupted by {signal.Signals(exc.signum).name}", file=sys.stderr)
@@ -200,22 +238,22 @@ def _main(cfg: DictConfig) -> None:
     (Path(hc.runtime.output_dir) / "exit.json").write_text(json.dumps({"job": name, "exit": code}))
 
 
-def config_error(overrides: list[str]) -> str | None:
-    """Hydra's own verdict on a single run's overrides (a wrong type, an unknown key or option), in
-    one line, or None when they compose. Sweeps and Hydra flags are left to Hydra."""
-    if any(o.startswith("-") for o in overrides):
-        return None
-    try:
-        compose(overrides)
-    except USER_ERRORS as exc:
-        return user_error(exc)
-    return None
-
-
 def main() -> None:
     """Entry point: config errors exit 2 with one line (Hydra's own, for a wrong type or an
     unknown key, included); a sweep exits 1 if any job did not reach every goal."""
     signal.signal(signal.SIGPIPE, signal.SIG_DFL)  # `python -m ink.run | head` ends quietly
+    signal.signal(signal.SIGINT, signal.default_int_handler)  # Ctrl-C raises KeyboardInterrupt where the run is
+    signal.signal(signal.SIGTERM, _on_signal)
+    try:
+        _cli()
+    except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM before a run opened its trace (job() handles the rest)
+        name = str(exc) if isinstance(exc, O.Interrupted) else "SIGINT"
+        print(f"interrupted by {name} before the run began: no trace written (logs/run.mcap is still the "
+              "previous run's)", file=sys.stderr)
+        sys.exit(O.signal_exit(getattr(exc, "signum", signal.SIGINT)))
+
+
+def _cli() -> None:
     problem = config_error(sys.argv[1:])
     if problem:
         print(f"error: {problem}\n(`python -m ink.run --help` lists the config groups and keys)", file=sys.stderr)

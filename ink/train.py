@@ -59,7 +59,7 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
-from ink.build import USER_ERRORS, train_config, user_error
+from ink.build import USER_ERRORS, config_error, train_config, user_error
 from ink.lowlevel.policy import CHECKPOINT_DIR
 from ink.lowlevel.train import train
 
@@ -73,7 +73,11 @@ def main(cfg: DictConfig) -> None:
         sys.exit(2)
     out = Path(str(cfg.logs_dir)) / "train" / str(cfg.name)
     result = out / str(cfg.name)
-    meta = train(tc, out, result, resume=bool(cfg.resume))
+    try:
+        meta = train(tc, out, result, resume=bool(cfg.resume))
+    except USER_ERRORS as exc:
+        print(f"error: {user_error(exc)}", file=sys.stderr)
+        sys.exit(2)
     print({k: meta[k] for k in ("steps", "minutes_this_run", "success_at_distance_cells")})
     print(f"checkpoint: {result}.pt, curve: {out / 'success_curve.png'}")
     if cfg.install:
@@ -82,5 +86,14 @@ def main(cfg: DictConfig) -> None:
         print(f"installed as {CHECKPOINT_DIR / str(cfg.name)}.pt (used by runs whose lowlevel.checkpoint is {cfg.name})")
 
 
-if __name__ == "__main__":
+def cli() -> None:
+    """Config errors in one line and exit 2, as ``ink.run``'s (Hydra's own dump exits 1)."""
+    problem = config_error(sys.argv[1:], "train")
+    if problem:
+        print(f"error: {problem}\n(`python -m ink.train --help` lists the keys)", file=sys.stderr)
+        sys.exit(2)
     main()
+
+
+if __name__ == "__main__":
+    cli()

@@ -107,7 +107,11 @@ def load(path: str | Path) -> Recorded:
     trace = read_trace(path)
     worlds = trace.on("/world")
     if not worlds:
-        raise TraceError(f"{path} has no /world record: it was cut before the run began")
+        stopped = trace.metadata.get("interrupted")
+        if stopped:
+            raise TraceError(f"{path} has no /world record: the run was interrupted by {stopped.get('signal')} "
+                             f"{stopped.get('when', 'before it began')}")
+        raise TraceError(f"{path} has no /world record: the run was killed or cut before it began")
     if "config" not in trace.metadata:
         raise TraceError(f"{path} has no config metadata: it was not written by `python -m ink.run`")
     config = OmegaConf.create(trace.metadata["config"]["yaml"])

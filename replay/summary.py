@@ -12,6 +12,9 @@ def summarize(trace: Trace, path: str = "") -> str:
     git = trace.metadata.get("git", {})
     if git:
         lines.append(f"  git commit {git.get('commit', '?')}{' (dirty)' if git.get('dirty') == 'True' else ''}")
+    stopped = trace.metadata.get("interrupted")
+    if stopped:
+        lines.append(f"  interrupted by {stopped.get('signal')} {stopped.get('when', '')}: the run never began")
     world = trace.on("/world")
     if world:
         w = world[0]

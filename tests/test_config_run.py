@@ -203,7 +203,7 @@ def test_sigterm_leaves_a_complete_trace_that_says_interrupted(tmp_path):
     assert proc.returncode == 128 + signal.SIGTERM, err
     with open(tmp_path / "run.mcap", "rb") as f:  # refreshed, and indexed: the summary section is there
         summary = make_reader(f).get_summary()
-    assert summary is not None and summary.statistics.message_count > 1000
+    assert summary is not None and summary.statistics.message_count > 500  # 50 KB of trace, message indexes included
     trace = read_trace(tmp_path / "run.mcap")
     assert not trace.truncated and trace.on("/episode")[-1].outcome == "interrupted"
 

@@ -55,3 +55,140 @@ def test_compare_on_a_cut_trace_leaves_the_unfinished_goal_out_and_says_so(tmp_p
     assert 0 < len(recorded) == len(finished) < 20 and len(closed) == len(recorded)
     # the recorded planner reproduces itself on every goal that finished
     assert [r["steps"] for r in recorded] == [r["steps"] for r in closed]
+
+
+def test_an_interrupt_while_the_run_is_built_leaves_its_own_trace_saying_so(tmp_path):
+    import signal
+    import time
+
+    (tmp_path / "run.mcap").write_bytes(b"an older, unrelated run")
+    proc = subprocess.Popen([sys.executable, "-m", "ink.run", "planner=bwts", "env=antmaze", f"logs_dir={tmp_path}"],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while time.time() < deadline and not list((tmp_path / "runs").rglob("trace.mcap")):
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGTERM)  # the trace has just opened: the ant's env and policy are being built
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143 and "Traceback" not in err, err
+    trace = read_trace(tmp_path / "run.mcap")  # refreshed: this run's trace, not the older one
+    assert "name: antmaze" in trace.metadata["config"]["yaml"]
+    episodes = trace.on("/episode")
+    assert trace.metadata.get("interrupted", {}).get("signal") == "SIGTERM" or episodes[-1].outcome == "interrupted"
+    summary = subprocess.run([sys.executable, "-m", "replay", str(tmp_path / "run.mcap")], cwd=ROOT,
+                             capture_output=True, text=True, timeout=60)
+    assert summary.returncode == 0 and "interrupted" in summary.stdout
+
+
+def test_an_interrupt_during_start_up_is_one_line(tmp_path):
+    import signal
+    import time
+
+    for signum, code in ((signal.SIGINT, 130), (signal.SIGTERM, 143)):
+        proc = subprocess.Popen([sys.executable, "-m", "ink.run", f"logs_dir={tmp_path}"], cwd=ROOT,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(0.3)  # Python is importing
+        proc.send_signal(signum)
+        _, err = proc.communicate(timeout=60)
+        if proc.returncode == 0:  # the machine was quicker than the signal: nothing to check this time
+            continue
+        assert proc.returncode == code and "Traceback" not in err and len(err.strip().splitlines()) <= 2, err
+        assert "interrupted by" in err
+
+
+def test_a_usage_error_says_no_trace_was_written_and_leaves_no_run_directory(tmp_path):
+    res = subprocess.run([sys.executable, "-m", "ink.run", "env=pointenv", "lowlevel.checkpoint=nope",
+                          f"logs_dir={tmp_path}"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2 and "(no trace written)" in res.stderr and "Traceback" not in res.stderr
+    assert not list(tmp_path.rglob("trace.mcap")) and not list(tmp_path.rglob(".hydra"))
+
+
+def test_random_goals_are_drawn_from_the_cells_the_start_can_reach(tmp_path):
+    # a 6x6 grid with a walled-off free pocket at its top-right corner
+    rows = ["....#.", "....##", "......", "......", "......", "......"]
+    (tmp_path / "pocket.txt").write_text("\n".join(rows) + "\n")
+    res = subprocess.run([sys.executable, "-m", "ink.run", f"env.map_file={tmp_path / 'pocket.txt'}", "env.goal=[5,0]",
+                          "goals=200", f"logs_dir={tmp_path}"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    goals = {tuple(m.goal) for m in read_trace(tmp_path / "run.mcap").on("/episode")}
+    assert (5, 5) not in goals and len(goals) > 20  # the pocket (row 0 of the file is y = 5) never drawn
+
+
+def test_a_lone_hash_inside_a_comment_block_is_a_comment():
+    from ink.envs.layouts import parse_layout
+
+    layout = parse_layout("# a maze\n#\n# more words\n..#\n...\n")
+    assert layout.walls.shape == (2, 3) and layout.walls[1, 2] and not layout.walls[0].any()
+    one_column = parse_layout("#\n.\n")  # no comment before it: a row
+    assert one_column.walls.shape == (2, 1) and one_column.walls[1, 0]
+
+
+def test_training_refuses_to_resume_with_other_settings(tmp_path):
+    def train(*overrides: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-m", "ink.train", "env=pointenv", "train.total_steps=200",
+                               "train.eval_episodes=2", f"logs_dir={tmp_path}", *overrides], cwd=ROOT,
+                              capture_output=True, text=True, timeout=300)
+
+    assert train().returncode == 0
+    res = train("train.net=[32]")
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert "train.net: [64, 64] -> [32]" in res.stderr and "resume=false" in res.stderr
+    meta = json.loads((tmp_path / "train" / "pointenv" / "pointenv.json").read_text())
+    assert meta["train"]["net"] == [64, 64]  # the weights' metadata still tells the truth
+    fresh = train("train.net=[32]", "resume=false")
+    assert fresh.returncode == 0, fresh.stderr
+    assert json.loads((tmp_path / "train" / "pointenv" / "pointenv.json").read_text())["train"]["net"] == [32]
+
+
+def test_train_and_sweep_config_errors_are_one_line_and_exit_2(tmp_path):
+    for cmd, message in ((["ink.train", "env=nope"], "Could not find 'env/nope'"),
+                         (["ink.train", "train.total_steps=abc"], "could not be converted to Integer"),
+                         (["ink.train", "train.foo=1"], "Could not override 'train.foo'"),
+                         (["ink.run", "-m", "planner=dstar,nope"], "Could not find 'planner/nope'")):
+        res = subprocess.run([sys.executable, "-m", *cmd, f"logs_dir={tmp_path}"], cwd=ROOT, capture_output=True,
+                             text=True, timeout=120)
+        assert res.returncode == 2 and message in res.stderr and len(res.stderr.strip().splitlines()) == 2, (cmd, res.stderr)
+
+
+def test_help_lists_every_option_of_each_config_group():
+    res = subprocess.run([sys.executable, "-m", "ink.run", "--help"], cwd=ROOT, capture_output=True, text=True,
+                         timeout=60)
+    listed = {ln.split(":")[0]: ln.split(":")[1].split("(")[0] for ln in res.stdout.splitlines()
+              if ln.split(":")[0] in ("planner", "env", "lowlevel") and "," in ln}
+    for group, line in listed.items():
+        options = {p.stem for p in (ROOT / "conf" / group).glob("*.yaml")}
+        assert {o.strip() for o in line.split(",")} == options, group
+    assert {"planner", "env", "lowlevel"} == set(listed) and "sorb" in listed["planner"]
+
+
+def test_the_printed_summary_gives_totals_and_names_first_and_last_goal(tmp_path):
+    res = subprocess.run([sys.executable, "-m", "ink.run", "env=pointenv", "env.layout=hard", "goals=30",
+                          "lowlevel=scripted", f"logs_dir={tmp_path}"], cwd=ROOT, capture_output=True, text=True,
+                         timeout=120)
+    assert res.returncode == 0, res.stderr
+    result = json.loads(next((tmp_path / "runs").rglob("result.json")).read_text())
+    ends = [m for m in read_trace(tmp_path / "run.mcap").on("/episode") if m.outcome != "running"]
+    assert len(ends) == 30
+    assert result["steps"] == sum(m.steps for m in ends) and result["samples"] == sum(m.samples for m in ends)
+    assert (result["first_goal_steps"], result["first_goal_samples"]) == (ends[0].steps, ends[0].samples)
+    assert (result["last_goal_steps"], result["last_goal_samples"]) == (ends[-1].steps, ends[-1].samples)
+    assert f"'steps': {result['steps']}" in res.stdout
+
+
+def test_empty_benches_and_unwritable_outputs_are_refused_before_any_run(tmp_path):
+    def bench(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-m", "ink.bench", *args], cwd=ROOT, capture_output=True, text=True,
+                              timeout=120)
+
+    for args, message in ((["symbolic", "--planner", "bwts", "--worlds", "h", "--seeds", "0", "--out", str(tmp_path / "f.json")],
+                           "--seeds: must be >= 1"),
+                          (["continuous", "--pairs", "0"], "--pairs: must be >= 1"),
+                          (["antmaze", "--seeds", "0"], "--seeds: must be >= 1"),
+                          (["symbolic", "--goal", "99", "99"], "--goal 99 99: outside the 10x10 grid"),
+                          (["symbolic", "--out", "/dev/null/rows.json"], "/dev/null is not a directory")):
+        res = bench(*args)
+        assert res.returncode == 2 and message in res.stderr and "Traceback" not in res.stderr, (args, res.stderr)
+        assert len(res.stderr.strip().splitlines()) <= 2, res.stderr
+    assert not (tmp_path / "f.json").exists()
+    out = tmp_path / "new" / "dir" / "rows.json"  # a missing directory is made before the runs
+    res = bench("symbolic", "--planner", "dstar", "--worlds", "h", "--out", str(out))
+    assert res.returncode == 0 and json.loads(out.read_text())[0]["planner"] == "dstar"

@@ -1,1 +1,47 @@
 """Benchmarks that print tables against the paper's figures (``python -m ink.bench ...``)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from typing import NoReturn
+
+
+def at_least_one(text: str) -> int:
+    """An argparse type: an integer >= 1 (a bench of zero seeds or pairs runs nothing)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1 (nothing would run), got {value}")
+    return value
+
+
+def writable(path: str | None, what: str) -> None:
+    """Make the parent directory of an output file before any run (a missing one would lose them
+    all at the end); a path that cannot be written is a usage error."""
+    from pathlib import Path
+
+    from ink.config import ConfigError
+
+    if not path:
+        return
+    target = Path(path)
+    parent = next((p for p in target.parents if p.exists()), None)
+    if parent is not None and not parent.is_dir():
+        raise ConfigError(f"{what} {path}: cannot write there ({parent} is not a directory)")
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"{what} {path}: cannot make its directory ({exc.strerror})") from None
+    if target.is_dir() or not os.access(target.parent, os.W_OK):
+        raise ConfigError(f"{what} {path}: cannot write there ({'a directory' if target.is_dir() else 'no write permission'})")
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse, with a usage error in two lines (the error, then where the usage is) instead of
+    the whole usage text."""
+
+    def error(self, message: str) -> "NoReturn":  # type: ignore[override]
+        self.exit(2, f"error: {self.prog}: {message}\n(`{self.prog} --help` for the usage)\n")

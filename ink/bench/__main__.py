@@ -2,21 +2,22 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
 
-from ink.bench import antmaze, continuous, symbolic
+from ink.bench import Parser, antmaze, continuous, symbolic, writable
 from ink.build import USER_ERRORS, user_error
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(prog="python -m ink.bench", description=__doc__)
+    ap = Parser(prog="python -m ink.bench", description=__doc__)
     sub = ap.add_subparsers(dest="bench", required=True)
     symbolic.add_arguments(sub.add_parser("symbolic", help="expected steps over W_h / W_v / W_hv"))
     continuous.add_arguments(sub.add_parser("continuous", help="InK samples to a goal on the continuous mazes"))
     antmaze.add_arguments(sub.add_parser("antmaze", help="the ant per pair class of AntMaze U (success, falls, samples)"))
     args = ap.parse_args()
     try:
+        for flag in ("out", "plot"):
+            writable(getattr(args, flag, None), f"--{flag}")
         {"symbolic": symbolic.main, "continuous": continuous.main, "antmaze": antmaze.main}[args.bench](args)
     except USER_ERRORS as exc:
         print(f"error: {user_error(exc)}", file=sys.stderr)

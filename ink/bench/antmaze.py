@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from ink.bench import at_least_one
 from ink.bench.continuous import run_layout
 
 CLASSES: dict[str, tuple[tuple[int, int], tuple[int, int]]] = {
@@ -70,14 +71,14 @@ def format_table(rows: list[dict[str, Any]]) -> str:
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--classes", nargs="+", default=list(CLASSES), choices=list(CLASSES))
-    ap.add_argument("--seeds", type=int, default=20, help="runs per pair (seeds SEED0 + 1000 i)")
+    ap.add_argument("--seeds", type=at_least_one, default=20, help="runs per pair (seeds SEED0 + 1000 i)")
     ap.add_argument("--seed0", type=int, default=0, help="first seed (training selects snapshots on seed0=500000, apart from these)")
     ap.add_argument("--planner", default="dstar")
     ap.add_argument("--checkpoint", help="the ant's checkpoint (a name or a path; default: the shipped one)")
     ap.add_argument("--lowlevel", choices=["ant", "policy"], help="default: lowlevel=ant (the ant with its recovery)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a Hydra override for every run")
     ap.add_argument("--large", help="also random pairs in this layout, e.g. medium or four_rooms")
-    ap.add_argument("--pairs", type=int, default=20, help="random pairs in --large")
+    ap.add_argument("--pairs", type=at_least_one, default=20, help="random pairs in --large")
     ap.add_argument("--out")
 
 

@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from ink.bench import at_least_one
 from ink.agent import GoalResult
 from ink.bench.symbolic import PRIOR_PLANNERS, parse_overrides
 from ink.build import build, command, compose
@@ -244,8 +245,8 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--layouts", nargs="+", default=["four_rooms", "medium", "hard"])
     ap.add_argument("--planner", nargs="+", default=["dstar"])
     ap.add_argument("--lowlevel", choices=["policy", "ant", "scripted"], help="default: the env's (conf/)")
-    ap.add_argument("--seeds", type=int, default=5, help="runs per pair, seeds 1000 i + pair")
-    ap.add_argument("--pairs", type=int, default=10, help="random start-goal pairs")
+    ap.add_argument("--seeds", type=at_least_one, default=5, help="runs per pair, seeds 1000 i + pair")
+    ap.add_argument("--pairs", type=at_least_one, default=10, help="random start-goal pairs")
     ap.add_argument("--goals", type=int, default=75, help="random goals of experience before the repeat")
     ap.add_argument("--set", action="append", default=[], metavar="[PLANNER.]KEY=VALUE",
                     help="a Hydra override: bwts.iterations=500 for one planner's runs, env.noise=0.2 for all")

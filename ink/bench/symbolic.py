@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from ink.bench import at_least_one
 from ink.belief import named_belief
 from ink.build import Seeds, build_planner, command, compose
 from ink.config import validate
@@ -133,8 +134,8 @@ def format_table(rows: list[Row]) -> str:
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--planner", nargs="+", default=["dstar"], help="planners to compare (astar, dstar, bwts, bamcp, exact)")
     ap.add_argument("--worlds", nargs="+", default=["h", "v", "hv"], choices=["h", "v", "hv"])
-    ap.add_argument("--seeds", type=int, default=1, help="seeds for stochastic planners (mean +- std over seeds)")
-    ap.add_argument("--jobs", type=int, default=1, help="worker processes")
+    ap.add_argument("--seeds", type=at_least_one, default=1, help="seeds for stochastic planners (mean +- std over seeds)")
+    ap.add_argument("--jobs", type=at_least_one, default=1, help="worker processes")
     ap.add_argument("--start", type=int, nargs=2, default=[0, 0], metavar=("X", "Y"))
     ap.add_argument("--goal", type=int, nargs=2, default=[9, 9], metavar=("X", "Y"))
     ap.add_argument("--set", action="append", default=[], metavar="PLANNER.KEY=VALUE",
@@ -188,6 +189,13 @@ def parse_overrides(items: list[str], planners: list[str]) -> dict[str, list[str
 
 
 def main(args: argparse.Namespace) -> list[Row]:
+    from ink.config import ConfigError
+
+    h, w = named_belief(args.worlds[0]).shape
+    for flag, cell in (("--start", args.start), ("--goal", args.goal)):
+        if not (0 <= cell[0] < w and 0 <= cell[1] < h):
+            raise ConfigError(f"{flag} {cell[0]} {cell[1]}: outside the {w}x{h} grid of the world sets "
+                              f"(cells are X Y from 0 to {w - 1} {h - 1})")
     overrides = parse_overrides(args.set, args.planner)
     for p in args.planner:  # a bad option fails here, in one line, not in a worker
         validate(compose(run_overrides(p, args.worlds[0], tuple(args.start), tuple(args.goal), overrides[p])))

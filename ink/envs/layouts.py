@@ -66,14 +66,20 @@ def parse_layout(text: str, name: str = "custom") -> Layout:
     """Parse a layout, the one format of every env (the grid's ``env.map_file`` and the mazes).
 
     One row per line, top row first: '#'/'1' wall, '.'/'0' free; rows of 0/1 may separate their
-    cells with spaces. Blank lines and lines starting with '# ' are comments. Errors name the
-    file's own line and column and the accepted characters (:class:`LayoutError`).
+    cells with spaces. Blank lines and lines starting with '# ' are comments, and so is a lone '#'
+    inside a comment block (the line after a comment). Errors name the file's own line and column
+    and the accepted characters (:class:`LayoutError`).
     """
     rows: list[tuple[int, str]] = []
+    in_comment = False
     for lineno, line in enumerate(text.splitlines(), start=1):
         line = line.rstrip()
-        if not line.strip() or line.startswith("# "):
+        if not line.strip():
             continue
+        if line.startswith("# ") or line == "#" and in_comment:
+            in_comment = True
+            continue
+        in_comment = False
         if set(line) <= set("01 "):
             line = line.replace(" ", "")
         for col, ch in enumerate(line, start=1):

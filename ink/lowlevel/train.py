@@ -241,6 +241,26 @@ def success_rate(actor: Any, cfg: TrainConfig, distance: float, episodes: int, s
     return wins / episodes
 
 
+#: settings that a resumed training may change: how long it runs and how it is evaluated and saved
+RESUMABLE_CHANGES = ("total_steps", "eval_every", "eval_episodes", "checkpoint_every", "maze_eval_seeds")
+
+
+def check_resumable(config_file: Path, cfg: TrainConfig, out_dir: Path) -> None:
+    """Refuse (a :class:`ConfigError`) to resume a training whose settings differ from the ones its
+    state was trained with, naming the keys: the weights would be one model, the metadata another."""
+    from ink.config import ConfigError
+
+    if not config_file.is_file():
+        return  # a state saved before the settings were kept beside it
+    was, now = json.loads(config_file.read_text()), json.loads(json.dumps(asdict(cfg)))
+    differ = [k for k in sorted(set(was) | set(now)) if k not in RESUMABLE_CHANGES and was.get(k) != now.get(k)]
+    if differ:
+        shown = ", ".join(f"train.{k}: {was.get(k)!r} -> {now.get(k)!r}" for k in differ[:4])
+        more = f" and {len(differ) - 4} more" if len(differ) > 4 else ""
+        raise ConfigError(f"{out_dir} holds a training with other settings ({shown}{more}); resume it with "
+                          "the same settings, start afresh with resume=false, or give it another name=NAME")
+
+
 def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool = True) -> dict[str, Any]:
     """Train SAC; periodic SB3 checkpoints in ``out_dir`` make it resumable; the final actor is
     written as a weights-only checkpoint to ``checkpoint_path`` with its metadata and curve."""
@@ -267,7 +287,9 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
     curve_file = out_dir / "curve.json"
     maze: list[dict[str, Any]] = []  # the maze evaluation of each snapshot (train.maze_eval_seeds)
     maze_file = out_dir / "maze_curve.json"
+    config_file = out_dir / "train_config.json"  # the settings the resumable state was trained with
     if resume and resume_file.is_file():
+        check_resumable(config_file, cfg, out_dir)
         model = algo.load(resume_file, env=env)  # our own file from an earlier run of this command
         if curve_file.is_file():
             curve = [tuple(p) for p in json.loads(curve_file.read_text())]
@@ -298,6 +320,7 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
 
     def save_state() -> None:
         model.save(resume_file)
+        config_file.write_text(json.dumps(asdict(cfg), indent=1))
         curve_file.write_text(json.dumps(curve))
         maze_file.write_text(json.dumps(maze, indent=1))
         if norm is not None:
