@@ -15,7 +15,7 @@ from __future__ import annotations
 import shlex
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 from hydra.errors import HydraException
@@ -28,12 +28,15 @@ from ink.belief import named_belief, world_from_spec
 from ink.envs.layouts import Layout, LayoutError, load_layout
 from ink.grid import Cell, GridMap
 from ink.planners import Planner, make_planner
+from ink.planners.exact import BudgetExceeded
 
 CONF_DIR = C.CONF_DIR
 MAZE_ENVS = ("pointenv", "pointmaze", "antmaze")
 #: the errors a user can fix (a value, a file, a world, a checkpoint; Hydra's composition errors):
 #: one or two lines, exit 2
-USER_ERRORS: tuple[type[Exception], ...] = (C.ConfigError, LayoutError, HydraException, OmegaConfBaseException)
+#: (a search that exceeds its documented node or seconds budget is one too: raise it or use less)
+USER_ERRORS: tuple[type[Exception], ...] = (C.ConfigError, LayoutError, HydraException, OmegaConfBaseException,
+                                            BudgetExceeded)
 
 
 def user_error(exc: Exception) -> str:
@@ -126,7 +129,9 @@ def config_error(args: list[str], config_name: str = "config") -> str | None:
                 candidates += [first[:i] + [f"{o.get_key_element()}={v}"] + first[i + 1:] for v in o.sweep_string_iterator()]
     for candidate in candidates:
         try:
-            compose([c for c in candidate if not c.lstrip("+~").startswith(("hydra/", "hydra."))], config_name)
+            cfg = compose([c for c in candidate if not c.lstrip("+~").startswith(("hydra/", "hydra."))], config_name)
+            if config_name == "config":
+                C.validate(cfg)  # the values too (logs_dir, trace_name, ...), before Hydra makes a run directory
         except USER_ERRORS as exc:
             return user_error(exc)
     return None
@@ -233,12 +238,20 @@ def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seed: int) -> tuple[Low
     else:
         from ink.lowlevel.policy import PolicyController, set_threads
 
+        if lc.name == "ant" and ec.name != "antmaze":
+            raise C.ConfigError(f"lowlevel=ant is the ant's (env=antmaze); env={ec.name} takes lowlevel=policy "
+                                "or lowlevel=scripted")
         set_threads(lc.threads)
         try:
             controller = PolicyController(lc.checkpoint or ec.name, carrot=lc.carrot, stochastic=lc.stochastic,
                                           seed=seed)
         except (FileNotFoundError, ValueError) as exc:
             raise C.ConfigError(f"lowlevel.checkpoint: {exc}") from None
+        trained_on = controller.meta.get("env")
+        if trained_on is not None and trained_on != ec.name:
+            raise C.ConfigError(f"lowlevel.checkpoint: {controller.path.name} was trained on env={trained_on} "
+                                f"(observations of {controller.net.n_in} values); this run is env={ec.name}: "
+                                f"use a checkpoint trained on {ec.name} (the default: lowlevel.checkpoint=null)")
         checkpoint = controller.path
         if lc.name == "ant":
             from ink.lowlevel.recovery import Recovery
@@ -292,7 +305,25 @@ def build_planner(pc: Any, env_name: str, shape: tuple[int, int], start: Cell, g
         options["belief"] = belief
     if pc.name in ("bwts", "bamcp", "exact"):
         options["seed"] = seed
+    if pc.name == "exact":
+        options["progress"] = search_progress("exact search", pc.node_budget)
     return make_planner(pc.name, **options)
+
+
+def search_progress(desc: str, budget: int) -> Callable[[int, int], None]:
+    """A progress bar of a long search's nodes against its budget, on stderr, shown only once the
+    search has gone on for 5 seconds (a search that ends sooner prints nothing)."""
+    bar = None
+
+    def update(nodes: int, _entries: int) -> None:
+        nonlocal bar
+        if bar is None:
+            from tqdm import tqdm
+
+            bar = tqdm(total=budget, desc=desc, unit="node", delay=5, leave=False, mininterval=1.0)
+        bar.update(nodes - bar.n)
+
+    return update
 
 
 def goal_sequence(env: Any, start: Cell, goal: Cell, n: int, seed: int) -> list[Cell]:

@@ -151,10 +151,12 @@ class ExactConf:
     name: str = MISSING
     belief: str = MISSING
     node_budget: int = MISSING
+    seconds_budget: float = MISSING
 
     def __post_init__(self) -> None:
         _check(_prior(self.belief), "planner.belief", f"the exact solver needs a prior (h, v, hv, w3 or a prior file); got {self.belief!r}")
         _check(self.node_budget >= 1, "planner.node_budget", f"must be >= 1, got {self.node_budget}")
+        _check(self.seconds_budget > 0, "planner.seconds_budget", f"must be > 0 seconds, got {self.seconds_budget}")
 
 
 # -- environments ---------------------------------------------------------------------------------
@@ -297,7 +299,16 @@ class RunConfig:
         _check(self.step_cap is None or self.step_cap >= 1, "step_cap",
                f"high-level actions per goal must be >= 1 (or null = 10 x cells), got {self.step_cap}")
         _check(self.seed >= 0, "seed", f"must be a non-negative integer, got {self.seed}")
-        _check(bool(self.trace_name), "trace_name", "must be a file name, e.g. trace.mcap")
+        _check(bool(self.trace_name) and "/" not in self.trace_name, "trace_name", "must be a file name, e.g. trace.mcap")
+        _check(_can_make_dir(self.logs_dir), "logs_dir",
+               f"cannot make or write the directory {self.logs_dir!r} (a file is in its way, or no permission)")
+
+
+def _can_make_dir(path: str) -> bool:
+    """Whether ``path`` is, or can be made as, a writable directory (nothing is created)."""
+    p = Path(path).absolute()
+    existing = next((q for q in (p, *p.parents) if q.exists()), None)
+    return existing is not None and existing.is_dir() and os.access(existing, os.W_OK | os.X_OK)
 
 
 SCHEMAS: dict[str, dict[str, type]] = {

@@ -128,6 +128,9 @@ def record(cfg: DictConfig, trace_path: Path, also: Emit | None = None,
     with TraceWriter(trace_path, run_metadata(cfg)) as trace:
         try:
             run = build(cfg, layout)
+        except USER_ERRORS as exc:
+            exc.before_run = True  # type: ignore[attr-defined]  # nothing ran: job() removes the trace
+            raise
         except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM as O.Interrupted
             trace.write_metadata(INTERRUPTED_META, {"signal": str(exc) or "SIGINT", "when": "while the run was built"})
             raise
@@ -199,8 +202,11 @@ def job(cfg: DictConfig) -> int:
         (out_dir / "result.json").write_text(json.dumps(info))
         return O.run_exit_code([r.outcome for r in results])
     except USER_ERRORS as exc:
-        discard_run_dir(out_dir, trace_path)  # nothing ran: no trace, no empty run directory
-        print(f"error: {user_error(exc)} (no trace written)", file=sys.stderr)
+        if getattr(exc, "before_run", False):  # nothing ran: no trace, no empty run directory
+            discard_run_dir(out_dir, trace_path)
+            print(f"error: {user_error(exc)} (no trace written)", file=sys.stderr)
+        else:  # e.g. a search past its budget: the trace records the goal as 'error' with this message
+            print(f"error: {user_error(exc)} (the trace records the goal as 'error')", file=sys.stderr)
         return O.EXIT_USAGE
     except O.Interrupted as exc:
         print(f"interrupted by {signal.Signals(exc.signum).name}", file=sys.stderr)

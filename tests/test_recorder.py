@@ -192,3 +192,65 @@ def test_empty_benches_and_unwritable_outputs_are_refused_before_any_run(tmp_pat
     out = tmp_path / "new" / "dir" / "rows.json"  # a missing directory is made before the runs
     res = bench("symbolic", "--planner", "dstar", "--worlds", "h", "--out", str(out))
     assert res.returncode == 0 and json.loads(out.read_text())[0]["planner"] == "dstar"
+
+
+def test_broken_or_mismatched_checkpoints_are_one_line_errors(tmp_path):
+    shipped = ROOT / "ink" / "lowlevel" / "checkpoints"
+    (tmp_path / "garbage.pt").write_bytes(bytes(range(256)) * 4)
+    (tmp_path / "empty.pt").write_bytes(b"")
+    for name in ("garbage", "empty"):
+        (tmp_path / f"{name}.json").write_text((shipped / "pointenv.json").read_text())
+    (tmp_path / "x.txt").write_text("not a checkpoint")
+    cases = [(["env=pointenv", f"lowlevel.checkpoint={tmp_path / 'garbage.pt'}"], "garbage.pt is not a readable weights-only"),
+             (["env=pointenv", f"lowlevel.checkpoint={tmp_path / 'empty.pt'}"], "empty.pt is not a readable weights-only"),
+             (["env=pointenv", "lowlevel.checkpoint=pointmaze"], "was trained on env=pointmaze (observations of 4 values)"),
+             (["env=pointmaze", "lowlevel.checkpoint=antmaze"], "was trained on env=antmaze (observations of 29 values)"),
+             (["env=pointenv", f"lowlevel.checkpoint={tmp_path / 'x.txt'}"], "x.txt is not a checkpoint"),
+             (["env=pointenv", "lowlevel=ant"], "lowlevel=ant is the ant's (env=antmaze)")]
+    for overrides, message in cases:
+        res = subprocess.run([sys.executable, "-m", "ink.run", *overrides, f"logs_dir={tmp_path / 'logs'}"], cwd=ROOT,
+                             capture_output=True, text=True, timeout=120)
+        assert res.returncode == 2 and message in res.stderr, (overrides, res.stderr)
+        assert "Traceback" not in res.stderr and len(res.stderr.strip().splitlines()) == 1, res.stderr
+
+
+def random_prior(path: Path, n: int, seed: int = 0) -> Path:
+    """A prior file of n random 10x10 worlds, 15% walls, each with a path from (0, 0) to (9, 9)."""
+    import numpy as np
+
+    from ink.search import UNREACHABLE, distance_field
+
+    rng, worlds = np.random.default_rng(seed), []
+    while len(worlds) < n:
+        walls = rng.random((10, 10)) < 0.15
+        walls[0, 0] = walls[9, 9] = False
+        if distance_field(walls, (9, 9))[0, 0] < UNREACHABLE:
+            worlds.append("\n".join("".join("#" if c else "." for c in row) for row in walls[::-1]))
+    path.write_text("\n---\n".join(worlds) + "\n")
+    return path
+
+
+def test_the_exact_solver_past_its_budgets_is_a_clear_error_and_a_truthful_trace(tmp_path):
+    import time
+
+    prior = random_prior(tmp_path / "p300.txt", 300)
+    for overrides, message in ((["planner.belief=hv", "planner.node_budget=100"], "budget of 100 nodes"),
+                               ([f"planner.belief={prior}", "planner.seconds_budget=2"], "budget of 2 s")):
+        t0 = time.monotonic()
+        res = subprocess.run([sys.executable, "-m", "ink.run", "planner=exact", "env.world=empty", *overrides,
+                              f"logs_dir={tmp_path}"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+        assert res.returncode == 2 and message in res.stderr and "Traceback" not in res.stderr, res.stderr
+        assert time.monotonic() - t0 < 60
+        end = read_trace(tmp_path / "run.mcap").on("/episode")[-1]
+        assert end.outcome == "error" and message in end.message
+
+
+def test_bad_output_locations_are_one_line_errors_before_anything_is_made(tmp_path):
+    for overrides, message in ((["trace_name="], "trace_name: must be a file name"),
+                               (["trace_name=a/b.mcap"], "trace_name: must be a file name"),
+                               (["logs_dir=/dev/null/x"], "logs_dir: cannot make or write the directory '/dev/null/x'")):
+        res = subprocess.run([sys.executable, "-m", "ink.run", *overrides], cwd=tmp_path, capture_output=True,
+                             text=True, timeout=120, env={**__import__("os").environ, "PYTHONPATH": str(ROOT)})
+        assert res.returncode == 2 and message in res.stderr and "Traceback" not in res.stderr, res.stderr
+        assert len(res.stderr.strip().splitlines()) == 2
+    assert not list(tmp_path.iterdir())  # no logs/ or run directory was made

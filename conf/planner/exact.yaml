@@ -4,4 +4,5 @@ defaults:
   - _self_
 name: exact
 belief: h
-node_budget: 2000000
+node_budget: 2000000       # search nodes per decision before it gives up (exit 2, the trace says why)
+seconds_budget: 300        # seconds per decision before it gives up; a progress bar shows after 5 s

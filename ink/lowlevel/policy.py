@@ -46,7 +46,7 @@ class ActorNet(nn.Module):
         own.update({f"head.{k[len(head) + 1:]}": v for k, v in state.items() if k.startswith(head + ".")})
         self.load_state_dict(own)
         # observation normalisation (SB3 VecNormalize statistics, frozen), when trained with it
-        n_in = self.body[0].in_features
+        n_in = self.n_in = self.body[0].in_features  # the observation size it was trained on
         self.register_buffer("obs_mean", state.get("obs_mean", torch.zeros(n_in)).float())
         self.register_buffer("obs_std", state.get("obs_std", torch.ones(n_in)).float())
         self.clip = float(state["obs_clip"]) if "obs_clip" in state else float("inf")
@@ -118,11 +118,33 @@ def checkpoint_path(checkpoint: str | Path) -> Path:
     path = Path(checkpoint)
     if not path.suffix:
         path = CHECKPOINT_DIR / f"{path}.pt"
-    path = path.with_suffix(".pt")
+    if path.suffix != ".pt":
+        raise FileNotFoundError(f"{path} is not a checkpoint: give a name in {CHECKPOINT_DIR} or the path of a .pt "
+                                "file (with its .json beside it)")
     if not path.is_file():
         raise FileNotFoundError(f"no low-level checkpoint at {path}: train one with `python -m ink.train` "
                                 "or use lowlevel=scripted for the point envs")
     return path
+
+
+def read_checkpoint(path: Path) -> tuple[dict[str, torch.Tensor], dict]:
+    """A checkpoint's tensors (weights only: no pickled code is run) and its ``.json`` metadata; a
+    damaged, empty or foreign file is a ``ValueError`` naming it."""
+    meta_path = path.with_suffix(".json")
+    if not meta_path.is_file():
+        raise FileNotFoundError(f"{path} has no metadata {meta_path.name} beside it (written with the weights by "
+                                "`python -m ink.train`)")
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+        meta = json.loads(meta_path.read_text())
+    except Exception as exc:  # noqa: BLE001 - torch raises many kinds (UnpicklingError, EOFError, RuntimeError)
+        raise ValueError(f"{path} is not a readable weights-only checkpoint (damaged, empty, or not written by "
+                         f"torch.save: {type(exc).__name__})") from None
+    if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor) for v in state.values()):
+        raise ValueError(f"{path} does not hold a dict of tensors (an actor's weights)")
+    if not isinstance(meta, dict):
+        raise ValueError(f"{meta_path} is not a checkpoint's metadata (a JSON object)")
+    return state, meta
 
 
 def set_threads(n: int) -> None:
@@ -140,9 +162,11 @@ class PolicyController:
     def __init__(self, checkpoint: str | Path, carrot: float | None = None, stochastic: bool = False,
                  seed: int | None = None) -> None:
         path = self.path = checkpoint_path(checkpoint)
-        state = torch.load(path, map_location="cpu", weights_only=True)
-        self.meta = json.loads(path.with_suffix(".json").read_text())
-        self.net = ActorNet(state, self.meta.get("algo", "sac")).eval()
+        state, self.meta = read_checkpoint(path)
+        try:
+            self.net = ActorNet(state, self.meta.get("algo", "sac")).eval()
+        except (KeyError, IndexError, AttributeError) as exc:
+            raise ValueError(f"{path} does not hold an actor's weights ({type(exc).__name__}: {exc})") from None
         self.obs_scale = float(self.meta.get("obs_scale", 1.0))
         self.frame = str(self.meta.get("train", {}).get("obs_frame", "world"))
         # targets farther than the curriculum's last goal distance are out of the training

@@ -27,6 +27,7 @@ C compiler was found).
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -114,10 +115,13 @@ class ExactSolver:
     for measuring them."""
 
     def __init__(self, belief: BeliefSet, goal: Cell, node_budget: int = 2_000_000, backend: str = "auto",
-                 progress=None, symmetry: bool = True, thresholds: bool = True, group_values: bool = True) -> None:
+                 progress=None, symmetry: bool = True, thresholds: bool = True, group_values: bool = True,
+                 seconds_budget: float | None = None) -> None:
         if backend not in ("auto", "c", "python"):
             raise ValueError(f"exact solver backend must be auto, c or python, got {backend!r}")
-        self.belief, self.goal, self.node_budget = belief, goal, node_budget
+        self.belief, self.goal, self.node_budget, self.seconds_budget = belief, goal, node_budget, seconds_budget
+        self.progress = progress
+        self._deadline: float | None = None  # of the Python search under way (seconds_budget)
         self.h, self.w = belief.shape
         n = len(belief)
         self.flat = belief.walls.reshape(n, -1)
@@ -142,7 +146,8 @@ class ExactSolver:
                              np.ascontiguousarray(self.group_of, dtype=np.int16),
                              np.ascontiguousarray(self.must_cross, dtype=np.uint8),
                              self.n_groups, (self.h, self.w), goal[1] * self.w + goal[0],
-                             transpose_permutation(belief, goal) if symmetry else None, node_budget, progress,
+                             transpose_permutation(belief, goal) if symmetry else None, node_budget,
+                             self._tick if progress is not None or seconds_budget is not None else None,
                              int(not thresholds), int(group_values))
 
     @property
@@ -167,8 +172,17 @@ class ExactSolver:
         bumps = (counts * (counts - 1) / 2.0 * self.must_cross[:, cell]).sum()
         return float(base + bumps / len(idx))
 
+    def _tick(self, nodes: int, entries: int) -> None:
+        """Every so many nodes (2^10 in Python, 2^20 compiled): progress, and the time budget."""
+        if self.progress is not None:
+            self.progress(nodes, entries)
+        if self._deadline is not None and time.monotonic() > self._deadline:
+            raise BudgetExceeded(f"exact search exceeded its budget of {self.seconds_budget:g} s ({nodes} nodes) on a "
+                                 f"belief of {len(self.belief)} worlds; raise seconds_budget (planner.seconds_budget) or use a smaller belief set")
+
     def choice(self, cell: Cell, idx: np.ndarray) -> _Choice:
         v, idx = cell[1] * self.w + cell[0], np.sort(np.asarray(idx, dtype=np.int64))
+        self._deadline = None if self.seconds_budget is None else time.monotonic() + self.seconds_budget
         if self._c is None:
             return self._solve(v, idx)
         BudgetError = compiled("_exact").BudgetError
@@ -189,8 +203,10 @@ class ExactSolver:
         if self._nodes > self.node_budget:
             raise BudgetExceeded(
                 f"exact search exceeded its budget of {self.node_budget} nodes on a belief of "
-                f"{len(self.belief)} worlds; raise node_budget or use a smaller belief set"
+                f"{len(self.belief)} worlds; raise node_budget (planner.node_budget) or use a smaller belief set"
             )
+        if self._nodes % 1024 == 0:
+            self._tick(self._nodes, len(self.memo))
         goal = self.goal[1] * self.w + self.goal[0]
         if v == goal:
             result = _Choice(0.0, None, None)
@@ -238,14 +254,16 @@ class ExactPlanner:
 
     name = "exact"
 
-    def __init__(self, belief: BeliefSet, seed: int = 0, node_budget: int = 2_000_000) -> None:
-        self.belief, self.node_budget = belief, node_budget
+    def __init__(self, belief: BeliefSet, seed: int = 0, node_budget: int = 2_000_000,
+                 seconds_budget: float | None = 300.0, progress=None) -> None:
+        self.belief, self.node_budget, self.seconds_budget, self.progress = belief, node_budget, seconds_budget, progress
         self.solvers: dict[Cell, ExactSolver] = {}
 
     def reset(self, knowledge: GridMap, start: Cell, goal: Cell) -> None:
         self.goal = goal
         if goal not in self.solvers:
-            self.solvers[goal] = ExactSolver(self.belief, goal, self.node_budget)
+            self.solvers[goal] = ExactSolver(self.belief, goal, self.node_budget, progress=self.progress,
+                                             seconds_budget=self.seconds_budget)
         self.solver = self.solvers[goal]
 
     def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
