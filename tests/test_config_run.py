@@ -396,3 +396,56 @@ def test_the_ant_runs_with_the_shipped_righting_policy_and_its_trace_names_it(tm
     low = read_trace(tmp_path / "t.mcap").metadata["lowlevel"]
     shipped = CHECKPOINT_DIR / "antmaze_right.pt"
     assert Path(low["righting_checkpoint"]) == shipped.resolve() and low["righting_sha256"] == sha256(shipped)
+
+
+def _settings(obj, depth: int = 5, seen=None) -> list:
+    """Every plain value (numbers, strings, booleans, None) reachable through the attributes of the
+    built objects, with the attribute names on the way: what a configured value must change."""
+    seen = set() if seen is None else seen
+    if isinstance(obj, (bool, int, float, str)) or obj is None:
+        return [obj]
+    if depth == 0 or id(obj) in seen or isinstance(obj, (np.ndarray, bytes)):
+        return []
+    if not isinstance(obj, (dict, list, tuple)) and not type(obj).__module__.startswith("ink."):
+        return []  # InK's own objects only (a library's internals hold temporary file names)
+    seen.add(id(obj))
+    if isinstance(obj, dict):
+        items = list(obj.items())
+        return [v for k, x in items if isinstance(k, str) for v in _settings(x, depth - 1, seen)]
+    if isinstance(obj, (list, tuple)):
+        return [v for x in obj[:20] for v in _settings(x, depth - 1, seen)]
+    try:
+        attrs = vars(obj)
+    except TypeError:
+        return []
+    return [(k, v) for k, x in sorted(attrs.items()) for v in _settings(x, depth - 1, seen)]
+
+
+@pytest.mark.parametrize("base,key,value", [
+    (["env=antmaze"], "lowlevel.radius", "0.317"),
+    (["env=antmaze"], "lowlevel.carrot", "0.55"),
+    (["env=antmaze"], "lowlevel.stochastic", "false"),
+    (["env=antmaze"], "lowlevel.recenter", "0.3"),
+    (["env=antmaze"], "lowlevel.unstick_after", "77"),
+    (["env=antmaze"], "lowlevel.unstick_steps", "7"),
+    (["env=antmaze"], "lowlevel.unstick", "random"),
+    (["env=antmaze"], "lowlevel.righting", "antmaze_right"),
+    (["env=antmaze", "lowlevel.righting=antmaze_right"], "lowlevel.right_below", "0.45"),
+    (["env=antmaze", "lowlevel.righting=antmaze_right"], "lowlevel.right_until", "0.85"),
+    (["env=antmaze", "lowlevel.righting=antmaze_right"], "lowlevel.give_up", "-0.8"),
+    (["env=antmaze"], "env.executor.budget", "333"),
+    (["env=antmaze"], "env.executor.stall_steps", "33"),
+    (["env=pointenv"], "lowlevel.radius", "0.317"),
+    (["env=pointenv"], "lowlevel.carrot", "1.1"),
+    (["env=pointenv", "lowlevel=scripted"], "lowlevel.radius", "0.317"),
+    (["env=pointenv", "lowlevel=scripted"], "lowlevel.gain", "3.3"),
+    (["env=pointenv", "lowlevel=scripted"], "lowlevel.damping", "0.33"),
+])
+def test_every_low_level_setting_reaches_the_built_run(base, key, value):
+    """A configured value that build.py dropped would leave the built low level and env as the
+    defaults make them."""
+    def built(*extra):
+        run = build(compose([*base, *extra]))
+        return sorted(map(repr, _settings(run.lowlevel) + _settings(run.env)))
+
+    assert built() != built(f"{key}={value}"), f"{key}={value} changes nothing in the built run"

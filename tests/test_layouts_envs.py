@@ -88,3 +88,20 @@ def test_pointenv_step_follows_action_without_noise():
     obs, _ = env.reset(options={"start": (0, 0), "goal": (3, 1)})
     obs2, *_ = env.step(np.array([0.5, 0.25]))
     assert np.allclose(obs2 - obs, [0.5, 0.25])
+
+
+@pytest.mark.parametrize("kind", ["point", "ant"])
+def test_every_wall_block_maps_to_its_own_wall_cell_on_an_asymmetric_maze(kind):
+    # the U is symmetric top to bottom: a mirrored block -> cell mapping passes there, not here
+    from ink.envs.layouts import parse_layout
+    from ink.envs.mujoco import MuJoCoMaze
+
+    layout = parse_layout("....\n.#..\n..##\n#...\n")
+    env = MuJoCoMaze(layout, kind)
+    try:
+        walls = {(int(x), int(y)) for y, x in np.argwhere(layout.walls)}
+        assert set(env._block_cell.values()) == walls and len(env._block_cell) == len(walls)
+        for gid, cell in env._block_cell.items():  # each block stands where the abstraction puts its cell
+            assert env.abstraction.cell_of(env.model.geom_pos[gid][:2]) == cell
+    finally:
+        env.close()

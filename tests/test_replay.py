@@ -243,3 +243,18 @@ def test_compare_view_saves_the_candidates_closed_loop_paths(tmp_path):
                              timeout=300).stdout
     stem = trace.stem
     assert f"/map/{stem}/dstar/goal_0" in printed and f"/map/{stem}/astar/goal_0" in printed
+
+
+def test_reproduce_uses_the_recorded_world_not_the_layout_file(tmp_path):
+    # a trace is self-contained: after the run, its layout file changes (or goes); reproducing it
+    # must rebuild the maze from the trace's /world record
+    maze = tmp_path / "maze.txt"
+    maze.write_text("......\n.####.\n......\n.#..#.\n......\n")
+    trace = recorded(tmp_path, "env=pointenv", f"env.layout={maze}", "lowlevel=scripted", "goals=4", "env.goal=[5,4]")
+    maze.write_text("......\n......\n......\n......\n......\n")  # no walls now
+    from replay.reproduce import reproduce
+
+    report = reproduce(trace)
+    assert report.identical, report.text()
+    maze.unlink()
+    assert reproduce(trace).identical

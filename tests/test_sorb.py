@@ -40,6 +40,20 @@ def test_graph_paths_are_chains_of_short_edges(critic):
     assert cost == pytest.approx(first + sum(hops) + last)
 
 
+def test_a_long_path_runs_from_the_start_to_the_goal(critic):
+    # waypoints along a corridor one cell apart (2 world units): the path must visit them in order
+    # from the start's end, so that the first waypoint is the one beside the agent
+    xs = np.arange(2.0, 16.0, 2.0)
+    pos = np.stack([xs, np.zeros_like(xs)], axis=1)
+    rng = np.random.default_rng(1)
+    order = rng.permutation(len(pos))  # stored in no particular order
+    g = build_graph(critic, pos[order].copy(), pos[order], max_distance=2.4)
+    nodes, cost = plan(g, critic, np.zeros(2), np.array([16.0, 0.0]), max_distance=2.4)
+    assert np.isfinite(cost) and len(nodes) >= 3
+    along = [float(g.positions[n][0]) for n in nodes]
+    assert along == sorted(along) and along[0] == 2.0 and along[-1] == 14.0, along
+
+
 def run_sorb(tmp_path, *overrides):
     from ink.run import record
 
