@@ -1,4 +1,4 @@
-"""Print the markdown tables of benchmarks/results/*.json (what the README shows).
+"""Print the markdown tables of benchmarks/results/*.json (what docs/results.md shows).
 
     python benchmarks/report.py
 """
