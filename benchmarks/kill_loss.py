@@ -30,7 +30,7 @@ CHILD = """
 import os, sys, time
 from pathlib import Path
 from ink.build import compose
-from ink.run import record
+from ink.record import record
 fd = os.open(sys.argv[1], os.O_WRONLY | os.O_CREAT | os.O_APPEND)
 record(compose(sys.argv[3:]), Path(sys.argv[2]), lambda msg: os.write(fd, b"%.6f\\n" % time.time()))
 """

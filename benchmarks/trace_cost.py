@@ -15,7 +15,7 @@ from pathlib import Path
 
 from ink.agent import discard
 from ink.build import build, compose
-from ink.run import execute, record
+from ink.record import execute, record
 
 DEFAULT = ["env=pointenv", "env.layout=hard", "goals=300", "lowlevel=scripted"]
 

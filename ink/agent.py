@@ -21,6 +21,7 @@ import numpy as np
 
 from ink.grid import FREE, VALUE_NAMES, Cell, GridMap
 from ink.monitor import Execution, observations
+from ink.outcome import raise_pending
 from ink.planners.base import Decision, NoPathError, Planner
 from ink.trace.messages import (
     EpisodeMsg,
@@ -116,6 +117,7 @@ class Agent:
             self._learn([(cell, FREE)])
             planner.reset(knowledge, cell, goal)
             while cell != goal:
+                raise_pending()  # a Ctrl-C or SIGTERM whose exception was lost in C code stops here
                 if ep.steps >= self.step_cap:
                     ep.outcome, ep.message = "step_cap", f"{self.step_cap} high-level actions without reaching the goal"
                     break

@@ -7,6 +7,8 @@ with the code of the first goal that was not.
 from __future__ import annotations
 
 import signal
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 #: reached the goal; the goal is cut off on the map; the step cap ran out; the low level broke down
 #: (the ant fell); an exception (a bug) inside the goal; stopped by Ctrl-C or SIGTERM.
@@ -30,6 +32,38 @@ class Interrupted(KeyboardInterrupt):
     def __init__(self, signum: int = signal.SIGINT) -> None:
         super().__init__(signal.Signals(signum).name)
         self.signum = int(signum)
+
+
+_pending: list[int] = []  # the signals whose handler ran in this process
+
+
+def on_signal(signum: int, _frame: object) -> None:
+    """The handler of Ctrl-C and SIGTERM: raises :class:`Interrupted` where the run is, and
+    remembers the signal (an exception raised inside a C extension's call back into Python, such
+    as numpy importing a module, can be dropped there: :func:`raise_pending` raises it again)."""
+    _pending.append(int(signum))
+    raise Interrupted(signum)
+
+
+@contextmanager
+def deferred_interrupts() -> Iterator[None]:
+    """Ctrl-C and SIGTERM are noted, not raised, inside this block (a file being set up is not left
+    half-made); the next :func:`raise_pending` raises them."""
+    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    for s in previous:
+        signal.signal(s, lambda signum, _frame: _pending.append(int(signum)))
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
+def raise_pending() -> None:
+    """At a safe point of the run (each high-level step, after the build): raise the interrupt
+    whose handler ran, in case its exception was lost."""
+    if _pending:
+        raise Interrupted(_pending[0])
 
 
 def run_exit_code(outcomes: list[str]) -> int:

@@ -20,6 +20,7 @@ from ink.config import validate
 from ink.envs.layouts import Layout, parse_layout
 from ink.grid import FREE, WALL, Cell, GridMap
 from ink.outcome import INTERRUPTED
+from ink.record import INTERRUPTED_META
 from ink.planners.base import Planner
 from ink.trace import EpisodeMsg, KnowledgeUpdate, Subgoal, Trace, TraceError, WorldMsg, read_trace
 from ink.trace.messages import walls_of
@@ -107,7 +108,7 @@ def load(path: str | Path) -> Recorded:
     trace = read_trace(path)
     worlds = trace.on("/world")
     if not worlds:
-        stopped = trace.metadata.get("interrupted")
+        stopped = trace.metadata.get(INTERRUPTED_META)
         if stopped:
             raise TraceError(f"{path} has no /world record: the run was interrupted by {stopped.get('signal')} "
                              f"{stopped.get('when', 'before it began')}")

@@ -86,7 +86,7 @@ def _plain(msg: Any) -> dict[str, Any]:
 
 
 def reproduce(path: str | Path, trace_out: str | Path | None = None) -> Report:
-    from ink.run import execute, record
+    from ink.record import execute, record
 
     rec = load(path)
     new: list[Any] = []
@@ -108,7 +108,7 @@ def reproduce(path: str | Path, trace_out: str | Path | None = None) -> Report:
 
 def _differences(meta: dict[str, dict[str, str]], config: Any, run: Any) -> list[str]:
     """What differs between the recorded run's environment and this one's: versions, commit, checkpoint."""
-    from ink.run import run_metadata, sha256
+    from ink.record import run_metadata, sha256
     from ink.versions import changes
 
     out = [c.line() for c in changes(meta.get("versions", {}))]

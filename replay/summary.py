@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from ink.record import INTERRUPTED_META
 from ink.trace import EpisodeMsg, Trace
 
 
@@ -12,7 +13,7 @@ def summarize(trace: Trace, path: str = "") -> str:
     git = trace.metadata.get("git", {})
     if git:
         lines.append(f"  git commit {git.get('commit', '?')}{' (dirty)' if git.get('dirty') == 'True' else ''}")
-    stopped = trace.metadata.get("interrupted")
+    stopped = trace.metadata.get(INTERRUPTED_META)
     if stopped:
         lines.append(f"  interrupted by {stopped.get('signal')} {stopped.get('when', '')}: the run never began")
     world = trace.on("/world")

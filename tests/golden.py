@@ -40,7 +40,7 @@ CORPUS: dict[str, list[str]] = {
 
 def record_golden(name: str) -> Path:
     from ink.build import compose
-    from ink.run import record
+    from ink.record import record
 
     path = DATA / f"{name}.mcap"
     record(compose(CORPUS[name]), path)

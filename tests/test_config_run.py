@@ -243,7 +243,7 @@ def test_a_local_ray_sweep_runs_both_jobs_and_reports_the_failed_one(tmp_path):
 
 def _rerun(cmd: str):
     from ink.agent import discard
-    from ink.run import execute
+    from ink.record import execute
 
     return execute(build(compose(shlex.split(cmd)[3:])), discard)
 
@@ -388,7 +388,7 @@ def test_an_ant_run_reports_its_lowest_up_axis_alike_live_and_from_its_trace(tmp
 def test_the_ant_runs_with_the_shipped_righting_policy_and_its_trace_names_it(tmp_path):
     from ink.bench.continuous import one_run
     from ink.lowlevel.policy import CHECKPOINT_DIR
-    from ink.run import sha256
+    from ink.record import sha256
     from ink.trace import read_trace
 
     one_run(["env=antmaze", "env.start=[0,0]", "env.goal=[1,0]", "seed=4", "goals=1", "lowlevel.righting=antmaze_right"],

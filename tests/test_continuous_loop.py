@@ -234,7 +234,7 @@ def test_inkbwts_reaches_goal_on_grid_with_generated_beliefs():
 
 def test_run_on_pointenv_with_goal_sequence(tmp_path):
     from ink.build import compose
-    from ink.run import record
+    from ink.record import record
     from ink.trace import read_trace
 
     cfg = compose(["planner=dstar", "env=pointenv", "env.layout=u", "lowlevel=policy", "goals=3", f"logs_dir={tmp_path}"])

@@ -4,7 +4,7 @@ import numpy as np
 
 from ink.build import build, compose
 from ink.grid import UNKNOWN
-from ink.run import execute
+from ink.record import execute
 from ink.search import UNREACHABLE, distance_field
 from ink.trace import Subgoal
 

@@ -35,7 +35,7 @@ def test_runs_started_together_get_their_own_directories_and_traces(tmp_path):
 
 def test_compare_on_a_cut_trace_leaves_the_unfinished_goal_out_and_says_so(tmp_path):
     from ink.build import compose
-    from ink.run import record
+    from ink.record import record
 
     trace = tmp_path / "t.mcap"
     record(compose(["env=pointenv", "env.layout=hard", "goals=20", "lowlevel=scripted"]), trace)
@@ -68,8 +68,8 @@ def test_an_interrupt_while_the_run_is_built_leaves_its_own_trace_saying_so(tmp_
     while time.time() < deadline and not list((tmp_path / "runs").rglob("trace.mcap")):
         time.sleep(0.02)
     proc.send_signal(signal.SIGTERM)  # the trace has just opened: the ant's env and policy are being built
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 143 and "Traceback" not in err, err
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143 and "Traceback" not in err, (out, err)
     trace = read_trace(tmp_path / "run.mcap")  # refreshed: this run's trace, not the older one
     assert "name: antmaze" in trace.metadata["config"]["yaml"]
     episodes = trace.on("/episode")

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from ink.build import compose
-from ink.run import record
+from ink.record import record
 from replay import compare as C
 from replay.rebuild import load
 

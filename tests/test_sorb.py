@@ -55,7 +55,7 @@ def test_a_long_path_runs_from_the_start_to_the_goal(critic):
 
 
 def run_sorb(tmp_path, *overrides):
-    from ink.run import record
+    from ink.record import record
 
     run, results = record(compose([*SORB, *overrides]), tmp_path / "t.mcap")
     from ink.trace import read_trace
@@ -100,7 +100,7 @@ def test_sorb_config_errors_name_the_fix(overrides, message):
 
 
 def test_a_sorb_run_reproduces_from_its_trace(tmp_path):
-    from ink.run import record
+    from ink.record import record
     from replay.reproduce import reproduce
 
     path = tmp_path / "t.mcap"

@@ -209,7 +209,7 @@ def test_a_cut_inside_a_chunk_recovers_its_whole_compressed_blocks(tmp_path):
 
 
 def test_run_writes_a_self_contained_trace_and_latest(tmp_path):
-    from ink import run as ink_run
+    from ink import record as ink_run
     from ink.build import compose
 
     cfg = compose(["planner=dstar", "env=grid", "env.world=h:4:7", f"logs_dir={tmp_path}/logs"])

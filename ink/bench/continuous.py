@@ -121,7 +121,7 @@ class _Tally:
 
 def one_run(overrides: list[str], trace: Path | None = None) -> RunResult:
     """One run exactly as ``python -m ink.run OVERRIDES`` makes it (with its trace, if asked)."""
-    from ink.run import execute, record
+    from ink.record import execute, record
 
     cfg = compose(overrides)
     tally = _Tally()

@@ -150,7 +150,7 @@ def write_traces(rows: list[Row], directory: Path) -> list[Path]:
     """Every run of ``rows`` as a trace, by running its ``python -m ink.run`` command's config."""
     from tqdm import tqdm
 
-    from ink.run import record
+    from ink.record import record
 
     directory.mkdir(parents=True, exist_ok=True)
     out = []

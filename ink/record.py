@@ -1,0 +1,146 @@
+"""A run executed and recorded: the goal sequence into a sink (:func:`execute`), the ``/world``
+record, the trace's metadata (config, versions, git, checkpoints), the run into an MCAP trace
+(:func:`record`, what ``python -m ink.run``, the benches and replay use), ``logs/run.mcap``
+(:func:`publish`) and the one-line summary.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+from pathlib import Path
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+
+from ink.agent import Emit, GoalResult
+from ink.build import USER_ERRORS, Run, build
+from ink.envs.layouts import Layout
+from ink.outcome import deferred_interrupts, raise_pending
+from ink.trace.messages import WorldMsg, rows_of
+
+
+#: the metadata record of a run interrupted before it began (its trace has no /world)
+INTERRUPTED_META = "interrupted"
+
+
+def run_metadata(cfg: DictConfig) -> dict[str, dict[str, str]]:
+    """Resolved config, package versions and git commit, for the trace's MCAP metadata."""
+    from ink.versions import installed
+
+    versions = installed()
+    commit, dirty = "unknown", False
+    try:  # one git call: the commit (branch.oid) and whether tracked files changed
+        root = Path(__file__).resolve().parent.parent
+        st = subprocess.run(["git", "status", "--porcelain=v2", "--branch", "--untracked-files=no"], cwd=root,
+                            capture_output=True, text=True, timeout=5)
+        if st.returncode == 0:
+            lines = st.stdout.splitlines()
+            commit = next((ln.split()[2] for ln in lines if ln.startswith("# branch.oid ")), "unknown")
+            dirty = any(not ln.startswith("#") for ln in lines)
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return {
+        "config": {"yaml": OmegaConf.to_yaml(cfg, resolve=True)},
+        "versions": versions,
+        "git": {"commit": commit, "dirty": str(dirty)},
+    }
+
+
+def world_message(run: Run) -> WorldMsg:
+    """The ``/world`` record: the true maze, its abstraction, start and goal."""
+    env, ec = run.env, run.config.env
+    if ec.name == "grid":
+        name = Path(ec.map_file).stem if ec.map_file else ec.world
+        layout = rows_of(env.walls)
+        return WorldMsg(0, "grid", name, layout, layout, 1.0, [0.0, 0.0], 1, list(run.start), list(run.goal))
+    ab = env.abstraction
+    return WorldMsg(0, ec.name, env.layout.name, rows_of(env.layout.walls), rows_of(ab.refine(env.layout.walls)),
+                    float(ab.scale), [float(v) for v in ab.origin], int(ab.resolution), list(run.start), list(run.goal))
+
+
+def execute(run: Run, emit: Emit) -> list[GoalResult]:
+    """The goal sequence of a run (stops at the first goal not reached); with ``revisit``, the agent
+    then starts again from the first start and reaches the first goal once more, keeping its map."""
+    emit(world_message(run))
+    agent = run.agent(emit)
+    options = {"start": run.start, "goal": run.goal}
+    obs, _ = run.env.reset(seed=run.seeds.env, options=options)
+    results: list[GoalResult] = []
+    for i, g in enumerate(run.goals):
+        obs, result = agent.run_goal(obs, g, goal_index=i)
+        results.append(result)
+        if not result.reached:
+            return results
+    if run.config.revisit:
+        obs, _ = run.env.reset(options=options)
+        results.append(agent.run_goal(obs, run.goal, goal_index=len(results))[1])
+    return results
+
+
+def summary(run: Run, results: list[GoalResult]) -> dict[str, Any]:
+    """The run in one line: its outcome (the last goal's), goals reached, steps and samples over all
+    goals, the first and the last goal's own, and the goals' seconds."""
+    first, last = (results[0], results[-1]) if results else (None, None)
+    return {"outcome": last.outcome if last else "interrupted", "goals_reached": sum(r.reached for r in results),
+            "goals": len(run.goals) + int(run.config.revisit), "steps": sum(r.steps for r in results),
+            "samples": sum(r.samples for r in results),
+            "first_goal_steps": first.steps if first else 0, "first_goal_samples": first.samples if first else 0,
+            "last_goal_steps": last.steps if last else 0, "last_goal_samples": last.samples if last else 0,
+            "seconds": round(sum(r.seconds for r in results), 4)}
+
+
+def record(cfg: DictConfig, trace_path: Path, also: Emit | None = None,
+           layout: Layout | None = None) -> tuple[Run, list[GoalResult]]:
+    """Build the run (in ``layout`` instead of the config's world, if given) and execute it into a
+    trace at ``trace_path`` (closed whatever happens); ``also`` sees every message too."""
+    from ink.trace import TraceWriter
+
+    results: list[GoalResult] = []
+    # the trace opens first, whole, so an interrupt while the run is built (seconds for the ant)
+    # still leaves a trace that says so (metadata ``interrupted``)
+    with deferred_interrupts():
+        trace = TraceWriter(trace_path, run_metadata(cfg))
+    with trace:
+        try:
+            raise_pending()  # one that came while the trace opened
+            run = build(cfg, layout)
+            raise_pending()  # one whose exception a C extension dropped while the run was built
+        except USER_ERRORS as exc:
+            exc.before_run = True  # type: ignore[attr-defined]  # nothing ran: job() removes the trace
+            raise
+        except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM (O.Interrupted)
+            trace.write_metadata(INTERRUPTED_META, {"signal": str(exc) or "SIGINT", "when": "while the run was built"})
+            raise
+        if run.checkpoint is not None:
+            lowlevel = {"checkpoint": str(run.checkpoint), "sha256": sha256(run.checkpoint)}
+            righting = getattr(getattr(run.lowlevel, "controller", None), "righting", None)  # the ant's learned recovery
+            if righting is not None:
+                lowlevel.update(righting_checkpoint=str(Path(righting.path).resolve()), righting_sha256=sha256(righting.path))
+            trace.write_metadata("lowlevel", lowlevel)
+        if also is None:
+            results = execute(run, trace.emit)
+        else:
+            def both(msg: Any) -> None:
+                trace.emit(msg)
+                also(msg)
+
+            results = execute(run, both)
+    return run, results
+
+
+def sha256(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def publish(trace_path: Path, logs_dir: Path) -> Path:
+    """Copy the trace to ``logs/run.mcap`` atomically (readers never see half a file; the jobs of a
+    parallel sweep each copy to a file of their own first, and the last to finish wins)."""
+    logs_dir.mkdir(parents=True, exist_ok=True)
+    latest = logs_dir / "run.mcap"
+    tmp = logs_dir / f".run.mcap.{os.getpid()}.tmp"
+    shutil.copyfile(trace_path, tmp)
+    os.replace(tmp, latest)
+    return latest
