@@ -19,9 +19,10 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ink.envs import CellEnv
 from ink.grid import FREE, VALUE_NAMES, Cell, GridMap
-from ink.monitor import Execution, observations
-from ink.outcome import raise_pending
+from ink.monitor import Event, Execution, observations
+from ink.outcome import Outcome, raise_pending
 from ink.planners.base import Decision, NoPathError, Planner
 from ink.trace.messages import (
     EpisodeMsg,
@@ -60,14 +61,14 @@ class GoalResult:
 
     @property
     def reached(self) -> bool:
-        return self.outcome == "reached"
+        return self.outcome == Outcome.REACHED
 
 
 @dataclass
 class Tally:
     """An episode as it goes; :func:`episode` records how it ended, whatever happens."""
 
-    outcome: str = "running"
+    outcome: str = Outcome.RUNNING
     message: str = ""
     steps: int = 0
     samples: int = 0
@@ -80,15 +81,15 @@ def episode(emit: Emit, clock: Callable[[], int], start: Cell, goal: Cell, goal_
     """The ``/episode`` records of one goal: ``running`` at the start, and at the end the truth: the
     loop's own outcome, or ``interrupted`` (Ctrl-C / SIGTERM) or ``error`` (an exception, re-raised).
     ``clock()`` is the trace step now (the loop's sample counter)."""
-    emit(EpisodeMsg(clock(), list(start), list(goal), "running", 0, 0, 0.0, goal_index, list(shape)))
+    emit(EpisodeMsg(clock(), list(start), list(goal), Outcome.RUNNING, 0, 0, 0.0, goal_index, list(shape)))
     tally, t0 = Tally(), time.perf_counter()
     try:
         yield tally
     except KeyboardInterrupt as exc:
-        tally.outcome, tally.message = "interrupted", f"interrupted ({exc or 'SIGINT'})"
+        tally.outcome, tally.message = Outcome.INTERRUPTED, f"interrupted ({exc or 'SIGINT'})"
         raise
     except Exception as exc:
-        tally.outcome, tally.message = "error", f"{type(exc).__name__}: {exc}"
+        tally.outcome, tally.message = Outcome.ERROR, f"{type(exc).__name__}: {exc}"
         raise
     finally:
         tally.seconds = time.perf_counter() - t0
@@ -99,7 +100,7 @@ def episode(emit: Emit, clock: Callable[[], int], start: Cell, goal: Cell, goal_
 class Agent:
     """Runs goals in an env with a planner and a low level, keeping the knowledge map between goals."""
 
-    def __init__(self, env: Any, planner: Planner, lowlevel: LowLevel, knowledge: GridMap,
+    def __init__(self, env: CellEnv, planner: Planner, lowlevel: LowLevel, knowledge: GridMap,
                  emit: Emit = discard, step_cap: int | None = None) -> None:
         self.env, self.planner, self.lowlevel, self.knowledge = env, planner, lowlevel, knowledge
         self.emit = emit
@@ -119,13 +120,13 @@ class Agent:
             while cell != goal:
                 raise_pending()  # a Ctrl-C or SIGTERM whose exception was lost in C code stops here
                 if ep.steps >= self.step_cap:
-                    ep.outcome, ep.message = "step_cap", f"{self.step_cap} high-level actions without reaching the goal"
+                    ep.outcome, ep.message = Outcome.STEP_CAP, f"{self.step_cap} high-level actions without reaching the goal"
                     break
                 t0 = time.perf_counter()
                 try:
                     decision = planner.decide(knowledge, cell)
                 except NoPathError as exc:
-                    ep.outcome, ep.message = "no_path", str(exc)
+                    ep.outcome, ep.message = Outcome.NO_PATH, str(exc)
                     break
                 seconds = time.perf_counter() - t0
                 planning += seconds
@@ -138,11 +139,11 @@ class Agent:
                 self._learn(observations(ex))
                 cell = ex.cell
                 path.append(cell)
-                if any(e.kind == "failed" for e in ex.events):
-                    ep.outcome, ep.message = "failed", f"the low level cannot go on at {cell} (monitor: failed)"
+                if any(e.kind == Event.FAILED for e in ex.events):
+                    ep.outcome, ep.message = Outcome.FAILED, f"the low level cannot go on at {cell} (monitor: failed)"
                     break
             else:
-                ep.outcome = "reached"
+                ep.outcome = Outcome.REACHED
         return obs, GoalResult(start, goal, ep.outcome, ep.steps, ep.samples, ep.seconds, planning, path)
 
     def _new_path(self, cell: Cell, path: list[Cell] | None) -> list[list[int]] | None:

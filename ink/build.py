@@ -137,6 +137,29 @@ def config_error(args: list[str], config_name: str = "config") -> str | None:
     return None
 
 
+def planner_names() -> set[str]:
+    """The ``planner=`` choices of ``conf/planner/`` (the cell planners and SoRB's own loop)."""
+    return {p.stem for p in (CONF_DIR / "planner").glob("*.yaml")}
+
+
+def parse_overrides(items: list[str], planners: list[str]) -> dict[str, list[str]]:
+    """``--set`` items as Hydra overrides per planner: ``bwts.iterations=2000`` is
+    ``planner.iterations=2000`` for BWTS's runs; any other ``KEY=VALUE`` applies to every run."""
+    out: dict[str, list[str]] = {p: [] for p in planners}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise C.ConfigError(f"--set {item!r}: expected PLANNER.KEY=VALUE (e.g. bwts.iterations=2000) or KEY=VALUE")
+        head, dot, rest = key.partition(".")
+        if dot and head in planner_names():
+            if head in out:
+                out[head].append(f"planner.{rest}={value}")
+        else:
+            for p in out:
+                out[p].append(item)
+    return out
+
+
 def command(overrides: Sequence[str]) -> str:
     """The shell command that runs these overrides."""
     return " ".join(["python", "-m", "ink.run", *(shlex.quote(o) for o in overrides)])
@@ -265,10 +288,8 @@ def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seed: int) -> tuple[Low
                 if righting.meta.get("train", {}).get("task") != "right":
                     raise C.ConfigError(f"lowlevel.righting: {righting.path} was not trained with train.task=right")
                 env.flip_height, env.flip_up = 0.0, lc.give_up  # it can get up from its side: failed only on its back
-            controller = Recovery(controller, env.abstraction, env.action_space, lc.radius, lc.recenter,
-                                  lc.unstick_after, lc.unstick_steps, seed + 1, righting=righting,
-                                  up=env.up_z, right_below=lc.right_below, right_until=lc.right_until,
-                                  unstick=lc.unstick)
+            controller = Recovery(controller, env.abstraction, env.action_space, lc, seed + 1, righting=righting,
+                                  up=env.up_z)
     return MonitoredExecutor(controller, lc.radius, ec.executor.stall_steps, ec.executor.budget), checkpoint
 
 

@@ -256,6 +256,7 @@ class AntConf(PolicyConf):
     right_below: float = MISSING  # righting takes over when the torso's up-z falls below this ...
     right_until: float = MISSING  # ... and hands back above this
     give_up: float = MISSING  # with righting, the run fails only when up-z falls below this (on its back)
+    min_progress: float = MISSING  # cells: a step nearer the target than the best by less is no progress
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -263,6 +264,7 @@ class AntConf(PolicyConf):
         _check(self.unstick_steps >= 0 and self.unstick_after >= 1, "lowlevel.unstick_steps",
                f"need unstick_steps >= 0 and unstick_after >= 1, got {self.unstick_steps} / {self.unstick_after}")
         _check(self.unstick in ("random", "wander"), "lowlevel.unstick", f"use random or wander, got {self.unstick!r}")
+        _check(self.min_progress >= 0, "lowlevel.min_progress", f"must be >= 0 cells, got {self.min_progress}")
         _check(-1.0 <= self.give_up < self.right_below < self.right_until <= 1.0, "lowlevel.right_below",
                f"need -1 <= give_up < right_below < right_until <= 1, got {self.give_up} / {self.right_below} / {self.right_until}")
 

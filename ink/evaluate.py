@@ -12,6 +12,7 @@ from ink.belief import BeliefSet
 from ink.envs.grid import GridEnv
 from ink.grid import Cell, GridMap
 from ink.lowlevel.discrete import DiscreteMove
+from ink.outcome import Outcome
 from ink.planners.base import Planner
 
 
@@ -42,7 +43,7 @@ class Evaluation:
 
     @property
     def all_reached(self) -> bool:
-        return all(w.outcome == "reached" for w in self.worlds)
+        return all(w.outcome == Outcome.REACHED for w in self.worlds)
 
 
 def run_world(planner: Planner, walls: np.ndarray, start: Cell, goal: Cell,

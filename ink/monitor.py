@@ -3,24 +3,34 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 import numpy as np
 
 from ink.grid import FREE, WALL, Cell
 
-#: Event kinds: the subgoal was reached; the agent bumped into a wall at ``cell``; no progress
-#: for K steps; the step budget ran out; the episode failed (step cap, no path).
-KINDS = ("reached", "bump", "stalled", "timeout", "failed")
+class Event(StrEnum):
+    """What the monitor reports of an execution: the subgoal was reached; the agent bumped into a
+    wall at the event's cell; no progress for K steps; the step budget ran out; the low level
+    cannot go on (the ant fell)."""
+
+    REACHED = "reached"
+    BUMP = "bump"
+    STALLED = "stalled"
+    TIMEOUT = "timeout"
+    FAILED = "failed"
+
+
+KINDS = tuple(Event)
 
 
 @dataclass
 class MonitorEvent:
-    kind: str
+    kind: Event
     cell: Cell
 
     def __post_init__(self) -> None:
-        if self.kind not in KINDS:
-            raise ValueError(f"unknown monitor event {self.kind!r}; expected one of {KINDS}")
+        self.kind = Event(self.kind)  # a wrong kind is a ValueError naming it
 
 
 @dataclass
@@ -36,7 +46,7 @@ class Execution:
 
     @property
     def reached(self) -> bool:
-        return any(e.kind == "reached" for e in self.events)
+        return any(e.kind == Event.REACHED for e in self.events)
 
 
 def observations(execution: Execution) -> list[tuple[Cell, int]]:
@@ -47,5 +57,5 @@ def observations(execution: Execution) -> list[tuple[Cell, int]]:
     cells into walls. The planner simply proposes the subgoal again, within the step cap.
     """
     obs: list[tuple[Cell, int]] = [(c, FREE) for c in dict.fromkeys(execution.passed)]
-    obs += [(e.cell, WALL) for e in execution.events if e.kind == "bump"]
+    obs += [(e.cell, WALL) for e in execution.events if e.kind == Event.BUMP]
     return obs

@@ -7,18 +7,31 @@ with the code of the first goal that was not.
 from __future__ import annotations
 
 import signal
+from enum import StrEnum
 from collections.abc import Iterator
 from contextlib import contextmanager
 
 #: reached the goal; the goal is cut off on the map; the step cap ran out; the low level broke down
 #: (the ant fell); an exception (a bug) inside the goal; stopped by Ctrl-C or SIGTERM.
-OUTCOMES = ("reached", "no_path", "step_cap", "failed", "error", "interrupted")
-INTERRUPTED = "interrupted"
+class Outcome(StrEnum):
+    """How a goal ended (an ``/episode`` record's ``outcome``); ``RUNNING`` marks a goal's start."""
+
+    RUNNING = "running"
+    REACHED = "reached"
+    NO_PATH = "no_path"
+    STEP_CAP = "step_cap"
+    FAILED = "failed"
+    ERROR = "error"
+    INTERRUPTED = "interrupted"
+
+
+OUTCOMES = tuple(o for o in Outcome if o is not Outcome.RUNNING)
 
 EXIT_OK = 0
 EXIT_ERROR = 1  # an internal error: a bug (its traceback is printed; the trace says "error")
 EXIT_USAGE = 2  # a user error: a bad config value, file, world or checkpoint (one or two lines, no traceback)
-EXIT_CODES = {"reached": EXIT_OK, "error": EXIT_ERROR, "no_path": 3, "step_cap": 4, "failed": 5}
+EXIT_CODES = {Outcome.REACHED: EXIT_OK, Outcome.ERROR: EXIT_ERROR, Outcome.NO_PATH: 3, Outcome.STEP_CAP: 4,
+              Outcome.FAILED: 5}
 
 
 def signal_exit(signum: int) -> int:
@@ -69,6 +82,6 @@ def raise_pending() -> None:
 def run_exit_code(outcomes: list[str]) -> int:
     """0 if every goal was reached, else the code of the first goal that was not."""
     for o in outcomes:
-        if o != "reached":
+        if o != Outcome.REACHED:
             return EXIT_CODES.get(o, EXIT_ERROR)
     return EXIT_OK

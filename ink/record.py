@@ -18,7 +18,7 @@ from omegaconf import DictConfig, OmegaConf
 from ink.agent import Emit, GoalResult
 from ink.build import USER_ERRORS, Run, build
 from ink.envs.layouts import Layout
-from ink.outcome import deferred_interrupts, raise_pending
+from ink.outcome import Outcome, deferred_interrupts, raise_pending
 from ink.trace.messages import WorldMsg, rows_of
 
 
@@ -84,7 +84,7 @@ def summary(run: Run, results: list[GoalResult]) -> dict[str, Any]:
     """The run in one line: its outcome (the last goal's), goals reached, steps and samples over all
     goals, the first and the last goal's own, and the goals' seconds."""
     first, last = (results[0], results[-1]) if results else (None, None)
-    return {"outcome": last.outcome if last else "interrupted", "goals_reached": sum(r.reached for r in results),
+    return {"outcome": last.outcome if last else Outcome.INTERRUPTED, "goals_reached": sum(r.reached for r in results),
             "goals": len(run.goals) + int(run.config.revisit), "steps": sum(r.steps for r in results),
             "samples": sum(r.samples for r in results),
             "first_goal_steps": first.steps if first else 0, "first_goal_samples": first.samples if first else 0,

@@ -34,7 +34,8 @@ from scipy.sparse.csgraph import shortest_path
 from ink.agent import Emit, GoalResult, discard, episode, subgoal_message
 from ink.grid import Cell
 from ink.lowlevel.critic import Critic
-from ink.monitor import Execution
+from ink.monitor import Event, Execution
+from ink.outcome import Outcome
 from ink.planners.base import Decision
 
 
@@ -142,7 +143,7 @@ class SorbAgent:
             self._record(goal_index, decisions, here, cell, ex, 0.0, Decision(cell, None, None, 0, strategy="explore"))
             decisions += 1
             samples += ex.samples
-            if any(e.kind == "failed" for e in ex.events):
+            if any(e.kind == Event.FAILED for e in ex.events):
                 break
         positions = np.stack(buffer)
         pick = np.sort(self.rng.choice(len(positions), size=min(int(self.o["nodes"]), len(positions)), replace=False))
@@ -206,10 +207,10 @@ class SorbAgent:
             failed: list[tuple[np.ndarray, int]] = []  # (where the agent was, the node it failed to reach)
             while True:
                 if float(np.linalg.norm(env.position(obs) - target)) <= radius:
-                    ep.outcome = "reached"
+                    ep.outcome = Outcome.REACHED
                     break
                 if waypoints >= self.step_cap:
-                    ep.outcome, ep.message = "step_cap", f"{self.step_cap} waypoints without reaching the goal"
+                    ep.outcome, ep.message = Outcome.STEP_CAP, f"{self.step_cap} waypoints without reaching the goal"
                     break
                 t0 = time.perf_counter()
                 here, start_pos = env.cell_of(obs), env.position(obs)
@@ -218,7 +219,7 @@ class SorbAgent:
                 seconds = time.perf_counter() - t0
                 planning += seconds
                 if not np.isfinite(cost):
-                    ep.outcome, ep.message = "no_path", ("the replay buffer's graph does not join the agent to the goal "
+                    ep.outcome, ep.message = Outcome.NO_PATH, ("the replay buffer's graph does not join the agent to the goal "
                                                          "(more exploration: planner.explore_samples)")
                     break
                 waypoints += 1
@@ -233,7 +234,7 @@ class SorbAgent:
                 ep.steps += 1
                 ep.samples += ex.samples
                 path.append(ex.cell)
-                if any(e.kind == "failed" for e in ex.events):
-                    ep.outcome, ep.message = "failed", f"the low level cannot go on at {ex.cell} (monitor: failed)"
+                if any(e.kind == Event.FAILED for e in ex.events):
+                    ep.outcome, ep.message = Outcome.FAILED, f"the low level cannot go on at {ex.cell} (monitor: failed)"
                     break
         return obs, GoalResult(start, goal, ep.outcome, ep.steps, ep.samples, ep.seconds, planning, path)

@@ -34,7 +34,7 @@ def _summary(args: argparse.Namespace) -> int:
 
 
 def _compare(args: argparse.Namespace) -> int:
-    from ink.bench.symbolic import parse_overrides
+    from ink.build import parse_overrides
     from replay import compare as C
     from replay.rebuild import load, trace_paths
 

@@ -21,6 +21,8 @@ from typing import Any
 import numpy as np
 
 from ink.agent import Agent
+from ink.monitor import Event
+from ink.outcome import Outcome
 from ink.planners.base import NoPathError
 from ink.trace import Subgoal
 from replay.rebuild import Recorded, make_planner_for
@@ -50,7 +52,7 @@ class Row:
 
 def bumps(steps: list[Any]) -> int:
     """Bumps reported in these ``/subgoal`` records (other messages are skipped)."""
-    return sum(e.kind == "bump" for m in steps if isinstance(m, Subgoal) for e in m.events)
+    return sum(e.kind == Event.BUMP for m in steps if isinstance(m, Subgoal) for e in m.events)
 
 
 def recorded_rows(rec: Recorded) -> list[Row]:
@@ -196,7 +198,7 @@ def aggregate(rows: list[Row]) -> list[dict[str, Any]]:
         def mean(key: str) -> float | None:
             vals = [getattr(r, key) for r in rs if getattr(r, key) is not None]
             return float(np.mean(vals)) if vals else None
-        reached = sum(r.outcome == "reached" for r in rs) if mode != "open_loop" else None
+        reached = sum(r.outcome == Outcome.REACHED for r in rs) if mode != "open_loop" else None
         out.append({"world": world, "planner": planner, "mode": mode, "goals": len(rs), "reached": reached,
                     "agreement": mean("agreement"), "seconds_per_decision": mean("seconds_per_decision"),
                     "steps": mean("steps"), "samples": mean("samples"), "bumps": mean("bumps"), "cstar": mean("cstar"),

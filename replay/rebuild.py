@@ -19,7 +19,7 @@ from ink.build import Seeds, build_planner, compose
 from ink.config import validate
 from ink.envs.layouts import Layout, parse_layout
 from ink.grid import FREE, WALL, Cell, GridMap
-from ink.outcome import INTERRUPTED
+from ink.outcome import Outcome
 from ink.record import INTERRUPTED_META
 from ink.planners.base import Planner
 from ink.trace import EpisodeMsg, KnowledgeUpdate, Subgoal, Trace, TraceError, WorldMsg, read_trace
@@ -42,7 +42,7 @@ class Episode:
     @property
     def finished(self) -> bool:
         """The goal ran to its end: not cut off by the end of the file (a kill) nor interrupted."""
-        return self.end is not None and self.end.outcome != INTERRUPTED
+        return self.end is not None and self.end.outcome != Outcome.INTERRUPTED
 
 
 @dataclass
@@ -95,7 +95,7 @@ class Recorded:
         current: Episode | None = None
         for rec in self.trace.records:
             m = rec.message
-            if isinstance(m, EpisodeMsg) and m.outcome == "running":
+            if isinstance(m, EpisodeMsg) and m.outcome == Outcome.RUNNING:
                 current = next(episodes)
             elif isinstance(m, KnowledgeUpdate):
                 knowledge.set(tuple(m.cell), VALUES[m.value])
@@ -121,7 +121,7 @@ def load(path: str | Path) -> Recorded:
     for rec in trace.records:
         m = rec.message
         if isinstance(m, EpisodeMsg):
-            if m.outcome == "running":
+            if m.outcome == Outcome.RUNNING:
                 episodes.append(Episode(m.goal_index, tuple(m.start), tuple(m.goal), None, [], knowledge.copy()))
             else:
                 episodes[-1].end = m

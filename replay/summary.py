@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from ink.outcome import Outcome
 from ink.record import INTERRUPTED_META
 from ink.trace import EpisodeMsg, Trace
 
@@ -24,8 +25,8 @@ def summarize(trace: Trace, path: str = "") -> str:
     lines.append("  channels:")
     for ch, n in sorted(trace.counts().items()):
         lines.append(f"    {ch:<24} {n:>7} messages")
-    episodes = [m for m in trace.on("/episode") if isinstance(m, EpisodeMsg) and m.outcome != "running"]
-    started = [m for m in trace.on("/episode") if isinstance(m, EpisodeMsg) and m.outcome == "running"]
+    episodes = [m for m in trace.on("/episode") if isinstance(m, EpisodeMsg) and m.outcome != Outcome.RUNNING]
+    started = [m for m in trace.on("/episode") if isinstance(m, EpisodeMsg) and m.outcome == Outcome.RUNNING]
     lines.append(f"  episodes: {len(episodes)} finished of {len(started)} started")
     for m in episodes:
         lines.append(f"    goal {m.goal_index}: {tuple(m.start)} -> {tuple(m.goal)}  outcome={m.outcome}  "

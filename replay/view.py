@@ -17,13 +17,15 @@ from typing import Any
 
 import numpy as np
 
+from ink.monitor import Event
+from ink.outcome import Outcome
 from ink.trace import EpisodeMsg, KnowledgeUpdate, Subgoal, WorldMsg
 from replay.rebuild import Recorded, load
 
 UNKNOWN, FREE_C, WALL_C = (0, 0, 0, 0), (90, 170, 110, 150), (210, 60, 60, 220)  # knowledge map (RGBA)
 MAZE_C = (140, 140, 150, 110)  # the true walls, dimmed
-EVENT_COLOURS = {"bump": (255, 80, 40), "reached": (80, 220, 120), "stalled": (240, 200, 40),
-                 "timeout": (240, 140, 40), "failed": (255, 0, 255)}
+EVENT_COLOURS = {Event.BUMP: (255, 80, 40), Event.REACHED: (80, 220, 120), Event.STALLED: (240, 200, 40),
+                 Event.TIMEOUT: (240, 140, 40), Event.FAILED: (255, 0, 255)}
 
 
 class Frame:
@@ -109,12 +111,12 @@ def log_trace(rec: Recorded, rr_rec: Any, prefix: str = "") -> None:
             dirty = False
         if isinstance(m, EpisodeMsg):
             goal_index = m.goal_index
-            if m.outcome == "running":
+            if m.outcome == Outcome.RUNNING:
                 rr_rec.log(f"{prefix}/log", rr.TextLog(f"goal {m.goal_index}: {tuple(m.start)} -> {tuple(m.goal)}", level="INFO"))
                 rr_rec.log(f"{prefix}/map/goal", rr.Points2D(frame.center([m.goal]), radii=frame.size * 0.25,
                                                               colors=[(255, 215, 0)], labels=[f"goal {m.goal_index}"]))
             else:
-                level = "INFO" if m.outcome == "reached" else "WARN"
+                level = "INFO" if m.outcome == Outcome.REACHED else "WARN"
                 rr_rec.log(f"{prefix}/log", rr.TextLog(f"goal {m.goal_index} {m.outcome}: {m.steps} steps, {m.samples} samples"
                                                        + (f" ({m.message})" if m.message else ""), level=level))
         elif isinstance(m, Subgoal):
@@ -145,11 +147,11 @@ def log_trace(rec: Recorded, rr_rec: Any, prefix: str = "") -> None:
                                                                         colors=[(90, 170, 255)]))
             for e in m.events:
                 colour = EVENT_COLOURS.get(e.kind, (255, 255, 255))
-                if e.kind != "reached":
+                if e.kind != Event.REACHED:
                     rr_rec.log(f"{prefix}/map/events", rr.Points2D(frame.center([e.cell]), radii=frame.size * 0.2,
                                                                     colors=[colour], labels=[e.kind]))
                     rr_rec.log(f"{prefix}/log", rr.TextLog(f"{e.kind} at {tuple(e.cell)} (subgoal {tuple(m.cell)})",
-                                                           level="WARN" if e.kind == "failed" else "DEBUG"))
+                                                           level="WARN" if e.kind == Event.FAILED else "DEBUG"))
     if steps:
         all_xy = np.concatenate(xy)
         rr_rec.send_columns(f"{prefix}/map/agent", indexes=[rr.TimeColumn("step", sequence=steps)],

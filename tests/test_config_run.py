@@ -429,6 +429,7 @@ def _settings(obj, depth: int = 5, seen=None) -> list:
     (["env=antmaze"], "lowlevel.unstick_after", "77"),
     (["env=antmaze"], "lowlevel.unstick_steps", "7"),
     (["env=antmaze"], "lowlevel.unstick", "random"),
+    (["env=antmaze"], "lowlevel.min_progress", "0.05"),
     (["env=antmaze"], "lowlevel.righting", "antmaze_right"),
     (["env=antmaze", "lowlevel.righting=antmaze_right"], "lowlevel.right_below", "0.45"),
     (["env=antmaze", "lowlevel.righting=antmaze_right"], "lowlevel.right_until", "0.85"),

@@ -105,3 +105,18 @@ def test_every_wall_block_maps_to_its_own_wall_cell_on_an_asymmetric_maze(kind):
             assert env.abstraction.cell_of(env.model.geom_pos[gid][:2]) == cell
     finally:
         env.close()
+
+
+def test_every_env_speaks_the_declared_protocols():
+    from ink.envs import CellEnv, MazeEnv
+    from ink.envs.grid import GridEnv
+    from ink.envs.mujoco import MuJoCoMaze
+
+    layout = load_layout("u")
+    grid = GridEnv(np.zeros((3, 3), dtype=bool), (0, 0), (2, 2))
+    assert isinstance(grid, CellEnv) and not isinstance(grid, MazeEnv)
+    mazes = [PointEnv(layout), MuJoCoMaze(layout, "point"), MuJoCoMaze(layout, "ant")]
+    for env in mazes:
+        assert isinstance(env, MazeEnv), type(env).__name__
+    for env in mazes[1:]:
+        env.close()

@@ -21,6 +21,7 @@ import numpy as np
 
 from ink.bench import at_least_one
 from ink.bench.continuous import run_layout
+from ink.outcome import Outcome
 
 CLASSES: dict[str, tuple[tuple[int, int], tuple[int, int]]] = {
     "straight": ((0, 0), (2, 0)), "turn": ((1, 0), (2, 1)), "end_to_end": ((0, 0), (0, 2)),
@@ -41,12 +42,12 @@ def evaluate(classes: list[str], seeds: int, planner: str, extra: list[str], lar
 
 
 def _row(label: str, r: dict[str, Any]) -> dict[str, Any]:
-    reached = [d["first_goal_samples"] for d in r["run_details"] if d["outcome"] == "reached"]
+    reached = [d["first_goal_samples"] for d in r["run_details"] if d["outcome"] == Outcome.REACHED]
     # a tumble: the ant went past lying on its side (up-z < 0), which ends a run unless it can right itself
     tumbles = sum(d["lowest_up"] is not None and d["lowest_up"] < 0.0 for d in r["run_details"])
-    return {"class": label, "runs": r["runs"], "reached": r["reached_first"], "flips": r["outcomes_first"].get("failed", 0),
+    return {"class": label, "runs": r["runs"], "reached": r["reached_first"], "flips": r["outcomes_first"].get(Outcome.FAILED, 0),
             "tumbles": tumbles,
-            "step_cap": r["outcomes_first"].get("step_cap", 0), "success": r["reached_first"] / r["runs"],
+            "step_cap": r["outcomes_first"].get(Outcome.STEP_CAP, 0), "success": r["reached_first"] / r["runs"],
             "samples_mean": float(np.mean(reached)) if reached else None,
             "samples_std": float(np.std(reached)) if reached else None, "layout": r["layout"], "lowlevel": r["lowlevel"],
             "run_details": r["run_details"]}

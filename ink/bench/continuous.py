@@ -33,9 +33,10 @@ import numpy as np
 
 from ink.bench import at_least_one
 from ink.agent import GoalResult
-from ink.bench.symbolic import PRIOR_PLANNERS, parse_overrides
-from ink.build import build, command, compose
+from ink.bench.symbolic import PRIOR_PLANNERS
+from ink.build import build, command, compose, parse_overrides
 from ink.envs.layouts import load_layout
+from ink.outcome import Outcome
 
 PAPER_FIRST = {"four_rooms": 64.9, "medium": 147.8, "hard": 208.9}  # InK-D*, from scratch
 PAPER_AFTER = {"four_rooms": 31.3, "medium": 40.4, "hard": 58.2}  # InK-D*, after 75 goals
@@ -228,11 +229,11 @@ def results_from_trace(path: Path, overrides: list[str]) -> RunResult:
     from ink.trace.messages import EpisodeMsg, Subgoal
 
     lowlevel = str(compose(overrides).lowlevel.name)
-    crashed = [GoalResult((0, 0), (0, 0), "error", 0, 0, 0.0, 0.0)]
+    crashed = [GoalResult((0, 0), (0, 0), Outcome.ERROR, 0, 0, 0.0, 0.0)]
     if not path.is_file():
         return RunResult(crashed, 0, lowlevel)
     trace = read_trace(path)
-    ends = [m for m in trace.on(EpisodeMsg.channel) if m.outcome != "running"]
+    ends = [m for m in trace.on(EpisodeMsg.channel) if m.outcome != Outcome.RUNNING]
     tally = _Tally()
     for m in trace.on(Subgoal.channel):
         tally(m)

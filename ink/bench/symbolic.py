@@ -22,9 +22,10 @@ import numpy as np
 
 from ink.bench import at_least_one
 from ink.belief import named_belief
-from ink.build import Seeds, build_planner, command, compose
+from ink.build import Seeds, build_planner, command, compose, parse_overrides
 from ink.config import validate
 from ink.evaluate import evaluate
+from ink.outcome import Outcome
 
 #: The paper's Tables 1 and 4 (expected steps), keyed by (planner label, worlds).
 PAPER: dict[tuple[str, str], float] = {
@@ -108,7 +109,7 @@ def run(planners: list[str], worlds: list[str], seeds: int, jobs: int, start: tu
         template = command(run_overrides(p, w, start, goal, overrides.get(p, []))) + " seed={seed} env.world={world}"
         rows.append(Row(label, w, res[0][3], float(means.mean()), float(means.std()),
                         float(np.mean([r[1] for r in res])), PAPER.get((label, w)), len(res),
-                        sum(run["outcome"] != "reached" for run in runs), [float(m) for m in means], template, runs))
+                        sum(run["outcome"] != Outcome.REACHED for run in runs), [float(m) for m in means], template, runs))
     return rows
 def _progress(it, total: int, on: bool) -> list:
     if not on:
@@ -160,31 +161,6 @@ def write_traces(rows: list[Row], directory: Path) -> list[Path]:
         path = directory / f"{row.planner}-{row.worlds}-s{r['seed']}-{r['world'].replace(':', '_')}.mcap"
         record(compose(overrides), path)
         out.append(path)
-    return out
-
-
-def planner_names() -> set[str]:
-    """The ``planner=`` choices of ``conf/planner/`` (the cell planners and SoRB's own loop)."""
-    from ink.build import CONF_DIR
-
-    return {p.stem for p in (Path(CONF_DIR) / "planner").glob("*.yaml")}
-
-
-def parse_overrides(items: list[str], planners: list[str]) -> dict[str, list[str]]:
-    """``--set`` items as Hydra overrides per planner: ``bwts.iterations=2000`` is
-    ``planner.iterations=2000`` for BWTS's runs; any other ``KEY=VALUE`` applies to every run."""
-    out: dict[str, list[str]] = {p: [] for p in planners}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise SystemExit(f"--set {item!r}: expected PLANNER.KEY=VALUE (e.g. bwts.iterations=2000) or KEY=VALUE")
-        head, dot, rest = key.partition(".")
-        if dot and head in planner_names():
-            if head in out:
-                out[head].append(f"planner.{rest}={value}")
-        else:
-            for p in out:
-                out[p].append(item)
     return out
 
 

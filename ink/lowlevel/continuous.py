@@ -9,12 +9,13 @@ move (``failed``: the env's ``failed(obs)``, e.g. the ant flipped over), which e
 
 from __future__ import annotations
 
-from typing import Any, Callable, Protocol
+from typing import Callable, Protocol
 
 import numpy as np
 
+from ink.envs import MazeEnv
 from ink.grid import WALL, Cell, GridMap
-from ink.monitor import Execution, MonitorEvent
+from ink.monitor import Event, Execution, MonitorEvent
 
 
 class Controller(Protocol):
@@ -64,13 +65,13 @@ class MonitoredExecutor:
         self.name = controller.name
         self.radius, self.stall_steps, self.budget, self.min_progress = radius, stall_steps, budget, min_progress
 
-    def execute(self, env: Any, obs: np.ndarray, subgoal: Cell,
+    def execute(self, env: MazeEnv, obs: np.ndarray, subgoal: Cell,
                 known: GridMap | None = None) -> tuple[np.ndarray, Execution]:
         """Drive toward ``subgoal``; with the knowledge map ``known``, brushing a wall that is already
         known (the ant's legs along a corridor side) is not news and does not end the execution."""
         return self.execute_to(env, obs, env.abstraction.center(subgoal), subgoal, known)
 
-    def execute_to(self, env: Any, obs: np.ndarray, target: np.ndarray, subgoal: Cell,
+    def execute_to(self, env: MazeEnv, obs: np.ndarray, target: np.ndarray, subgoal: Cell,
                    known: GridMap | None = None) -> tuple[np.ndarray, Execution]:
         """Drive toward the world position ``target`` (``subgoal``: the cell its events name), e.g. a
         state waypoint of ``planner=sorb``; the same monitor as :meth:`execute`."""
@@ -81,7 +82,7 @@ class MonitoredExecutor:
         positions, extras, passed = [], [], []
         best = float(np.linalg.norm(env.position(obs) - target))
         since_progress = 0
-        event = MonitorEvent("timeout", subgoal)
+        event = MonitorEvent(Event.TIMEOUT, subgoal)
         for _ in range(self.budget):
             obs, _, _, _, info = env.step(self.controller.act(env.controller_obs(obs), target))
             pos = env.position(obs)
@@ -92,21 +93,21 @@ class MonitoredExecutor:
                 passed.append(cell)
             dist = float(np.linalg.norm(pos - target))
             if dist <= radius:
-                event = MonitorEvent("reached", subgoal)
+                event = MonitorEvent(Event.REACHED, subgoal)
                 break
             hit = info.get("collision")
             if hit is not None and (known is None or not known.in_bounds(tuple(hit)) or known[tuple(hit)] != WALL):
-                event = MonitorEvent("bump", tuple(hit))
+                event = MonitorEvent(Event.BUMP, tuple(hit))
                 break
             if env.failed(obs):
-                event = MonitorEvent("failed", subgoal)  # e.g. the ant is on its back: it cannot go on
+                event = MonitorEvent(Event.FAILED, subgoal)  # e.g. the ant is on its back: it cannot go on
                 break
             if dist < best - self.min_progress * ab.cell_size:
                 best, since_progress = dist, 0
             else:
                 since_progress += 1
                 if since_progress >= self.stall_steps:
-                    event = MonitorEvent("stalled", subgoal)
+                    event = MonitorEvent(Event.STALLED, subgoal)
                     break
         end = ab.cell_of(env.position(obs))
         return obs, Execution(end, [event], positions, len(positions), passed, extras)

@@ -6,7 +6,7 @@ import numpy as np
 
 from ink.envs.grid import GridEnv
 from ink.grid import Cell, GridMap, action_between
-from ink.monitor import Execution, MonitorEvent
+from ink.monitor import Event, Execution, MonitorEvent
 
 
 class DiscreteMove:
@@ -20,9 +20,9 @@ class DiscreteMove:
         obs, _, _, _, info = env.step(action_between(cell, subgoal))
         end = env.cell_of(obs)
         if info["bumped"]:
-            event = MonitorEvent("bump", subgoal)
+            event = MonitorEvent(Event.BUMP, subgoal)
             passed = []
         else:
-            event = MonitorEvent("reached", subgoal)
+            event = MonitorEvent(Event.REACHED, subgoal)
             passed = [end]
         return obs, Execution(end, [event], [obs.astype(float)], 1, passed)

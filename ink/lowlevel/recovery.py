@@ -25,16 +25,20 @@ from typing import Any
 
 import numpy as np
 
+from ink.config import AntConf
 from ink.envs.abstraction import Abstraction
 
 
 class Recovery:
     """Wraps a controller (the ant's :class:`ink.lowlevel.policy.PolicyController`)."""
 
-    def __init__(self, inner: Any, abstraction: Abstraction, action_space: Any, radius: float,
-                 recenter: float | None, unstick_after: int, unstick_steps: int, seed: int,
-                 min_progress: float = 0.02, righting: Any = None, up: Any = None,
-                 right_below: float = 0.3, right_until: float = 0.8, unstick: str = "random") -> None:
+    def __init__(self, inner: Any, abstraction: Abstraction, action_space: Any, conf: AntConf, seed: int,
+                 righting: Any = None, up: Any = None) -> None:
+        """``conf``: the ``lowlevel=ant`` settings (validated there, defaults in conf/lowlevel/ant.yaml);
+        ``righting``: the learned recovery's controller (``conf.righting`` loaded), with ``up(obs)``."""
+        radius, recenter, unstick = conf.radius, conf.recenter, conf.unstick
+        unstick_after, unstick_steps, min_progress = conf.unstick_after, conf.unstick_steps, conf.min_progress
+        right_below, right_until = conf.right_below, conf.right_until
         self.inner, self.ab = inner, abstraction
         self.name = f"{inner.name}+recovery"
         # random actions within the walker's own torque (a checkpoint trained with train.action_scale):
@@ -43,8 +47,6 @@ class Recovery:
         self.low, self.high = scale * action_space.low, scale * action_space.high
         self.radius, self.recenter = radius * abstraction.cell_size, recenter
         self.unstick_after, self.unstick_steps = unstick_after, unstick_steps
-        if unstick not in ("random", "wander"):
-            raise ValueError(f"unknown unstick {unstick!r}: use random or wander")
         self.unstick, self.wander_aim = unstick, np.zeros(2)
         self.min_progress = min_progress * abstraction.cell_size
         self.rng = np.random.default_rng(seed)

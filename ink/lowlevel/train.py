@@ -23,6 +23,7 @@ from ink.config import TrainConfig
 from ink.envs.layouts import Layout, load_layout
 from ink.envs.pointenv import PointEnv
 from ink.lowlevel.policy import goal_observation, heading_yaw
+from ink.outcome import Outcome
 
 
 class ReachArena(gym.Env):
@@ -394,7 +395,7 @@ def maze_evaluation(checkpoint: Path, seeds: int) -> dict[str, Any]:
     from ink.bench.antmaze import CLASSES, evaluate
 
     rows = evaluate(list(CLASSES), seeds, "dstar", [f"lowlevel.checkpoint={checkpoint}"], None, 0, seed0=500_000)
-    samples = [d["first_goal_samples"] for r in rows for d in r["run_details"] if d["outcome"] == "reached"]
+    samples = [d["first_goal_samples"] for r in rows for d in r["run_details"] if d["outcome"] == Outcome.REACHED]
     return {"runs": sum(r["runs"] for r in rows), "reached": sum(r["reached"] for r in rows),
             "flips": sum(r["flips"] for r in rows), "classes": {r["class"]: r["reached"] for r in rows},
             "samples": {r["class"]: r["samples_mean"] for r in rows},  # mean over the reached runs

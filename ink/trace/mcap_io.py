@@ -233,33 +233,31 @@ def _cut_chunk(rest: bytes) -> list[Any]:
     return _chunk_records(data)[0]
 
 
-def read_trace(path: str | os.PathLike) -> Trace:
-    """Read every message of a trace, strictly typed; a truncated file gives what precedes the
-    break (``truncated``, ``warning``), the messages of a chunk the cut went through included.
-    Raises :class:`TraceError` for a missing file, a file that is not MCAP, an MCAP file that is
-    not an InK trace, a newer schema, or a message that does not fit its type."""
-    path = Path(path)
-    if not path.is_file():
-        raise TraceError(f"no trace file at {path}: run `python -m ink.run` first or give the path of an .mcap file")
-    channels: dict[int, Channel] = {}
-    decoders: dict[int, Any] = {}
-    records: list[TraceRecord] = []
-    metadata: dict[str, dict[str, str]] = {}
+class _Collector:
+    """The records of a trace as they are read: channels, their decoders, messages, metadata."""
 
-    def take(rec: Any) -> None:
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.channels: dict[int, Channel] = {}
+        self.decoders: dict[int, Any] = {}
+        self.records: list[TraceRecord] = []
+        self.metadata: dict[str, dict[str, str]] = {}
+
+    def take(self, rec: Any) -> None:
+        path, records = self.path, self.records
         if isinstance(rec, Channel):
-            channels[rec.id] = rec
+            self.channels[rec.id] = rec
             t = BY_CHANNEL.get(rec.topic)
             if t is not None and rec.message_encoding == "json":
-                decoders[rec.id] = (t, msgspec.json.Decoder(t))
+                self.decoders[rec.id] = (t, msgspec.json.Decoder(t))
         elif isinstance(rec, Metadata):
-            metadata[rec.name] = dict(rec.metadata)
+            self.metadata[rec.name] = dict(rec.metadata)
             if rec.name == "ink":
-                _check_version(path, metadata["ink"])
+                _check_version(path, self.metadata["ink"])
         elif isinstance(rec, Message):
-            dec = decoders.get(rec.channel_id)
+            dec = self.decoders.get(rec.channel_id)
             if dec is None:
-                ch = channels.get(rec.channel_id)
+                ch = self.channels.get(rec.channel_id)
                 raise TraceError(f"{path}: a message on {'unknown channel id ' + str(rec.channel_id) if ch is None else repr(ch.topic)}, "
                                  "which is not an InK channel")
             try:
@@ -269,6 +267,18 @@ def read_trace(path: str | os.PathLike) -> Trace:
                                  f"{dec[0].__name__}: {exc}") from None
             except msgspec.DecodeError as exc:
                 raise TraceError(f"{path}: message {len(records)} on {dec[0].channel} is not JSON: {exc}") from None
+
+
+def read_trace(path: str | os.PathLike) -> Trace:
+    """Read every message of a trace, strictly typed; a truncated file gives what precedes the
+    break (``truncated``, ``warning``), the messages of a chunk the cut went through included.
+    Raises :class:`TraceError` for a missing file, a file that is not MCAP, an MCAP file that is
+    not an InK trace, a newer schema, or a message that does not fit its type."""
+    path = Path(path)
+    if not path.is_file():
+        raise TraceError(f"no trace file at {path}: run `python -m ink.run` first or give the path of an .mcap file")
+    got = _Collector(path)
+    take, records, metadata = got.take, got.records, got.metadata
 
     with open(path, "rb") as f:
         if f.read(len(MAGIC)) != MAGIC:
