@@ -217,7 +217,7 @@ def grid_walls(ec: C.GridEnvConf) -> Layout:
 
 
 def build_grid(ec: C.GridEnvConf, layout: Layout | None = None) -> tuple[Any, Cell, Cell]:
-    from ink.envs.grid import GridEnv
+    from ink.envs.gridworld import GridEnv
 
     layout = layout or grid_walls(ec)
     start, goal = _cell(ec.start), _cell(ec.goal)

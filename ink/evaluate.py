@@ -9,7 +9,7 @@ import numpy as np
 
 from ink.agent import Agent, Emit, discard
 from ink.belief import BeliefSet
-from ink.envs.grid import GridEnv
+from ink.envs.gridworld import GridEnv
 from ink.grid import Cell, GridMap
 from ink.lowlevel.discrete import DiscreteMove
 from ink.outcome import Outcome

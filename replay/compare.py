@@ -122,7 +122,7 @@ def _sim(rec: Recorded, lowlevel: bool) -> tuple[Any, Any, int | None, bool, int
     level seeded as the run's), its low level, the step cap, whether the run was continuous, and
     the env seed."""
     from ink.build import build
-    from ink.envs.grid import GridEnv
+    from ink.envs.gridworld import GridEnv
     from ink.lowlevel.discrete import DiscreteMove
 
     continuous = rec.world.env != "grid"

@@ -109,7 +109,7 @@ def test_every_wall_block_maps_to_its_own_wall_cell_on_an_asymmetric_maze(kind):
 
 def test_every_env_speaks_the_declared_protocols():
     from ink.envs import CellEnv, MazeEnv
-    from ink.envs.grid import GridEnv
+    from ink.envs.gridworld import GridEnv
     from ink.envs.mujoco import MuJoCoMaze
 
     layout = load_layout("u")

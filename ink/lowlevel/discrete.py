@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ink.envs.grid import GridEnv
+from ink.envs.gridworld import GridEnv
 from ink.grid import Cell, GridMap, action_between
 from ink.monitor import Event, Execution, MonitorEvent
 
