@@ -55,13 +55,30 @@ from __future__ import annotations
 import shutil
 import sys
 from pathlib import Path
+from typing import Any
 
 import hydra
+import numpy as np
 from omegaconf import DictConfig
 
 from ink.build import USER_ERRORS, config_error, train_config, user_error
 from ink.lowlevel.policy import CHECKPOINT_DIR
 from ink.lowlevel.train import train
+
+
+def maze_evaluation(checkpoint: Path, seeds: int) -> dict[str, Any]:
+    """``python -m ink.bench antmaze --checkpoint CHECKPOINT --seeds SEEDS --seed0 500000``: InK-D*
+    runs over every class of the U, both directions; seeds apart from the bench's own (0, 1000, ...),
+    so that the snapshot chosen here is reported on runs it was not chosen on."""
+    from ink.bench.antmaze import CLASSES, evaluate
+    from ink.outcome import Outcome
+
+    rows = evaluate(list(CLASSES), seeds, "dstar", [f"lowlevel.checkpoint={checkpoint}"], None, 0, seed0=500_000)
+    samples = [d["first_goal_samples"] for r in rows for d in r["run_details"] if d["outcome"] == Outcome.REACHED]
+    return {"runs": sum(r["runs"] for r in rows), "reached": sum(r["reached"] for r in rows),
+            "flips": sum(r["flips"] for r in rows), "classes": {r["class"]: r["reached"] for r in rows},
+            "samples": {r["class"]: r["samples_mean"] for r in rows},  # mean over the reached runs
+            "samples_mean": float(np.mean(samples)) if samples else None}
 
 
 @hydra.main(version_base=None, config_path="../conf", config_name="train")
@@ -74,7 +91,7 @@ def main(cfg: DictConfig) -> None:
     out = Path(str(cfg.logs_dir)) / "train" / str(cfg.name)
     result = out / str(cfg.name)
     try:
-        meta = train(tc, out, result, resume=bool(cfg.resume))
+        meta = train(tc, out, result, resume=bool(cfg.resume), maze_evaluation=maze_evaluation)
     except USER_ERRORS as exc:
         print(f"error: {user_error(exc)}", file=sys.stderr)
         sys.exit(2)

@@ -14,7 +14,7 @@ import json
 import time
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import gymnasium as gym
 import numpy as np
@@ -23,7 +23,6 @@ from ink.config import TrainConfig
 from ink.envs.layouts import Layout, load_layout
 from ink.envs.pointenv import PointEnv
 from ink.lowlevel.policy import goal_observation, heading_yaw
-from ink.outcome import Outcome
 
 
 class ReachArena(gym.Env):
@@ -262,9 +261,12 @@ def check_resumable(config_file: Path, cfg: TrainConfig, out_dir: Path) -> None:
                           "the same settings, start afresh with resume=false, or give it another name=NAME")
 
 
-def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool = True) -> dict[str, Any]:
+def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool = True,
+          maze_evaluation: Callable[[Path, int], dict[str, Any]] | None = None) -> dict[str, Any]:
     """Train SAC; periodic SB3 checkpoints in ``out_dir`` make it resumable; the final actor is
-    written as a weights-only checkpoint to ``checkpoint_path`` with its metadata and curve."""
+    written as a weights-only checkpoint to ``checkpoint_path`` with its metadata and curve.
+    ``maze_evaluation(snapshot, seeds)`` scores each snapshot in the maze when
+    ``train.maze_eval_seeds`` is set (``python -m ink.train`` gives the AntMaze bench's)."""
     import torch
     from stable_baselines3 import SAC
     from stable_baselines3.common.callbacks import BaseCallback
@@ -352,7 +354,7 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
                 save_checkpoint(snapshot, actor_weights(model, cfg.algo, norm),
                                 {"env": cfg.env, "algo": cfg.algo, "obs_scale": arenas[0].scale, "train": asdict(cfg),
                                  "steps": int(t), "curve": curve})
-                if cfg.maze_eval_seeds:
+                if cfg.maze_eval_seeds and maze_evaluation is not None:
                     maze.append({"steps": int(t), "snapshot": str(snapshot.with_suffix(".pt")),
                                  **maze_evaluation(snapshot.with_suffix(".pt"), cfg.maze_eval_seeds)})
                     self.bar.set_postfix(maze=f"{maze[-1]['reached']}/{maze[-1]['runs']}", flips=maze[-1]["flips"])
@@ -386,20 +388,6 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
     for path in (out_dir / "success_curve.png", checkpoint_path.with_suffix(".png")):  # the second ships beside it
         plot_curve(curve, path, f"{cfg.env}: success at 1 cell", maze)
     return meta
-
-
-def maze_evaluation(checkpoint: Path, seeds: int) -> dict[str, Any]:
-    """``python -m ink.bench antmaze --checkpoint CHECKPOINT --seeds SEEDS --seed0 500000``: InK-D*
-    runs over every class of the U, both directions; seeds apart from the bench's own (0, 1000, ...),
-    so that the snapshot chosen here is reported on runs it was not chosen on."""
-    from ink.bench.antmaze import CLASSES, evaluate
-
-    rows = evaluate(list(CLASSES), seeds, "dstar", [f"lowlevel.checkpoint={checkpoint}"], None, 0, seed0=500_000)
-    samples = [d["first_goal_samples"] for r in rows for d in r["run_details"] if d["outcome"] == Outcome.REACHED]
-    return {"runs": sum(r["runs"] for r in rows), "reached": sum(r["reached"] for r in rows),
-            "flips": sum(r["flips"] for r in rows), "classes": {r["class"]: r["reached"] for r in rows},
-            "samples": {r["class"]: r["samples_mean"] for r in rows},  # mean over the reached runs
-            "samples_mean": float(np.mean(samples)) if samples else None}
 
 
 def best_snapshot(maze: list[dict[str, Any]]) -> dict[str, Any]:
