@@ -12,8 +12,8 @@ from __future__ import annotations
 import sys
 import time
 
-from ink.belief import one_wall_worlds
-from ink.evaluate import evaluate
+from ink.core.belief import one_wall_worlds
+from ink.loop.evaluate import evaluate
 from ink.planners.bwts import BWTSPlanner
 from ink.planners.dstar import DStarLite
 from ink.planners.exact import BudgetExceeded, ExactSolver

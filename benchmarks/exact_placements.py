@@ -18,8 +18,8 @@ import time
 import numpy as np
 from tqdm import tqdm
 
-from ink.belief import named_belief
 from ink.bench.symbolic import _one
+from ink.core.belief import named_belief
 from ink.planners.exact import ExactSolver
 
 

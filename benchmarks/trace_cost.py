@@ -13,8 +13,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from ink.agent import discard
 from ink.build import build, compose
+from ink.loop.agent import discard
 from ink.record import execute, record
 
 DEFAULT = ["env=pointenv", "env.layout=hard", "goals=300", "lowlevel=scripted"]

@@ -23,10 +23,10 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from ink import config as C
-from ink.agent import Agent, Emit, LowLevel, discard
-from ink.belief import named_belief, world_from_spec
+from ink.core.belief import named_belief, world_from_spec
+from ink.core.grid import Cell, GridMap
 from ink.envs.layouts import Layout, LayoutError, load_layout
-from ink.grid import Cell, GridMap
+from ink.loop.agent import Agent, Emit, LowLevel, discard
 from ink.planners import Planner, make_planner
 from ink.planners.exact import BudgetExceeded
 
@@ -73,7 +73,7 @@ class Run:
 
     config: C.RunConfig
     env: Any
-    planner: Planner | None  # None for planner=sorb (its own loop, ink.sorb)
+    planner: Planner | None  # None for planner=sorb (its own loop, ink.loop.sorb)
     lowlevel: LowLevel
     start: Cell  # knowledge cells
     goal: Cell
@@ -82,9 +82,9 @@ class Run:
     checkpoint: Path | None = None  # the low level's weights, if it has any
 
     def agent(self, emit: Emit = discard) -> Any:
-        """The InK loop (:class:`ink.agent.Agent`), or SoRB's own (:class:`ink.sorb.SorbAgent`)."""
+        """The InK loop (:class:`ink.loop.agent.Agent`), or SoRB's own (:class:`ink.loop.sorb.SorbAgent`)."""
         if self.config.planner.name == "sorb":
-            from ink.sorb import SorbAgent
+            from ink.loop.sorb import SorbAgent
 
             return SorbAgent(self.env, self.lowlevel, self.checkpoint, planner_options(self.config.planner),
                              self.seeds.planner, emit, self.config.step_cap)
@@ -350,7 +350,7 @@ def search_progress(desc: str, budget: int) -> Callable[[int, int], None]:
 def goal_sequence(env: Any, start: Cell, goal: Cell, n: int, seed: int) -> list[Cell]:
     """The first goal, then ``n - 1`` random free knowledge cells that the start can reach (a maze
     with a walled-off pocket never draws a goal in it)."""
-    from ink.search import UNREACHABLE, distance_field
+    from ink.core.search import UNREACHABLE, distance_field
 
     goals = [goal]
     if n > 1:

@@ -7,7 +7,7 @@ selects its schema with ``defaults: [/schema/<group>/<name>@_here_, _self_]``.
 
 :func:`validate` turns a composed config into these objects (running the value checks); a
 :class:`ConfigError` is a user error: ``ink.run`` prints it in one or two lines, without a
-traceback, and exits with :data:`ink.outcome.EXIT_USAGE`.
+traceback, and exits with :data:`ink.loop.outcome.EXIT_USAGE`.
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ def _cell(value: Any, key: str, optional: bool = False) -> None:
 def _prior(name: str) -> bool:
     from pathlib import Path
 
-    from ink.belief import PRIORS
+    from ink.core.belief import PRIORS
 
     return name in PRIORS or Path(name).is_file()
 
@@ -130,7 +130,7 @@ class BAMCPConf:
 
 @dataclass
 class SorbConf:
-    """SoRB, the non-InK state graph (:mod:`ink.sorb`): exploration budget, graph size, MaxDist."""
+    """SoRB, the non-InK state graph (:mod:`ink.loop.sorb`): exploration budget, graph size, MaxDist."""
 
     name: str = MISSING
     explore_samples: int = MISSING

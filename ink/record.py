@@ -15,10 +15,10 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from ink.agent import Emit, GoalResult
 from ink.build import USER_ERRORS, Run, build
 from ink.envs.layouts import Layout
-from ink.outcome import Outcome, deferred_interrupts, raise_pending
+from ink.loop.agent import Emit, GoalResult
+from ink.loop.outcome import Outcome, deferred_interrupts, raise_pending
 from ink.trace.messages import WorldMsg, rows_of
 
 

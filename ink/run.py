@@ -7,7 +7,7 @@
 Only the command line: the run is built by :mod:`ink.build` and recorded by :mod:`ink.record`
 from the composed config. The trace goes to the Hydra run directory and is copied to
 ``logs/run.mcap`` (the latest run), also when the run fails, raises, or is stopped by Ctrl-C or
-SIGTERM (both leave a complete, indexed file whose last ``/episode`` says ``interrupted``). The exit status is documented in :mod:`ink.outcome`.
+SIGTERM (both leave a complete, indexed file whose last ``/episode`` says ``interrupted``). The exit status is documented in :mod:`ink.loop.outcome`.
 """
 
 from __future__ import annotations
@@ -34,8 +34,8 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
-from ink import outcome as O
 from ink.build import USER_ERRORS, compose, config_error, user_error
+from ink.loop import outcome as O
 from ink.record import publish, record, summary
 
 

@@ -71,7 +71,7 @@ def maze_evaluation(checkpoint: Path, seeds: int) -> dict[str, Any]:
     runs over every class of the U, both directions; seeds apart from the bench's own (0, 1000, ...),
     so that the snapshot chosen here is reported on runs it was not chosen on."""
     from ink.bench.antmaze import CLASSES, evaluate
-    from ink.outcome import Outcome
+    from ink.loop.outcome import Outcome
 
     rows = evaluate(list(CLASSES), seeds, "dstar", [f"lowlevel.checkpoint={checkpoint}"], None, 0, seed0=500_000)
     samples = [d["first_goal_samples"] for r in rows for d in r["run_details"] if d["outcome"] == Outcome.REACHED]

@@ -20,9 +20,9 @@ from typing import Any
 
 import numpy as np
 
-from ink.agent import Agent
-from ink.monitor import Event
-from ink.outcome import Outcome
+from ink.loop.agent import Agent
+from ink.loop.monitor import Event
+from ink.loop.outcome import Outcome
 from ink.planners.base import NoPathError
 from ink.trace import Subgoal
 from replay.rebuild import Recorded, make_planner_for
@@ -139,7 +139,7 @@ def _cstar(rec: Recorded) -> float | None:
     belief = rec.config.planner.get("belief")
     if rec.world.env != "grid" or not belief:
         return None
-    from ink.belief import named_belief
+    from ink.core.belief import named_belief
     from ink.planners.exact import BudgetExceeded, ExactSolver
 
     b = named_belief(str(belief), rec.shape, tuple(rec.world.start), tuple(rec.world.goal))

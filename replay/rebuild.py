@@ -17,11 +17,11 @@ from omegaconf import DictConfig, OmegaConf
 
 from ink.build import Seeds, build_planner, compose
 from ink.config import validate
+from ink.core.grid import FREE, WALL, Cell, GridMap
 from ink.envs.layouts import Layout, parse_layout
-from ink.grid import FREE, WALL, Cell, GridMap
-from ink.outcome import Outcome
-from ink.record import INTERRUPTED_META
+from ink.loop.outcome import Outcome
 from ink.planners.base import Planner
+from ink.record import INTERRUPTED_META
 from ink.trace import EpisodeMsg, KnowledgeUpdate, Subgoal, Trace, TraceError, WorldMsg, read_trace
 from ink.trace.messages import walls_of
 

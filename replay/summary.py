@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ink.outcome import Outcome
+from ink.loop.outcome import Outcome
 from ink.record import INTERRUPTED_META
 from ink.trace import EpisodeMsg, Trace
 

@@ -17,8 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from ink.monitor import Event
-from ink.outcome import Outcome
+from ink.loop.monitor import Event
+from ink.loop.outcome import Outcome
 from ink.trace import EpisodeMsg, KnowledgeUpdate, Subgoal, WorldMsg
 from replay.rebuild import Recorded, load
 

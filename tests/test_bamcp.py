@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
-from ink.belief import named_belief
-from ink.evaluate import evaluate, run_world
-from ink.grid import FREE, WALL, GridMap
+from ink.core.belief import named_belief
+from ink.core.grid import FREE, WALL, GridMap
+from ink.loop.evaluate import evaluate, run_world
 from ink.planners.bamcp import BAMCPPlanner
 
 

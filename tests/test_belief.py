@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from ink.belief import Box, generate, named_belief, world_from_spec
-from ink.grid import FREE, WALL, GridMap
+from ink.core.belief import Box, generate, named_belief, world_from_spec
+from ink.core.grid import FREE, WALL, GridMap
 
 
 @pytest.mark.parametrize("name,size", [("h", 80), ("v", 80), ("hv", 160)])
@@ -66,7 +66,7 @@ def test_generate_belief_set_is_consistent_and_cropped():
 
 def test_the_shipped_u_prior_holds_the_four_orientations_of_the_u():
     from ink.envs.layouts import load_layout
-    from ink.search import UNREACHABLE, distance_field
+    from ink.core.search import UNREACHABLE, distance_field
 
     b = named_belief("u_shapes")
     u = load_layout("u").walls

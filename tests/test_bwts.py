@@ -1,14 +1,14 @@
 import numpy as np
 import pytest
 
-from ink.belief import BeliefSet, named_belief, one_wall_worlds
-from ink.evaluate import evaluate
+from ink.core.belief import BeliefSet, named_belief, one_wall_worlds
+from ink.core.search import distance_field
+from ink.loop.evaluate import evaluate
 from ink.planners.bwts import BWTS, BWTSPlanner
 from ink.planners.compiled import compiled
 from ink.planners.dstar import DStarLite
 from ink.planners.exact import ExactSolver
 from ink.planners.rollouts import simulate, strategy_names
-from ink.search import distance_field
 
 
 def two_worlds() -> BeliefSet:
@@ -196,8 +196,8 @@ def test_batched_goal_distances_equal_one_bfs_per_world():
 
 @pytest.mark.parametrize("world", ["h:5:3", "h:6:6", "v:5:5"])
 def test_ink_bwts_reuse_keeps_the_belief_set_for_foreseen_walls(world):
-    from ink.belief import world_from_spec
-    from ink.evaluate import run_world
+    from ink.core.belief import world_from_spec
+    from ink.loop.evaluate import run_world
     from ink.planners.bwts import InkBWTSPlanner
 
     walls = world_from_spec(world)

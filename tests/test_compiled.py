@@ -9,7 +9,7 @@ transposed array) mixes them and changes the values."""
 import numpy as np
 import pytest
 
-from ink.belief import BeliefSet, one_wall_worlds
+from ink.core.belief import BeliefSet, one_wall_worlds
 from ink.planners.bwts import BWTS, bitset
 from ink.planners.compiled import compiled
 from ink.planners.exact import ExactSolver

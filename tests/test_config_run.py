@@ -19,12 +19,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ink import outcome as O
-from ink.agent import Agent
 from ink.build import build, build_planner, compose, user_error
 from ink.config import ConfigError, validate
+from ink.core.grid import GridMap
 from ink.envs.layouts import LayoutError
-from ink.grid import GridMap
+from ink.loop import outcome as O
+from ink.loop.agent import Agent
 from ink.trace import EpisodeMsg, read_trace
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -242,7 +242,7 @@ def test_a_local_ray_sweep_runs_both_jobs_and_reports_the_failed_one(tmp_path):
 
 
 def _rerun(cmd: str):
-    from ink.agent import discard
+    from ink.loop.agent import discard
     from ink.record import execute
 
     return execute(build(compose(shlex.split(cmd)[3:])), discard)

@@ -1,13 +1,13 @@
 import numpy as np
 import pytest
 
-from ink.agent import Agent
+from ink.core.grid import WALL, GridMap
 from ink.envs.layouts import parse_layout
 from ink.envs.pointenv import PointEnv
-from ink.grid import WALL, GridMap
+from ink.loop.agent import Agent
+from ink.loop.monitor import observations
 from ink.lowlevel.continuous import MonitoredExecutor, ScriptedController
 from ink.lowlevel.policy import CHECKPOINT_DIR, PolicyController
-from ink.monitor import observations
 from ink.planners import make_planner
 
 SMALL = """
@@ -226,8 +226,8 @@ def test_stall_is_reported_when_no_progress():
 
 
 def test_inkbwts_reaches_goal_on_grid_with_generated_beliefs():
-    from ink.belief import world_from_spec
-    from ink.evaluate import run_world
+    from ink.core.belief import world_from_spec
+    from ink.loop.evaluate import run_world
     from ink.planners.bwts import InkBWTSPlanner
 
     from ink.trace import KnowledgeUpdate, Subgoal

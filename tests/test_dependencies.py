@@ -21,10 +21,10 @@ def test_the_library_imports_only_declared_distributions():
 
 
 def test_an_undeclared_import_fails_the_check(tmp_path):
-    # the same configuration without scipy (ink/sorb.py imports it): the check must name it
+    # the same configuration without scipy (ink/loop/sorb.py imports it): the check must name it
     text = (ROOT / "pyproject.toml").read_text()
     without = re.sub(r'^\s*"scipy[^\n]*\n', "", text, flags=re.M)
     assert without != text
     (tmp_path / "pyproject.toml").write_text(without)
     r = deptry("--config", str(tmp_path / "pyproject.toml"))
-    assert r.returncode != 0 and "ink/sorb.py" in r.stdout and "'scipy'" in r.stdout, r.stdout
+    assert r.returncode != 0 and "ink/loop/sorb.py" in r.stdout and "'scipy'" in r.stdout, r.stdout

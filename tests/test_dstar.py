@@ -1,10 +1,10 @@
 import numpy as np
 import pytest
 
-from ink.grid import WALL, GridMap
+from ink.core.grid import WALL, GridMap
+from ink.core.search import astar
 from ink.planners.astar import AStarPlanner
 from ink.planners.dstar import DStarLite
-from ink.search import astar
 
 
 def astar_cost(m: GridMap, start, goal) -> float:

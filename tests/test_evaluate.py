@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
-from ink.belief import named_belief
-from ink.evaluate import evaluate, run_world
-from ink.grid import Cell, GridMap
+from ink.core.belief import named_belief
+from ink.core.grid import Cell, GridMap
+from ink.loop.evaluate import evaluate, run_world
 from ink.planners import make_planner
 from ink.planners.base import Decision
 from ink.planners.dstar import DStarLite
@@ -26,7 +26,7 @@ def test_right_first_tie_order_changes_the_figure():
 
 def optimistic_astar_steps(walls, start, goal):
     """An independent simulator of replanning A* with bump sensing (the oracle for the evaluator)."""
-    from ink.search import astar
+    from ink.core.search import astar
 
     known = np.zeros_like(walls)
     cell, steps = start, 0

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from ink.belief import BeliefSet, named_belief, one_wall_worlds
-from ink.evaluate import evaluate
+from ink.core.belief import BeliefSet, named_belief, one_wall_worlds
+from ink.loop.evaluate import evaluate
 from ink.planners.exact import BudgetExceeded, ExactPlanner, ExactSolver, compiled_available
 
 
@@ -133,7 +133,7 @@ def test_compiled_search_matches_value_iteration_on_random_sets(seed):
     while len(worlds) < 7:
         w = rng.random(shape) < 0.3
         w[start[1], start[0]] = w[goal[1], goal[0]] = False
-        from ink.search import UNREACHABLE, distance_field
+        from ink.core.search import UNREACHABLE, distance_field
 
         if distance_field(w, goal)[start[1], start[0]] < UNREACHABLE:
             worlds.append(w)

@@ -3,9 +3,9 @@
 import numpy as np
 
 from ink.build import build, compose
-from ink.grid import UNKNOWN
+from ink.core.grid import UNKNOWN
+from ink.core.search import UNREACHABLE, distance_field
 from ink.record import execute
-from ink.search import UNREACHABLE, distance_field
 from ink.trace import Subgoal
 
 
@@ -17,7 +17,7 @@ def test_fullgraph_learns_every_reachable_cell_first_then_walks_shortest_paths()
     explore = [m for m in msgs if isinstance(m, Subgoal) and m.strategy == "explore"]
     assert explore and all(m.goal_index == 0 for m in explore), "phase 1 happens within the first goal"
     # after phase 1 every cell is known (the map rebuilt from the updates): the learned walls are the true ones
-    from ink.grid import FREE, WALL, GridMap
+    from ink.core.grid import FREE, WALL, GridMap
 
     learned = GridMap.unknown(run.env.grid_shape)
     for m in msgs:
@@ -39,7 +39,7 @@ def test_explore_budget_stops_phase_1():
 
 
 def test_w3_prior_is_the_three_mazes_on_one_grid_and_bwts_uses_it(tmp_path):
-    from ink.belief import named_belief
+    from ink.core.belief import named_belief
     from ink.envs.layouts import load_layout
 
     b = named_belief("w3")
@@ -54,7 +54,7 @@ def test_w3_prior_is_the_three_mazes_on_one_grid_and_bwts_uses_it(tmp_path):
 
 
 def test_a_prior_file_is_a_list_of_layouts(tmp_path):
-    from ink.belief import named_belief
+    from ink.core.belief import named_belief
     from ink.envs.layouts import LayoutError
 
     f = tmp_path / "prior.txt"

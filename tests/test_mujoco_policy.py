@@ -52,9 +52,9 @@ def test_missing_checkpoint_is_a_clear_error():
 
 
 def test_pointmaze_u_is_solved_with_the_shipped_policy():
-    from ink.agent import Agent
+    from ink.loop.agent import Agent
     from ink.envs.mujoco import MuJoCoMaze
-    from ink.grid import WALL, GridMap
+    from ink.core.grid import WALL, GridMap
     from ink.lowlevel.continuous import MonitoredExecutor
     from ink.lowlevel.policy import CHECKPOINT_DIR
     from ink.planners import make_planner
@@ -94,7 +94,7 @@ def test_shipped_ant_walks_to_the_next_cell_in_antmaze_u():
     from ink.envs.mujoco import MuJoCoMaze
     from ink.lowlevel.continuous import MonitoredExecutor
 
-    from ink.grid import GridMap
+    from ink.core.grid import GridMap
 
     env = MuJoCoMaze(load_layout("u"), "ant")
     known = GridMap.from_walls(env.layout.walls)  # the U's walls are known: brushing them is no news

@@ -218,7 +218,7 @@ def random_prior(path: Path, n: int, seed: int = 0) -> Path:
     """A prior file of n random 10x10 worlds, 15% walls, each with a path from (0, 0) to (9, 9)."""
     import numpy as np
 
-    from ink.search import UNREACHABLE, distance_field
+    from ink.core.search import UNREACHABLE, distance_field
 
     rng, worlds = np.random.default_rng(seed), []
     while len(worlds) < n:

@@ -5,8 +5,8 @@ import pytest
 
 from ink.build import build, compose
 from ink.config import ConfigError
+from ink.loop.sorb import build_graph, plan
 from ink.lowlevel.critic import Critic
-from ink.sorb import build_graph, plan
 
 SORB = ["planner=sorb", "env=pointenv", "lowlevel.checkpoint=pointenv_critic"]
 

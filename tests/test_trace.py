@@ -247,7 +247,7 @@ def test_the_agent_loop_and_the_factory_do_not_import_mcap_or_torch():
     import subprocess
     import sys
 
-    code = ("import sys, ink.agent, ink.build, ink.planners.bwts, ink.planners.dstar; "
+    code = ("import sys, ink.loop.agent, ink.build, ink.planners.bwts, ink.planners.dstar; "
             "print(sorted(m for m in ('mcap', 'torch') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0 and out.stdout.strip() == "[]", out.stdout + out.stderr

@@ -21,7 +21,7 @@ import numpy as np
 
 from ink.bench import at_least_one
 from ink.bench.continuous import run_layout
-from ink.outcome import Outcome
+from ink.loop.outcome import Outcome
 
 CLASSES: dict[str, tuple[tuple[int, int], tuple[int, int]]] = {
     "straight": ((0, 0), (2, 0)), "turn": ((1, 0), (2, 1)), "end_to_end": ((0, 0), (0, 2)),

@@ -32,11 +32,11 @@ from typing import Any
 import numpy as np
 
 from ink.bench import at_least_one
-from ink.agent import GoalResult
 from ink.bench.symbolic import PRIOR_PLANNERS
 from ink.build import build, command, compose, parse_overrides
 from ink.envs.layouts import load_layout
-from ink.outcome import Outcome
+from ink.loop.agent import GoalResult
+from ink.loop.outcome import Outcome
 
 PAPER_FIRST = {"four_rooms": 64.9, "medium": 147.8, "hard": 208.9}  # InK-D*, from scratch
 PAPER_AFTER = {"four_rooms": 31.3, "medium": 40.4, "hard": 58.2}  # InK-D*, after 75 goals
@@ -60,8 +60,8 @@ def pairs(layout: str, n: int, fixed: tuple[tuple[int, int], tuple[int, int]] | 
     if prior is None:
         free = load_layout(layout).free_cells()
         return [tuple(free[i] for i in rng.choice(len(free), 2, replace=False)) for _ in range(n)]
-    from ink.belief import named_belief
-    from ink.search import UNREACHABLE
+    from ink.core.belief import named_belief
+    from ink.core.search import UNREACHABLE
 
     belief = named_belief(prior)
     ys, xs = np.nonzero(~belief.walls.any(0))

@@ -21,11 +21,11 @@ from typing import Any
 import numpy as np
 
 from ink.bench import at_least_one
-from ink.belief import named_belief
 from ink.build import Seeds, build_planner, command, compose, parse_overrides
 from ink.config import validate
-from ink.evaluate import evaluate
-from ink.outcome import Outcome
+from ink.core.belief import named_belief
+from ink.loop.evaluate import evaluate
+from ink.loop.outcome import Outcome
 
 #: The paper's Tables 1 and 4 (expected steps), keyed by (planner label, worlds).
 PAPER: dict[tuple[str, str], float] = {

@@ -8,12 +8,12 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from ink.grid import Cell
+from ink.core.grid import Cell
 
 
 @runtime_checkable
 class CellEnv(Protocol):
-    """What the InK loop (``ink.agent``) and the grid's one-step low level use: gymnasium's
+    """What the InK loop (``ink.loop.agent``) and the grid's one-step low level use: gymnasium's
     ``reset`` / ``step`` (``info["collision"]``: the knowledge cell of a wall touched, or None), the
     knowledge grid's shape and the cell an observation is in."""
 

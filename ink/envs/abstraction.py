@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ink.grid import Cell
+from ink.core.grid import Cell
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from ink.grid import Cell, step
+from ink.core.grid import Cell, step
 
 
 class GridEnv(gym.Env):

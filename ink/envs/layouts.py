@@ -8,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ink.grid import Cell
-from ink.search import UNREACHABLE, distance_field
+from ink.core.grid import Cell
+from ink.core.search import UNREACHABLE, distance_field
 
 LAYOUT_DIR = Path(__file__).resolve().parent / "layouts"
 

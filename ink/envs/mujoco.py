@@ -16,9 +16,9 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
+from ink.core.grid import Cell
 from ink.envs.abstraction import Abstraction
 from ink.envs.layouts import Layout
-from ink.grid import Cell
 
 
 def _drop_adroit_notice() -> None:

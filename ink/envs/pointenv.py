@@ -14,9 +14,9 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from ink.core.grid import Cell
 from ink.envs.abstraction import Abstraction
 from ink.envs.layouts import Layout
-from ink.grid import Cell
 
 
 class PointEnv(gym.Env):

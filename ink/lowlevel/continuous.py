@@ -13,9 +13,9 @@ from typing import Callable, Protocol
 
 import numpy as np
 
+from ink.core.grid import WALL, Cell, GridMap
 from ink.envs import MazeEnv
-from ink.grid import WALL, Cell, GridMap
-from ink.monitor import Event, Execution, MonitorEvent
+from ink.loop.monitor import Event, Execution, MonitorEvent
 
 
 class Controller(Protocol):

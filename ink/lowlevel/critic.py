@@ -1,4 +1,4 @@
-"""The low level's critic as a distance estimate (SoRB's edge weights, :mod:`ink.sorb`).
+"""The low level's critic as a distance estimate (SoRB's edge weights, :mod:`ink.loop.sorb`).
 
 A SAC low level trained by ``python -m ink.train`` ships its twin critic beside the actor
 (``critic.qf0.*``, ``critic.qf1.*``: weights only). The reward is sparse (1 on reaching the goal,

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ink.core.grid import Cell, GridMap, action_between
 from ink.envs.gridworld import GridEnv
-from ink.grid import Cell, GridMap, action_between
-from ink.monitor import Event, Execution, MonitorEvent
+from ink.loop.monitor import Event, Execution, MonitorEvent
 
 
 class DiscreteMove:

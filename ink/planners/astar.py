@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from ink.grid import WALL, Cell, GridMap, tie_order
+from ink.core.grid import WALL, Cell, GridMap, tie_order
+from ink.core.search import astar
 from ink.planners.base import Decision, NoPathError
-from ink.search import astar
 
 
 class AStarPlanner:

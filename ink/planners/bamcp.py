@@ -24,7 +24,7 @@ import math
 import random
 from collections import deque
 
-from ink.grid import WALL, Cell, GridMap, flat_successors
+from ink.core.grid import WALL, Cell, GridMap, flat_successors
 from ink.planners.base import Decision, NoPathError
 
 

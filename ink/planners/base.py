@@ -8,7 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
-from ink.grid import Cell, GridMap
+from ink.core.grid import Cell, GridMap
 
 
 @dataclass

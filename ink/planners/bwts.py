@@ -34,12 +34,12 @@ from typing import Sequence
 
 import numpy as np
 
-from ink.belief import BeliefSet, Box, generate
-from ink.grid import WALL, Cell, GridMap, flat_successors
+from ink.core.belief import BeliefSet, Box, generate
+from ink.core.grid import WALL, Cell, GridMap, flat_successors
+from ink.core.search import astar
 from ink.planners.base import Decision, NoPathError
 from ink.planners.compiled import compiled, not_built
 from ink.planners.rollouts import SWEEPS, TARGETS, RolloutTable, strategy_names
-from ink.search import astar
 
 INF = float("inf")
 
@@ -575,9 +575,9 @@ class RestartingBWTSPlanner:
         return self.inner.decide(knowledge, cell)
 
     def _restart(self, knowledge: GridMap, cell: Cell) -> None:
-        from ink.belief import line_world
-        from ink.grid import FREE
-        from ink.search import UNREACHABLE, distance_field
+        from ink.core.belief import line_world
+        from ink.core.grid import FREE
+        from ink.core.search import UNREACHABLE, distance_field
 
         shape = knowledge.shape
         known_wall, known_free = knowledge.cells == WALL, knowledge.cells == FREE

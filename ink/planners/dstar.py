@@ -13,7 +13,7 @@ import heapq
 
 import numpy as np
 
-from ink.grid import WALL, Cell, GridMap, manhattan, step, tie_order
+from ink.core.grid import WALL, Cell, GridMap, manhattan, step, tie_order
 from ink.planners.base import Decision, NoPathError
 
 INF = float("inf")

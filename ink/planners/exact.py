@@ -32,11 +32,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ink.belief import BeliefSet
-from ink.grid import DELTAS, Cell, GridMap, flat_successors
+from ink.core.belief import BeliefSet
+from ink.core.grid import DELTAS, Cell, GridMap, flat_successors
+from ink.core.search import UNREACHABLE, distance_field
 from ink.planners.base import Decision, NoPathError
 from ink.planners.compiled import compiled, not_built
-from ink.search import UNREACHABLE, distance_field
 
 
 class BudgetExceeded(RuntimeError):

@@ -14,9 +14,9 @@ from __future__ import annotations
 
 from collections import deque
 
-from ink.grid import FREE, UNKNOWN, WALL, Cell, GridMap, step, tie_order
+from ink.core.grid import FREE, UNKNOWN, WALL, Cell, GridMap, step, tie_order
+from ink.core.search import astar
 from ink.planners.base import Decision, NoPathError
-from ink.search import astar
 
 
 class FullGraphPlanner:

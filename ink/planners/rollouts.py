@@ -21,8 +21,8 @@ from typing import Sequence
 
 import numpy as np
 
-from ink.belief import BeliefSet
-from ink.grid import DELTAS, Cell
+from ink.core.belief import BeliefSet
+from ink.core.grid import DELTAS, Cell
 from ink.planners.compiled import compiled, not_built
 
 SWEEPS = ("left", "right")

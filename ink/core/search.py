@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ink.grid import DELTAS, Cell, manhattan, step
+from ink.core.grid import DELTAS, Cell, manhattan, step
 
 #: Distance of a cell that cannot reach the source.
 UNREACHABLE = np.iinfo(np.int32).max // 4

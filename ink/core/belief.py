@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ink.grid import FREE, WALL, Cell, GridMap
-from ink.search import UNREACHABLE, distance_field, distance_fields
+from ink.core.grid import FREE, WALL, Cell, GridMap
+from ink.core.search import UNREACHABLE, distance_field, distance_fields
 
 
 @dataclass(frozen=True)
@@ -181,7 +181,7 @@ def one_wall_worlds(
 #: the paper's W_3: the three mazes on one 12 x 12 knowledge grid (``ink.envs.layouts.resized``)
 W3 = ("four_rooms@12", "medium@12", "hard@12")
 #: shipped prior files (``ink/envs/layouts/priors/NAME.txt``), usable by name
-PRIOR_DIR = Path(__file__).parent / "envs" / "layouts" / "priors"
+PRIOR_DIR = Path(__file__).resolve().parent.parent / "envs" / "layouts" / "priors"
 PRIORS = ("h", "v", "hv", "w3", *sorted(p.stem for p in PRIOR_DIR.glob("*.txt")))
 
 

@@ -31,11 +31,11 @@ from typing import Any
 import numpy as np
 from scipy.sparse.csgraph import shortest_path
 
-from ink.agent import Emit, GoalResult, discard, episode, subgoal_message
-from ink.grid import Cell
+from ink.core.grid import Cell
+from ink.loop.agent import Emit, GoalResult, discard, episode, subgoal_message
+from ink.loop.monitor import Event, Execution
+from ink.loop.outcome import Outcome
 from ink.lowlevel.critic import Critic
-from ink.monitor import Event, Execution
-from ink.outcome import Outcome
 from ink.planners.base import Decision
 
 
@@ -108,7 +108,7 @@ def plan(graph: Graph, critic: Critic, raw: np.ndarray, goal: np.ndarray, max_di
 
 
 class SorbAgent:
-    """Runs goals like :class:`ink.agent.Agent`, with SoRB in place of the cell loop."""
+    """Runs goals like :class:`ink.loop.agent.Agent`, with SoRB in place of the cell loop."""
 
     name = "sorb"
 

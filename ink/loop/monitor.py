@@ -7,7 +7,7 @@ from enum import StrEnum
 
 import numpy as np
 
-from ink.grid import FREE, WALL, Cell
+from ink.core.grid import FREE, WALL, Cell
 
 class Event(StrEnum):
     """What the monitor reports of an execution: the subgoal was reached; the agent bumped into a

@@ -7,12 +7,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ink.agent import Agent, Emit, discard
-from ink.belief import BeliefSet
+from ink.core.belief import BeliefSet
+from ink.core.grid import Cell, GridMap
 from ink.envs.gridworld import GridEnv
-from ink.grid import Cell, GridMap
+from ink.loop.agent import Agent, Emit, discard
+from ink.loop.outcome import Outcome
 from ink.lowlevel.discrete import DiscreteMove
-from ink.outcome import Outcome
 from ink.planners.base import Planner
 
 

@@ -19,10 +19,10 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ink.core.grid import FREE, VALUE_NAMES, Cell, GridMap
 from ink.envs import CellEnv
-from ink.grid import FREE, VALUE_NAMES, Cell, GridMap
-from ink.monitor import Event, Execution, observations
-from ink.outcome import Outcome, raise_pending
+from ink.loop.monitor import Event, Execution, observations
+from ink.loop.outcome import Outcome, raise_pending
 from ink.planners.base import Decision, NoPathError, Planner
 from ink.trace.messages import (
     EpisodeMsg,
@@ -52,7 +52,7 @@ class GoalResult:
 
     start: Cell
     goal: Cell
-    outcome: str  # one of ink.outcome.OUTCOMES
+    outcome: str  # one of ink.loop.outcome.OUTCOMES
     steps: int  # high-level actions (subgoals) taken
     samples: int  # env steps used
     seconds: float  # wall clock, planning + execution
