@@ -57,9 +57,19 @@ def user_error(exc: Exception) -> str:
 class Seeds:
     run: int
     env: int  # env noise (the point env), MuJoCo's initial state
-    lowlevel: int  # stochastic policies, the ant's random recovery actions
+    lowlevel: int  # stochastic policies
     planner: int  # BWTS, BAMCP
     goals: int  # random goals after the first
+
+    @property
+    def recovery(self) -> int:
+        """The ant's recovery (its random and wander unsticking): the low level's seed + 1."""
+        return self.lowlevel + 1
+
+    @property
+    def righting(self) -> int:
+        """The ant's learned righting policy, when it samples: the low level's seed + 2."""
+        return self.lowlevel + 2
 
     @classmethod
     def of(cls, seed: int) -> "Seeds":
@@ -181,7 +191,7 @@ def build(cfg: DictConfig | C.RunConfig, layout: Layout | None = None) -> Run:
         checkpoint = None
     elif rc.env.name in MAZE_ENVS:
         env, start, goal = build_maze(rc.env, layout)
-        lowlevel, checkpoint = build_lowlevel(rc.lowlevel, rc.env, env, seeds.lowlevel)
+        lowlevel, checkpoint = build_lowlevel(rc.lowlevel, rc.env, env, seeds)
     else:
         raise C.ConfigError(f"env.name: {rc.env.name!r} is not an env; use env=grid, pointenv, pointmaze or antmaze")
     if rc.planner.name == "sorb":
@@ -245,7 +255,7 @@ def build_maze(ec: C.MazeEnvConf, layout: Layout | None = None) -> tuple[Any, Ce
     return env, (start[0] * r, start[1] * r), (goal[0] * r, goal[1] * r)
 
 
-def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seed: int) -> tuple[LowLevel, Path | None]:
+def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seeds: Seeds) -> tuple[LowLevel, Path | None]:
     """The monitored executor with the configured controller (scripted, policy, or the ant's), and
     the checkpoint it acts with (None for the scripted controller)."""
     from ink.lowlevel.continuous import MonitoredExecutor, ScriptedController
@@ -267,7 +277,7 @@ def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seed: int) -> tuple[Low
         set_threads(lc.threads)
         try:
             controller = PolicyController(lc.checkpoint or ec.name, carrot=lc.carrot, stochastic=lc.stochastic,
-                                          seed=seed)
+                                          seed=seeds.lowlevel)
         except (FileNotFoundError, ValueError) as exc:
             raise C.ConfigError(f"lowlevel.checkpoint: {exc}") from None
         trained_on = controller.meta.get("env")
@@ -282,13 +292,13 @@ def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seed: int) -> tuple[Low
             righting = None
             if lc.righting:
                 try:
-                    righting = PolicyController(lc.righting, stochastic=lc.stochastic, seed=seed + 2)
+                    righting = PolicyController(lc.righting, stochastic=lc.stochastic, seed=seeds.righting)
                 except (FileNotFoundError, ValueError) as exc:
                     raise C.ConfigError(f"lowlevel.righting: {exc}") from None
                 if righting.meta.get("train", {}).get("task") != "right":
                     raise C.ConfigError(f"lowlevel.righting: {righting.path} was not trained with train.task=right")
                 env.flip_height, env.flip_up = 0.0, lc.give_up  # it can get up from its side: failed only on its back
-            controller = Recovery(controller, env.abstraction, env.action_space, lc, seed + 1, righting=righting,
+            controller = Recovery(controller, env.abstraction, env.action_space, lc, seeds.recovery, righting=righting,
                                   up=env.up_z)
     return MonitoredExecutor(controller, lc.radius, ec.executor.stall_steps, ec.executor.budget), checkpoint
 
