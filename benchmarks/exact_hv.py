@@ -14,7 +14,7 @@ import time
 
 from ink.core.belief import one_wall_worlds
 from ink.loop.evaluate import evaluate
-from ink.planners.bwts import BWTSPlanner
+from ink.planners.bwts_planners import BWTSPlanner
 from ink.planners.dstar import DStarLite
 from ink.planners.exact import BudgetExceeded, ExactSolver
 

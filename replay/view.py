@@ -81,7 +81,9 @@ def blueprint() -> Any:
 
 
 def log_trace(rec: Recorded, rr_rec: Any, prefix: str = "") -> None:
-    """Log one recorded run into a rerun recording."""
+    """Log one recorded run into a rerun recording: one pass over the messages in emission order,
+    logging each entity as its message comes (one function, so the order of the stream is the
+    order of the recording)."""
     import rerun as rr
 
     world, frame = rec.world, Frame(rec.world)

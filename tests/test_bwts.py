@@ -4,7 +4,8 @@ import pytest
 from ink.core.belief import BeliefSet, named_belief, one_wall_worlds
 from ink.core.search import distance_field
 from ink.loop.evaluate import evaluate
-from ink.planners.bwts import BWTS, BWTSPlanner
+from ink.planners.bwts import BWTS
+from ink.planners.bwts_planners import BWTSPlanner
 from ink.planners.compiled import compiled
 from ink.planners.dstar import DStarLite
 from ink.planners.exact import ExactSolver
@@ -198,7 +199,7 @@ def test_batched_goal_distances_equal_one_bfs_per_world():
 def test_ink_bwts_reuse_keeps_the_belief_set_for_foreseen_walls(world):
     from ink.core.belief import world_from_spec
     from ink.loop.evaluate import run_world
-    from ink.planners.bwts import InkBWTSPlanner
+    from ink.planners.bwts_planners import InkBWTSPlanner
 
     walls = world_from_spec(world)
     runs = {}

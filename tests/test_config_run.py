@@ -52,7 +52,7 @@ def test_bench_and_run_build_the_same_planner():
 
 @pytest.mark.parametrize("name,cls_path", [
     ("astar", "ink.planners.astar:AStarPlanner"), ("dstar", "ink.planners.dstar:DStarLite"),
-    ("bwts", "ink.planners.bwts:BWTSPlanner"), ("bwts", "ink.planners.bwts:InkBWTSPlanner"),
+    ("bwts", "ink.planners.bwts_planners:BWTSPlanner"), ("bwts", "ink.planners.bwts_planners:InkBWTSPlanner"),
     ("bamcp", "ink.planners.bamcp:BAMCPPlanner"), ("exact", "ink.planners.exact:ExactPlanner"),
     ("fullgraph", "ink.planners.fullgraph:FullGraphPlanner"),
 ])

@@ -228,7 +228,7 @@ def test_stall_is_reported_when_no_progress():
 def test_inkbwts_reaches_goal_on_grid_with_generated_beliefs():
     from ink.core.belief import world_from_spec
     from ink.loop.evaluate import run_world
-    from ink.planners.bwts import InkBWTSPlanner
+    from ink.planners.bwts_planners import InkBWTSPlanner
 
     from ink.trace import KnowledgeUpdate, Subgoal
 

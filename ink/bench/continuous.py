@@ -309,6 +309,8 @@ def plot(rows: list[dict[str, Any]], path: str) -> None:
 
 
 def main(args: argparse.Namespace) -> list[dict[str, Any]]:
+    """The bench as a user runs it: check the flags, plan every row's runs, run them (inline or as
+    one Hydra multirun), print the table, write --out, --plot and --traces."""
     from tqdm import tqdm
 
     per_planner = parse_overrides(args.set, args.planner)

@@ -266,7 +266,10 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
     """Train SAC; periodic SB3 checkpoints in ``out_dir`` make it resumable; the final actor is
     written as a weights-only checkpoint to ``checkpoint_path`` with its metadata and curve.
     ``maze_evaluation(snapshot, seeds)`` scores each snapshot in the maze when
-    ``train.maze_eval_seeds`` is set (``python -m ink.train`` gives the AntMaze bench's)."""
+    ``train.maze_eval_seeds`` is set (``python -m ink.train`` gives the AntMaze bench's).
+
+    Long, as CleanRL's scripts are: one training reads top to bottom (arenas, model, resume,
+    callback, final save); splitting it would hand the SB3 model and its callback state around."""
     import torch
     from stable_baselines3 import SAC
     from stable_baselines3.common.callbacks import BaseCallback

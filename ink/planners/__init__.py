@@ -21,11 +21,11 @@ def _dstar(**kw: Any) -> Planner:
 
 def _bwts(**kw: Any) -> Planner:
     """BWTS over a prior belief set (``belief=BeliefSet``), or InK-BWTS over generated ones (no belief)."""
-    from ink.planners.bwts import BWTSPlanner, InkBWTSPlanner
+    from ink.planners.bwts_planners import BWTSPlanner, InkBWTSPlanner
 
     restart = kw.pop("restart_prior", None)
     if restart is not None:  # a line-wall prior on a maze: restart from it at every new wall
-        from ink.planners.bwts import RestartingBWTSPlanner
+        from ink.planners.bwts_planners import RestartingBWTSPlanner
 
         for generated_only in ("belief", "offsets", "sparse_beyond", "margin", "reuse"):
             kw.pop(generated_only, None)

@@ -98,6 +98,8 @@ def _simulate_c(module, walls: np.ndarray, start: Cell, goal: Cell, max_steps: i
 
 def _simulate_numpy(walls: np.ndarray, start: Cell, goal: Cell, max_steps: int | None, record: bool,
                     targets: Sequence[str], sweeps: Sequence[str]):
+    """The reference the compiled rollouts are tested against, kept as one piece that mirrors
+    ``_rollouts.c`` step for step (``tests/test_compiled.py``, ``tests/test_bwts.py``)."""
     n, h, w = walls.shape
     max_steps = max_steps or 2 * h * w
     _check_rules(targets, sweeps)

@@ -1,0 +1,264 @@
+"""The BWTS planners (acting with :mod:`ink.planners.bwts`'s search): BWTS over a prior belief set
+(the symbolic benchmark), InK-BWTS (the paper's Alg. 2: belief sets generated from the map inside
+the A* path's bounding box, Alg. 3) and BWTS restarted from a line-wall prior at every new wall
+(a maze is none of W_hv's worlds)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from ink.core.belief import BeliefSet, Box, generate
+from ink.core.grid import WALL, Cell, GridMap
+from ink.core.search import astar
+from ink.planners.base import Decision, NoPathError
+from ink.planners.bwts import BWTS, CNode, DNode
+from ink.planners.rollouts import SWEEPS, TARGETS, RolloutTable, strategy_names
+
+@dataclass
+class _StrategyRun:
+    """A rollout strategy being executed from ``node`` (see :func:`ink.planners.rollouts.simulate`)."""
+
+    node: DNode
+    strategy: int
+    actions: np.ndarray  # int8[n_worlds, T]
+    t: int = 0
+    expect: tuple[int, ...] = ()  # cells the agent may be in now (after a bump or a move)
+
+
+class BWTSPlanner:
+    """BWTS over a fixed prior belief set (the symbolic benchmark), as a planner.
+
+    ``iterations`` builds the root tree; ``rebuild_iterations`` (default: the same) is spent each
+    time the policy leaves the expanded tree.
+    """
+
+    name = "bwts"
+
+    def __init__(self, belief: BeliefSet, iterations: int = 2000, c_e: float = 1.5, seed: int = 0,
+                 chance_rule: str = "sample", rebuild_iterations: int | None = 500,
+                 rollout_targets: Sequence[str] = TARGETS, rollout_sweeps: Sequence[str] = SWEEPS,
+                 backend: str = "auto") -> None:
+        self.belief, self.backend = belief, backend
+        self.rollout_set = (tuple(rollout_targets), tuple(rollout_sweeps))
+        self.iterations = int(iterations)
+        self.rebuild_iterations = int(rebuild_iterations if rebuild_iterations is not None else iterations)
+        self.c_e, self.seed, self.chance_rule = c_e, seed, chance_rule
+        self.searches: dict[Cell, BWTS] = {}
+        self.trees: dict[tuple[int, int], DNode] = {}
+        self.total_iterations = 0
+        self.rebuilds = 0
+
+    def reset(self, knowledge: GridMap, start: Cell, goal: Cell) -> None:
+        if knowledge.shape != self.belief.shape:
+            raise ValueError(f"map shape {knowledge.shape} differs from the belief set's {self.belief.shape}")
+        self.goal = goal
+        if goal not in self.searches:
+            table = RolloutTable(self.belief, goal, *self.rollout_set)
+            self.searches[goal] = BWTS(self.belief, goal, self.c_e, self.chance_rule, self.seed, table, self.backend)
+        self.bwts = self.searches[goal]
+        self.node: DNode | None = None
+        self.pending: CNode | None = None
+        self.strategy: _StrategyRun | None = None
+
+    def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
+        bw = self.bwts
+        flat_cell = cell[1] * bw.w + cell[0]
+        self.work = 0  # search iterations of this decision
+        if self.strategy is not None:
+            step = self._strategy_step(knowledge, flat_cell)
+            if step is not None:
+                return step
+            self.strategy = None  # the agent is not where the strategy put it (a noisy low level)
+        node = self._advance(flat_cell)
+        if node is None:
+            idx = np.flatnonzero(self.belief.consistent_with(knowledge))
+            if not len(idx):
+                raise NoPathError("no world of the belief set is consistent with the knowledge map")
+            node = self._tree(cell, idx)
+        if node.size == 1:  # the world is known: walk its shortest path
+            self.node, self.pending = None, None
+            world = int(node.idx[0])
+            return Decision(self._shortest_step(flat_cell, world), 1, float(bw.dist[world][flat_cell]), self.work)
+        ch = bw.best_action(node)
+        if ch is None:  # the policy left the expanded tree: search on from here, keeping the subtree
+            # in a private copy: the cached trees stay as first built, so an episode does not depend
+            # on the episodes before it (a world alone runs as within a benchmark sweep)
+            node = bw.clone(node)
+            self._search(node, self.rebuild_iterations)
+            self.rebuilds += 1
+            ch = bw.best_action(node)
+        if ch is None:  # still no tree action beats the best strategy: follow that strategy
+            self.node = self.pending = None
+            best = bw.rollouts.best(node.cell, node.idx)
+            self.strategy = _StrategyRun(node, best, bw.rollouts.actions(node.cell, best), expect=(flat_cell,))
+            step = self._strategy_step(knowledge, flat_cell)
+            assert step is not None
+            return step
+        self.node, self.pending = node, ch
+        nxt = bw.succ[flat_cell][ch.action]
+        return Decision((nxt % bw.w, nxt // bw.w), node.size, 1.0 + ch.q, self.work)
+
+    def _strategy_step(self, knowledge: GridMap, flat_cell: int) -> Decision | None:
+        """The strategy's next action, or None if the agent is off the strategy's track."""
+        run = self.strategy
+        assert run is not None
+        ok = self.belief.consistent_with(knowledge)[run.node.idx]
+        if flat_cell not in run.expect or not ok.any() or run.t >= run.actions.shape[1]:
+            return None
+        a = int(run.actions[run.node.idx[int(np.flatnonzero(ok)[0])], run.t])
+        if a < 0:
+            return None
+        # the strategy's cost from its node, averaged over the worlds still possible, less the steps taken
+        expected = float(self.bwts.rollouts.costs(run.node.cell)[run.strategy, run.node.idx[ok]].mean()) - run.t
+        run.t += 1
+        nxt = self.bwts.succ[flat_cell][a]
+        run.expect = (flat_cell, nxt)
+        return Decision((nxt % self.bwts.w, nxt // self.bwts.w), int(ok.sum()), expected, self.work,
+                        strategy=strategy_names(*self.rollout_set)[run.strategy])
+
+    def _shortest_step(self, flat_cell: int, world: int) -> Cell:
+        bw = self.bwts
+        d = bw.dist[world]
+        for nxt in bw.succ[flat_cell]:
+            if nxt >= 0 and d[nxt] == d[flat_cell] - 1:
+                return (nxt % bw.w, nxt // bw.w)
+        raise NoPathError(f"the goal is unreachable from {flat_cell} in world {self.belief.labels[world]!r}")
+
+    def _search(self, node: DNode, iterations: int) -> None:
+        st = self.bwts.search(node, iterations)
+        self.total_iterations += st.iterations
+        self.work += st.iterations
+
+    def _advance(self, flat_cell: int) -> DNode | None:
+        """The tree node the last action led to (None at an episode's start or off the tree)."""
+        if self.pending is None or self.node is None:
+            return None
+        ch = self.pending
+        child = ch.minus if flat_cell == self.node.cell else ch.plus
+        return child if child is not None and child.cell == flat_cell else None
+
+    def _tree(self, cell: Cell, idx: np.ndarray) -> DNode:
+        """The cached tree rooted at (cell, W), searched with ``iterations`` when first built."""
+        root = self.bwts.root(cell, idx)
+        key = (root.cell, root.mask)
+        if key not in self.trees:
+            self.trees[key] = root
+            self._search(root, self.iterations)
+        return self.trees[key]
+
+
+class InkBWTSPlanner:
+    """InK-BWTS (the paper's Alg. 2): BWTS over belief sets generated from the knowledge map.
+
+    At each decision: if no tree exists, a wall was learned since it was built, or the agent left
+    its box, run A* on the map, take the bounding box of that provisional path (grown by
+    ``margin`` cells), generate the belief set there (Alg. 3) and search it with BWTS; then follow
+    that tree (in box coordinates) like :class:`BWTSPlanner`. With ``reuse``, a learned wall that
+    some world of the current belief set has (the tree's own "wall" branch) keeps that set and its
+    tree and rollout tables; only a wall no world foresaw regenerates.
+    """
+
+    name = "bwts"
+
+    def __init__(self, iterations: int = 2000, rebuild_iterations: int | None = 500, c_e: float = 1.5,
+                 seed: int = 0, chance_rule: str = "sample", offsets: tuple[int, ...] = tuple(range(2, 9)),
+                 sparse_beyond: int = 5, margin: int = 1, rollout_targets: Sequence[str] = TARGETS,
+                 rollout_sweeps: Sequence[str] = SWEEPS, reuse: bool = False, backend: str = "auto") -> None:
+        self.options = dict(iterations=iterations, rebuild_iterations=rebuild_iterations, c_e=c_e, seed=seed,
+                            chance_rule=chance_rule, rollout_targets=rollout_targets, rollout_sweeps=rollout_sweeps,
+                            backend=backend)
+        self.offsets, self.sparse_beyond, self.margin = tuple(offsets), sparse_beyond, margin
+        self.reuse = reuse
+        self.generations = 0
+
+    def reset(self, knowledge: GridMap, start: Cell, goal: Cell) -> None:
+        self.goal = goal
+        self.inner: BWTSPlanner | None = None
+        self.box: Box | None = None
+        self.walls_seen = -1
+
+    def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
+        n_walls = int((knowledge.cells == WALL).sum())
+        stale = self.inner is None or not self.box.contains(cell)  # type: ignore[union-attr]
+        if not stale and n_walls != self.walls_seen:
+            stale = not (self.reuse and self.inner.belief.consistent_with(  # type: ignore[union-attr]
+                GridMap(self.box.crop(knowledge.cells))).any())  # type: ignore[union-attr]
+        if stale:
+            self._generate(knowledge, cell)
+        self.walls_seen = n_walls
+        box, inner = self.box, self.inner
+        assert box is not None and inner is not None
+        local = GridMap(box.crop(knowledge.cells).copy())
+        d = inner.decide(local, box.to_local(cell))
+        d.subgoal = box.to_global(d.subgoal)
+        return d
+
+    def _generate(self, knowledge: GridMap, cell: Cell) -> None:
+        path = astar(knowledge.cells != WALL, cell, self.goal).path
+        if not path:
+            raise NoPathError(f"no path from {cell} to the goal {self.goal} on the current map")
+        b = Box.around(path)
+        h, w = knowledge.shape
+        m = self.margin
+        self.box = Box(max(b.x0 - m, 0), max(b.y0 - m, 0), min(b.x1 + m, w - 1), min(b.y1 + m, h - 1))
+        belief = generate(knowledge, self.box, cell, self.goal, self.offsets, self.sparse_beyond)
+        self.inner = BWTSPlanner(belief, **self.options)
+        local = GridMap(self.box.crop(knowledge.cells).copy())
+        self.inner.reset(local, self.box.to_local(cell), self.box.to_local(self.goal))
+        self.generations += 1
+
+
+class RestartingBWTSPlanner:
+    """BWTS with a line-wall prior (W_h, W_v or W_hv) on a maze that is none of its worlds: the prior
+    models where the *next* wall is. At the start and at every new wall the belief set restarts
+    from the family, each world laid over the walls the map knows; worlds that contradict the map,
+    wall the agent's cell or the goal in, or cut the goal off are dropped, and the world "no wall
+    beyond the known ones" is always kept (the paper's no-prior InK-BWTS variant)."""
+
+    name = "bwts"
+
+    def __init__(self, prior: str, **options: object) -> None:
+        if prior not in ("h", "v", "hv"):
+            raise ValueError(f"a restarting prior is a line-wall family h, v or hv, got {prior!r}")
+        self.prior, self.options = prior, options
+        self.restarts = 0
+
+    def reset(self, knowledge: GridMap, start: Cell, goal: Cell) -> None:
+        self.goal = goal
+        self.inner: BWTSPlanner | None = None
+        self.walls_seen = -1
+
+    def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
+        n_walls = int((knowledge.cells == WALL).sum())
+        if self.inner is None or n_walls != self.walls_seen:
+            self._restart(knowledge, cell)
+            self.walls_seen = n_walls
+        assert self.inner is not None
+        return self.inner.decide(knowledge, cell)
+
+    def _restart(self, knowledge: GridMap, cell: Cell) -> None:
+        from ink.core.belief import line_world
+        from ink.core.grid import FREE
+        from ink.core.search import UNREACHABLE, distance_field
+
+        shape = knowledge.shape
+        known_wall, known_free = knowledge.cells == WALL, knowledge.cells == FREE
+        worlds, labels = [known_wall], ["known walls only"]
+        for o in ("h", "v") if self.prior == "hv" else (self.prior,):
+            lines, openings = (shape[0], shape[1]) if o == "h" else (shape[1], shape[0])
+            for line in range(1, lines - 1):
+                for opening in range(openings):
+                    w = line_world(shape, o, line, opening) | known_wall
+                    if (w & known_free).any() or w[cell[1], cell[0]] or w[self.goal[1], self.goal[0]]:
+                        continue
+                    if distance_field(w, self.goal)[cell[1], cell[0]] >= UNREACHABLE:
+                        continue
+                    worlds.append(w)
+                    labels.append(f"{o}:{line}:{opening}")
+        belief = BeliefSet(np.stack(worlds), tuple(labels))
+        self.inner = BWTSPlanner(belief, **self.options)  # type: ignore[arg-type]
+        self.inner.reset(knowledge, cell, self.goal)
+        self.restarts += 1
