@@ -244,9 +244,9 @@ def build_maze(ec: C.MazeEnvConf, layout: Layout | None = None) -> tuple[Any, Ce
 
         env: Any = PointEnv(layout, ec.resize, ec.noise, resolution=ec.resolution)
     else:
-        from ink.envs.mujoco import MuJoCoMaze
+        from ink.envs.mujoco import MAZES
 
-        env = MuJoCoMaze(layout, "point" if ec.name == "pointmaze" else "ant", resolution=ec.resolution)
+        env = MAZES[ec.name](layout, resolution=ec.resolution)
     free = layout.free_cells()
     start = _cell(ec.start) if ec.start is not None else free[0]
     goal = _cell(ec.goal) if ec.goal is not None else free[-1]

@@ -367,14 +367,14 @@ def test_the_continuous_plot_draws_rows_whose_runs_stopped_early(tmp_path):
 def test_an_ant_run_reports_its_lowest_up_axis_alike_live_and_from_its_trace(tmp_path):
     from ink.bench.antmaze import _row
     from ink.bench.continuous import one_run, results_from_trace
-    from ink.envs.mujoco import MuJoCoMaze
+    from ink.envs.mujoco import AntMaze
     from ink.trace import read_trace
     from ink.trace.messages import Subgoal
 
     overrides = ["env=antmaze", "env.start=[0,0]", "env.goal=[1,0]", "seed=4", "goals=1"]
     live = one_run(overrides, tmp_path / "t.mcap")
     again = results_from_trace(tmp_path / "t.mcap", overrides)
-    ups = [MuJoCoMaze.up_z(np.r_[np.zeros(3), q]) for m in read_trace(tmp_path / "t.mcap").on(Subgoal.channel)
+    ups = [AntMaze.up_z(np.r_[np.zeros(3), q]) for m in read_trace(tmp_path / "t.mcap").on(Subgoal.channel)
            for q in np.reshape(m.orientation, (-1, 4))]
     assert live.lowest_up == again.lowest_up == pytest.approx(min(ups))
     assert [g.samples for g in live.goals] == [g.samples for g in again.goals]

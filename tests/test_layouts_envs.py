@@ -94,10 +94,10 @@ def test_pointenv_step_follows_action_without_noise():
 def test_every_wall_block_maps_to_its_own_wall_cell_on_an_asymmetric_maze(kind):
     # the U is symmetric top to bottom: a mirrored block -> cell mapping passes there, not here
     from ink.envs.layouts import parse_layout
-    from ink.envs.mujoco import MuJoCoMaze
+    from ink.envs.mujoco import MAZES
 
     layout = parse_layout("....\n.#..\n..##\n#...\n")
-    env = MuJoCoMaze(layout, kind)
+    env = MAZES[kind](layout)
     try:
         walls = {(int(x), int(y)) for y, x in np.argwhere(layout.walls)}
         assert set(env._block_cell.values()) == walls and len(env._block_cell) == len(walls)
@@ -110,12 +110,12 @@ def test_every_wall_block_maps_to_its_own_wall_cell_on_an_asymmetric_maze(kind):
 def test_every_env_speaks_the_declared_protocols():
     from ink.envs import CellEnv, MazeEnv
     from ink.envs.gridworld import GridEnv
-    from ink.envs.mujoco import MuJoCoMaze
+    from ink.envs.mujoco import MAZES
 
     layout = load_layout("u")
     grid = GridEnv(np.zeros((3, 3), dtype=bool), (0, 0), (2, 2))
     assert isinstance(grid, CellEnv) and not isinstance(grid, MazeEnv)
-    mazes = [PointEnv(layout), MuJoCoMaze(layout, "point"), MuJoCoMaze(layout, "ant")]
+    mazes = [PointEnv(layout), MAZES["point"](layout), MAZES["ant"](layout)]
     for env in mazes:
         assert isinstance(env, MazeEnv), type(env).__name__
     for env in mazes[1:]:

@@ -8,11 +8,11 @@ from ink.lowlevel.policy import PolicyController, save_checkpoint
 
 @pytest.mark.parametrize("kind", ["point", "ant"])
 def test_mujoco_mazes_build_from_every_layout_and_step(kind):
-    from ink.envs.mujoco import MuJoCoMaze
+    from ink.envs.mujoco import MAZES
 
     for name in shipped_layouts():
         layout = load_layout(name)
-        env = MuJoCoMaze(layout, kind)
+        env = MAZES[kind](layout)
         free = layout.free_cells()
         obs, info = env.reset(seed=0, options={"start": free[0], "goal": free[-1]})
         assert info["cell"] == free[0], "InK's start cell, not the env's random reset"
@@ -53,13 +53,13 @@ def test_missing_checkpoint_is_a_clear_error():
 
 def test_pointmaze_u_is_solved_with_the_shipped_policy():
     from ink.loop.agent import Agent
-    from ink.envs.mujoco import MuJoCoMaze
+    from ink.envs.mujoco import MAZES
     from ink.core.grid import WALL, GridMap
     from ink.lowlevel.continuous import MonitoredExecutor
     from ink.lowlevel.policy import CHECKPOINT_DIR
     from ink.planners import make_planner
 
-    env = MuJoCoMaze(load_layout("u"), "point")
+    env = MAZES["point"](load_layout("u"))
     obs, _ = env.reset(seed=0, options={"start": (0, 0), "goal": (0, 2)})
     knowledge = GridMap.unknown(env.grid_shape)
     executor = MonitoredExecutor(PolicyController(CHECKPOINT_DIR / "pointmaze.pt"), radius=0.25, stall_steps=60, budget=300)
@@ -91,12 +91,12 @@ def test_normalised_ppo_checkpoint_matches_sb3_prediction(tmp_path):
 
 
 def test_shipped_ant_walks_to_the_next_cell_in_antmaze_u():
-    from ink.envs.mujoco import MuJoCoMaze
+    from ink.envs.mujoco import MAZES
     from ink.lowlevel.continuous import MonitoredExecutor
 
     from ink.core.grid import GridMap
 
-    env = MuJoCoMaze(load_layout("u"), "ant")
+    env = MAZES["ant"](load_layout("u"))
     known = GridMap.from_walls(env.layout.walls)  # the U's walls are known: brushing them is no news
     for seed in (0, 1):
         controller = PolicyController("antmaze", carrot=0.6, stochastic=True, seed=seed)

@@ -44,27 +44,16 @@ def torso_up_z(quaternion: np.ndarray) -> np.ndarray:
 
 
 class MuJoCoMaze(gym.Env):
-    """Common wrapper; ``kind`` is ``"point"`` or ``"ant"``."""
+    """One maze env for every body, subclassed per body as gymnasium-robotics' ``MazeEnv`` is
+    (:class:`PointMaze`, :class:`AntMaze`): the maze owns its cell <-> position maps and contacts;
+    a body says how its env is made and what its observation holds."""
 
     metadata = {"render_modes": []}
 
-    def __init__(self, layout: Layout, kind: str = "point", resolution: int = 1, seed: int | None = None,
-                 flip_height: float = 0.3, flip_up: float = 0.0) -> None:
-        # the ant has failed when its torso is below flip_height or its up axis's z below flip_up
-        # (0: past lying on its side); an ant that can right itself fails only on its back
-        # (ink.lowlevel.recovery, lowlevel.righting)
-        self.layout, self.kind, self.flip_height, self.flip_up = layout, kind, flip_height, flip_up
+    def __init__(self, layout: Layout, resolution: int = 1, seed: int | None = None) -> None:
+        self.layout = layout
         maze_map = layout.maze_map(border=True)
-        if kind == "point":
-            from gymnasium_robotics.envs.maze.point_maze import PointMazeEnv
-
-            self.inner = PointMazeEnv(maze_map=maze_map, continuing_task=True, reset_target=False)
-        elif kind == "ant":
-            from gymnasium_robotics.envs.maze.ant_maze_v5 import AntMazeEnv
-
-            self.inner = AntMazeEnv(maze_map=maze_map, continuing_task=True, reset_target=False)
-        else:
-            raise ValueError(f"unknown MuJoCo maze kind {kind!r}: use 'point' or 'ant'")
+        self.inner = self._make(maze_map)
         maze = self.inner.maze
         scale = float(maze.maze_size_scaling)
         self.rows_total = len(maze_map)
@@ -78,9 +67,22 @@ class MuJoCoMaze(gym.Env):
         self._block_cell = self._blocks()
         self._seed = seed
 
+    # -- what a body defines ---------------------------------------------------------------------
+    def _make(self, maze_map: list[list[int]]) -> Any:
+        """The gymnasium-robotics env of this body on ``maze_map``."""
+        raise NotImplementedError
+
+    def _body(self) -> Any:
+        """The MuJoCo env of the body inside it (its model and data)."""
+        raise NotImplementedError
+
+    def _rest(self, observation: np.ndarray) -> np.ndarray:
+        """What follows the position in InK's flat observation."""
+        raise NotImplementedError
+
     def _mj(self) -> tuple[Any, Any]:
-        inner = self.inner.point_env if self.kind == "point" else self.inner.ant_env
-        return inner.model, inner.data
+        body = self._body()
+        return body.model, body.data
 
     def _blocks(self) -> dict[int, Cell]:
         """MuJoCo geom id -> knowledge cell, for the maze's wall blocks (named block_<row>_<col>)."""
@@ -97,9 +99,7 @@ class MuJoCoMaze(gym.Env):
         return out
 
     def _flat(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        # point: the velocity; ant: torso z, orientation, 8 joints, 14 velocities (contact forces dropped)
-        rest = obs["observation"][2:] if self.kind == "point" else obs["observation"][:27]
-        return np.concatenate([obs["achieved_goal"], rest]).astype(np.float64)
+        return np.concatenate([obs["achieved_goal"], self._rest(obs["observation"])]).astype(np.float64)
 
     def _gym_cell(self, cell: Cell) -> np.ndarray:
         r = self.abstraction.resolution
@@ -117,28 +117,16 @@ class MuJoCoMaze(gym.Env):
         return obs
 
     def state_extras(self, obs: np.ndarray) -> dict:
-        if self.kind != "ant":
-            return {}
-        return {"orientation": [float(v) for v in obs[3:7]], "joints": [float(v) for v in obs[7:15]]}
+        """What the trace records of the body beside its position (nothing, for the point)."""
+        return {}
 
     def velocity(self, obs: np.ndarray) -> np.ndarray:
-        """The planar velocity: right after the position (point), or in the torso's velocities (ant)."""
-        return np.asarray(obs[2:4] if self.kind == "point" else obs[15:17], dtype=np.float64)
+        """The planar velocity."""
+        raise NotImplementedError
 
     def failed(self, obs: np.ndarray) -> bool:
-        """The low level cannot go on: the ant flipped (the point never fails)."""
-        return self.flipped(obs)
-
-    @staticmethod
-    def up_z(obs: np.ndarray) -> float:
-        """The z component of the ant torso's up axis (1 upright, 0 on its side, -1 on its back)."""
-        return float(torso_up_z(np.asarray(obs[3:7], dtype=np.float64)))
-
-    def flipped(self, obs: np.ndarray) -> bool:
-        """The ant's torso is too low or upside down: it cannot walk on."""
-        if self.kind != "ant":
-            return False
-        return bool(obs[2] < self.flip_height or self.up_z(obs) < self.flip_up)
+        """The low level cannot go on (the point never fails)."""
+        return False
 
     # -- gymnasium API ---------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -168,3 +156,68 @@ class MuJoCoMaze(gym.Env):
 
     def close(self) -> None:
         self.inner.close()
+
+
+class PointMaze(MuJoCoMaze):
+    """PointMaze v3: InK's observation is the position and the velocity."""
+
+    def _make(self, maze_map: list[list[int]]) -> Any:
+        from gymnasium_robotics.envs.maze.point_maze import PointMazeEnv
+
+        return PointMazeEnv(maze_map=maze_map, continuing_task=True, reset_target=False)
+
+    def _body(self) -> Any:
+        return self.inner.point_env
+
+    def _rest(self, observation: np.ndarray) -> np.ndarray:
+        return observation[2:]
+
+    def velocity(self, obs: np.ndarray) -> np.ndarray:
+        return np.asarray(obs[2:4], dtype=np.float64)
+
+
+class AntMaze(MuJoCoMaze):
+    """AntMaze v5: InK's observation is the position, the torso's height and orientation, the 8
+    joint angles and the 14 velocities (contact forces dropped). The ant has failed when its torso
+    is below ``flip_height`` or its up axis's z below ``flip_up`` (0: past lying on its side; an
+    ant that can right itself fails only on its back: ``lowlevel.righting``)."""
+
+    def __init__(self, layout: Layout, resolution: int = 1, seed: int | None = None,
+                 flip_height: float = 0.3, flip_up: float = 0.0) -> None:
+        self.flip_height, self.flip_up = flip_height, flip_up
+        super().__init__(layout, resolution, seed)
+
+    def _make(self, maze_map: list[list[int]]) -> Any:
+        from gymnasium_robotics.envs.maze.ant_maze_v5 import AntMazeEnv
+
+        return AntMazeEnv(maze_map=maze_map, continuing_task=True, reset_target=False)
+
+    def _body(self) -> Any:
+        return self.inner.ant_env
+
+    def _rest(self, observation: np.ndarray) -> np.ndarray:
+        return observation[:27]
+
+    def state_extras(self, obs: np.ndarray) -> dict:
+        return {"orientation": [float(v) for v in obs[3:7]], "joints": [float(v) for v in obs[7:15]]}
+
+    def velocity(self, obs: np.ndarray) -> np.ndarray:
+        """The torso's planar velocity."""
+        return np.asarray(obs[15:17], dtype=np.float64)
+
+    def failed(self, obs: np.ndarray) -> bool:
+        """The ant flipped: it cannot walk on."""
+        return self.flipped(obs)
+
+    @staticmethod
+    def up_z(obs: np.ndarray) -> float:
+        """The z component of the ant torso's up axis (1 upright, 0 on its side, -1 on its back)."""
+        return float(torso_up_z(np.asarray(obs[3:7], dtype=np.float64)))
+
+    def flipped(self, obs: np.ndarray) -> bool:
+        """The ant's torso is too low or upside down."""
+        return bool(obs[2] < self.flip_height or self.up_z(obs) < self.flip_up)
+
+
+#: the maze env of each ``env=`` option and of each body (``"point"``, ``"ant"``)
+MAZES: dict[str, type[MuJoCoMaze]] = {"pointmaze": PointMaze, "antmaze": AntMaze, "point": PointMaze, "ant": AntMaze}

@@ -42,9 +42,9 @@ class ReachArena(gym.Env):
         if cfg.env == "pointenv":
             self.env: Any = PointEnv(layout, resize=cfg.resize, noise=cfg.noise)
         elif cfg.env in ("pointmaze", "antmaze"):
-            from ink.envs.mujoco import MuJoCoMaze
+            from ink.envs.mujoco import MAZES
 
-            self.env = MuJoCoMaze(layout, "point" if cfg.env == "pointmaze" else "ant")
+            self.env = MAZES[cfg.env](layout)
         else:
             raise ValueError(f"no training arena for env {cfg.env!r}: use pointenv, pointmaze or antmaze")
         ab = self.env.abstraction
