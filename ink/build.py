@@ -90,6 +90,7 @@ class Run:
     goals: list[Cell]  # the goal sequence: ``goal``, then ``config.goals - 1`` random free cells
     seeds: Seeds
     checkpoint: Path | None = None  # the low level's weights, if it has any
+    righting_checkpoint: Path | None = None  # the ant's learned righting policy's, if it has one
 
     def agent(self, emit: Emit = discard) -> Any:
         """The InK loop (:class:`ink.loop.agent.Agent`), or SoRB's own (:class:`ink.loop.sorb.SorbAgent`)."""
@@ -188,10 +189,10 @@ def build(cfg: DictConfig | C.RunConfig, layout: Layout | None = None) -> Run:
         from ink.lowlevel.discrete import DiscreteMove
 
         lowlevel: Any = DiscreteMove()
-        checkpoint = None
+        checkpoint = righting = None
     elif rc.env.name in MAZE_ENVS:
         env, start, goal = build_maze(rc.env, layout)
-        lowlevel, checkpoint = build_lowlevel(rc.lowlevel, rc.env, env, seeds)
+        lowlevel, checkpoint, righting = build_lowlevel(rc.lowlevel, rc.env, env, seeds)
     else:
         raise C.ConfigError(f"env.name: {rc.env.name!r} is not an env; use env=grid, pointenv, pointmaze or antmaze")
     if rc.planner.name == "sorb":
@@ -200,7 +201,7 @@ def build(cfg: DictConfig | C.RunConfig, layout: Layout | None = None) -> Run:
     else:
         planner = build_planner(rc.planner, rc.env.name, env.grid_shape, start, goal, seeds.planner)
     return Run(rc, env, planner, lowlevel, start, goal, goal_sequence(env, start, goal, rc.goals, seeds.goals), seeds,
-               checkpoint)
+               checkpoint, righting)
 
 
 def check_sorb(rc: C.RunConfig, checkpoint: Path | None) -> None:
@@ -255,10 +256,12 @@ def build_maze(ec: C.MazeEnvConf, layout: Layout | None = None) -> tuple[Any, Ce
     return env, (start[0] * r, start[1] * r), (goal[0] * r, goal[1] * r)
 
 
-def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seeds: Seeds) -> tuple[LowLevel, Path | None]:
-    """The monitored executor with the configured controller (scripted, policy, or the ant's), and
-    the checkpoint it acts with (None for the scripted controller)."""
+def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seeds: Seeds) -> tuple[LowLevel, Path | None, Path | None]:
+    """The monitored executor with the configured controller (scripted, policy, or the ant's), the
+    checkpoint it acts with (None for the scripted controller) and the ant's righting policy's."""
     from ink.lowlevel.continuous import MonitoredExecutor, ScriptedController
+
+    righting = None
 
     if lc.name == "scripted":
         if ec.name == "antmaze" or ec.scripted is None:
@@ -289,7 +292,6 @@ def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seeds: Seeds) -> tuple[
         if lc.name == "ant":
             from ink.lowlevel.recovery import Recovery
 
-            righting = None
             if lc.righting:
                 try:
                     righting = PolicyController(lc.righting, stochastic=lc.stochastic, seed=seeds.righting)
@@ -300,7 +302,8 @@ def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seeds: Seeds) -> tuple[
                 env.flip_height, env.flip_up = 0.0, lc.give_up  # it can get up from its side: failed only on its back
             controller = Recovery(controller, env.abstraction, env.action_space, lc, seeds.recovery, righting=righting,
                                   up=env.up_z)
-    return MonitoredExecutor(controller, lc.radius, ec.executor.stall_steps, ec.executor.budget), checkpoint
+    righting_path = None if righting is None else righting.path
+    return MonitoredExecutor(controller, lc.radius, ec.executor.stall_steps, ec.executor.budget), checkpoint, righting_path
 
 
 def planner_options(pc: Any) -> dict[str, Any]:
