@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from ink.lowlevel.policy import goal_observation
-from ink.lowlevel.train import ReachArena, TrainConfig
+from ink.config import TrainConfig
+from ink.lowlevel.arenas import ReachArena
 
 
 def _quat_mul(a, b):
@@ -216,7 +217,7 @@ def test_critic_warmup_needs_a_warm_started_ppo():
 
 
 def test_the_righting_arena_starts_tilted_and_shows_no_target():
-    from ink.lowlevel.train import RightingArena, arena
+    from ink.lowlevel.arenas import RightingArena, arena
 
     cfg = TrainConfig(env="antmaze", task="right", right_tilt=(60.0, 100.0), episode_steps=50, seed=2)
     env = arena(cfg)
@@ -231,7 +232,7 @@ def test_the_righting_arena_starts_tilted_and_shows_no_target():
 
 
 def test_righting_starts_from_recorded_falls_moved_to_a_free_cell(tmp_path):
-    from ink.lowlevel.train import RightingArena
+    from ink.lowlevel.arenas import RightingArena
 
     base = RightingArena(TrainConfig(env="antmaze", task="right", seed=3))
     base.reset(seed=1)

@@ -17,7 +17,7 @@ import numpy as np
 
 from ink.config import TrainConfig
 from ink.lowlevel.policy import PolicyController
-from ink.lowlevel.train import ReachArena
+from ink.lowlevel.arenas import ReachArena
 
 
 def record_falls(checkpoint: str, falls: int, below: float, carrot: float, layouts: tuple[str, ...],

@@ -1,12 +1,6 @@
-"""Pretraining the goal-conditioned SAC low level in an obstacle-free arena, with a curriculum.
-
-Each episode starts at a random position and draws its goal at a random distance whose maximum
-grows linearly over training (the paper's curriculum). Reward: 1 on reaching the goal (the
-episode ends), 0 otherwise (sparse, the default), plus optional shaping for the ant: progress
-toward the goal (``shaping``), a penalty for falling that also ends the episode (``fall_penalty``,
-``min_up``, ``max_height``) and a control cost. Observation: :func:`ink.lowlevel.policy.goal_observation`.
-No HER: the curriculum keeps early goals close enough for random exploration to find them.
-"""
+"""Pretraining the goal-conditioned low level (SAC, PPO for the ant) in the arenas of
+:mod:`ink.lowlevel.arenas`, with a curriculum: resumable state, snapshots, the maze evaluation's
+choice of snapshot, the weights-only result and its curve."""
 
 from __future__ import annotations
 
@@ -16,232 +10,12 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any, Callable
 
-import gymnasium as gym
 import numpy as np
 
 from ink.config import TrainConfig
-from ink.envs.layouts import Layout, load_layout
-from ink.envs.pointenv import PointEnv
-from ink.lowlevel.policy import goal_observation, heading_yaw
+from ink.lowlevel.arenas import arena, success_rate
 
 
-class ReachArena(gym.Env):
-    """Reach a nearby goal in an obstacle-free arena of the chosen env; ``max_goal`` is the
-    curriculum's knob. Observation: ``[(goal - position) / cell size, *env extras]``."""
-
-    def __init__(self, cfg: TrainConfig) -> None:
-        self.cfg = cfg
-        if cfg.arena_layouts:
-            layout = load_layout(cfg.arena_layouts[cfg.seed % len(cfg.arena_layouts)])
-        else:
-            walls = np.zeros((cfg.arena, cfg.arena), dtype=bool)
-            if cfg.arena_walls:
-                rng = np.random.default_rng(cfg.seed)
-                walls.reshape(-1)[rng.choice(walls.size, cfg.arena_walls, replace=False)] = True
-            layout = Layout("arena", walls)
-        if cfg.env == "pointenv":
-            self.env: Any = PointEnv(layout, resize=cfg.resize, noise=cfg.noise)
-        elif cfg.env in ("pointmaze", "antmaze"):
-            from ink.envs.mujoco import MAZES
-
-            self.env = MAZES[cfg.env](layout)
-        else:
-            raise ValueError(f"no training arena for env {cfg.env!r}: use pointenv, pointmaze or antmaze")
-        ab = self.env.abstraction
-        self.scale = float(ab.scale)
-        self.low = np.array(ab.origin)
-        self.high = self.low + np.array(layout.shape[::-1]) * self.scale
-        sample, _ = self.env.reset(seed=cfg.seed)
-        n = len(sample)
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
-        self.action_space = self.env.action_space
-        self.max_goal = cfg.max_goal_start
-        self.t = 0
-        self.raw = sample
-        self.last_action: np.ndarray | None = None  # for smooth_cost; kept while the body goes on
-
-    def _obs(self) -> np.ndarray:
-        return goal_observation(self.raw, self.goal, self.scale, self.cfg.obs_frame, self.cfg.max_goal_end)
-
-    def _distance(self) -> float:
-        return float(np.linalg.norm(self.goal - self.raw[:2])) / self.scale
-
-    def fell(self) -> bool:
-        """The ant flipped, or (training only) tilted past ``min_up`` or jumped above ``max_height``."""
-        if self.env.failed(self.raw):
-            return True
-        if self.cfg.env != "antmaze":
-            return False
-        return bool(self.env.up_z(self.raw) < self.cfg.min_up or self.raw[2] > self.cfg.max_height)
-
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
-        rng = self.np_random
-        if (seed is None and self.t and not self.fell() and self.cfg.continue_episodes
-                and rng.random() < self.cfg.continue_episodes):
-            self.goal, self.t = self._draw_goal(), 0  # the same body, a new goal
-            return self._obs(), {}
-        self._fresh_body(seed)
-        if self.cfg.env == "pointenv":  # anywhere in the cell, not only its centre
-            self.env.pos = self.raw = self.raw + rng.uniform(-0.4, 0.4, size=2) * self.scale
-        self.goal, self.t = self._draw_goal(), 0
-        walls = np.argwhere(self.env.layout.walls)
-        if len(walls) and rng.random() < self.cfg.wall_goals:
-            y, x = walls[int(rng.integers(len(walls)))]
-            self.goal = self.env.abstraction.center((int(x), int(y)))
-        return self._obs(), {}
-
-    def _fresh_body(self, seed: int | None) -> None:
-        """A new body in a random free cell (the env's own reset noise)."""
-        free = self.env.layout.free_cells()
-        cell = free[int(self.np_random.integers(len(free)))]
-        self.raw, _ = self.env.reset(seed=None if seed is None else int(seed), options={"start": cell, "goal": cell})
-        self.last_action = None
-
-    def _action_cost(self, action: np.ndarray) -> float:
-        """``ctrl_cost`` on the action's size and ``smooth_cost`` on its change since the last step."""
-        cost = self.cfg.ctrl_cost * float(np.sum(np.square(action))) if self.cfg.ctrl_cost else 0.0
-        if self.cfg.smooth_cost:
-            last = self.last_action if self.last_action is not None else action
-            cost += self.cfg.smooth_cost * float(np.sum(np.square(np.asarray(action) - last)))
-        self.last_action = np.array(action, dtype=np.float64)
-        return cost
-
-    def _draw_goal(self, free: bool = False) -> np.ndarray:
-        """A free point at the curriculum's distance from the agent, inside the arena; or (``cell_goals``)
-        the centre of a neighbour of its cell, as the InK loop's subgoals (``free``: not a wall cell)."""
-        rng, pos = self.np_random, self.raw[:2]
-        if self.cfg.cell_goals and rng.random() < self.cfg.cell_goals:
-            cells = self._neighbours(free)
-            if cells:
-                return self.env.abstraction.center(cells[int(rng.integers(len(cells)))])
-        margin = 0.15 * self.scale
-        # the ant: sometimes a goal behind it (within 60 degrees of its back), so that it turns round
-        behind = self.cfg.env == "antmaze" and self.cfg.turn_goals and rng.random() < self.cfg.turn_goals
-        for _ in range(100):
-            d = rng.uniform(self.cfg.min_goal, max(self.max_goal, self.cfg.min_goal + 1e-3)) * self.scale
-            ang = heading_yaw(self.raw[3:7]) + np.pi + rng.uniform(-np.pi / 3, np.pi / 3) if behind else rng.uniform(0, 2 * np.pi)
-            goal = pos + d * np.array([np.cos(ang), np.sin(ang)])
-            if ((goal > self.low + margin) & (goal < self.high - margin)).all() and self._in_sight(goal):
-                break
-        return goal
-
-    def _neighbours(self, free: bool) -> list[tuple[int, int]]:
-        """The 4-neighbours (x, y) of the agent's cell inside the arena, wall cells too unless ``free``."""
-        x, y = self._layout_cell(self.raw[:2])
-        h, w = self.env.layout.walls.shape
-        return [(x + dx, y + dy) for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1))
-                if 0 <= x + dx < w and 0 <= y + dy < h and not (free and self.env.layout.walls[y + dy, x + dx])]
-
-    def _in_sight(self, goal: np.ndarray) -> bool:
-        """No wall cell on the straight line from the agent to ``goal`` (the goal included)."""
-        pos = self.raw[:2]
-        return not any(self._in_wall(pos + f * (goal - pos)) for f in np.linspace(0.0, 1.0, 17)[1:])
-
-    def _layout_cell(self, point: np.ndarray) -> tuple[int, int]:
-        """The layout cell (x, y) a point lies in, unclamped (outside the arena: out of range)."""
-        gx, gy = ((point - self.low) // self.scale).astype(int)
-        return int(gx), int(gy)
-
-    def _in_wall(self, point: np.ndarray) -> bool:
-        gx, gy = self._layout_cell(point)
-        h, w = self.env.layout.walls.shape
-        return bool(0 <= gx < w and 0 <= gy < h and self.env.layout.walls[gy, gx])
-
-    def step(self, action: np.ndarray):
-        if self.cfg.goal_switch and self.np_random.random() < self.cfg.goal_switch:
-            self.goal = self._draw_goal()
-        before = self._distance()
-        self.raw, _, _, _, info = self.env.step(self.cfg.action_scale * np.asarray(action))
-        if info.get("collision") is not None and self._in_wall(self.goal):
-            self.goal = self._draw_goal(free=True)  # the bump: turn to a free goal, as the InK loop would
-            before = self._distance()
-        self.t += 1
-        after = self._distance()
-        reached = after <= self.cfg.goal_radius
-        fell = self.fell()
-        reward = float(reached) + self.cfg.shaping * (before - after) - self.cfg.fall_penalty * fell
-        reward -= self._action_cost(action)
-        if self.cfg.tilt_cost and self.cfg.env == "antmaze":
-            reward -= self.cfg.tilt_cost * (1.0 - self.env.up_z(self.raw))
-        return (self._obs(), reward, reached or fell, self.t >= self.cfg.episode_steps,
-                {"is_success": reached})
-
-
-class RightingArena(ReachArena):
-    """The ant starts tilted over (``right_tilt`` degrees from upright, about a random horizontal
-    axis, tumbling a little) and must get back on its feet: reward for the rise of its up axis, 1 on
-    standing (up-z above 0.9), the episode lost when it lies on its back (up-z below -0.9). It sees
-    what the walking policy sees with the target at its own position, so one observation serves both."""
-
-    def __init__(self, cfg: TrainConfig) -> None:
-        super().__init__(cfg)
-        self.falls = None
-        if cfg.right_starts:
-            with np.load(cfg.right_starts, allow_pickle=False) as z:
-                self.falls = (z["qpos"], z["qvel"])
-
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        gym.Env.reset(self, seed=seed)
-        import mujoco
-
-        rng = self.np_random
-        self._fresh_body(seed)
-        model, data = self.env.model, self.env.data
-        if self.falls is not None and rng.random() < 0.5:  # a recorded fall, moved to this cell
-            k = int(rng.integers(len(self.falls[0])))
-            xy = data.qpos[:2].copy()
-            data.qpos[:] = self.falls[0][k]
-            data.qpos[:2] = xy
-            data.qvel[:] = self.falls[1][k]
-        else:
-            tilt = np.radians(rng.uniform(*self.cfg.right_tilt))
-            axis = rng.normal(size=2)
-            axis /= np.linalg.norm(axis)
-            half = np.sin(tilt / 2)
-            data.qpos[3:7] = [np.cos(tilt / 2), axis[0] * half, axis[1] * half, 0.0]
-            data.qpos[2] = 1.3  # clear of the floor whatever the tilt: it lands as a fall does
-            data.qvel[:] = 0.0
-            data.qvel[3:5] = rng.normal(0.0, 0.5, size=2)  # a fall is still turning
-        mujoco.mj_forward(model, data)
-        self.raw = self.env.step(np.zeros(self.action_space.shape))[0]
-        self.goal, self.t = self.raw[:2].copy(), 0
-        return self._obs(), {}
-
-    def step(self, action: np.ndarray):
-        before = self.env.up_z(self.raw)
-        self.raw, _, _, _, _ = self.env.step(self.cfg.action_scale * np.asarray(action))
-        self.goal = self.raw[:2].copy()
-        self.t += 1
-        up = self.env.up_z(self.raw)
-        righted, lost = up > 0.9, up < -0.9
-        reward = float(righted) - float(lost) + 2.0 * (up - before) - self._action_cost(action)
-        return self._obs(), reward, righted or lost, self.t >= self.cfg.episode_steps, {"is_success": righted}
-
-
-def arena(cfg: TrainConfig) -> ReachArena:
-    """The training env of ``cfg.task``."""
-    return RightingArena(cfg) if cfg.task == "right" else ReachArena(cfg)
-
-
-def success_rate(actor: Any, cfg: TrainConfig, distance: float, episodes: int, seed: int) -> float:
-    """Fraction of goals at exactly ``distance`` cells reached within an episode by ``actor(obs)``."""
-    env = arena(cfg)
-    env.cfg = TrainConfig(**{**asdict(cfg), "min_goal": distance, "max_goal_start": distance,
-                             "goal_switch": 0.0, "wall_goals": 0.0, "cell_goals": 0.0})  # one free goal per episode
-    env.max_goal = distance
-    wins = 0
-    for i in range(episodes):
-        obs, _ = env.reset(seed=seed + i)
-        for _ in range(cfg.episode_steps):
-            obs, _, term, trunc, info = env.step(actor(obs))
-            if term or trunc:
-                wins += int(info["is_success"])  # a fall also terminates
-                break
-    return wins / episodes
-
-
-#: settings that a resumed training may change: how long it runs and how it is evaluated and saved
 RESUMABLE_CHANGES = ("total_steps", "eval_every", "eval_episodes", "checkpoint_every", "maze_eval_seeds")
 
 
@@ -341,8 +115,8 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
         def _on_step(self) -> bool:
             t = self.model.num_timesteps
             frac = min(1.0, t / (cfg.curriculum_fraction * cfg.total_steps))
-            for arena in arenas:
-                arena.max_goal = cfg.max_goal_start + frac * (cfg.max_goal_end - cfg.max_goal_start)
+            for each in arenas:
+                each.max_goal = cfg.max_goal_start + frac * (cfg.max_goal_end - cfg.max_goal_start)
             step = len(arenas)
             self.bar.update(step)
             if cfg.critic_warmup and cfg.critic_warmup <= t < cfg.critic_warmup + step:
