@@ -8,6 +8,9 @@ compose API over ``conf/``): a bench option is a Hydra override, and :func:`comm
 Seeds: a run has one ``seed``; :class:`Seeds` derives the env-noise, low-level, planner and
 random-goal seeds from it with numpy's ``SeedSequence`` (independent streams), the same way
 wherever the run is built.
+
+About 420 lines, as the one place where each component is assembled from its config (and the
+checks before Hydra runs: :func:`config_error`, :func:`parse_overrides`).
 """
 
 from __future__ import annotations

@@ -8,6 +8,9 @@ selects its schema with ``defaults: [/schema/<group>/<name>@_here_, _self_]``.
 :func:`validate` turns a composed config into these objects (running the value checks); a
 :class:`ConfigError` is a user error: ``ink.run`` prints it in one or two lines, without a
 traceback, and exits with :data:`ink.loop.outcome.EXIT_USAGE`.
+
+Every schema is in this one module (about 450 lines): every key a user can set, its type and its
+check, read in one place beside ``conf/``'s values.
 """
 
 from __future__ import annotations
