@@ -246,7 +246,7 @@ def build_maze(ec: C.MazeEnvConf, layout: Layout | None = None) -> tuple[Any, Ce
     if ec.name == "pointenv":
         from ink.envs.pointenv import PointEnv
 
-        env: Any = PointEnv(layout, ec.resize, ec.noise, resolution=ec.resolution)
+        env: Any = PointEnv(layout, ec.resize, ec.noise, ec.substeps, resolution=ec.resolution)
     else:
         from ink.envs.mujoco import MAZES
 

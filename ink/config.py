@@ -92,6 +92,7 @@ class BWTSConf:
     rollout_sweeps: list[str] = MISSING
     offsets: list[int] = MISSING
     sparse_beyond: int = MISSING
+    margin: int = MISSING
     reuse: bool = MISSING
     backend: str = MISSING
 
@@ -101,6 +102,7 @@ class BWTSConf:
         _check(self.iterations >= 1, "planner.iterations", f"must be >= 1, got {self.iterations}")
         _check(self.rebuild_iterations >= 1, "planner.rebuild_iterations", f"must be >= 1, got {self.rebuild_iterations}")
         _check(self.c_e > 0, "planner.c_e", f"the LCB exploration constant must be > 0, got {self.c_e}")
+        _check(self.margin >= 0, "planner.margin", f"cells around the A* path's box must be >= 0, got {self.margin}")
         _check(self.chance_rule in ("sample", "deterministic"), "planner.chance_rule",
                f"use 'sample' or 'deterministic', got {self.chance_rule!r}")
         _check(self.belief is None or _prior(self.belief), "planner.belief",
@@ -220,11 +222,13 @@ class MazeEnvConf:
 class PointEnvConf(MazeEnvConf):
     resize: int = MISSING
     noise: float = MISSING
+    substeps: int = MISSING  # integration substeps of a step (walls checked at each)
 
     def __post_init__(self) -> None:
         super().__post_init__()
         _check(self.resize > 0, "env.resize", f"world units per maze cell must be > 0, got {self.resize}")
         _check(self.noise >= 0, "env.noise", f"the action noise std must be >= 0, got {self.noise}")
+        _check(self.substeps >= 1, "env.substeps", f"must be >= 1, got {self.substeps}")
 
 
 # -- low levels -----------------------------------------------------------------------------------

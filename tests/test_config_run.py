@@ -438,6 +438,7 @@ def _settings(obj, depth: int = 5, seen=None) -> list:
     (["env=antmaze"], "env.executor.stall_steps", "33"),
     (["env=pointenv"], "lowlevel.radius", "0.317"),
     (["env=pointenv"], "lowlevel.carrot", "1.1"),
+    (["env=pointenv"], "env.substeps", "7"),
     (["env=pointenv", "lowlevel=scripted"], "lowlevel.radius", "0.317"),
     (["env=pointenv", "lowlevel=scripted"], "lowlevel.gain", "3.3"),
     (["env=pointenv", "lowlevel=scripted"], "lowlevel.damping", "0.33"),

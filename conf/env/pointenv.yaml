@@ -6,6 +6,7 @@ name: pointenv
 layout: four_rooms   # u, four_rooms, medium, hard, or a path to a layout file
 resize: 2            # world units per maze cell
 noise: 0.1           # std of the Gaussian action noise
+substeps: 10         # integration substeps of a step (walls are checked at each)
 resolution: 1        # knowledge-map cells per maze cell
 start: null          # [x, y] maze cell; null = the first free cell (bottom-left)
 goal: null           # null = the last free cell (top-right)

@@ -12,5 +12,6 @@ rollout_targets: [goal, left_mid, right_mid, bottom_mid, top_mid]   # primary ta
 rollout_sweeps: [left, right]   # sweep rules (left/up-first, right/down-first)
 offsets: [2, 3, 4, 5, 6, 7, 8]  # InK-BWTS: wall offsets from the agent (reduced set: [1, 2, 5, 9])
 sparse_beyond: 5        # InK-BWTS: walls farther than this keep every other opening
+margin: 1               # InK-BWTS: cells added around the A* path's bounding box where belief sets are generated
 reuse: false           # InK-BWTS: keep the belief set, its tree and rollout tables when a learned wall is one of its worlds' (only an unforeseen wall regenerates)
 backend: auto           # the tree search: auto (compiled where the install built it), c, or python (the reference)
