@@ -84,7 +84,7 @@ def summary(run: Run, results: list[GoalResult]) -> dict[str, Any]:
     """The run in one line: its outcome (the last goal's), goals reached, steps and samples over all
     goals, the first and the last goal's own, and the goals' seconds."""
     first, last = (results[0], results[-1]) if results else (None, None)
-    return {"outcome": last.outcome if last else Outcome.INTERRUPTED, "goals_reached": sum(r.reached for r in results),
+    return {"outcome": str(last.outcome if last else Outcome.INTERRUPTED), "goals_reached": sum(r.reached for r in results),
             "goals": len(run.goals) + int(run.config.revisit), "steps": sum(r.steps for r in results),
             "samples": sum(r.samples for r in results),
             "first_goal_steps": first.steps if first else 0, "first_goal_samples": first.samples if first else 0,

@@ -171,7 +171,7 @@ def test_the_printed_summary_gives_totals_and_names_first_and_last_goal(tmp_path
     assert result["steps"] == sum(m.steps for m in ends) and result["samples"] == sum(m.samples for m in ends)
     assert (result["first_goal_steps"], result["first_goal_samples"]) == (ends[0].steps, ends[0].samples)
     assert (result["last_goal_steps"], result["last_goal_samples"]) == (ends[-1].steps, ends[-1].samples)
-    assert f"'steps': {result['steps']}" in res.stdout
+    assert f"'steps': {result['steps']}" in res.stdout and "'outcome': 'reached'" in res.stdout  # plain words, not an enum's repr
 
 
 def test_empty_benches_and_unwritable_outputs_are_refused_before_any_run(tmp_path):
