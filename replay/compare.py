@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from ink.loop.agent import Agent
-from ink.loop.monitor import Event
+from ink.lowlevel.monitor import Event
 from ink.loop.outcome import Outcome
 from ink.planners.base import NoPathError
 from ink.trace import Subgoal

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ink.loop.monitor import Event
+from ink.lowlevel.monitor import Event
 from ink.loop.outcome import Outcome
 from ink.trace import EpisodeMsg, KnowledgeUpdate, Subgoal, WorldMsg
 from replay.rebuild import Recorded, load

@@ -5,7 +5,7 @@ from ink.core.grid import WALL, GridMap
 from ink.envs.layouts import parse_layout
 from ink.envs.pointenv import PointEnv
 from ink.loop.agent import Agent
-from ink.loop.monitor import observations
+from ink.lowlevel.monitor import observations
 from ink.lowlevel.continuous import MonitoredExecutor, ScriptedController
 from ink.lowlevel.policy import CHECKPOINT_DIR, PolicyController
 from ink.planners import make_planner

@@ -13,10 +13,10 @@ def sample_messages():
         WorldMsg(0, "grid", "h:3:5", ["..", "#."], ["..", "#."], 1.0, [0.0, 0.0], 1, [0, 0], [1, 1]),
         EpisodeMsg(0, [0, 0], [9, 9], "running", 0, 0, 0.0, 0, [10, 10]),
         KnowledgeUpdate(0, [0, 0], "free"),
-        Subgoal(0, 0, 0, [0, 0], [0, 1], "dstar", 0.001, [0, 0], [MonitorEvent("bump", [0, 1])], [0.0, 0.0],
+        Subgoal(0, 0, 0, [0, 0], [0, 1], "dstar", 0.001, [0, 0], [MonitorEvent("bump", (0, 1))], [0.0, 0.0],
                 expected_cost=18.0, work=12, path=[[0, 0], [0, 1], [0, 2]]),
         KnowledgeUpdate(1, [0, 1], "wall"),
-        Subgoal(1, 0, 1, [0, 0], [1, 0], "bwts", 0.002, [1, 0], [MonitorEvent("reached", [1, 0])], [1.0, 0.0, 1.5, 0.0],
+        Subgoal(1, 0, 1, [0, 0], [1, 0], "bwts", 0.002, [1, 0], [MonitorEvent("reached", (1, 0))], [1.0, 0.0, 1.5, 0.0],
                 belief_size=80, orientation=[1.0, 0.0, 0.0, 0.0] * 2, joints=[0.1] * 16, strategy="goal/left"),
         EpisodeMsg(3, [0, 0], [9, 9], "reached", 2, 3, 0.25, 0, [10, 10], "ok"),
     ]
@@ -45,10 +45,14 @@ def test_messages_validate_against_their_schemas_and_wrong_ones_do_not():
     """An independent validator (jsonschema) accepts every message as written and rejects a wrong one."""
     import jsonschema
 
+    def as_written(m):
+        return msgspec.json.decode(msgspec.json.encode(m))
+
     for m in sample_messages():
-        jsonschema.validate(msgspec.to_builtins(m), json_schema(type(m)))
-    good = msgspec.to_builtins(sample_messages()[3])
-    for broken in ({**good, "positions": ["x"]}, {k: v for k, v in good.items() if k != "cell"}, {**good, "extra": 1}):
+        jsonschema.validate(as_written(m), json_schema(type(m)))
+    good = as_written(sample_messages()[3])
+    for broken in ({**good, "positions": ["x"]}, {k: v for k, v in good.items() if k != "cell"}, {**good, "extra": 1},
+                   {**good, "events": [["bumped", [0, 1]]]}):  # an event kind that does not exist
         with pytest.raises(jsonschema.ValidationError):
             jsonschema.validate(broken, json_schema(Subgoal))
 

@@ -21,13 +21,12 @@ import numpy as np
 
 from ink.core.grid import FREE, VALUE_NAMES, Cell, GridMap
 from ink.envs import CellEnv
-from ink.loop.monitor import Event, Execution, observations
+from ink.lowlevel.monitor import Event, Execution, observations
 from ink.loop.outcome import Outcome, raise_pending
 from ink.planners.base import Decision, NoPathError, Planner
 from ink.trace.messages import (
     EpisodeMsg,
     KnowledgeUpdate,
-    MonitorEvent,
     Subgoal,
     flat_rounded,
 )
@@ -168,6 +167,6 @@ def subgoal_message(step: int, goal_index: int, index: int, cell: Cell, decision
     extras = ex.extras[0] if ex.extras else {}
     flat = {k: flat_rounded([e[k] for e in ex.extras]) for k in ("orientation", "joints") if k in extras}
     return Subgoal(step, goal_index, index, list(cell), list(decision.subgoal), planner, seconds, list(ex.cell),
-                   [MonitorEvent(e.kind, list(e.cell)) for e in ex.events], flat_rounded(ex.positions),
+                   list(ex.events), flat_rounded(ex.positions),
                    decision.belief_size, decision.expected_cost, decision.work, path, decision.strategy,
                    flat.get("orientation"), flat.get("joints"))

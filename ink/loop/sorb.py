@@ -33,7 +33,7 @@ from scipy.sparse.csgraph import shortest_path
 
 from ink.core.grid import Cell
 from ink.loop.agent import Emit, GoalResult, discard, episode, subgoal_message
-from ink.loop.monitor import Event, Execution
+from ink.lowlevel.monitor import Event, Execution
 from ink.loop.outcome import Outcome
 from ink.lowlevel.critic import Critic
 from ink.planners.base import Decision

@@ -15,7 +15,7 @@ import numpy as np
 
 from ink.core.grid import WALL, Cell, GridMap
 from ink.envs import MazeEnv
-from ink.loop.monitor import Event, Execution, MonitorEvent
+from ink.lowlevel.monitor import Event, Execution, MonitorEvent
 
 
 class Controller(Protocol):

@@ -6,7 +6,7 @@ import numpy as np
 
 from ink.core.grid import Cell, GridMap, action_between
 from ink.envs.gridworld import GridEnv
-from ink.loop.monitor import Event, Execution, MonitorEvent
+from ink.lowlevel.monitor import Event, Execution, MonitorEvent
 
 
 class DiscreteMove:

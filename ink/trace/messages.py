@@ -14,6 +14,7 @@ Cells are ``[x, y]`` knowledge cells; grids are rows of ``'#'`` / ``'.'``, top r
 
 from __future__ import annotations
 
+from enum import StrEnum
 from typing import ClassVar
 
 import msgspec
@@ -43,11 +44,24 @@ class WorldMsg(Message):
     goal: list[int]
 
 
-class MonitorEvent(msgspec.Struct, forbid_unknown_fields=True, array_like=True):
-    """A monitor report: ``reached``, ``bump`` (the wall's cell), ``stalled``, ``timeout``, ``failed``."""
+class Event(StrEnum):
+    """What the monitor reports of an execution: the subgoal was reached; the agent bumped into a
+    wall at the event's cell; no progress for K steps; the step budget ran out; the low level
+    cannot go on (the ant fell)."""
 
-    kind: str
-    cell: list[int]
+    REACHED = "reached"
+    BUMP = "bump"
+    STALLED = "stalled"
+    TIMEOUT = "timeout"
+    FAILED = "failed"
+
+
+class MonitorEvent(msgspec.Struct, forbid_unknown_fields=True, array_like=True, frozen=True):
+    """A monitor report and its cell (the wall's, for a bump): the one event type of the low
+    level, the monitor, the agent and the trace (``["bump", [x, y]]`` in JSON)."""
+
+    kind: Event
+    cell: tuple[int, int]
 
 
 class Subgoal(Message):

@@ -3,34 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import StrEnum
 
 import numpy as np
 
 from ink.core.grid import FREE, WALL, Cell
-
-class Event(StrEnum):
-    """What the monitor reports of an execution: the subgoal was reached; the agent bumped into a
-    wall at the event's cell; no progress for K steps; the step budget ran out; the low level
-    cannot go on (the ant fell)."""
-
-    REACHED = "reached"
-    BUMP = "bump"
-    STALLED = "stalled"
-    TIMEOUT = "timeout"
-    FAILED = "failed"
-
+from ink.trace.messages import Event, MonitorEvent  # the one event type (the trace records it as it is)
 
 KINDS = tuple(Event)
-
-
-@dataclass
-class MonitorEvent:
-    kind: Event
-    cell: Cell
-
-    def __post_init__(self) -> None:
-        self.kind = Event(self.kind)  # a wrong kind is a ValueError naming it
 
 
 @dataclass

@@ -1,0 +1,56 @@
+"""No import runs back up a layer (docs/architecture.md): each module of ink/ imports only from its
+own layer or below, and only the command lines import replay or the benchmarks."""
+
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+#: bottom up; "top" is ink/build.py, record.py, versions.py; "cli" is ink/run.py and ink/train.py
+ORDER = ["core", "config", "trace", "planners", "envs", "lowlevel", "loop", "top", "bench", "cli"]
+ALLOWED = {("ink.core.belief", "ink.envs.layouts")}  # prior files are layouts (docs/architecture.md)
+
+
+def layer(module: str) -> str | None:
+    parts = module.split(".")
+    if parts[0] == "replay":
+        return "replay"
+    if parts[0] != "ink" or len(parts) == 1:
+        return None
+    head = parts[1]
+    if head in ("core", "trace", "planners", "envs", "lowlevel", "loop", "bench", "config"):
+        return head
+    return "cli" if head in ("run", "train") else "top"
+
+
+def imports(path: Path) -> set[str]:
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            out.add(node.module)
+        elif isinstance(node, ast.Import):
+            out.update(a.name for a in node.names)
+    return out
+
+
+def test_no_import_runs_back_up_a_layer():
+    wrong = []
+    for path in sorted((ROOT / "ink").rglob("*.py")):
+        module = ".".join(path.relative_to(ROOT).with_suffix("").parts)
+        mine = layer(module)
+        if mine == "cli":
+            continue
+        for target in imports(path):
+            theirs = layer(target)
+            if theirs is None or (module, target) in ALLOWED:
+                continue
+            if theirs == "replay" or ORDER.index(theirs) > ORDER.index(mine):
+                wrong.append(f"{module} ({mine}) imports {target} ({theirs})")
+    assert not wrong, "imports up a layer:\n" + "\n".join(wrong)
+
+
+def test_the_check_sees_an_upward_import(tmp_path):
+    # the check itself: a planner importing the loop is caught
+    probe = tmp_path / "probe.py"
+    probe.write_text("from ink.loop.agent import Agent\nimport replay.view\n")
+    found = {layer(t) for t in imports(probe)}
+    assert found == {"loop", "replay"} and ORDER.index("loop") > ORDER.index("planners")
