@@ -151,7 +151,15 @@ def trace_paths(items: list[str]) -> list[Path]:
 
 def make_planner_for(rec: Recorded, name: str, overrides: list[str], start: Cell, goal: Cell) -> Planner:
     """Planner ``name`` as the run's config builds it: the recorded planner with its recorded options,
-    any other with its ``conf/`` defaults; then ``overrides`` (``planner.KEY=VALUE``); the run's seed."""
+    any other with its ``conf/`` defaults; then ``overrides`` (``planner.KEY=VALUE``); the run's seed.
+    A ``planner=`` option that does not plan on the knowledge map (SoRB plans over its replay
+    buffer's states) cannot decide on a recorded map: a clear :class:`ConfigError`."""
+    from ink.config import ConfigError
+    from ink.planners import REGISTRY
+
+    if name not in REGISTRY:
+        raise ConfigError(f"planner={name} does not plan on the knowledge map, so it cannot re-plan a recorded run; "
+                          f"the map planners are {', '.join(sorted(REGISTRY))}")
     base = compose([f"planner={name}"])
     layers = [base.planner]
     if name == rec.planner_name:

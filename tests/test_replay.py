@@ -204,7 +204,7 @@ def test_compare_isolates_a_failing_candidate(tmp_path):
     rows = json.loads(out.read_text())
     failed = [r for r in rows if r["error"]]
     assert {(r["planner"], r["mode"]) for r in failed} == {("sorb", "open_loop"), ("sorb", "closed_loop")}
-    assert all("unknown planner 'sorb'" in r["error"] and "\n" not in r["error"] for r in failed)
+    assert all("planner=sorb does not plan on the knowledge map" in r["error"] and "\n" not in r["error"] for r in failed)
     dstar = [r for r in rows if r["planner"] == "dstar"]
     assert {r["mode"] for r in dstar} == {"recorded", "open_loop", "closed_loop"} and not any(r["error"] for r in dstar)
     table = res.stdout.splitlines()
