@@ -406,6 +406,30 @@ def train_config(cfg: DictConfig) -> C.TrainConfig:
     return C.TrainConfig(**options)
 
 
+def known_config(cfg: DictConfig) -> tuple[DictConfig, list[str]]:
+    """A recorded config (a trace's) without the keys this InK's schemas no longer have, and those
+    keys (dotted): an option that was removed since the run was recorded is dropped, not fatal
+    (replay says which it dropped; a run that depended on it will not reproduce identically)."""
+    try:
+        base = compose([f"planner={cfg.planner.name}", f"env={cfg.env.name}", f"lowlevel={cfg.lowlevel.name}"])
+    except (HydraException, OmegaConfBaseException):
+        return cfg, []  # a group option that is gone: typed_config says so
+    known = OmegaConf.to_container(base, resolve=False)
+    recorded = OmegaConf.to_container(cfg, resolve=False)
+    dropped: list[str] = []
+
+    def prune(node: dict, ref: dict, prefix: str) -> None:
+        for k in list(node):
+            if k not in ref:
+                dropped.append(prefix + str(k))
+                del node[k]
+            elif isinstance(node[k], dict) and isinstance(ref[k], dict):
+                prune(node[k], ref[k], f"{prefix}{k}.")
+
+    prune(recorded, known, "")
+    return (OmegaConf.create(recorded) if dropped else cfg), dropped
+
+
 def typed_config(cfg: DictConfig) -> C.RunConfig:
     """A resolved config (e.g. the one a trace carries) checked against the schemas of its groups."""
     try:

@@ -42,8 +42,9 @@ def _compare(args: argparse.Namespace) -> int:
 
     records = [load(p) for p in trace_paths(args.traces)]
     for r in records:
-        if r.left_out():
-            print(r.left_out(), file=sys.stderr)
+        for warning in (r.dropped_warning(), r.left_out()):
+            if warning:
+                print(warning, file=sys.stderr)
     for line in change_lines({r.path: r.trace.metadata.get("versions", {}) for r in records}):
         print(line, file=sys.stderr)
     planners = args.planners or sorted({r.planner_name for r in records})

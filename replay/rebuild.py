@@ -15,7 +15,7 @@ from typing import Iterator
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from ink.build import Seeds, build_planner, compose
+from ink.build import Seeds, build_planner, compose, known_config
 from ink.config import validate
 from ink.core.grid import FREE, WALL, Cell, GridMap
 from ink.envs.layouts import Layout, parse_layout
@@ -52,8 +52,16 @@ class Recorded:
     path: str
     trace: Trace
     world: WorldMsg
-    config: DictConfig  # the run's resolved config
+    config: DictConfig  # the run's resolved config (less the options this InK no longer has)
     episodes: list[Episode]
+    dropped: list[str] = field(default_factory=list)  # those options (dotted keys)
+
+    def dropped_warning(self) -> str:
+        """One line naming the recorded options this InK no longer has (empty if none)."""
+        if not self.dropped:
+            return ""
+        return (f"warning: {self.path} records options this InK no longer has ({', '.join(self.dropped)}): "
+                "replayed without them")
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -115,7 +123,7 @@ def load(path: str | Path) -> Recorded:
         raise TraceError(f"{path} has no /world record: the run was killed or cut before it began")
     if "config" not in trace.metadata:
         raise TraceError(f"{path} has no config metadata: it was not written by `python -m ink.run`")
-    config = OmegaConf.create(trace.metadata["config"]["yaml"])
+    config, dropped = known_config(OmegaConf.create(trace.metadata["config"]["yaml"]))
     episodes: list[Episode] = []
     knowledge = GridMap.unknown((len(worlds[0].walls), len(worlds[0].walls[0])))
     for rec in trace.records:
@@ -129,7 +137,7 @@ def load(path: str | Path) -> Recorded:
             knowledge.set(tuple(m.cell), VALUES[m.value])
         elif isinstance(m, Subgoal):
             episodes[-1].decisions.append(m)
-    return Recorded(str(path), trace, worlds[0], config, episodes)
+    return Recorded(str(path), trace, worlds[0], config, episodes, dropped)
 
 
 def trace_paths(items: list[str]) -> list[Path]:

@@ -103,7 +103,8 @@ def reproduce(path: str | Path, trace_out: str | Path | None = None) -> Report:
             first = {"index": i, "step": a.step, "channel": a.channel, "field": diff[0], "recorded_value": diff[1],
                      "new_value": diff[2], "recorded": _plain(a), "new": _plain(b)}
             break
-    return Report(str(path), len(old), len(new), first, _differences(rec.trace.metadata, rec.config, run))
+    dropped = [f"options no longer in this InK, replayed without: {', '.join(rec.dropped)}"] if rec.dropped else []
+    return Report(str(path), len(old), len(new), first, dropped + _differences(rec.trace.metadata, rec.config, run))
 
 
 def _differences(meta: dict[str, dict[str, str]], config: Any, run: Any) -> list[str]:

@@ -258,3 +258,23 @@ def test_reproduce_uses_the_recorded_world_not_the_layout_file(tmp_path):
     assert report.identical, report.text()
     maze.unlink()
     assert reproduce(trace).identical
+
+
+def test_a_trace_with_options_this_ink_no_longer_has_replays_without_them(tmp_path):
+    from ink.trace import TraceWriter, read_trace
+    from replay.reproduce import reproduce
+
+    trace = read_trace(recorded(tmp_path, "planner=dstar", "env.world=h:3:5"))
+    yaml = trace.metadata["config"]["yaml"].replace("planner:\n", "planner:\n  retired_option: 3\n", 1)
+    assert "retired_option" in yaml
+    old = tmp_path / "old.mcap"
+    with TraceWriter(old, {**trace.metadata, "config": {"yaml": yaml + "retired_top: true\n"}}) as w:
+        for r in trace.records:
+            w.emit(r.message)
+    rec = load(old)
+    assert rec.dropped == ["planner.retired_option", "retired_top"] and "retired_option" not in str(rec.config)
+    report = reproduce(old)
+    assert report.identical and any("planner.retired_option" in d for d in report.differences), report.text()
+    res = subprocess.run([sys.executable, "-m", "replay", "compare", str(old), "--planners", "dstar"], cwd=ROOT,
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0 and "no longer has (planner.retired_option, retired_top)" in res.stderr, res.stderr
