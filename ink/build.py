@@ -406,12 +406,17 @@ def train_config(cfg: DictConfig) -> C.TrainConfig:
     return C.TrainConfig(**options)
 
 
+def group_defaults(cfg: DictConfig) -> DictConfig:
+    """The config ``conf/`` composes for a (recorded) config's group options, with its schemas."""
+    return compose([f"planner={cfg.planner.name}", f"env={cfg.env.name}", f"lowlevel={cfg.lowlevel.name}"])
+
+
 def known_config(cfg: DictConfig) -> tuple[DictConfig, list[str]]:
     """A recorded config (a trace's) without the keys this InK's schemas no longer have, and those
     keys (dotted): an option that was removed since the run was recorded is dropped, not fatal
     (replay says which it dropped; a run that depended on it will not reproduce identically)."""
     try:
-        base = compose([f"planner={cfg.planner.name}", f"env={cfg.env.name}", f"lowlevel={cfg.lowlevel.name}"])
+        base = group_defaults(cfg)
     except (HydraException, OmegaConfBaseException):
         return cfg, []  # a group option that is gone: typed_config says so
     known = OmegaConf.to_container(base, resolve=False)
@@ -433,8 +438,7 @@ def known_config(cfg: DictConfig) -> tuple[DictConfig, list[str]]:
 def typed_config(cfg: DictConfig) -> C.RunConfig:
     """A resolved config (e.g. the one a trace carries) checked against the schemas of its groups."""
     try:
-        base = compose([f"planner={cfg.planner.name}", f"env={cfg.env.name}", f"lowlevel={cfg.lowlevel.name}"])
-        return C.validate(OmegaConf.merge(base, cfg))
+        return C.validate(OmegaConf.merge(group_defaults(cfg), cfg))
     except (HydraException, OmegaConfBaseException) as exc:
         raise C.ConfigError(f"the recorded config does not fit this InK's schemas: {user_error(exc)}") from None
 

@@ -15,7 +15,7 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from ink.build import USER_ERRORS, Run, build
+from ink.build import USER_ERRORS, Run, build, true_walls
 from ink.envs.layouts import Layout
 from ink.loop.agent import Emit, GoalResult
 from ink.loop.outcome import Outcome, deferred_interrupts, raise_pending
@@ -52,12 +52,12 @@ def run_metadata(cfg: DictConfig) -> dict[str, dict[str, str]]:
 def world_message(run: Run) -> WorldMsg:
     """The ``/world`` record: the true maze, its abstraction, start and goal."""
     env, ec = run.env, run.config.env
+    walls = rows_of(true_walls(env))
     if ec.name == "grid":
         name = Path(ec.map_file).stem if ec.map_file else ec.world
-        layout = rows_of(env.walls)
-        return WorldMsg(0, "grid", name, layout, layout, 1.0, [0.0, 0.0], 1, list(run.start), list(run.goal))
+        return WorldMsg(0, "grid", name, walls, walls, 1.0, [0.0, 0.0], 1, list(run.start), list(run.goal))
     ab = env.abstraction
-    return WorldMsg(0, ec.name, env.layout.name, rows_of(env.layout.walls), rows_of(ab.refine(env.layout.walls)),
+    return WorldMsg(0, ec.name, env.layout.name, rows_of(env.layout.walls), walls,
                     float(ab.scale), [float(v) for v in ab.origin], int(ab.resolution), list(run.start), list(run.goal))
 
 

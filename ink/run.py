@@ -7,7 +7,8 @@
 Only the command line: the run is built by :mod:`ink.build` and recorded by :mod:`ink.record`
 from the composed config. The trace goes to the Hydra run directory and is copied to
 ``logs/run.mcap`` (the latest run), also when the run fails, raises, or is stopped by Ctrl-C or
-SIGTERM (both leave a complete, indexed file whose last ``/episode`` says ``interrupted``). The exit status is documented in :mod:`ink.loop.outcome`.
+SIGTERM (both leave a complete, indexed file whose last ``/episode`` says ``interrupted``). The
+exit status is documented in :mod:`ink.loop.outcome`.
 """
 
 from __future__ import annotations
@@ -15,12 +16,15 @@ from __future__ import annotations
 import signal
 import sys
 
-if __name__ == "__main__":  # Ctrl-C or SIGTERM while Python still imports (a second or so): one line, no traceback
-    def _before_start(signum: int, _frame: object) -> None:
-        print(f"interrupted by {signal.Signals(signum).name} before the run began: no trace written "
-              "(logs/run.mcap is still the previous run's)", file=sys.stderr)
-        sys.exit(128 + signum)
 
+def _before_start(signum: int, _frame: object = None) -> None:
+    """Ctrl-C or SIGTERM before a run opened its trace: one line, no traceback, 128 + the signal."""
+    print(f"interrupted by {signal.Signals(signum).name} before the run began: no trace written "
+          "(logs/run.mcap is still the previous run's)", file=sys.stderr)
+    sys.exit(128 + signum)
+
+
+if __name__ == "__main__":  # while Python still imports (a second or so)
     signal.signal(signal.SIGINT, _before_start)
     signal.signal(signal.SIGTERM, _before_start)
 
@@ -37,7 +41,6 @@ from omegaconf import DictConfig
 from ink.build import USER_ERRORS, compose, config_error, user_error
 from ink.loop import outcome as O
 from ink.record import publish, record, summary
-
 
 
 def discard_run_dir(out_dir: Path, trace_path: Path) -> None:
@@ -123,10 +126,7 @@ def main() -> None:
     try:
         _cli()
     except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM before a run opened its trace (job() handles the rest)
-        name = str(exc) if isinstance(exc, O.Interrupted) else "SIGINT"
-        print(f"interrupted by {name} before the run began: no trace written (logs/run.mcap is still the "
-              "previous run's)", file=sys.stderr)
-        sys.exit(O.signal_exit(getattr(exc, "signum", signal.SIGINT)))
+        _before_start(getattr(exc, "signum", signal.SIGINT))
 
 
 def _cli() -> None:

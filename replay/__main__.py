@@ -35,10 +35,9 @@ def _summary(args: argparse.Namespace) -> int:
 
 def _compare(args: argparse.Namespace) -> int:
     from ink.build import parse_overrides
+    from ink.versions import change_lines
     from replay import compare as C
     from replay.rebuild import load, trace_paths
-
-    from ink.versions import change_lines
 
     records = [load(p) for p in trace_paths(args.traces)]
     for r in records:

@@ -21,8 +21,8 @@ from typing import Any
 import numpy as np
 
 from ink.loop.agent import Agent
-from ink.lowlevel.monitor import Event
 from ink.loop.outcome import Outcome
+from ink.lowlevel.monitor import Event
 from ink.planners.base import NoPathError
 from ink.trace import Subgoal
 from replay.rebuild import Recorded, make_planner_for
@@ -60,8 +60,7 @@ def recorded_rows(rec: Recorded) -> list[Row]:
     for ep in rec.finished:
         end = ep.end
         rows.append(Row(rec.path, rec.world.layout_name, ep.goal_index, rec.planner_name, "recorded",
-                        outcome=end.outcome if end else "cut", steps=end.steps if end else len(ep.decisions),
-                        samples=end.samples if end else None, bumps=bumps(ep.decisions)))
+                        outcome=end.outcome, steps=end.steps, samples=end.samples, bumps=bumps(ep.decisions)))
     return rows
 
 

@@ -58,7 +58,7 @@ def _short(value: Any, limit: int = 200) -> str:
 
 
 def first_difference(a: Any, b: Any, path: str = "") -> tuple[str, Any, Any] | None:
-    """The first place where two plain values (dicts, lists, scalars) differ: its path in the
+    """The first place where two plain values (dicts, lists or tuples, scalars) differ: its path in the
     message (``states[3]``, ``events[0].kind``) and both values there; None where they are equal.
     A list that is a prefix of the other differs at its length (``states.length``)."""
     if isinstance(a, dict) and isinstance(b, dict):
@@ -69,7 +69,7 @@ def first_difference(a: Any, b: Any, path: str = "") -> tuple[str, Any, Any] | N
             if got is not None:
                 return got
         return None
-    if isinstance(a, list) and isinstance(b, list):
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
         for i, (x, y) in enumerate(zip(a, b)):
             got = first_difference(x, y, f"{path}[{i}]")
             if got is not None:

@@ -7,14 +7,15 @@ with the code of the first goal that was not.
 from __future__ import annotations
 
 import signal
-from enum import StrEnum
 from collections.abc import Iterator
 from contextlib import contextmanager
+from enum import StrEnum
 
-#: reached the goal; the goal is cut off on the map; the step cap ran out; the low level broke down
-#: (the ant fell); an exception (a bug) inside the goal; stopped by Ctrl-C or SIGTERM.
+
 class Outcome(StrEnum):
-    """How a goal ended (an ``/episode`` record's ``outcome``); ``RUNNING`` marks a goal's start."""
+    """How a goal ended (an ``/episode`` record's ``outcome``): reached the goal; the goal is cut
+    off on the map; the step cap ran out; the low level broke down (the ant fell); an exception (a
+    bug) inside the goal; stopped by Ctrl-C or SIGTERM. ``RUNNING`` marks a goal's start."""
 
     RUNNING = "running"
     REACHED = "reached"

@@ -9,8 +9,6 @@ import numpy as np
 from ink.core.grid import FREE, WALL, Cell
 from ink.trace.messages import Event, MonitorEvent  # the one event type (the trace records it as it is)
 
-KINDS = tuple(Event)
-
 
 @dataclass
 class Execution:

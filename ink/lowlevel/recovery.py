@@ -36,25 +36,22 @@ class Recovery:
                  righting: Any = None, up: Any = None) -> None:
         """``conf``: the ``lowlevel=ant`` settings (validated there, defaults in conf/lowlevel/ant.yaml);
         ``righting``: the learned recovery's controller (``conf.righting`` loaded), with ``up(obs)``."""
-        radius, recenter, unstick = conf.radius, conf.recenter, conf.unstick
-        unstick_after, unstick_steps, min_progress = conf.unstick_after, conf.unstick_steps, conf.min_progress
-        right_below, right_until = conf.right_below, conf.right_until
         self.inner, self.ab = inner, abstraction
         self.name = f"{inner.name}+recovery"
         # random actions within the walker's own torque (a checkpoint trained with train.action_scale):
         # full-torque shakes throw a weakened ant over
         scale = float(getattr(inner, "action_scale", 1.0))
         self.low, self.high = scale * action_space.low, scale * action_space.high
-        self.radius, self.recenter = radius * abstraction.cell_size, recenter
-        self.unstick_after, self.unstick_steps = unstick_after, unstick_steps
-        self.unstick, self.wander_aim = unstick, np.zeros(2)
-        self.min_progress = min_progress * abstraction.cell_size
+        self.radius, self.recenter = conf.radius * abstraction.cell_size, conf.recenter
+        self.unstick_after, self.unstick_steps = conf.unstick_after, conf.unstick_steps
+        self.unstick, self.wander_aim = conf.unstick, np.zeros(2)
+        self.min_progress = conf.min_progress * abstraction.cell_size
         self.rng = np.random.default_rng(seed)
         self.aims: list[np.ndarray] = []
         self.best, self.since, self.shaking = np.inf, 0, 0
         if righting is not None and up is None:
             raise ValueError("righting needs the env's up(obs), the z of the torso's up axis")
-        self.righting, self.up, self.right_below, self.right_until = righting, up, right_below, right_until
+        self.righting, self.up, self.right_below, self.right_until = righting, up, conf.right_below, conf.right_until
         self.uprighting = False  # the righting policy has the ant now
         self.rightings = 0  # times it took over (whether or not the ant then got up)
 
