@@ -66,13 +66,8 @@ class Seeds:
 
     @property
     def recovery(self) -> int:
-        """The ant's recovery (its random and wander unsticking): the low level's seed + 1."""
+        """The ant's unsticking (its wander points): the low level's seed + 1."""
         return self.lowlevel + 1
-
-    @property
-    def righting(self) -> int:
-        """The ant's learned righting policy, when it samples: the low level's seed + 2."""
-        return self.lowlevel + 2
 
     @classmethod
     def of(cls, seed: int) -> "Seeds":
@@ -93,7 +88,6 @@ class Run:
     goals: list[Cell]  # the goal sequence: ``goal``, then ``config.goals - 1`` random free cells
     seeds: Seeds
     checkpoint: Path | None = None  # the low level's weights, if it has any
-    righting_checkpoint: Path | None = None  # the ant's learned righting policy's, if it has one
 
     def agent(self, emit: Emit = discard) -> Any:
         """The InK loop (:class:`ink.loop.agent.Agent`), or SoRB's own (:class:`ink.loop.sorb.SorbAgent`)."""
@@ -192,10 +186,10 @@ def build(cfg: DictConfig | C.RunConfig, layout: Layout | None = None) -> Run:
         from ink.lowlevel.discrete import DiscreteMove
 
         lowlevel: Any = DiscreteMove()
-        checkpoint = righting = None
+        checkpoint = None
     elif rc.env.name in MAZE_ENVS:
         env, start, goal = build_maze(rc.env, layout)
-        lowlevel, checkpoint, righting = build_lowlevel(rc.lowlevel, rc.env, env, seeds)
+        lowlevel, checkpoint = build_lowlevel(rc.lowlevel, rc.env, env, seeds)
     else:
         raise C.ConfigError(f"env.name: {rc.env.name!r} is not an env; use env=grid, pointenv, pointmaze or antmaze")
     if rc.planner.name == "sorb":
@@ -204,7 +198,7 @@ def build(cfg: DictConfig | C.RunConfig, layout: Layout | None = None) -> Run:
     else:
         planner = build_planner(rc.planner, rc.env.name, env.grid_shape, start, goal, seeds.planner)
     return Run(rc, env, planner, lowlevel, start, goal, goal_sequence(env, start, goal, rc.goals, seeds.goals), seeds,
-               checkpoint, righting)
+               checkpoint)
 
 
 def check_sorb(rc: C.RunConfig, checkpoint: Path | None) -> None:
@@ -259,12 +253,10 @@ def build_maze(ec: C.MazeEnvConf, layout: Layout | None = None) -> tuple[Any, Ce
     return env, (start[0] * r, start[1] * r), (goal[0] * r, goal[1] * r)
 
 
-def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seeds: Seeds) -> tuple[LowLevel, Path | None, Path | None]:
-    """The monitored executor with the configured controller (scripted, policy, or the ant's), the
-    checkpoint it acts with (None for the scripted controller) and the ant's righting policy's."""
+def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seeds: Seeds) -> tuple[LowLevel, Path | None]:
+    """The monitored executor with the configured controller (scripted, policy, or the ant's) and
+    the checkpoint it acts with (None for the scripted controller)."""
     from ink.lowlevel.continuous import MonitoredExecutor, ScriptedController
-
-    righting = None
 
     if lc.name == "scripted":
         if ec.name == "antmaze" or ec.scripted is None:
@@ -293,20 +285,10 @@ def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seeds: Seeds) -> tuple[
                                 f"use a checkpoint trained on {ec.name} (the default: lowlevel.checkpoint=null)")
         checkpoint = controller.path
         if lc.name == "ant":
-            from ink.lowlevel.recovery import Recovery
+            from ink.lowlevel.ant import AntController
 
-            if lc.righting:
-                try:
-                    righting = PolicyController(lc.righting, stochastic=lc.stochastic, seed=seeds.righting)
-                except (FileNotFoundError, ValueError) as exc:
-                    raise C.ConfigError(f"lowlevel.righting: {exc}") from None
-                if righting.meta.get("train", {}).get("task") != "right":
-                    raise C.ConfigError(f"lowlevel.righting: {righting.path} was not trained with train.task=right")
-                env.flip_height, env.flip_up = 0.0, lc.give_up  # it can get up from its side: failed only on its back
-            controller = Recovery(controller, env.abstraction, env.action_space, lc, seeds.recovery, righting=righting,
-                                  up=env.up_z)
-    righting_path = None if righting is None else righting.path
-    return MonitoredExecutor(controller, lc.radius, ec.executor.stall_steps, ec.executor.budget), checkpoint, righting_path
+            controller = AntController(controller, env.abstraction, lc, seeds.recovery)
+    return MonitoredExecutor(controller, lc.radius, ec.executor.stall_steps, ec.executor.budget), checkpoint
 
 
 def planner_options(pc: Any) -> dict[str, Any]:
@@ -398,10 +380,7 @@ def train_config(cfg: DictConfig) -> C.TrainConfig:
         raise C.ConfigError(f"env={tc.env.name}: low levels are trained for the continuous envs {MAZE_ENVS}")
     if options["maze_eval_seeds"] and tc.env.name != "antmaze":
         raise C.ConfigError("train.maze_eval_seeds: the maze evaluation is the ant's (env=antmaze); use 0 for other envs")
-    if options["task"] == "right" and tc.env.name != "antmaze":
-        raise C.ConfigError("train.task=right trains the ant's recovery from a fall: it needs env=antmaze")
     options["net"] = tuple(options["net"])
-    options["right_tilt"] = tuple(options["right_tilt"])
     options["arena_layouts"] = tuple(options["arena_layouts"])
     return C.TrainConfig(**options)
 

@@ -253,27 +253,17 @@ class PolicyConf:
 
 @dataclass
 class AntConf(PolicyConf):
-    """The ant's policy and its recovery behaviour (``ink.lowlevel.recovery``)."""
+    """The ant's policy and its unsticking (``ink.lowlevel.ant``)."""
 
-    recenter: Optional[float] = MISSING
-    unstick_after: int = MISSING
-    unstick_steps: int = MISSING
-    unstick: str = MISSING  # "random" actions, or "wander": the walker aimed half a cell off in a random direction
-    righting: Optional[str] = MISSING  # a checkpoint trained with train.task=right, or null (no recovery from falls)
-    right_below: float = MISSING  # righting takes over when the torso's up-z falls below this ...
-    right_until: float = MISSING  # ... and hands back above this
-    give_up: float = MISSING  # with righting, the run fails only when up-z falls below this (on its back)
+    unstick_after: int = MISSING  # steps without progress toward the aim before ...
+    unstick_steps: int = MISSING  # ... this many steps of the walker aimed half a cell off at random (0: never)
     min_progress: float = MISSING  # cells: a step nearer the target than the best by less is no progress
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        _check(self.recenter is None or self.recenter > 0, "lowlevel.recenter", f"must be > 0 cells or null, got {self.recenter}")
         _check(self.unstick_steps >= 0 and self.unstick_after >= 1, "lowlevel.unstick_steps",
                f"need unstick_steps >= 0 and unstick_after >= 1, got {self.unstick_steps} / {self.unstick_after}")
-        _check(self.unstick in ("random", "wander"), "lowlevel.unstick", f"use random or wander, got {self.unstick!r}")
         _check(self.min_progress >= 0, "lowlevel.min_progress", f"must be >= 0 cells, got {self.min_progress}")
-        _check(-1.0 <= self.give_up < self.right_below < self.right_until <= 1.0, "lowlevel.right_below",
-               f"need -1 <= give_up < right_below < right_until <= 1, got {self.give_up} / {self.right_below} / {self.right_until}")
 
 
 @dataclass
@@ -387,8 +377,6 @@ class TrainConfig:
     min_up: float = 0.0  # ant falls when its torso's up axis has a z below this ...
     max_height: float = float("inf")  # ... or its torso rises above this (a jump), besides flipping
     ctrl_cost: float = 0.0  # weight of the squared action norm, subtracted each step
-    tilt_cost: float = 0.0  # ant only: weight of the torso's tilt (1 - z of its up axis), subtracted each step
-    smooth_cost: float = 0.0  # weight of the squared change of the action since the last step (a calmer gait)
     action_scale: float = 1.0  # the env receives this times the policy's action (in [-1, 1]): a weaker ant
     #                            (gear 150 at 1) cannot jump or throw itself over; the checkpoint keeps it for use
     turn_goals: float = 0.0  # ant only: chance a goal is drawn behind the ant (within 60 degrees of its
@@ -399,20 +387,11 @@ class TrainConfig:
     #                                 InK loop runs one body for thousands of steps, not 200 from a fresh pose
     wall_goals: float = 0.0  # chance an episode first aims at a wall cell's centre; contact then switches
     #                          the goal to a free one, as a bump does in the InK loop (needs arena_walls)
-    cell_goals: float = 0.0  # chance a new goal is the centre of a 4-neighbour of the agent's cell, wall or
-    #                          free, as InK's subgoals are (after a bump: a free neighbour, often along the wall)
     log_std_init: float = 0.0  # ppo only: initial log std of the Gaussian actions (lower = calmer exploration)
     arena_layouts: tuple[str, ...] = ()  # maze arenas: shipped layouts (or files) that replace the square
     #                                      arena; vectorised env i trains in layout i mod n (corridors, turns, contact)
     init_from: str = ""  # ppo only: start the actor (and observation statistics) from this weights-only
     #                      checkpoint (a name in ink/lowlevel/checkpoints or a path); the critic starts fresh
-    critic_warmup: int = 0  # with init_from: env steps during which only the fresh critic learns (the
-    #                         actor is frozen), so that its first updates do not follow an untrained value baseline
-    task: str = "reach"  # "reach": goals (the walking policy); "right" (ant only): start tilted over, get back
-    #                      on its feet (the learned recovery from a fall, lowlevel.righting)
-    right_tilt: tuple[float, float] = (50.0, 140.0)  # task=right: the start's tilt from upright, degrees
-    right_starts: str = ""  # task=right: an .npz of recorded falls (python -m ink.lowlevel.falls); half the
-    #                         episodes start from one of them, the others from a tilt
     maze_eval_seeds: int = 0  # antmaze: at every checkpoint, run `python -m ink.bench antmaze` on the snapshot
     #                           (every U class, both directions, this many seeds each, from seed 500000); the
     #                           result is then the snapshot that reached most goals there (then fewest flips, fewest samples)
@@ -424,12 +403,6 @@ class TrainConfig:
         _check(0 < self.min_goal <= self.max_goal_end, "train.min_goal", "need 0 < min_goal <= max_goal_end")
         _check(self.episode_steps >= 1 and self.n_envs >= 1, "train.episode_steps", "episode_steps and n_envs must be >= 1")
         _check(0 < self.action_scale <= 1, "train.action_scale", f"must be in (0, 1], got {self.action_scale}")
-        _check(0 <= self.cell_goals <= 1, "train.cell_goals", f"a chance in [0, 1], got {self.cell_goals}")
-        _check(self.task in ("reach", "right"), "train.task", f"use reach or right, got {self.task!r}")
-        _check(self.task == "reach" or not self.maze_eval_seeds, "train.task",
-               "task=right trains the ant's recovery from a fall: the maze evaluation does not apply (maze_eval_seeds=0)")
-        _check(self.critic_warmup == 0 or (self.init_from and self.algo == "ppo"), "train.critic_warmup",
-               "freezes a warm-started actor: it needs train.algo=ppo and train.init_from=CHECKPOINT")
         _check(self.arena >= 1 and 0 <= self.arena_walls < self.arena ** 2, "train.arena_walls",
                f"need arena >= 1 and 0 <= arena_walls < arena^2, got {self.arena} / {self.arena_walls}")
 

@@ -116,9 +116,6 @@ def record(cfg: DictConfig, trace_path: Path, also: Emit | None = None,
             raise
         if run.checkpoint is not None:
             lowlevel = {"checkpoint": str(run.checkpoint), "sha256": sha256(run.checkpoint)}
-            if run.righting_checkpoint is not None:  # the ant's learned recovery
-                lowlevel.update(righting_checkpoint=str(Path(run.righting_checkpoint).resolve()),
-                                righting_sha256=sha256(run.righting_checkpoint))
             trace.write_metadata("lowlevel", lowlevel)
         if also is None:
             results = execute(run, trace.emit)

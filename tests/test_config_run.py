@@ -85,7 +85,7 @@ def test_constructor_defaults_match_conf(name, cls_path):
     (["planner=bamcp", "planner.prior=1.5"], r"planner.prior: p\(free\) of an unknown cell must be in \[0, 1\]"),
     (["env.world=q:1:1"], "world spec 'q:1:1' not understood"),
     (["env=antmaze", "lowlevel=scripted"], "point envs only"),
-    (["env=antmaze", "lowlevel.unstick=jiggle"], "lowlevel.unstick: use random or wander"),
+    (["env=antmaze", "lowlevel.unstick_steps=-1"], "lowlevel.unstick_steps: need unstick_steps >= 0"),
     (["env=pointenv", "lowlevel.threads=0"], "lowlevel.threads: must be >= 1 thread"),
     (["env=pointenv", "lowlevel.checkpoint=nope"], "python -m ink.train"),
     (["planner=bwts", "planner.belief=w3", "env=pointenv"], "use a maze on the prior.s grid"),
@@ -385,19 +385,6 @@ def test_an_ant_run_reports_its_lowest_up_axis_alike_live_and_from_its_trace(tmp
     assert _row("x", row)["tumbles"] == 2 and _row("x", row)["flips"] == 1
 
 
-def test_the_ant_runs_with_the_shipped_righting_policy_and_its_trace_names_it(tmp_path):
-    from ink.bench.continuous import one_run
-    from ink.lowlevel.policy import CHECKPOINT_DIR
-    from ink.record import sha256
-    from ink.trace import read_trace
-
-    one_run(["env=antmaze", "env.start=[0,0]", "env.goal=[1,0]", "seed=4", "goals=1", "lowlevel.righting=antmaze_right"],
-            tmp_path / "t.mcap")
-    low = read_trace(tmp_path / "t.mcap").metadata["lowlevel"]
-    shipped = CHECKPOINT_DIR / "antmaze_right.pt"
-    assert Path(low["righting_checkpoint"]) == shipped.resolve() and low["righting_sha256"] == sha256(shipped)
-
-
 def _settings(obj, depth: int = 5, seen=None) -> list:
     """Every plain value (numbers, strings, booleans, None) reachable through the attributes of the
     built objects, with the attribute names on the way: what a configured value must change."""
@@ -425,15 +412,9 @@ def _settings(obj, depth: int = 5, seen=None) -> list:
     (["env=antmaze"], "lowlevel.radius", "0.317"),
     (["env=antmaze"], "lowlevel.carrot", "0.55"),
     (["env=antmaze"], "lowlevel.stochastic", "false"),
-    (["env=antmaze"], "lowlevel.recenter", "0.3"),
     (["env=antmaze"], "lowlevel.unstick_after", "77"),
     (["env=antmaze"], "lowlevel.unstick_steps", "7"),
-    (["env=antmaze"], "lowlevel.unstick", "random"),
     (["env=antmaze"], "lowlevel.min_progress", "0.05"),
-    (["env=antmaze"], "lowlevel.righting", "antmaze_right"),
-    (["env=antmaze", "lowlevel.righting=antmaze_right"], "lowlevel.right_below", "0.45"),
-    (["env=antmaze", "lowlevel.righting=antmaze_right"], "lowlevel.right_until", "0.85"),
-    (["env=antmaze", "lowlevel.righting=antmaze_right"], "lowlevel.give_up", "-0.8"),
     (["env=antmaze"], "env.executor.budget", "333"),
     (["env=antmaze"], "env.executor.stall_steps", "33"),
     (["env=pointenv"], "lowlevel.radius", "0.317"),

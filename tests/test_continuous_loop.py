@@ -96,55 +96,48 @@ def test_brushing_a_known_wall_does_not_stop_the_low_level():
 
 
 def ant_conf(**changes):
-    """The shipped ant's settings (conf/lowlevel/ant.yaml, validated) with ``changes``: random
-    unsticking, no recentring and radius 0.25 unless changed."""
+    """The shipped ant's settings (conf/lowlevel/ant.yaml, validated) with ``changes``."""
     import dataclasses
 
     from ink.build import compose
     from ink.config import validate
 
     shipped = validate(compose(["env=antmaze"])).lowlevel
-    return dataclasses.replace(shipped, **{"radius": 0.25, "recenter": None, "unstick": "random", **changes})
+    return dataclasses.replace(shipped, **changes)
 
 
-def test_recovery_shakes_a_stalled_body_with_monitored_random_actions():
-    from ink.lowlevel.recovery import Recovery
+class Stubborn(ScriptedController):
+    """Stays put while aimed at the subgoal; walks (scripted) toward any other aim."""
+
+    def __init__(self, subgoal):
+        super().__init__()
+        self.subgoal, self.aims = np.asarray(subgoal, dtype=float), []
+
+    def act(self, obs, target):
+        self.aims.append(np.asarray(target, dtype=float).copy())
+        return np.zeros(2) if np.allclose(target, self.subgoal) else super().act(obs, target)
+
+
+def test_unsticking_moves_a_stalled_body_with_monitored_steps_of_its_own_gait():
+    from ink.lowlevel.ant import AntController
 
     env = PointEnv(parse_layout("\n".join(["....."] * 5)), resize=2, noise=0.0)
     obs, _ = env.reset(options={"start": (2, 2), "goal": (4, 2)})
     start = obs.copy()
-    ctrl = Recovery(Frozen(), env.abstraction, env.action_space,
-                    ant_conf(radius=0.25, recenter=None, unstick_after=5, unstick_steps=4, unstick="random"), seed=0)
+    walker = Stubborn(env.abstraction.center((4, 2)))
+    ctrl = AntController(walker, env.abstraction, ant_conf(radius=0.25, unstick_after=5, unstick_steps=4), seed=0)
     obs, ex = executor(ctrl, stall_steps=12).execute(env, obs, (4, 2))
     assert [e.kind for e in ex.events] == ["stalled"] and ex.samples == len(ex.positions) >= 12
-    assert not np.allclose(obs, start), "the random actions moved the agent"
-    assert np.allclose(ex.positions[4], start) and not np.allclose(ex.positions[5], start), \
-        "frozen for 5 steps, then random: every step is a monitored sample"
-    # the random steps are seen by the monitor: in a corridor, they bump into the maze's edge
-    env = PointEnv(parse_layout("...\n"), resize=2, noise=0.0)
-    obs, _ = env.reset(options={"start": (0, 0), "goal": (2, 0)})
-    ctrl = Recovery(Frozen(), env.abstraction, env.action_space, ant_conf(unstick_after=1, unstick_steps=50), seed=1)
-    _, ex = executor(ctrl, stall_steps=100).execute(env, obs, (2, 0))
-    assert [e.kind for e in ex.events] == ["bump"] and ex.samples < 50
+    assert np.allclose(ex.positions[4], start) and not np.allclose(ex.positions[6], start), \
+        "frozen for 5 steps, then the walker's own gait: every step is a monitored sample"
+    assert not np.allclose(obs, start), "the unsticking moved the agent"
+    off = [a for a in walker.aims if not np.allclose(a, walker.subgoal)]
+    assert off and all(np.isclose(np.linalg.norm(a - start[:2]), 0.5 * env.abstraction.cell_size) for a in off[:4]), \
+        "each unsticking aims half a cell from where the ant stalled"
 
 
-def test_recovery_shakes_within_the_walkers_own_torque():
-    from ink.lowlevel.recovery import Recovery
-
-    class Weak(Frozen):
-        action_scale = 0.3  # a walker trained with train.action_scale=0.3
-
-    env = PointEnv(parse_layout("\n".join(["....."] * 5)), resize=2, noise=0.0)
-    obs, _ = env.reset(options={"start": (2, 2), "goal": (4, 2)})
-    for inner, bound in ((Frozen(), env.action_space.high), (Weak(), 0.3 * env.action_space.high)):
-        ctrl = Recovery(inner, env.abstraction, env.action_space, ant_conf(unstick_after=1, unstick_steps=200), seed=0)
-        ctrl.start(obs, np.array([9.0, 9.0]))
-        shakes = np.array([ctrl.act(obs, np.array([9.0, 9.0])) for _ in range(200)])[2:]
-        assert np.all(np.abs(shakes) <= bound) and np.abs(shakes).max() > 0.8 * bound.max()
-
-
-def test_wander_unsticks_with_the_walkers_own_gait_toward_a_point_half_a_cell_off():
-    from ink.lowlevel.recovery import Recovery
+def test_unsticking_uses_the_walkers_gait_toward_a_point_half_a_cell_off():
+    from ink.lowlevel.ant import AntController
 
     class Aims(Frozen):  # never moves; records where it is sent
         def __init__(self):
@@ -158,8 +151,7 @@ def test_wander_unsticks_with_the_walkers_own_gait_toward_a_point_half_a_cell_of
     obs, _ = env.reset(options={"start": (2, 2), "goal": (4, 2)})
     goal = np.array([9.0, 9.0])
     walker = Aims()
-    ctrl = Recovery(walker, env.abstraction, env.action_space,
-                    ant_conf(unstick_after=3, unstick_steps=4, unstick="wander"), seed=0)
+    ctrl = AntController(walker, env.abstraction, ant_conf(unstick_after=3, unstick_steps=4), seed=0)
     ctrl.start(obs, goal)
     actions = [ctrl.act(obs, goal) for _ in range(14)]
     assert all(np.allclose(a, 0.0) for a in actions), "every action is the walker's: no random torque"
@@ -169,52 +161,12 @@ def test_wander_unsticks_with_the_walkers_own_gait_toward_a_point_half_a_cell_of
     # toward one wander point, then the goal again
     assert all(aimed_at_goal[:3]) and not any(aimed_at_goal[3:7]) and aimed_at_goal[7]
     assert np.allclose(off[3:7], 0.5 * env.abstraction.cell_size) and all(np.allclose(walker.aims[3], a) for a in walker.aims[3:7])
-    with pytest.raises(ValueError, match="wander"):  # validated once, in the schema
-        ant_conf(unstick_after=3, unstick_steps=4, unstick="jiggle")
-
-
-def test_righting_takes_over_below_its_threshold_and_hands_back_when_upright():
-    from ink.lowlevel.recovery import Recovery
-
-    class Marked:  # a controller whose action says who acted
-        name = "m"
-
-        def __init__(self, value):
-            self.value, self.targets = value, []
-
-        def start(self, obs, target):
-            pass
-
-        def act(self, obs, target):
-            self.targets.append(np.asarray(target).copy())
-            return np.full(2, self.value)
-
-    env = PointEnv(parse_layout("...\n"), resize=2, noise=0.0)
-    walker, righter = Marked(0.1), Marked(-0.1)
-    ctrl = Recovery(walker, env.abstraction, env.action_space,
-                    ant_conf(unstick_after=1000, unstick_steps=0, right_below=0.3, right_until=0.8), seed=0,
-                    righting=righter, up=lambda obs: float(obs[2]))
-    target = np.array([5.0, 1.0])
-    ctrl.start(np.array([1.0, 1.0, 1.0]), target)
-    ups = [1.0, 0.5, 0.2, 0.5, 0.79, 0.81, 0.5, 0.1, 0.9]
-    acted = [float(ctrl.act(np.array([1.0 + i, 1.0, u]), target)[0]) for i, u in enumerate(ups)]
-    assert acted == [0.1, 0.1, -0.1, -0.1, -0.1, 0.1, 0.1, -0.1, 0.1], "the righting keeps the ant until up-z > 0.8"
-    assert ctrl.rightings == 2
-    assert all(np.allclose(t, [1.0 + i, 1.0]) for i, t in zip((2, 3, 4, 7), righter.targets)), \
-        "the righting policy is shown its own position as the target"
-
-
-def test_recovery_walks_back_to_the_cell_centre_first():
-    from ink.lowlevel.recovery import Recovery
-
-    env = PointEnv(parse_layout("...\n"), resize=2, noise=0.0)
-    obs, _ = env.reset(options={"start": (0, 0), "goal": (2, 0)})
-    env.pos = obs = np.array([1.8, 1.0])  # off the centre (1, 1) of cell (0, 0), toward cell (1, 0)
-    ctrl = Recovery(ScriptedController(), env.abstraction, env.action_space,
-                    ant_conf(recenter=0.35, unstick_after=100, unstick_steps=0), seed=0)
-    _, ex = executor(ctrl).execute(env, obs, (1, 0))
-    xs = [p[0] for p in ex.positions]
-    assert min(xs) < 1.5 and ex.reached, "first back toward the centre (x = 1), then on to (1, 0)"
+    # with unstick_steps=0 it never leaves the goal
+    walker = Aims()
+    ctrl = AntController(walker, env.abstraction, ant_conf(unstick_after=3, unstick_steps=0), seed=0)
+    ctrl.start(obs, goal)
+    [ctrl.act(obs, goal) for _ in range(14)]
+    assert all(np.allclose(a, goal) for a in walker.aims)
 
 
 def test_stall_is_reported_when_no_progress():

@@ -80,29 +80,6 @@ def test_a_wall_goal_turns_into_a_free_goal_on_contact():
     assert not env._in_wall(env.goal) and not np.allclose(env.goal, wall_goal), "contact switched the goal"
 
 
-def test_cell_goals_are_neighbour_centres_and_a_bump_turns_to_a_free_one():
-    cfg = TrainConfig(env="pointenv", arena=3, arena_walls=3, cell_goals=1.0, noise=0.0, episode_steps=200, seed=1)
-    env = ReachArena(cfg)
-    walls, ab = env.env.layout.walls, env.env.abstraction
-    seen_wall = False
-    for episode in range(30):
-        env.reset(seed=episode)
-        x, y = ab.cell_of(env.raw[:2])
-        cell = ab.cell_of(env.goal)
-        assert abs(cell[0] - x) + abs(cell[1] - y) == 1 and np.allclose(env.goal, ab.center(cell))
-        if not walls[cell[1], cell[0]]:
-            continue
-        seen_wall = True
-        wall_goal = env.goal.copy()
-        for _ in range(200):  # walk into the wall goal until contact switches it
-            env.step(np.clip(env.goal - env.raw[:2], -1, 1))
-            if not np.allclose(env.goal, wall_goal):
-                break
-        new = ab.cell_of(env.goal)
-        here = ab.cell_of(env.raw[:2])
-        assert not walls[new[1], new[0]], "after the bump: a free cell"
-        assert abs(new[0] - here[0]) + abs(new[1] - here[1]) == 1 and np.allclose(env.goal, ab.center(new))
-    assert seen_wall, "some episode aimed at a wall neighbour"
 
 
 def test_goal_switch_draws_new_goals_mid_episode():
@@ -127,26 +104,8 @@ def test_continued_episodes_keep_the_body_and_renew_the_goal():
     assert env.t == 0 and not np.allclose(env.raw[:2], pos)
 
 
-def test_tilt_cost_charges_the_torso_tilt_each_step():
-    base = dict(env="antmaze", arena=3, seed=1)
-    plain, tilted = ReachArena(TrainConfig(**base)), ReachArena(TrainConfig(**base, tilt_cost=2.0))
-    for env in (plain, tilted):
-        env.reset(seed=1)
-    r0, r1 = plain.step(np.zeros(8))[1], tilted.step(np.zeros(8))[1]
-    assert r1 - r0 == pytest.approx(-2.0 * (1.0 - tilted.env.up_z(tilted.raw)))
 
 
-def test_smooth_cost_charges_the_change_of_action_and_forgets_it_on_a_fresh_body():
-    base = dict(env="antmaze", arena=3, seed=1)
-    plain, smooth = ReachArena(TrainConfig(**base)), ReachArena(TrainConfig(**base, smooth_cost=0.5))
-    a, b = np.full(8, 0.2), np.array([1.0, -1.0, 0, 0, 0, 0, 0, 0.5])
-    for env in (plain, smooth):
-        env.reset(seed=1)
-    rewards = [(plain.step(x)[1], smooth.step(x)[1]) for x in (a, b)]
-    assert rewards[0][1] == pytest.approx(rewards[0][0])  # the first action has nothing to change from
-    assert rewards[1][1] - rewards[1][0] == pytest.approx(-0.5 * float(np.sum((b - a) ** 2)))
-    smooth.reset(seed=2)  # a fresh body starts without a last action
-    assert smooth.last_action is None
 
 
 def test_the_maze_evaluation_picks_the_best_snapshot():
@@ -180,85 +139,14 @@ def test_turn_goals_lie_behind_the_ant():
         assert ahead <= -0.5 + 1e-9  # within 60 degrees of straight behind
 
 
-def test_a_frozen_actor_stays_put_while_the_critic_learns():
-    import torch
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import DummyVecEnv
-
-    from ink.lowlevel.train import set_actor_trainable
-
-    vec = DummyVecEnv([lambda: ReachArena(TrainConfig(env="pointenv", arena=3, episode_steps=10, seed=3))])
-    model = PPO("MlpPolicy", vec, n_steps=64, batch_size=32, n_epochs=2, policy_kwargs={"net_arch": [16, 16]}, seed=0)
-
-    def snap():
-        return {k: v.clone() for k, v in model.policy.state_dict().items()}
-
-    def moved(a, b, prefix):
-        return any(not torch.equal(a[k], b[k]) for k in a if k.startswith(prefix))
-
-    set_actor_trainable(model, False)
-    before = snap()
-    model.learn(128)
-    frozen = snap()
-    assert not moved(before, frozen, "mlp_extractor.policy_net") and not moved(before, frozen, "action_net")
-    assert torch.equal(before["log_std"], frozen["log_std"])
-    assert moved(before, frozen, "mlp_extractor.value_net") and moved(before, frozen, "value_net")
-    set_actor_trainable(model, True)
-    model.learn(128, reset_num_timesteps=False)
-    assert moved(frozen, snap(), "action_net")
 
 
-def test_critic_warmup_needs_a_warm_started_ppo():
-    from ink.build import compose, train_config
-    from ink.config import ConfigError
-
-    with pytest.raises(ConfigError, match="critic_warmup"):
-        train_config(compose(["env=pointenv", "train.critic_warmup=100"], config_name="train"))
 
 
-def test_the_righting_arena_starts_tilted_and_shows_no_target():
-    from ink.lowlevel.arenas import RightingArena, arena
-
-    cfg = TrainConfig(env="antmaze", task="right", right_tilt=(60.0, 100.0), episode_steps=50, seed=2)
-    env = arena(cfg)
-    assert isinstance(env, RightingArena)
-    for seed in range(4):
-        obs, _ = env.reset(seed=seed)
-        up = env.env.up_z(env.raw)
-        assert np.cos(np.radians(100)) - 0.1 < up < np.cos(np.radians(60)) + 0.1, "tilted as configured"
-        assert np.allclose(obs[:2], 0.0), "the target is the ant's own position"
-        _, reward, term, _, info = env.step(np.zeros(8))
-        assert info["is_success"] == (env.env.up_z(env.raw) > 0.9) and term == (info["is_success"] or env.env.up_z(env.raw) < -0.9)
 
 
-def test_righting_starts_from_recorded_falls_moved_to_a_free_cell(tmp_path):
-    from ink.lowlevel.arenas import RightingArena
-
-    base = RightingArena(TrainConfig(env="antmaze", task="right", seed=3))
-    base.reset(seed=1)
-    qpos, qvel = base.env.data.qpos.copy(), base.env.data.qvel.copy()
-    qpos[:2] = [1e3, 1e3]  # far outside any arena: the reset must move it
-    np.savez(tmp_path / "falls.npz", qpos=qpos[None], qvel=qvel[None], steps=1)
-    env = RightingArena(TrainConfig(env="antmaze", task="right", seed=3, right_starts=str(tmp_path / "falls.npz")))
-    recorded = 0
-    for seed in range(12):
-        env.reset(seed=seed)
-        if np.allclose(env.env.data.qpos[2:7], qpos[2:7], atol=0.1) and abs(env.env.data.qpos[0]) < 100:
-            recorded += 1
-    assert 2 <= recorded <= 10, "about half the starts are the recorded fall, placed in the arena"
 
 
-def test_recorded_falls_are_the_states_below_the_threshold_and_are_written_as_they_come(tmp_path):
-    from ink.envs.mujoco import torso_up_z
-    from ink.lowlevel.falls import record_falls
-
-    out = tmp_path / "falls.npz"
-    qpos, qvel, steps = record_falls("antmaze", 3, below=0.995, carrot=0.6, layouts=("u",), seed=0, progress=False,
-                                     out=out, every=2)
-    assert qpos.shape == (3, 15) and qvel.shape == (3, 14) and steps >= 3
-    assert (torso_up_z(qpos[:, 3:7]) < 0.995).all()
-    with np.load(out, allow_pickle=False) as z:
-        assert np.array_equal(z["qpos"], qpos) and int(z["steps"]) == steps
 
 
 def test_action_scale_weakens_the_ant_in_training_and_in_use_alike(tmp_path):

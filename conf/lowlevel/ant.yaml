@@ -1,5 +1,5 @@
 # The shipped PPO ant (stage 6: 0.7 of the ant's torque) with its recovery behaviour
-# (ink/lowlevel/recovery.py). Selected by env=antmaze. The figures in comments: docs/lowlevel.md and docs/results.md "AntMaze U".
+# (ink/lowlevel/ant.py). Selected by env=antmaze. The figures in comments: docs/lowlevel.md and docs/results.md "AntMaze U".
 defaults:
   - /schema/lowlevel/ant@_here_
   - _self_
@@ -9,12 +9,6 @@ radius: 0.25         # cells: reached within this of the subgoal's centre (0.4 w
 carrot: 0.6          # the ant walks on, chasing a target 0.6 cells ahead (null, its 1-cell reach: stage-5 ant 138/140 and more samples)
 stochastic: true     # act as trained (stage-4 ant, deterministic: 15/20 against 18/20 on the U's end-to-end pair both ways)
 threads: 1           # torch threads for the policy's inference: 1 keeps parallel runs (sweeps, benches' jobs) from oversubscribing the cores; a lone run is no faster with more (README "Installing, the lock and CI")
-recenter: null       # cells: farther than this from its cell's centre at a new subgoal, first walk back (0.35: the same outcomes)
 unstick_after: 120   # steps without progress toward the target before ...
-unstick_steps: 20    # ... this many steps unstick it (0 = never) ...
-unstick: wander      # ... by wander: the walker aimed half a cell off at random (stage-5 ant 139/140); random: uniform actions within its torque (136/140); docs/lowlevel.md "recovery options"
+unstick_steps: 20    # ... this many steps unstick it (0 = never): the walker aimed half a cell off at random (stage-5 ant 139/140; uniform random actions gave 136/140: docs/lowlevel.md)
 min_progress: 0.02   # cells: nearer the target than the best so far by less than this is no progress (counts toward unstick_after)
-righting: null       # the learned recovery from falls (antmaze_right, a train.task=right checkpoint; docs/lowlevel.md "A learned recovery from falls"); off: it changed no outcome of the shipped ant; null: a fall ends the run
-right_below: 0.5     # up-z (1 upright, 0 on its side) below which the righting policy takes over (the falls it trains on are recorded below 0.5) ...
-right_until: 0.8     # ... until the ant is this upright again
-give_up: -0.9        # with righting: the run fails only below this (on its back); without, at 0 (past its side)

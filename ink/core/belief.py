@@ -8,14 +8,13 @@ lookup ``walls[:, y, x]`` and a subset is an index array (or, inside search, a b
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Iterable, Sequence
-
 from pathlib import Path
+from typing import Iterable, Sequence
 
 import numpy as np
 
 from ink.core.grid import FREE, WALL, Cell, GridMap
-from ink.core.search import UNREACHABLE, distance_field, distance_fields
+from ink.core.search import UNREACHABLE, distance_fields
 
 
 @dataclass(frozen=True)

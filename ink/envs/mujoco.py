@@ -179,13 +179,11 @@ class PointMaze(MuJoCoMaze):
 class AntMaze(MuJoCoMaze):
     """AntMaze v5: InK's observation is the position, the torso's height and orientation, the 8
     joint angles and the 14 velocities (contact forces dropped). The ant has failed when its torso
-    is below ``flip_height`` or its up axis's z below ``flip_up`` (0: past lying on its side; an
-    ant that can right itself fails only on its back: ``lowlevel.righting``)."""
+    is below ``flip_height`` or its up axis's z below ``flip_up`` (past lying on its side): it
+    cannot walk on."""
 
-    def __init__(self, layout: Layout, resolution: int = 1, seed: int | None = None,
-                 flip_height: float = 0.3, flip_up: float = 0.0) -> None:
-        self.flip_height, self.flip_up = flip_height, flip_up
-        super().__init__(layout, resolution, seed)
+    flip_height = 0.3
+    flip_up = 0.0
 
     def _make(self, maze_map: list[list[int]]) -> Any:
         from gymnasium_robotics.envs.maze.ant_maze_v5 import AntMazeEnv

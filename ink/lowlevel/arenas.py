@@ -1,6 +1,5 @@
-"""The training arenas of the low level: an obstacle-free arena with a curriculum (``ReachArena``)
-and the ant's righting arena (``RightingArena``, ``train.task=right``), and the success rate of
-an actor in them.
+"""The training arena of the low level (``ReachArena``: an obstacle-free arena, or the maze arenas,
+with a curriculum), and the success rate of an actor in it.
 
 Each episode starts at a random position and draws its goal at a random distance whose maximum
 grows linearly over training (the paper's curriculum). Reward: 1 on reaching the goal (the
@@ -57,7 +56,6 @@ class ReachArena(gym.Env):
         self.max_goal = cfg.max_goal_start
         self.t = 0
         self.raw = sample
-        self.last_action: np.ndarray | None = None  # for smooth_cost; kept while the body goes on
 
     def _obs(self) -> np.ndarray:
         return goal_observation(self.raw, self.goal, self.scale, self.cfg.obs_frame, self.cfg.max_goal_end)
@@ -95,25 +93,10 @@ class ReachArena(gym.Env):
         free = self.env.layout.free_cells()
         cell = free[int(self.np_random.integers(len(free)))]
         self.raw, _ = self.env.reset(seed=None if seed is None else int(seed), options={"start": cell, "goal": cell})
-        self.last_action = None
 
-    def _action_cost(self, action: np.ndarray) -> float:
-        """``ctrl_cost`` on the action's size and ``smooth_cost`` on its change since the last step."""
-        cost = self.cfg.ctrl_cost * float(np.sum(np.square(action))) if self.cfg.ctrl_cost else 0.0
-        if self.cfg.smooth_cost:
-            last = self.last_action if self.last_action is not None else action
-            cost += self.cfg.smooth_cost * float(np.sum(np.square(np.asarray(action) - last)))
-        self.last_action = np.array(action, dtype=np.float64)
-        return cost
-
-    def _draw_goal(self, free: bool = False) -> np.ndarray:
-        """A free point at the curriculum's distance from the agent, inside the arena; or (``cell_goals``)
-        the centre of a neighbour of its cell, as the InK loop's subgoals (``free``: not a wall cell)."""
+    def _draw_goal(self) -> np.ndarray:
+        """A free point at the curriculum's distance from the agent, in sight and inside the arena."""
         rng, pos = self.np_random, self.raw[:2]
-        if self.cfg.cell_goals and rng.random() < self.cfg.cell_goals:
-            cells = self._neighbours(free)
-            if cells:
-                return self.env.abstraction.center(cells[int(rng.integers(len(cells)))])
         margin = 0.15 * self.scale
         # the ant: sometimes a goal behind it (within 60 degrees of its back), so that it turns round
         behind = self.cfg.env == "antmaze" and self.cfg.turn_goals and rng.random() < self.cfg.turn_goals
@@ -124,13 +107,6 @@ class ReachArena(gym.Env):
             if ((goal > self.low + margin) & (goal < self.high - margin)).all() and self._in_sight(goal):
                 break
         return goal
-
-    def _neighbours(self, free: bool) -> list[tuple[int, int]]:
-        """The 4-neighbours (x, y) of the agent's cell inside the arena, wall cells too unless ``free``."""
-        x, y = self._layout_cell(self.raw[:2])
-        h, w = self.env.layout.walls.shape
-        return [(x + dx, y + dy) for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1))
-                if 0 <= x + dx < w and 0 <= y + dy < h and not (free and self.env.layout.walls[y + dy, x + dx])]
 
     def _in_sight(self, goal: np.ndarray) -> bool:
         """No wall cell on the straight line from the agent to ``goal`` (the goal included)."""
@@ -153,81 +129,24 @@ class ReachArena(gym.Env):
         before = self._distance()
         self.raw, _, _, _, info = self.env.step(self.cfg.action_scale * np.asarray(action))
         if info.get("collision") is not None and self._in_wall(self.goal):
-            self.goal = self._draw_goal(free=True)  # the bump: turn to a free goal, as the InK loop would
+            self.goal = self._draw_goal()  # the bump: turn to a free goal, as the InK loop would
             before = self._distance()
         self.t += 1
         after = self._distance()
         reached = after <= self.cfg.goal_radius
         fell = self.fell()
         reward = float(reached) + self.cfg.shaping * (before - after) - self.cfg.fall_penalty * fell
-        reward -= self._action_cost(action)
-        if self.cfg.tilt_cost and self.cfg.env == "antmaze":
-            reward -= self.cfg.tilt_cost * (1.0 - self.env.up_z(self.raw))
+        if self.cfg.ctrl_cost:
+            reward -= self.cfg.ctrl_cost * float(np.sum(np.square(action)))
         return (self._obs(), reward, reached or fell, self.t >= self.cfg.episode_steps,
                 {"is_success": reached})
 
 
-class RightingArena(ReachArena):
-    """The ant starts tilted over (``right_tilt`` degrees from upright, about a random horizontal
-    axis, tumbling a little) and must get back on its feet: reward for the rise of its up axis, 1 on
-    standing (up-z above 0.9), the episode lost when it lies on its back (up-z below -0.9). It sees
-    what the walking policy sees with the target at its own position, so one observation serves both."""
-
-    def __init__(self, cfg: TrainConfig) -> None:
-        super().__init__(cfg)
-        self.falls = None
-        if cfg.right_starts:
-            with np.load(cfg.right_starts, allow_pickle=False) as z:
-                self.falls = (z["qpos"], z["qvel"])
-
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        gym.Env.reset(self, seed=seed)
-        import mujoco
-
-        rng = self.np_random
-        self._fresh_body(seed)
-        model, data = self.env.model, self.env.data
-        if self.falls is not None and rng.random() < 0.5:  # a recorded fall, moved to this cell
-            k = int(rng.integers(len(self.falls[0])))
-            xy = data.qpos[:2].copy()
-            data.qpos[:] = self.falls[0][k]
-            data.qpos[:2] = xy
-            data.qvel[:] = self.falls[1][k]
-        else:
-            tilt = np.radians(rng.uniform(*self.cfg.right_tilt))
-            axis = rng.normal(size=2)
-            axis /= np.linalg.norm(axis)
-            half = np.sin(tilt / 2)
-            data.qpos[3:7] = [np.cos(tilt / 2), axis[0] * half, axis[1] * half, 0.0]
-            data.qpos[2] = 1.3  # clear of the floor whatever the tilt: it lands as a fall does
-            data.qvel[:] = 0.0
-            data.qvel[3:5] = rng.normal(0.0, 0.5, size=2)  # a fall is still turning
-        mujoco.mj_forward(model, data)
-        self.raw = self.env.step(np.zeros(self.action_space.shape))[0]
-        self.goal, self.t = self.raw[:2].copy(), 0
-        return self._obs(), {}
-
-    def step(self, action: np.ndarray):
-        before = self.env.up_z(self.raw)
-        self.raw, _, _, _, _ = self.env.step(self.cfg.action_scale * np.asarray(action))
-        self.goal = self.raw[:2].copy()
-        self.t += 1
-        up = self.env.up_z(self.raw)
-        righted, lost = up > 0.9, up < -0.9
-        reward = float(righted) - float(lost) + 2.0 * (up - before) - self._action_cost(action)
-        return self._obs(), reward, righted or lost, self.t >= self.cfg.episode_steps, {"is_success": righted}
-
-
-def arena(cfg: TrainConfig) -> ReachArena:
-    """The training env of ``cfg.task``."""
-    return RightingArena(cfg) if cfg.task == "right" else ReachArena(cfg)
-
-
 def success_rate(actor: Any, cfg: TrainConfig, distance: float, episodes: int, seed: int) -> float:
     """Fraction of goals at exactly ``distance`` cells reached within an episode by ``actor(obs)``."""
-    env = arena(cfg)
+    env = ReachArena(cfg)
     env.cfg = TrainConfig(**{**asdict(cfg), "min_goal": distance, "max_goal_start": distance,
-                             "goal_switch": 0.0, "wall_goals": 0.0, "cell_goals": 0.0})  # one free goal per episode
+                             "goal_switch": 0.0, "wall_goals": 0.0})  # one free goal per episode
     env.max_goal = distance
     wins = 0
     for i in range(episodes):

@@ -13,7 +13,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ink.config import TrainConfig
-from ink.lowlevel.arenas import arena, success_rate
+from ink.lowlevel.arenas import ReachArena, success_rate
 
 
 RESUMABLE_CHANGES = ("total_steps", "eval_every", "eval_episodes", "checkpoint_every", "maze_eval_seeds")
@@ -27,7 +27,8 @@ def check_resumable(config_file: Path, cfg: TrainConfig, out_dir: Path) -> None:
     if not config_file.is_file():
         return  # a state saved before the settings were kept beside it
     was, now = json.loads(config_file.read_text()), json.loads(json.dumps(asdict(cfg)))
-    differ = [k for k in sorted(set(was) | set(now)) if k not in RESUMABLE_CHANGES and was.get(k) != now.get(k)]
+    # (a setting this InK no longer has is not compared: it was one of the removed no-op experiments)
+    differ = [k for k in sorted(now) if k not in RESUMABLE_CHANGES and was.get(k) != now.get(k)]
     if differ:
         shown = ", ".join(f"train.{k}: {was.get(k)!r} -> {now.get(k)!r}" for k in differ[:4])
         more = f" and {len(differ) - 4} more" if len(differ) > 4 else ""
@@ -55,7 +56,7 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     n_envs = cfg.n_envs if cfg.algo == "ppo" else 1
-    vec = DummyVecEnv([lambda i=i: arena(TrainConfig(**{**asdict(cfg), "seed": cfg.seed + i}))
+    vec = DummyVecEnv([lambda i=i: ReachArena(TrainConfig(**{**asdict(cfg), "seed": cfg.seed + i}))
                        for i in range(n_envs)])
     arenas = list(vec.envs)
     norm = VecNormalize(vec, gamma=cfg.gamma) if cfg.normalize else None
@@ -91,7 +92,6 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
                     gradient_steps=cfg.gradient_steps, policy_kwargs={"net_arch": list(cfg.net)}, seed=cfg.seed,
                     verbose=0)
     done = int(model.num_timesteps)
-    set_actor_trainable(model, done >= cfg.critic_warmup)
 
     def actor(obs: np.ndarray) -> np.ndarray:
         if norm is not None:
@@ -119,8 +119,6 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
                 each.max_goal = cfg.max_goal_start + frac * (cfg.max_goal_end - cfg.max_goal_start)
             step = len(arenas)
             self.bar.update(step)
-            if cfg.critic_warmup and cfg.critic_warmup <= t < cfg.critic_warmup + step:
-                set_actor_trainable(self.model, True)  # the critic has had its warm-up: the actor learns again
             if t % cfg.eval_every < step:
                 sr = success_rate(actor, cfg, 1.0, cfg.eval_episodes, seed=10_000)
                 curve.append((t, sr))
@@ -191,16 +189,6 @@ def actor_weights(model: Any, algo: str, norm: Any = None) -> dict[str, Any]:
                      obs_std=torch.as_tensor(np.sqrt(norm.obs_rms.var + norm.epsilon), dtype=torch.float32),
                      obs_clip=torch.tensor(float(norm.clip_obs)))
     return state
-
-
-def set_actor_trainable(model: Any, trainable: bool) -> None:
-    """Freeze or free PPO's actor (its MLP, action head and log std); the value network always learns.
-    Frozen tensors get no gradient, so the shared optimiser leaves them as they are."""
-    if not hasattr(model.policy, "action_net"):
-        return  # SAC: no warm start, nothing to freeze
-    pi = model.policy
-    for param in [*pi.mlp_extractor.policy_net.parameters(), *pi.action_net.parameters(), pi.log_std]:
-        param.requires_grad_(trainable)
 
 
 def _init_actor(model: Any, norm: Any, checkpoint: str) -> None:
