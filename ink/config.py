@@ -131,6 +131,8 @@ class BAMCPConf:
         _check(self.simulations >= 1, "planner.simulations", f"must be >= 1, got {self.simulations}")
         _check(self.exploration >= 0, "planner.exploration", f"the UCT constant must be >= 0, got {self.exploration}")
         _check(self.horizon >= 1, "planner.horizon", f"must be >= 1, got {self.horizon}")
+        _check(not (self.transitions == "attempt" and self.rollout == "shortest" and self.prior == 0.0), "planner.prior",
+               "shortest rollouts under attempt transitions need prior > 0")
 
 
 @dataclass

@@ -39,11 +39,6 @@ def test_a_world_alone_runs_as_within_a_sweep():
     assert alone.worlds[0].steps == ev.worlds[2].steps
 
 
-def test_prior_must_be_a_probability():
-    with pytest.raises(ValueError, match="prior"):
-        BAMCPPlanner(prior=1.5)
-
-
 def test_attempt_transitions_succeed_with_the_prior_and_learn_nothing():
     p = BAMCPPlanner(prior=0.6, seed=1, transitions="attempt")
     p.reset(GridMap.unknown((3, 3)), (0, 0), (2, 2))
@@ -76,11 +71,16 @@ def test_shortest_rollouts_walk_a_shortest_path_when_nothing_is_in_the_way():
     assert outcome == "reached" and steps == 18
 
 
-def test_unknown_options_are_refused():
-    with pytest.raises(ValueError, match="transitions"):
-        BAMCPPlanner(transitions="magic")
-    with pytest.raises(ValueError, match="rollout"):
-        BAMCPPlanner(rollout="greedy")
+def test_unknown_options_are_refused_by_the_schema():
+    from ink.build import compose
+    from ink.config import ConfigError, validate
+
+    for override, key in (("planner.transitions=magic", "planner.transitions"), ("planner.rollout=greedy", "planner.rollout"),
+                          ("planner.prior=1.5", "planner.prior"), ("planner.prior=0", "planner.prior")):
+        extra = ["planner.rollout=shortest"] if override == "planner.prior=0" else []
+        with pytest.raises(ConfigError, match=key):
+            validate(compose(["planner=bamcp", override, *extra]))
+    validate(compose(["planner=bamcp", "planner.prior=0"]))  # random rollouts are fine with prior 0
 
 
 def test_keep_tree_starts_from_the_subtree_of_what_happened():

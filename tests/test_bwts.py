@@ -155,9 +155,12 @@ def test_goal_left_rollout_is_the_up_first_sweep():
     assert costs.shape == (10, 80) and (costs >= 18).all()
 
 
-def test_bad_chance_rule_is_rejected():
-    with pytest.raises(ValueError, match="chance_rule"):
-        BWTS(two_worlds(), (2, 0), chance_rule="greedy")
+def test_bad_chance_rule_is_rejected_by_the_schema():
+    from ink.build import compose
+    from ink.config import ConfigError, validate
+
+    with pytest.raises(ConfigError, match="planner.chance_rule"):
+        validate(compose(["planner=bwts", "planner.chance_rule=greedy"]))
 
 
 def test_rollout_set_is_configurable():

@@ -46,13 +46,7 @@ class BAMCPPlanner:
     def __init__(self, prior: float = 0.6, simulations: int = 500, exploration: float = 3.0,
                  horizon: int = 60, seed: int = 0, transitions: str = "attempt", rollout: str = "random",
                  keep_tree: bool = False) -> None:
-        if not 0.0 <= prior <= 1.0:
-            raise ValueError(f"prior is p(free) for an unknown cell and must be in [0, 1], got {prior}")
-        if transitions not in ("cell", "attempt") or rollout not in ("random", "shortest"):
-            raise ValueError(f"BAMCP: transitions must be cell or attempt, rollout random or shortest; "
-                             f"got {transitions!r} / {rollout!r}")
-        if transitions == "attempt" and rollout == "shortest" and prior == 0.0:
-            raise ValueError("BAMCP: shortest rollouts under attempt transitions need prior > 0")
+        # the values are checked once, by planner=bamcp's schema (ink.config.BAMCPConf)
         self.transitions, self.rollout, self.keep_tree = transitions, rollout, keep_tree
         self.prior, self.simulations, self.c, self.horizon = float(prior), int(simulations), float(exploration), int(horizon)
         self.seed = seed

@@ -160,10 +160,7 @@ class BWTS:
                  seed: int = 0, rollouts: RolloutTable | None = None, backend: str = "auto") -> None:
         """``rollouts`` sets the strategy set (default: all 10 of :mod:`ink.planners.rollouts`);
         ``backend``: ``"c"`` (the compiled search), ``"python"``, or ``"auto"`` (C where built)."""
-        if chance_rule not in ("sample", "deterministic"):
-            raise ValueError(f"chance_rule must be 'sample' or 'deterministic', got {chance_rule!r}")
-        if backend not in ("auto", "c", "python"):
-            raise ValueError(f"backend must be 'auto', 'c' or 'python', got {backend!r}")
+        # chance_rule and backend are checked once, by planner=bwts's schema (ink.config.BWTSConf)
         lib = compiled("_bwts") if backend != "python" else None
         if backend == "c" and lib is None:
             raise not_built("BWTS search")

@@ -117,8 +117,7 @@ class ExactSolver:
     def __init__(self, belief: BeliefSet, goal: Cell, node_budget: int = 2_000_000, backend: str = "auto",
                  progress=None, symmetry: bool = True, thresholds: bool = True, group_values: bool = True,
                  seconds_budget: float | None = None) -> None:
-        if backend not in ("auto", "c", "python"):
-            raise ValueError(f"exact solver backend must be auto, c or python, got {backend!r}")
+        # backend is checked once, by planner=exact's schema (ink.config.ExactConf)
         self.belief, self.goal, self.node_budget, self.seconds_budget = belief, goal, node_budget, seconds_budget
         self.progress = progress
         self._deadline: float | None = None  # of the Python search under way (seconds_budget)
