@@ -29,7 +29,7 @@ DEFAULT = ["env=pointenv", "env.layout=hard", "goals=100000", "lowlevel=scripted
 CHILD = """
 import os, sys, time
 from pathlib import Path
-from ink.build import compose
+from ink.compose import compose
 from ink.record import record
 fd = os.open(sys.argv[1], os.O_WRONLY | os.O_CREAT | os.O_APPEND)
 record(compose(sys.argv[3:]), Path(sys.argv[2]), lambda msg: os.write(fd, b"%.6f\\n" % time.time()))

@@ -13,7 +13,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from ink.build import build, compose
+from ink.build import build
+from ink.compose import compose
 from ink.loop.agent import discard
 from ink.record import execute, record
 

@@ -1,59 +1,31 @@
 """The one factory: from one resolved config, the env, planner, low level, knowledge map and seeds.
 
-``python -m ink.run``, both benchmarks, ``python -m ink.train`` and replay build through here, so a
-run means the same thing everywhere. Benchmarks get their configs with :func:`compose` (Hydra's
-compose API over ``conf/``): a bench option is a Hydra override, and :func:`command` is the
-``python -m ink.run ...`` line that re-runs one of its runs.
+``python -m ink.run``, both benchmarks, ``python -m ink.train``'s maze evaluation and replay build
+through :func:`build`, so a run means the same thing everywhere. Each component is built from its
+config group's schema object, chosen by the schema's type (``ink.config``), not by its name; the
+configs themselves come from :mod:`ink.compose`.
 
 Seeds: a run has one ``seed``; :class:`Seeds` derives the env-noise, low-level, planner and
 random-goal seeds from it with numpy's ``SeedSequence`` (independent streams), the same way
 wherever the run is built.
-
-About 420 lines, as the one place where each component is assembled from its config (and the
-checks before Hydra runs: :func:`config_error`, :func:`parse_overrides`).
 """
 
 from __future__ import annotations
 
-import shlex
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import numpy as np
-from hydra.errors import HydraException
-from omegaconf import DictConfig, OmegaConf
-from omegaconf.errors import OmegaConfBaseException
+from omegaconf import DictConfig
 
 from ink import config as C
+from ink.compose import typed_config
 from ink.core.belief import named_belief, world_from_spec
 from ink.core.grid import Cell, GridMap
-from ink.envs.layouts import Layout, LayoutError, load_layout
+from ink.envs.layouts import Layout, load_layout
 from ink.loop.agent import Agent, Emit, LowLevel, discard
 from ink.planners import Planner, make_planner
-from ink.planners.exact import BudgetExceeded
-
-CONF_DIR = C.CONF_DIR
-MAZE_ENVS = ("pointenv", "pointmaze", "antmaze")
-#: the errors a user can fix (a value, a file, a world, a checkpoint; Hydra's composition errors):
-#: one or two lines, exit 2
-#: (a search that exceeds its documented node or seconds budget is one too: raise it or use less)
-USER_ERRORS: tuple[type[Exception], ...] = (C.ConfigError, LayoutError, HydraException, OmegaConfBaseException,
-                                            BudgetExceeded)
-
-
-def user_error(exc: Exception) -> str:
-    """A user error in one line (Hydra's multi-line messages folded, its cause appended)."""
-    text = str(exc).split("Config search path")[0]
-    lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
-    msg = lines[0] if lines else type(exc).__name__
-    if len(lines) > 1 and lines[1].startswith("Available options"):
-        msg += f" {lines[1]} {', '.join(lines[2:])}"
-    elif len(lines) > 1 and isinstance(exc, (HydraException, OmegaConfBaseException)):
-        msg += f" {lines[1]}"
-    if exc.__cause__ is not None:  # e.g. "Error merging override x=abc" <- "Value 'abc' ... Float"
-        msg += f": {str(exc.__cause__).splitlines()[0]}"
-    return msg
 
 
 @dataclass(frozen=True)
@@ -91,86 +63,13 @@ class Run:
 
     def agent(self, emit: Emit = discard) -> Any:
         """The InK loop (:class:`ink.loop.agent.Agent`), or SoRB's own (:class:`ink.loop.sorb.SorbAgent`)."""
-        if self.config.planner.name == "sorb":
+        if isinstance(self.config.planner, C.SorbConf):
             from ink.loop.sorb import SorbAgent
 
             return SorbAgent(self.env, self.lowlevel, self.checkpoint, planner_options(self.config.planner),
                              self.seeds.planner, emit, self.config.step_cap)
         return Agent(self.env, self.planner, self.lowlevel, GridMap.unknown(self.env.grid_shape), emit,
                      self.config.step_cap)
-
-
-def compose(overrides: Sequence[str] = (), config_name: str = "config") -> DictConfig:
-    """The config ``python -m ink.run OVERRIDES...`` would run with (Hydra's compose API over ``conf/``)."""
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-
-    if GlobalHydra.instance().is_initialized():  # e.g. inside a Hydra app: compose beside it
-        return hydra_compose(config_name, overrides=list(overrides))
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
-        return hydra_compose(config_name, overrides=list(overrides))
-
-
-def config_error(args: list[str], config_name: str = "config") -> str | None:
-    """Hydra's own verdict on a run's overrides (a wrong type, an unknown key or option), in one
-    line, or None when they compose. A sweep (``-m``) is checked value by value: each value of each
-    swept key with the others at their first. Other Hydra flags are left to Hydra."""
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-
-    flags = [a for a in args if a.startswith("-")]
-    if set(flags) - {"-m", "--multirun"}:
-        return None
-    overrides = [a for a in args if not a.startswith("-")]
-    try:
-        parsed = OverridesParser.create().parse_overrides(overrides)
-    except USER_ERRORS as exc:
-        return user_error(exc)
-    if not flags:
-        candidates = [overrides]
-    else:  # the sweep's values, one key at a time
-        first = [o.input_line if not o.is_sweep_override() else f"{o.get_key_element()}={next(iter(o.sweep_string_iterator()))}"
-                 for o in parsed]
-        candidates = [first]
-        for i, o in enumerate(parsed):
-            if o.is_sweep_override():
-                candidates += [first[:i] + [f"{o.get_key_element()}={v}"] + first[i + 1:] for v in o.sweep_string_iterator()]
-    for candidate in candidates:
-        try:
-            cfg = compose([c for c in candidate if not c.lstrip("+~").startswith(("hydra/", "hydra."))], config_name)
-            if config_name == "config":
-                C.validate(cfg)  # the values too (logs_dir, trace_name, ...), before Hydra makes a run directory
-        except USER_ERRORS as exc:
-            return user_error(exc)
-    return None
-
-
-def planner_names() -> set[str]:
-    """The ``planner=`` choices of ``conf/planner/`` (the cell planners and SoRB's own loop)."""
-    return {p.stem for p in (CONF_DIR / "planner").glob("*.yaml")}
-
-
-def parse_overrides(items: list[str], planners: list[str]) -> dict[str, list[str]]:
-    """``--set`` items as Hydra overrides per planner: ``bwts.iterations=2000`` is
-    ``planner.iterations=2000`` for BWTS's runs; any other ``KEY=VALUE`` applies to every run."""
-    out: dict[str, list[str]] = {p: [] for p in planners}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise C.ConfigError(f"--set {item!r}: expected PLANNER.KEY=VALUE (e.g. bwts.iterations=2000) or KEY=VALUE")
-        head, dot, rest = key.partition(".")
-        if dot and head in planner_names():
-            if head in out:
-                out[head].append(f"planner.{rest}={value}")
-        else:
-            for p in out:
-                out[p].append(item)
-    return out
-
-
-def command(overrides: Sequence[str]) -> str:
-    """The shell command that runs these overrides."""
-    return " ".join(["python", "-m", "ink.run", *(shlex.quote(o) for o in overrides)])
 
 
 def build(cfg: DictConfig | C.RunConfig, layout: Layout | None = None) -> Run:
@@ -181,18 +80,16 @@ def build(cfg: DictConfig | C.RunConfig, layout: Layout | None = None) -> Run:
     if not isinstance(rc, C.RunConfig):
         rc = typed_config(cfg)
     seeds = Seeds.of(rc.seed)
-    if rc.env.name == "grid":
+    if isinstance(rc.env, C.GridEnvConf):
         env, start, goal = build_grid(rc.env, layout)
         from ink.lowlevel.discrete import DiscreteMove
 
         lowlevel: Any = DiscreteMove()
         checkpoint = None
-    elif rc.env.name in MAZE_ENVS:
+    else:
         env, start, goal = build_maze(rc.env, layout)
         lowlevel, checkpoint = build_lowlevel(rc.lowlevel, rc.env, env, seeds)
-    else:
-        raise C.ConfigError(f"env.name: {rc.env.name!r} is not an env; use env=grid, pointenv, pointmaze or antmaze")
-    if rc.planner.name == "sorb":
+    if isinstance(rc.planner, C.SorbConf):
         check_sorb(rc, checkpoint)
         planner: Any = None  # SoRB plans over states, not cells: Run.agent builds its own loop
     else:
@@ -237,7 +134,7 @@ def build_maze(ec: C.MazeEnvConf, layout: Layout | None = None) -> tuple[Any, Ce
     """A continuous maze env and its start and goal knowledge cells (``env.start`` / ``env.goal``
     are maze cells; null = the first / last free cell)."""
     layout = layout or load_layout(ec.layout)
-    if ec.name == "pointenv":
+    if isinstance(ec, C.PointEnvConf):
         from ink.envs.pointenv import PointEnv
 
         env: Any = PointEnv(layout, ec.resize, ec.noise, ec.substeps, resolution=ec.resolution)
@@ -258,8 +155,8 @@ def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seeds: Seeds) -> tuple[
     the checkpoint it acts with (None for the scripted controller)."""
     from ink.lowlevel.continuous import MonitoredExecutor, ScriptedController
 
-    if lc.name == "scripted":
-        if ec.name == "antmaze" or ec.scripted is None:
+    if isinstance(lc, C.ScriptedConf):
+        if ec.scripted is None:
             raise C.ConfigError(f"lowlevel=scripted drives the point envs only; env={ec.name} needs "
                                 "lowlevel=policy (or the ant's lowlevel=ant)")
         gain = lc.gain if lc.gain is not None else ec.scripted.gain
@@ -269,7 +166,7 @@ def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seeds: Seeds) -> tuple[
     else:
         from ink.lowlevel.policy import PolicyController, set_threads
 
-        if lc.name == "ant" and ec.name != "antmaze":
+        if isinstance(lc, C.AntConf) and ec.name != "antmaze":
             raise C.ConfigError(f"lowlevel=ant is the ant's (env=antmaze); env={ec.name} takes lowlevel=policy "
                                 "or lowlevel=scripted")
         set_threads(lc.threads)
@@ -284,7 +181,7 @@ def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seeds: Seeds) -> tuple[
                                 f"(observations of {controller.net.n_in} values); this run is env={ec.name}: "
                                 f"use a checkpoint trained on {ec.name} (the default: lowlevel.checkpoint=null)")
         checkpoint = controller.path
-        if lc.name == "ant":
+        if isinstance(lc, C.AntConf):
             from ink.lowlevel.ant import AntController
 
             controller = AntController(controller, env.abstraction, lc, seeds.recovery)
@@ -303,7 +200,7 @@ def build_planner(pc: Any, env_name: str, shape: tuple[int, int], start: Cell, g
     the knowledge grid's shape, refused clearly when its grid differs. On a maze a line-wall prior
     (h, v, hv) is none of the maze's worlds: BWTS then restarts from it at every new wall."""
     options = planner_options(pc)
-    if env_name != "grid" and pc.name == "bwts" and options.get("belief") in ("h", "v", "hv"):
+    if env_name != "grid" and isinstance(pc, C.BWTSConf) and options.get("belief") in ("h", "v", "hv"):
         # a maze is none of W_hv's worlds: the family models the next wall, and BWTS restarts from it
         options["restart_prior"] = options.pop("belief")
     if options.get("belief") is not None:
@@ -322,9 +219,9 @@ def build_planner(pc: Any, env_name: str, shape: tuple[int, int], start: Cell, g
         except ValueError as exc:
             raise C.ConfigError(f"planner.belief={name}: {exc}") from None
         options["belief"] = belief
-    if pc.name in ("bwts", "bamcp", "exact"):
+    if pc.seeded:
         options["seed"] = seed
-    if pc.name == "exact":
+    if isinstance(pc, C.ExactConf):
         options["progress"] = search_progress("exact search", pc.node_budget)
     return make_planner(pc.name, **options)
 
@@ -367,59 +264,6 @@ def true_walls(env: Any) -> np.ndarray:
 def free_cells(env: Any) -> list[Cell]:
     """The env's free knowledge-map cells ``(x, y)``, row by row."""
     return [(int(x), int(y)) for y, x in np.argwhere(~true_walls(env))]
-
-
-def train_config(cfg: DictConfig) -> C.TrainConfig:
-    """``python -m ink.train``'s options, validated, with the env's own settings filled in."""
-    tc = C.validate(cfg)
-    options = asdict(tc.train)
-    options["env"] = tc.env.name
-    if tc.env.name == "pointenv":
-        options.update(resize=tc.env.resize, noise=tc.env.noise)
-    if tc.env.name not in MAZE_ENVS:
-        raise C.ConfigError(f"env={tc.env.name}: low levels are trained for the continuous envs {MAZE_ENVS}")
-    if options["maze_eval_seeds"] and tc.env.name != "antmaze":
-        raise C.ConfigError("train.maze_eval_seeds: the maze evaluation is the ant's (env=antmaze); use 0 for other envs")
-    options["net"] = tuple(options["net"])
-    options["arena_layouts"] = tuple(options["arena_layouts"])
-    return C.TrainConfig(**options)
-
-
-def group_defaults(cfg: DictConfig) -> DictConfig:
-    """The config ``conf/`` composes for a (recorded) config's group options, with its schemas."""
-    return compose([f"planner={cfg.planner.name}", f"env={cfg.env.name}", f"lowlevel={cfg.lowlevel.name}"])
-
-
-def known_config(cfg: DictConfig) -> tuple[DictConfig, list[str]]:
-    """A recorded config (a trace's) without the keys this InK's schemas no longer have, and those
-    keys (dotted): an option that was removed since the run was recorded is dropped, not fatal
-    (replay says which it dropped; a run that depended on it will not reproduce identically)."""
-    try:
-        base = group_defaults(cfg)
-    except (HydraException, OmegaConfBaseException):
-        return cfg, []  # a group option that is gone: typed_config says so
-    known = OmegaConf.to_container(base, resolve=False)
-    recorded = OmegaConf.to_container(cfg, resolve=False)
-    dropped: list[str] = []
-
-    def prune(node: dict, ref: dict, prefix: str) -> None:
-        for k in list(node):
-            if k not in ref:
-                dropped.append(prefix + str(k))
-                del node[k]
-            elif isinstance(node[k], dict) and isinstance(ref[k], dict):
-                prune(node[k], ref[k], f"{prefix}{k}.")
-
-    prune(recorded, known, "")
-    return (OmegaConf.create(recorded) if dropped else cfg), dropped
-
-
-def typed_config(cfg: DictConfig) -> C.RunConfig:
-    """A resolved config (e.g. the one a trace carries) checked against the schemas of its groups."""
-    try:
-        return C.validate(OmegaConf.merge(group_defaults(cfg), cfg))
-    except (HydraException, OmegaConfBaseException) as exc:
-        raise C.ConfigError(f"the recorded config does not fit this InK's schemas: {user_error(exc)}") from None
 
 
 def _cell(value: Sequence[int]) -> Cell:

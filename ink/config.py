@@ -18,7 +18,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any, ClassVar, Optional
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
@@ -61,6 +61,7 @@ def _show(value: Any) -> str:
 class PathPlannerConf:
     """A* (replanning from scratch) and D* Lite: shortest paths on the map, unknown = free."""
 
+    seeded: ClassVar[bool] = False  # whether the factory passes it the run's planner seed
     name: str = MISSING
     tie: str = MISSING
 
@@ -82,6 +83,7 @@ class FullGraphConf(PathPlannerConf):
 
 @dataclass
 class BWTSConf:
+    seeded: ClassVar[bool] = True  # the factory passes it the run's planner seed
     name: str = MISSING
     belief: Optional[str] = MISSING
     iterations: int = MISSING
@@ -115,6 +117,7 @@ class BWTSConf:
 
 @dataclass
 class BAMCPConf:
+    seeded: ClassVar[bool] = True  # the factory passes it the run's planner seed
     name: str = MISSING
     prior: float = MISSING
     simulations: int = MISSING
@@ -139,6 +142,7 @@ class BAMCPConf:
 class SorbConf:
     """SoRB, the non-InK state graph (:mod:`ink.loop.sorb`): exploration budget, graph size, MaxDist."""
 
+    seeded: ClassVar[bool] = False  # whether the factory passes it the run's planner seed
     name: str = MISSING
     explore_samples: int = MISSING
     explore_reach: float = MISSING
@@ -155,6 +159,7 @@ class SorbConf:
 
 @dataclass
 class ExactConf:
+    seeded: ClassVar[bool] = True  # the factory passes it the run's planner seed
     name: str = MISSING
     belief: str = MISSING
     node_budget: int = MISSING

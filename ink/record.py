@@ -15,7 +15,8 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from ink.build import USER_ERRORS, Run, build, true_walls
+from ink.build import Run, build, true_walls
+from ink.compose import USER_ERRORS
 from ink.envs.layouts import Layout
 from ink.loop.agent import Emit, GoalResult
 from ink.loop.outcome import Outcome, deferred_interrupts, raise_pending

@@ -38,7 +38,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
-from ink.build import USER_ERRORS, compose, config_error, user_error
+from ink.compose import USER_ERRORS, compose, config_error, user_error
 from ink.loop import outcome as O
 from ink.record import publish, record, summary
 

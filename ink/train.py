@@ -61,7 +61,7 @@ import hydra
 import numpy as np
 from omegaconf import DictConfig
 
-from ink.build import USER_ERRORS, config_error, train_config, user_error
+from ink.compose import USER_ERRORS, config_error, train_config, user_error
 from ink.lowlevel.policy import CHECKPOINT_DIR
 from ink.lowlevel.train import train
 

@@ -16,7 +16,7 @@ import argparse
 import json
 import sys
 
-from ink.build import USER_ERRORS, user_error
+from ink.compose import USER_ERRORS, user_error
 from ink.trace import TraceError
 
 COMMANDS = ("summary", "compare", "view", "reproduce")
@@ -34,7 +34,7 @@ def _summary(args: argparse.Namespace) -> int:
 
 
 def _compare(args: argparse.Namespace) -> int:
-    from ink.build import parse_overrides
+    from ink.compose import parse_overrides
     from ink.versions import change_lines
     from replay import compare as C
     from replay.rebuild import load, trace_paths

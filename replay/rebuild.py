@@ -15,7 +15,8 @@ from typing import Iterator
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from ink.build import Seeds, build_planner, compose, known_config
+from ink.build import Seeds, build_planner
+from ink.compose import compose, known_config
 from ink.config import validate
 from ink.core.grid import FREE, WALL, Cell, GridMap
 from ink.envs.layouts import Layout, parse_layout

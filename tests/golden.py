@@ -39,7 +39,7 @@ CORPUS: dict[str, list[str]] = {
 
 
 def record_golden(name: str) -> Path:
-    from ink.build import compose
+    from ink.compose import compose
     from ink.record import record
 
     path = DATA / f"{name}.mcap"

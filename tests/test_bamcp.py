@@ -72,7 +72,7 @@ def test_shortest_rollouts_walk_a_shortest_path_when_nothing_is_in_the_way():
 
 
 def test_unknown_options_are_refused_by_the_schema():
-    from ink.build import compose
+    from ink.compose import compose
     from ink.config import ConfigError, validate
 
     for override, key in (("planner.transitions=magic", "planner.transitions"), ("planner.rollout=greedy", "planner.rollout"),

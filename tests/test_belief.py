@@ -80,7 +80,8 @@ def test_the_shipped_u_prior_holds_the_four_orientations_of_the_u():
 
 
 def test_a_shipped_prior_is_accepted_by_name():
-    from ink.build import build, compose
+    from ink.build import build
+    from ink.compose import compose
 
     run = build(compose(["planner=bwts", "planner.belief=u_shapes", "env=pointmaze", "env.layout=u", "lowlevel=scripted"]))
     assert len(run.planner.belief) == 4

@@ -156,7 +156,7 @@ def test_goal_left_rollout_is_the_up_first_sweep():
 
 
 def test_bad_chance_rule_is_rejected_by_the_schema():
-    from ink.build import compose
+    from ink.compose import compose
     from ink.config import ConfigError, validate
 
     with pytest.raises(ConfigError, match="planner.chance_rule"):

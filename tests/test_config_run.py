@@ -19,7 +19,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ink.build import build, build_planner, compose, user_error
+from ink.build import build, build_planner
+from ink.compose import compose, user_error
 from ink.config import ConfigError, validate
 from ink.core.grid import GridMap
 from ink.envs.layouts import LayoutError
@@ -118,7 +119,7 @@ def test_a_policy_run_infers_on_the_configured_threads_one_by_default():
     (["env.bogus=1"], "Could not override 'env.bogus'"),
 ])
 def test_wrong_types_are_rejected_by_hydra_naming_the_key(overrides, message):
-    from ink.build import USER_ERRORS
+    from ink.compose import USER_ERRORS
 
     with pytest.raises(USER_ERRORS) as info:
         compose(overrides)

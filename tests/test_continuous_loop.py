@@ -99,7 +99,7 @@ def ant_conf(**changes):
     """The shipped ant's settings (conf/lowlevel/ant.yaml, validated) with ``changes``."""
     import dataclasses
 
-    from ink.build import compose
+    from ink.compose import compose
     from ink.config import validate
 
     shipped = validate(compose(["env=antmaze"])).lowlevel
@@ -199,7 +199,7 @@ def test_inkbwts_reaches_goal_on_grid_with_generated_beliefs():
 
 
 def test_run_on_pointenv_with_goal_sequence(tmp_path):
-    from ink.build import compose
+    from ink.compose import compose
     from ink.record import record
     from ink.trace import read_trace
 
@@ -213,7 +213,8 @@ def test_run_on_pointenv_with_goal_sequence(tmp_path):
 
 
 def test_scripted_ant_is_refused():
-    from ink.build import build, compose
+    from ink.build import build
+    from ink.compose import compose
     from ink.config import ConfigError
 
     with pytest.raises(ConfigError, match="point envs only"):

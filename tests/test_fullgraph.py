@@ -2,7 +2,8 @@
 
 import numpy as np
 
-from ink.build import build, compose
+from ink.build import build
+from ink.compose import compose
 from ink.core.grid import UNKNOWN
 from ink.core.search import UNREACHABLE, distance_field
 from ink.record import execute

@@ -27,7 +27,8 @@ def test_malformed_layouts_are_rejected(text, message):
 
 def test_one_format_for_grid_and_mazes(tmp_path):
     """The grid env's map_file reads the maze layouts (comments, '#'/'.', 1/0) through the same parser."""
-    from ink.build import build, compose
+    from ink.build import build
+    from ink.compose import compose
 
     hard = load_layout("hard")
     run = build(compose(["env.map_file=ink/envs/layouts/hard.txt", "env.start=[0,0]", "env.goal=[10,10]"]))

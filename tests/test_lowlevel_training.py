@@ -120,7 +120,7 @@ def test_the_maze_evaluation_picks_the_best_snapshot():
 
 
 def test_the_maze_evaluation_is_the_ants_only():
-    from ink.build import compose, train_config
+    from ink.compose import compose, train_config
     from ink.config import ConfigError
 
     with pytest.raises(ConfigError, match="maze_eval_seeds"):

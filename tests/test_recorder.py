@@ -34,7 +34,7 @@ def test_runs_started_together_get_their_own_directories_and_traces(tmp_path):
 
 
 def test_compare_on_a_cut_trace_leaves_the_unfinished_goal_out_and_says_so(tmp_path):
-    from ink.build import compose
+    from ink.compose import compose
     from ink.record import record
 
     trace = tmp_path / "t.mcap"

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from ink.build import compose
+from ink.compose import compose
 from ink.record import record
 from replay import compare as C
 from replay.rebuild import load

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from ink.build import build, compose
+from ink.build import build
+from ink.compose import compose
 from ink.config import ConfigError
 from ink.loop.sorb import build_graph, plan
 from ink.lowlevel.critic import Critic

@@ -214,7 +214,7 @@ def test_a_cut_inside_a_chunk_recovers_its_whole_compressed_blocks(tmp_path):
 
 def test_run_writes_a_self_contained_trace_and_latest(tmp_path):
     from ink import record as ink_run
-    from ink.build import compose
+    from ink.compose import compose
 
     cfg = compose(["planner=dstar", "env=grid", "env.world=h:4:7", f"logs_dir={tmp_path}/logs"])
     trace_path = tmp_path / "run" / "trace.mcap"
@@ -238,7 +238,8 @@ def test_run_writes_a_self_contained_trace_and_latest(tmp_path):
 
 
 def test_unreachable_goal_is_a_clear_error(tmp_path):
-    from ink.build import build, compose
+    from ink.build import build
+    from ink.compose import compose
     from ink.envs.layouts import LayoutError
 
     mapfile = tmp_path / "m.txt"

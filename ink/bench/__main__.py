@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 
 from ink.bench import Parser, antmaze, continuous, symbolic, writable
-from ink.build import USER_ERRORS, user_error
+from ink.compose import USER_ERRORS, user_error
 
 
 def main() -> None:

@@ -33,7 +33,8 @@ import numpy as np
 
 from ink.bench import at_least_one
 from ink.bench.symbolic import PRIOR_PLANNERS
-from ink.build import build, command, compose, parse_overrides
+from ink.build import build
+from ink.compose import command, compose, parse_overrides
 from ink.envs.layouts import load_layout
 from ink.loop.agent import GoalResult
 from ink.loop.outcome import Outcome

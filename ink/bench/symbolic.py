@@ -21,7 +21,8 @@ from typing import Any
 import numpy as np
 
 from ink.bench import at_least_one
-from ink.build import Seeds, build_planner, command, compose, parse_overrides
+from ink.build import Seeds, build_planner
+from ink.compose import command, compose, parse_overrides
 from ink.config import validate
 from ink.core.belief import named_belief
 from ink.loop.evaluate import evaluate

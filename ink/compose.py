@@ -1,0 +1,169 @@
+"""Configs as Hydra composes them: the composed config of ``python -m ink.run OVERRIDES...``
+(:func:`compose`), Hydra's verdict on a command line before anything runs (:func:`config_error`),
+user errors in one line, bench options as overrides (:func:`parse_overrides`, :func:`command`), and
+a recorded config (a trace's) fitted to this InK's schemas (:func:`known_config`, :func:`typed_config`).
+
+The factory that builds a run from a composed config is :mod:`ink.build`.
+"""
+
+from __future__ import annotations
+
+import shlex
+from dataclasses import asdict
+from typing import Sequence
+
+from hydra.errors import HydraException
+from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+from ink import config as C
+from ink.envs.layouts import LayoutError
+from ink.planners.exact import BudgetExceeded
+
+CONF_DIR = C.CONF_DIR
+MAZE_ENVS = ("pointenv", "pointmaze", "antmaze")
+#: the errors a user can fix (a value, a file, a world, a checkpoint; Hydra's composition errors):
+#: one or two lines, exit 2
+#: (a search that exceeds its documented node or seconds budget is one too: raise it or use less)
+USER_ERRORS: tuple[type[Exception], ...] = (C.ConfigError, LayoutError, HydraException, OmegaConfBaseException,
+                                            BudgetExceeded)
+
+
+def user_error(exc: Exception) -> str:
+    """A user error in one line (Hydra's multi-line messages folded, its cause appended)."""
+    text = str(exc).split("Config search path")[0]
+    lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
+    msg = lines[0] if lines else type(exc).__name__
+    if len(lines) > 1 and lines[1].startswith("Available options"):
+        msg += f" {lines[1]} {', '.join(lines[2:])}"
+    elif len(lines) > 1 and isinstance(exc, (HydraException, OmegaConfBaseException)):
+        msg += f" {lines[1]}"
+    if exc.__cause__ is not None:  # e.g. "Error merging override x=abc" <- "Value 'abc' ... Float"
+        msg += f": {str(exc.__cause__).splitlines()[0]}"
+    return msg
+
+
+def compose(overrides: Sequence[str] = (), config_name: str = "config") -> DictConfig:
+    """The config ``python -m ink.run OVERRIDES...`` would run with (Hydra's compose API over ``conf/``)."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    if GlobalHydra.instance().is_initialized():  # e.g. inside a Hydra app: compose beside it
+        return hydra_compose(config_name, overrides=list(overrides))
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
+        return hydra_compose(config_name, overrides=list(overrides))
+
+
+def config_error(args: list[str], config_name: str = "config") -> str | None:
+    """Hydra's own verdict on a run's overrides (a wrong type, an unknown key or option), in one
+    line, or None when they compose. A sweep (``-m``) is checked value by value: each value of each
+    swept key with the others at their first. Other Hydra flags are left to Hydra."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    flags = [a for a in args if a.startswith("-")]
+    if set(flags) - {"-m", "--multirun"}:
+        return None
+    overrides = [a for a in args if not a.startswith("-")]
+    try:
+        parsed = OverridesParser.create().parse_overrides(overrides)
+    except USER_ERRORS as exc:
+        return user_error(exc)
+    if not flags:
+        candidates = [overrides]
+    else:  # the sweep's values, one key at a time
+        first = [o.input_line if not o.is_sweep_override() else f"{o.get_key_element()}={next(iter(o.sweep_string_iterator()))}"
+                 for o in parsed]
+        candidates = [first]
+        for i, o in enumerate(parsed):
+            if o.is_sweep_override():
+                candidates += [first[:i] + [f"{o.get_key_element()}={v}"] + first[i + 1:] for v in o.sweep_string_iterator()]
+    for candidate in candidates:
+        try:
+            cfg = compose([c for c in candidate if not c.lstrip("+~").startswith(("hydra/", "hydra."))], config_name)
+            if config_name == "config":
+                C.validate(cfg)  # the values too (logs_dir, trace_name, ...), before Hydra makes a run directory
+        except USER_ERRORS as exc:
+            return user_error(exc)
+    return None
+
+
+def planner_names() -> set[str]:
+    """The ``planner=`` choices of ``conf/planner/`` (the cell planners and SoRB's own loop)."""
+    return {p.stem for p in (CONF_DIR / "planner").glob("*.yaml")}
+
+
+def parse_overrides(items: list[str], planners: list[str]) -> dict[str, list[str]]:
+    """``--set`` items as Hydra overrides per planner: ``bwts.iterations=2000`` is
+    ``planner.iterations=2000`` for BWTS's runs; any other ``KEY=VALUE`` applies to every run."""
+    out: dict[str, list[str]] = {p: [] for p in planners}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise C.ConfigError(f"--set {item!r}: expected PLANNER.KEY=VALUE (e.g. bwts.iterations=2000) or KEY=VALUE")
+        head, dot, rest = key.partition(".")
+        if dot and head in planner_names():
+            if head in out:
+                out[head].append(f"planner.{rest}={value}")
+        else:
+            for p in out:
+                out[p].append(item)
+    return out
+
+
+def command(overrides: Sequence[str]) -> str:
+    """The shell command that runs these overrides."""
+    return " ".join(["python", "-m", "ink.run", *(shlex.quote(o) for o in overrides)])
+
+
+def train_config(cfg: DictConfig) -> C.TrainConfig:
+    """``python -m ink.train``'s options, validated, with the env's own settings filled in."""
+    tc = C.validate(cfg)
+    options = asdict(tc.train)
+    options["env"] = tc.env.name
+    if tc.env.name == "pointenv":
+        options.update(resize=tc.env.resize, noise=tc.env.noise)
+    if tc.env.name not in MAZE_ENVS:
+        raise C.ConfigError(f"env={tc.env.name}: low levels are trained for the continuous envs {MAZE_ENVS}")
+    if options["maze_eval_seeds"] and tc.env.name != "antmaze":
+        raise C.ConfigError("train.maze_eval_seeds: the maze evaluation is the ant's (env=antmaze); use 0 for other envs")
+    options["net"] = tuple(options["net"])
+    options["arena_layouts"] = tuple(options["arena_layouts"])
+    return C.TrainConfig(**options)
+
+
+def group_defaults(cfg: DictConfig) -> DictConfig:
+    """The config ``conf/`` composes for a (recorded) config's group options, with its schemas."""
+    return compose([f"planner={cfg.planner.name}", f"env={cfg.env.name}", f"lowlevel={cfg.lowlevel.name}"])
+
+
+def known_config(cfg: DictConfig) -> tuple[DictConfig, list[str]]:
+    """A recorded config (a trace's) without the keys this InK's schemas no longer have, and those
+    keys (dotted): an option that was removed since the run was recorded is dropped, not fatal
+    (replay says which it dropped; a run that depended on it will not reproduce identically)."""
+    try:
+        base = group_defaults(cfg)
+    except (HydraException, OmegaConfBaseException):
+        return cfg, []  # a group option that is gone: typed_config says so
+    known = OmegaConf.to_container(base, resolve=False)
+    recorded = OmegaConf.to_container(cfg, resolve=False)
+    dropped: list[str] = []
+
+    def prune(node: dict, ref: dict, prefix: str) -> None:
+        for k in list(node):
+            if k not in ref:
+                dropped.append(prefix + str(k))
+                del node[k]
+            elif isinstance(node[k], dict) and isinstance(ref[k], dict):
+                prune(node[k], ref[k], f"{prefix}{k}.")
+
+    prune(recorded, known, "")
+    return (OmegaConf.create(recorded) if dropped else cfg), dropped
+
+
+def typed_config(cfg: DictConfig) -> C.RunConfig:
+    """A resolved config (e.g. the one a trace carries) checked against the schemas of its groups."""
+    try:
+        return C.validate(OmegaConf.merge(group_defaults(cfg), cfg))
+    except (HydraException, OmegaConfBaseException) as exc:
+        raise C.ConfigError(f"the recorded config does not fit this InK's schemas: {user_error(exc)}") from None
