@@ -14,8 +14,7 @@ import time
 
 from ink.core.belief import one_wall_worlds
 from ink.loop.evaluate import evaluate
-from ink.planners.bwts_planners import BWTSPlanner
-from ink.planners.dstar import DStarLite
+from ink.planners import make_planner
 from ink.planners.exact import BudgetExceeded, ExactSolver
 
 
@@ -34,8 +33,8 @@ def main(sizes: list[int], backend: str = "auto") -> None:
         except BudgetExceeded:
             cstar = "budget"
         secs = time.perf_counter() - t0
-        dstar = evaluate(DStarLite(), b, (0, 0), goal).mean_steps
-        bwts = evaluate(BWTSPlanner(b, iterations=2000, rebuild_iterations=500), b, (0, 0), goal).mean_steps
+        dstar = evaluate(make_planner("dstar"), b, (0, 0), goal).mean_steps
+        bwts = evaluate(make_planner("bwts", belief=b, iterations=2000, rebuild_iterations=500), b, (0, 0), goal).mean_steps
         print(f"{n:>3} {len(b):>6} {bound:>8.4f} {cstar:>9} {dstar:>8.4f} {bwts:>9.5f} {solver.nodes:>9} {secs:>8.2f}", flush=True)
 
 

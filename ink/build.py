@@ -12,7 +12,7 @@ wherever the run is built.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
@@ -25,7 +25,7 @@ from ink.core.belief import named_belief, world_from_spec
 from ink.core.grid import Cell, GridMap
 from ink.envs.layouts import Layout, load_layout
 from ink.loop.agent import Agent, Emit, LowLevel, discard
-from ink.planners import Planner, make_planner
+from ink.planners import Planner, planner_for
 
 
 @dataclass(frozen=True)
@@ -66,7 +66,7 @@ class Run:
         if isinstance(self.config.planner, C.SorbConf):
             from ink.loop.sorb import SorbAgent
 
-            return SorbAgent(self.env, self.lowlevel, self.checkpoint, planner_options(self.config.planner),
+            return SorbAgent(self.env, self.lowlevel, self.checkpoint, self.config.planner,
                              self.seeds.planner, emit, self.config.step_cap)
         return Agent(self.env, self.planner, self.lowlevel, GridMap.unknown(self.env.grid_shape), emit,
                      self.config.step_cap)
@@ -188,42 +188,36 @@ def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seeds: Seeds) -> tuple[
     return MonitoredExecutor(controller, lc.radius, ec.executor.stall_steps, ec.executor.budget), checkpoint
 
 
-def planner_options(pc: Any) -> dict[str, Any]:
-    """The constructor options of a planner schema object (without its name)."""
-    options = asdict(pc)
-    options.pop("name")
-    return options
-
-
 def build_planner(pc: Any, env_name: str, shape: tuple[int, int], start: Cell, goal: Cell, seed: int) -> Planner:
     """A planner from its schema object; a named prior (``planner.belief``) becomes the belief set on
     the knowledge grid's shape, refused clearly when its grid differs. On a maze a line-wall prior
     (h, v, hv) is none of the maze's worlds: BWTS then restarts from it at every new wall."""
-    options = planner_options(pc)
-    if env_name != "grid" and isinstance(pc, C.BWTSConf) and options.get("belief") in ("h", "v", "hv"):
+    name = getattr(pc, "belief", None)
+    if env_name != "grid" and isinstance(pc, C.BWTSConf) and name in ("h", "v", "hv"):
         # a maze is none of W_hv's worlds: the family models the next wall, and BWTS restarts from it
-        options["restart_prior"] = options.pop("belief")
-    if options.get("belief") is not None:
-        name = str(options["belief"])
-        try:
-            belief = named_belief(name, shape, start, goal)
-        except ValueError as exc:
-            raise C.ConfigError(f"planner.belief: {exc}") from None
-        if belief.shape != tuple(shape):
-            hint = " (e.g. env.layout=four_rooms@12 with planner.belief=w3)" if env_name != "grid" else ""
-            raise C.ConfigError(f"planner.belief={name}: its worlds are {belief.shape[1]}x{belief.shape[0]} cells but "
-                                f"the knowledge map of env={env_name} is {shape[1]}x{shape[0]}; use a maze on the prior's "
-                                f"grid{hint}")
-        try:
-            belief.check_solvable(start, goal)
-        except ValueError as exc:
-            raise C.ConfigError(f"planner.belief={name}: {exc}") from None
-        options["belief"] = belief
-    if pc.seeded:
-        options["seed"] = seed
-    if isinstance(pc, C.ExactConf):
-        options["progress"] = search_progress("exact search", pc.node_budget)
-    return make_planner(pc.name, **options)
+        return planner_for(pc, seed=seed, restart_prior=name)
+    belief = None if name is None else prior_belief(str(name), env_name, shape, start, goal)
+    progress = search_progress("exact search", pc.node_budget) if isinstance(pc, C.ExactConf) else None
+    return planner_for(pc, belief=belief, seed=seed if pc.seeded else 0, progress=progress)
+
+
+def prior_belief(name: str, env_name: str, shape: tuple[int, int], start: Cell, goal: Cell) -> Any:
+    """The named prior belief set on the knowledge grid (``planner.belief``), refused clearly when
+    its grid differs from the map's or it cannot join the start to the goal."""
+    try:
+        belief = named_belief(name, shape, start, goal)
+    except ValueError as exc:
+        raise C.ConfigError(f"planner.belief: {exc}") from None
+    if belief.shape != tuple(shape):
+        hint = " (e.g. env.layout=four_rooms@12 with planner.belief=w3)" if env_name != "grid" else ""
+        raise C.ConfigError(f"planner.belief={name}: its worlds are {belief.shape[1]}x{belief.shape[0]} cells but "
+                            f"the knowledge map of env={env_name} is {shape[1]}x{shape[0]}; use a maze on the prior's "
+                            f"grid{hint}")
+    try:
+        belief.check_solvable(start, goal)
+    except ValueError as exc:
+        raise C.ConfigError(f"planner.belief={name}: {exc}") from None
+    return belief
 
 
 def search_progress(desc: str, budget: int) -> Callable[[int, int], None]:

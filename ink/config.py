@@ -159,7 +159,7 @@ class SorbConf:
 
 @dataclass
 class ExactConf:
-    seeded: ClassVar[bool] = True  # the factory passes it the run's planner seed
+    seeded: ClassVar[bool] = False  # whether the factory passes it the run's planner seed
     name: str = MISSING
     belief: str = MISSING
     node_budget: int = MISSING
@@ -428,6 +428,22 @@ class TrainRunConfig:
     logs_dir: str = MISSING
 
 
+def planner_conf(name: str, **changes: Any) -> Any:
+    """``planner=NAME``'s schema object with ``conf/planner/NAME.yaml``'s values (the one place they
+    live) and ``changes`` applied, every value checked: how code outside a run (tests, notebooks,
+    ``ink.planners.make_planner``) gets a planner's settings."""
+    schemas = SCHEMAS["planner"]
+    if name not in schemas:
+        raise ConfigError(f"planner: unknown planner {name!r}; choose one of {', '.join(sorted(schemas))}")
+    values = OmegaConf.load(CONF_DIR / "planner" / f"{name}.yaml")
+    values.pop("defaults", None)
+    try:
+        merged = OmegaConf.merge(OmegaConf.structured(schemas[name]), values, changes)
+    except Exception as exc:  # an unknown key or a wrong type in changes
+        raise ConfigError(f"planner={name}: {str(exc).splitlines()[0]}") from None
+    return validate(merged)
+
+
 def validate(cfg: DictConfig) -> Any:
     """The typed config objects (a :class:`RunConfig`, or what ``cfg`` is a schema of), with every
     value check run; raises :class:`ConfigError` naming the key."""
@@ -441,4 +457,4 @@ def validate(cfg: DictConfig) -> Any:
 
 register()
 
-__all__ = ["ConfigError", "RunConfig", "TrainConfig", "TrainRunConfig", "register", "validate"]
+__all__ = ["ConfigError", "RunConfig", "TrainConfig", "TrainRunConfig", "planner_conf", "register", "validate"]

@@ -4,18 +4,18 @@ import pytest
 from ink.core.belief import named_belief
 from ink.core.grid import FREE, WALL, GridMap
 from ink.loop.evaluate import evaluate, run_world
-from ink.planners.bamcp import BAMCPPlanner
+from ink.planners import make_planner
 
 
 def test_bamcp_reaches_goal_in_open_grid_with_certain_prior():
     walls = np.zeros((5, 5), dtype=bool)
-    steps, outcome, _ = run_world(BAMCPPlanner(prior=1.0, simulations=300, seed=0), walls, (0, 0), (4, 4))
+    steps, outcome, _ = run_world(make_planner("bamcp", prior=1.0, simulations=300, seed=0), walls, (0, 0), (4, 4))
     assert outcome == "reached" and steps <= 12
 
 
 def test_bamcp_is_seeded_and_proposes_neighbours():
     m = GridMap.unknown((10, 10))
-    a, b = BAMCPPlanner(simulations=200, seed=3), BAMCPPlanner(simulations=200, seed=3)
+    a, b = make_planner("bamcp", simulations=200, seed=3), make_planner("bamcp", simulations=200, seed=3)
     for p in (a, b):
         p.reset(m, (0, 0), (9, 9))
     da, db = a.decide(m, (0, 0)), b.decide(m, (0, 0))
@@ -27,26 +27,26 @@ def test_bamcp_is_worse_than_the_structured_optimum_on_wh():
 
     b = named_belief("h").subset(range(0, 80, 16))
     cstar = ExactSolver(b, (9, 9)).value((0, 0))  # this 5-world subset's own optimum
-    ev = evaluate(BAMCPPlanner(prior=0.9, simulations=200, seed=0), b)
+    ev = evaluate(make_planner("bamcp", prior=0.9, simulations=200, seed=0), b)
     assert ev.mean_steps > cstar + 1.0, (ev.mean_steps, cstar)
 
 
 def test_a_world_alone_runs_as_within_a_sweep():
     """BAMCP reseeds per episode: a world's run does not depend on the worlds evaluated before it."""
     b = named_belief("v").subset([3, 41, 77])
-    ev = evaluate(BAMCPPlanner(prior=0.9, simulations=100, seed=2), b)
-    alone = evaluate(BAMCPPlanner(prior=0.9, simulations=100, seed=2), b.subset([2]))
+    ev = evaluate(make_planner("bamcp", prior=0.9, simulations=100, seed=2), b)
+    alone = evaluate(make_planner("bamcp", prior=0.9, simulations=100, seed=2), b.subset([2]))
     assert alone.worlds[0].steps == ev.worlds[2].steps
 
 
 def test_attempt_transitions_succeed_with_the_prior_and_learn_nothing():
-    p = BAMCPPlanner(prior=0.6, seed=1, transitions="attempt")
+    p = make_planner("bamcp", prior=0.6, seed=1, transitions="attempt")
     p.reset(GridMap.unknown((3, 3)), (0, 0), (2, 2))
     world = [-1] * 9
     walls = sum(p._wall(world, 4) for _ in range(20_000))
     assert abs(walls / 20_000 - 0.4) < 0.015  # binomial sd 0.0035
     assert world[4] == -1  # an attempt does not fix the cell for the rest of the simulation
-    cell = BAMCPPlanner(prior=0.6, seed=1, transitions="cell")
+    cell = make_planner("bamcp", prior=0.6, seed=1, transitions="cell")
     cell.reset(GridMap.unknown((3, 3)), (0, 0), (2, 2))
     first = cell._wall(world, 4)
     assert all(cell._wall(world, 4) == first for _ in range(50))  # a sampled wall stays
@@ -55,7 +55,7 @@ def test_attempt_transitions_succeed_with_the_prior_and_learn_nothing():
 def test_expected_distances_charge_unknown_cells_one_over_the_prior():
     m = GridMap.unknown((1, 5))
     m.cells[0, 1] = FREE
-    p = BAMCPPlanner(prior=0.5, transitions="attempt", rollout="shortest")
+    p = make_planner("bamcp", prior=0.5, transitions="attempt", rollout="shortest")
     p.reset(m, (0, 0), (4, 0))
     base = [(1 if v == WALL else 0 if v else -1) for v in m.cells.reshape(-1).tolist()]
     # entering (1,0) costs 1 (known free), (2,0), (3,0), (4,0) cost 2 each (unknown, p = 0.5)
@@ -67,7 +67,7 @@ def test_expected_distances_charge_unknown_cells_one_over_the_prior():
 
 def test_shortest_rollouts_walk_a_shortest_path_when_nothing_is_in_the_way():
     walls = np.zeros((10, 10), dtype=bool)
-    steps, outcome, _ = run_world(BAMCPPlanner(prior=0.6, seed=0, rollout="shortest"), walls, (0, 0), (9, 9))
+    steps, outcome, _ = run_world(make_planner("bamcp", prior=0.6, seed=0, rollout="shortest"), walls, (0, 0), (9, 9))
     assert outcome == "reached" and steps == 18
 
 
@@ -85,7 +85,7 @@ def test_unknown_options_are_refused_by_the_schema():
 
 def test_keep_tree_starts_from_the_subtree_of_what_happened():
     m = GridMap.unknown((6, 6))
-    p = BAMCPPlanner(simulations=300, seed=0, keep_tree=True)
+    p = make_planner("bamcp", simulations=300, seed=0, keep_tree=True)
     p.reset(m, (0, 0), (5, 5))
     d = p.decide(m, (0, 0))
     last, taken = p._next

@@ -5,9 +5,8 @@ from ink.core.belief import BeliefSet, named_belief, one_wall_worlds
 from ink.core.search import distance_field
 from ink.loop.evaluate import evaluate
 from ink.planners.bwts import BWTS
-from ink.planners.bwts_planners import BWTSPlanner
+from ink.planners import make_planner
 from ink.planners.compiled import compiled
-from ink.planners.dstar import DStarLite
 from ink.planners.exact import ExactSolver
 from ink.planners.rollouts import simulate, strategy_names
 
@@ -40,7 +39,7 @@ def test_chance_and_decision_recursion_by_hand(backend):
 
 def test_single_world_gives_the_shortest_path():
     b = named_belief("h").subset([13])
-    ev = evaluate(BWTSPlanner(b, iterations=50), b)
+    ev = evaluate(make_planner("bwts", belief=b, iterations=50), b)
     assert ev.worlds[0].steps == distance_field(b.walls[0], (9, 9))[0, 0]
 
 
@@ -55,7 +54,7 @@ def hv(shape):
 def test_bwts_reaches_cstar_on_small_grids(shape, backend):
     belief, goal = hv(shape)
     cstar = ExactSolver(belief, goal).value((0, 0))
-    ev = evaluate(BWTSPlanner(belief, iterations=3000, seed=1, backend=backend), belief, (0, 0), goal)
+    ev = evaluate(make_planner("bwts", belief=belief, iterations=3000, seed=1, backend=backend), belief, (0, 0), goal)
     assert ev.all_reached
     assert ev.mean_steps == pytest.approx(cstar)
 
@@ -70,15 +69,15 @@ def hv6():
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_bwts_never_beats_cstar_and_never_loses_to_dstar(seed, backend, hv6):
     belief, goal, cstar = hv6
-    ev = evaluate(BWTSPlanner(belief, iterations=300, seed=seed, backend=backend), belief, (0, 0), goal)
+    ev = evaluate(make_planner("bwts", belief=belief, iterations=300, seed=seed, backend=backend), belief, (0, 0), goal)
     assert ev.all_reached and ev.mean_steps >= cstar - 1e-9
-    assert ev.mean_steps <= evaluate(DStarLite(), belief, (0, 0), goal).mean_steps + 1e-9
+    assert ev.mean_steps <= evaluate(make_planner("dstar"), belief, (0, 0), goal).mean_steps + 1e-9
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_bwts_on_wh_is_optimal(backend):
     b = named_belief("h")
-    ev = evaluate(BWTSPlanner(b, iterations=500, seed=0, backend=backend), b)
+    ev = evaluate(make_planner("bwts", belief=b, iterations=500, seed=0, backend=backend), b)
     assert ev.mean_steps == pytest.approx(22.5)
 
 
@@ -170,7 +169,7 @@ def test_rollout_set_is_configurable():
     assert strategy_names(("goal", "top_mid"), ("right",)) == ["goal/right", "top_mid/right"]
     with pytest.raises(ValueError, match="unknown rollout targets"):
         simulate(b.walls, (0, 0), (9, 9), targets=("middle",))
-    ev = evaluate(BWTSPlanner(b, iterations=200, rollout_targets=("goal",), rollout_sweeps=("right",)), b)
+    ev = evaluate(make_planner("bwts", belief=b, iterations=200, rollout_targets=("goal",), rollout_sweeps=("right",)), b)
     assert ev.all_reached and ev.mean_steps >= 22.5
 
 
@@ -207,7 +206,8 @@ def test_ink_bwts_reuse_keeps_the_belief_set_for_foreseen_walls(world):
     walls = world_from_spec(world)
     runs = {}
     for reuse in (False, True):
-        p = InkBWTSPlanner(iterations=500, rebuild_iterations=200, reuse=reuse)
+        p = make_planner("bwts", iterations=500, rebuild_iterations=200, reuse=reuse)
+        assert isinstance(p, InkBWTSPlanner)
         steps, outcome, _ = run_world(p, walls, (0, 0), (9, 9))
         runs[reuse] = (steps, outcome, p.generations)
     assert runs[False][1] == runs[True][1] == "reached"

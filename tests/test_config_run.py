@@ -51,26 +51,43 @@ def test_bench_and_run_build_the_same_planner():
         assert getattr(planner, attr) == getattr(run_cfg.planner, key) == getattr(bench_cfg.planner, key)
 
 
-@pytest.mark.parametrize("name,cls_path", [
-    ("astar", "ink.planners.astar:AStarPlanner"), ("dstar", "ink.planners.dstar:DStarLite"),
-    ("bwts", "ink.planners.bwts_planners:BWTSPlanner"), ("bwts", "ink.planners.bwts_planners:InkBWTSPlanner"),
-    ("bamcp", "ink.planners.bamcp:BAMCPPlanner"), ("exact", "ink.planners.exact:ExactPlanner"),
-    ("fullgraph", "ink.planners.fullgraph:FullGraphPlanner"),
+@pytest.mark.parametrize("cls_path,schema", [
+    ("ink.planners.astar:AStarPlanner", "PathPlannerConf"), ("ink.planners.dstar:DStarLite", "PathPlannerConf"),
+    ("ink.planners.bwts_planners:BWTSPlanner", "BWTSConf"), ("ink.planners.bwts_planners:InkBWTSPlanner", "BWTSConf"),
+    ("ink.planners.bwts_planners:RestartingBWTSPlanner", "BWTSConf"), ("ink.planners.bamcp:BAMCPPlanner", "BAMCPConf"),
+    ("ink.planners.exact:ExactPlanner", "ExactConf"), ("ink.planners.fullgraph:FullGraphPlanner", "FullGraphConf"),
+    ("ink.loop.sorb:SorbAgent", "SorbConf"), ("ink.lowlevel.ant:AntController", "AntConf"),
 ])
-def test_constructor_defaults_match_conf(name, cls_path):
-    """Where a planner constructor keeps a default, it is the value in conf/ (defaults cannot drift)."""
+def test_components_take_their_schema_object_and_default_no_setting(cls_path, schema):
+    """A component built from a config group takes that group's schema object and declares no
+    default for any of the schema's settings: conf/ holds every value once, Python cannot win."""
+    import dataclasses
     import importlib
+
+    from ink import config as C
 
     module, cls = cls_path.split(":")
     params = inspect.signature(getattr(importlib.import_module(module), cls)).parameters
-    conf = compose([f"planner={name}"]).planner
-    shared = [k for k, p in params.items() if k in conf and k != "belief" and p.default is not inspect.Parameter.empty]
-    assert shared, "the test compares something"
-    for k in shared:
-        default = params[k].default
-        value = conf[k]
-        plain = list(value) if value is not None and not isinstance(value, (str, int, float)) else value
-        assert (list(default) if isinstance(default, tuple) else default) == plain, k
+    annotations = [str(p.annotation) for p in params.values()]
+    assert schema in annotations, f"{cls} takes a {schema}"
+    settings = {f.name for f in dataclasses.fields(getattr(C, schema))}
+    for name, p in params.items():
+        assert name not in settings or p.default is inspect.Parameter.empty, f"{cls}({name}=...) defaults a setting"
+        assert name in ("emit", "step_cap", "progress") or p.default is inspect.Parameter.empty, \
+            f"{cls}({name}={p.default!r}): a default outside conf/"
+
+
+def test_make_planner_takes_conf_values_and_checks_changes():
+    from ink.planners import make_planner
+
+    assert make_planner("bamcp").simulations == validate(compose(["planner=bamcp"])).planner.simulations
+    assert make_planner("bamcp", simulations=77).simulations == 77
+    with pytest.raises(ConfigError, match="planner.iterations"):
+        make_planner("bwts", iterations=0)
+    with pytest.raises(ConfigError, match="planner.simulations"):
+        make_planner("bamcp", simulations=0)
+    with pytest.raises(ConfigError, match="Key 'itrations' not in 'BWTSConf'"):
+        make_planner("bwts", itrations=5)
 
 
 # -- clear errors, no tracebacks, exit 2 ----------------------------------------------------------

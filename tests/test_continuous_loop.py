@@ -181,11 +181,11 @@ def test_inkbwts_reaches_goal_on_grid_with_generated_beliefs():
     from ink.core.belief import world_from_spec
     from ink.loop.evaluate import run_world
     from ink.planners.bwts_planners import InkBWTSPlanner
-
     from ink.trace import KnowledgeUpdate, Subgoal
 
     walls = world_from_spec("v:5:2", (7, 7))
-    planner = InkBWTSPlanner(iterations=200, rebuild_iterations=50)
+    planner = make_planner("bwts", iterations=200, rebuild_iterations=50)
+    assert isinstance(planner, InkBWTSPlanner), "no prior: InK-BWTS"
     msgs = []
     steps, outcome, _ = run_world(planner, walls, (0, 0), (6, 6), emit=msgs.append)
     bumps = [tuple(e.cell) for m in msgs if isinstance(m, Subgoal) for e in m.events if e.kind == "bump"]

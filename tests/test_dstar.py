@@ -3,8 +3,7 @@ import pytest
 
 from ink.core.grid import WALL, GridMap
 from ink.core.search import astar
-from ink.planners.astar import AStarPlanner
-from ink.planners.dstar import DStarLite
+from ink.planners import make_planner
 
 
 def astar_cost(m: GridMap, start, goal) -> float:
@@ -17,7 +16,7 @@ def test_dstar_cost_matches_fresh_astar_after_discoveries(seed):
     h, w = 12, 15
     m = GridMap.unknown((h, w))
     start, goal = (0, 0), (w - 1, h - 1)
-    d = DStarLite()
+    d = make_planner("dstar")
     d.reset(m, start, goal)
     cell = start
     for _ in range(40):
@@ -42,7 +41,7 @@ def test_dstar_does_less_work_than_replanning_on_a_long_corridor():
     h, w = 3, 40
     m = GridMap.unknown((h, w))
     start, goal = (0, 1), (w - 1, 1)
-    d, a = DStarLite(), AStarPlanner()
+    d, a = make_planner("dstar"), make_planner("astar")
     d.reset(m, start, goal)
     a.reset(m, start, goal)
     d_work, a_work = d.expanded, 0

@@ -6,13 +6,12 @@ from ink.core.grid import Cell, GridMap
 from ink.loop.evaluate import evaluate, run_world
 from ink.planners import make_planner
 from ink.planners.base import Decision
-from ink.planners.dstar import DStarLite
 
 
 def test_dstar_up_first_on_wh_is_the_closed_form():
     # Up first: climb column 0, bump, sweep right bumping once per column before the opening:
     # 18 moves + opening column bumps -> mean 18 + 4.5.
-    ev = evaluate(DStarLite("URDL"), named_belief("h"))
+    ev = evaluate(make_planner("dstar", tie="URDL"), named_belief("h"))
     assert ev.all_reached
     assert ev.mean_steps == pytest.approx(22.5)
     per = {w.label: w.steps for w in ev.worlds}
@@ -20,7 +19,7 @@ def test_dstar_up_first_on_wh_is_the_closed_form():
 
 
 def test_right_first_tie_order_changes_the_figure():
-    ev = evaluate(DStarLite("RULD"), named_belief("h"))
+    ev = evaluate(make_planner("dstar", tie="RULD"), named_belief("h"))
     assert ev.mean_steps == pytest.approx(31.5)
 
 

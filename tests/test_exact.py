@@ -4,7 +4,8 @@ import pytest
 
 from ink.core.belief import BeliefSet, named_belief, one_wall_worlds
 from ink.loop.evaluate import evaluate
-from ink.planners.exact import BudgetExceeded, ExactPlanner, ExactSolver, compiled_available
+from ink.planners import make_planner
+from ink.planners.exact import BudgetExceeded, ExactSolver, compiled_available
 
 
 def hv(shape):
@@ -87,7 +88,7 @@ def test_exact_matches_value_iteration_on_a_small_mixed_set():
 def test_exact_policy_achieves_cstar():
     belief, goal = hv((5, 5))
     cstar = ExactSolver(belief, goal).value((0, 0))
-    ev = evaluate(ExactPlanner(belief), belief, (0, 0), goal)
+    ev = evaluate(make_planner("exact", belief=belief), belief, (0, 0), goal)
     assert ev.all_reached and ev.mean_steps == pytest.approx(cstar)
 
 
@@ -140,7 +141,7 @@ def test_compiled_search_matches_value_iteration_on_random_sets(seed):
     belief = BeliefSet(np.stack(worlds), tuple(f"r{i}" for i in range(len(worlds))))
     solver = ExactSolver(belief, goal, backend="c")
     assert solver.value(start) == pytest.approx(value_iteration(belief, start, goal), abs=1e-9)
-    ev = evaluate(ExactPlanner(belief), belief, start, goal)  # acting on its choices costs C* on average
+    ev = evaluate(make_planner("exact", belief=belief), belief, start, goal)  # acting on its choices costs C* on average
     assert ev.all_reached and ev.mean_steps == pytest.approx(solver.value(start), abs=1e-9)
 
 

@@ -31,11 +31,12 @@ from typing import Any
 import numpy as np
 from scipy.sparse.csgraph import shortest_path
 
+from ink.config import SorbConf
 from ink.core.grid import Cell
 from ink.loop.agent import Emit, GoalResult, discard, episode, subgoal_message
-from ink.lowlevel.monitor import Event, Execution
 from ink.loop.outcome import Outcome
 from ink.lowlevel.critic import Critic
+from ink.lowlevel.monitor import Event, Execution
 from ink.planners.base import Decision
 
 
@@ -112,13 +113,13 @@ class SorbAgent:
 
     name = "sorb"
 
-    def __init__(self, env: Any, lowlevel: Any, checkpoint: Any, options: dict[str, Any], seed: int,
+    def __init__(self, env: Any, lowlevel: Any, checkpoint: Any, conf: SorbConf, seed: int,
                  emit: Emit = discard, step_cap: int | None = None) -> None:
         if not hasattr(lowlevel, "execute_to"):
             raise ValueError("planner=sorb needs a monitored continuous low level")
         self.env, self.lowlevel, self.emit = env, lowlevel, emit
         self.critic = Critic(checkpoint)
-        self.o = options
+        self.conf = conf
         self.rng = np.random.default_rng(seed)
         h, w = env.grid_shape
         self.step_cap = step_cap if step_cap is not None else 10 * h * w
@@ -131,10 +132,10 @@ class SorbAgent:
         env, ab = self.env, self.env.abstraction
         buffer: list[np.ndarray] = [env.position(obs)]
         decisions = samples = 0
-        reach = float(self.o["explore_reach"]) * ab.cell_size
+        reach = float(self.conf.explore_reach) * ab.cell_size
         tried: list[np.ndarray] = []  # the targets aimed at: novelty counts them as seen, so a
         #                              target in a wall is not aimed at again and again
-        while samples < int(self.o["explore_samples"]):
+        while samples < int(self.conf.explore_samples):
             target = self._novel_target(env.position(obs), np.asarray(buffer + tried), reach)
             tried.append(target)
             cell, here = ab.cell_of(target), env.cell_of(obs)
@@ -146,10 +147,10 @@ class SorbAgent:
             if any(e.kind == Event.FAILED for e in ex.events):
                 break
         positions = np.stack(buffer)
-        pick = np.sort(self.rng.choice(len(positions), size=min(int(self.o["nodes"]), len(positions)), replace=False))
+        pick = np.sort(self.rng.choice(len(positions), size=min(int(self.conf.nodes), len(positions)), replace=False))
         t0 = time.perf_counter()
         nodes = positions[pick]
-        self.graph = build_graph(self.critic, self._at_rest(nodes, len(obs)), nodes, float(self.o["max_distance"]))
+        self.graph = build_graph(self.critic, self._at_rest(nodes, len(obs)), nodes, float(self.conf.max_distance))
         self.graph_seconds = time.perf_counter() - t0
         return obs, decisions, samples
 
@@ -177,7 +178,7 @@ class SorbAgent:
         """Graph cleanup after a failed waypoint (as SGM does; ``prune_failed``): the edges into node
         ``j`` from the nodes within reach of where the attempt started are dropped."""
         g = self.graph
-        g.weights[np.isfinite(within(self.critic, pos, g.positions, float(self.o["max_distance"]))), j] = np.inf
+        g.weights[np.isfinite(within(self.critic, pos, g.positions, float(self.conf.max_distance))), j] = np.inf
         g.update()
 
     @staticmethod
@@ -197,7 +198,7 @@ class SorbAgent:
         planning, path = 0.0, [start]
         target = np.asarray(ab.center(goal), dtype=np.float64)
         radius = self.lowlevel.radius * ab.cell_size
-        max_distance = float(self.o["max_distance"])
+        max_distance = float(self.conf.max_distance)
         with episode(self.emit, lambda: self.t, start, goal, goal_index, env.grid_shape) as ep:
             if self.graph is None:
                 obs, ep.steps, ep.samples = self._explore(obs, goal_index)
@@ -226,7 +227,7 @@ class SorbAgent:
                 waypoint = self.graph.positions[nodes[0]] if nodes else target
                 cell = ab.cell_of(waypoint)
                 obs, ex = self.lowlevel.execute_to(env, obs, waypoint, cell)
-                if nodes and not ex.reached and self.o["prune_failed"]:
+                if nodes and not ex.reached and self.conf.prune_failed:
                     failed.append((start_pos, nodes[0]))
                     self._prune(start_pos, nodes[0])
                 self._record(goal_index, ep.steps, here, cell, ex, seconds,

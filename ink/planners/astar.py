@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from ink.config import PathPlannerConf
 from ink.core.grid import WALL, Cell, GridMap, tie_order
 from ink.core.search import astar
 from ink.planners.base import Decision, NoPathError
@@ -12,8 +13,8 @@ class AStarPlanner:
 
     name = "astar"
 
-    def __init__(self, tie: str = "URDL") -> None:
-        self.order = tie_order(tie)
+    def __init__(self, conf: PathPlannerConf) -> None:
+        self.order = tie_order(conf.tie)
         self.goal: Cell = (0, 0)
         self.expanded = 0
 

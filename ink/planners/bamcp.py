@@ -24,6 +24,7 @@ import math
 import random
 from collections import deque
 
+from ink.config import BAMCPConf
 from ink.core.grid import WALL, Cell, GridMap, flat_successors
 from ink.planners.base import Decision, NoPathError
 
@@ -43,12 +44,11 @@ class BAMCPPlanner:
 
     name = "bamcp"
 
-    def __init__(self, prior: float = 0.6, simulations: int = 500, exploration: float = 3.0,
-                 horizon: int = 60, seed: int = 0, transitions: str = "attempt", rollout: str = "random",
-                 keep_tree: bool = False) -> None:
-        # the values are checked once, by planner=bamcp's schema (ink.config.BAMCPConf)
-        self.transitions, self.rollout, self.keep_tree = transitions, rollout, keep_tree
-        self.prior, self.simulations, self.c, self.horizon = float(prior), int(simulations), float(exploration), int(horizon)
+    def __init__(self, conf: BAMCPConf, seed: int) -> None:
+        """``conf``: planner=bamcp's settings (checked there once); ``seed``: the run's planner seed."""
+        self.transitions, self.rollout, self.keep_tree = conf.transitions, conf.rollout, conf.keep_tree
+        self.prior, self.simulations, self.c, self.horizon = (float(conf.prior), int(conf.simulations),
+                                                              float(conf.exploration), int(conf.horizon))
         self.seed = seed
         self.rng = random.Random(seed)
 

@@ -6,16 +6,15 @@ the A* path's bounding box, Alg. 3) and BWTS restarted from a line-wall prior at
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
-
 import numpy as np
 
+from ink.config import BWTSConf
 from ink.core.belief import BeliefSet, Box, generate
 from ink.core.grid import WALL, Cell, GridMap
 from ink.core.search import astar
 from ink.planners.base import Decision, NoPathError
 from ink.planners.bwts import BWTS, CNode, DNode
-from ink.planners.rollouts import SWEEPS, TARGETS, RolloutTable, strategy_names
+from ink.planners.rollouts import RolloutTable, strategy_names
 
 @dataclass
 class _StrategyRun:
@@ -31,21 +30,19 @@ class _StrategyRun:
 class BWTSPlanner:
     """BWTS over a fixed prior belief set (the symbolic benchmark), as a planner.
 
-    ``iterations`` builds the root tree; ``rebuild_iterations`` (default: the same) is spent each
-    time the policy leaves the expanded tree.
+    ``iterations`` builds the root tree; ``rebuild_iterations`` is spent each time the policy
+    leaves the expanded tree (the settings of ``conf``, checked there once).
     """
 
     name = "bwts"
 
-    def __init__(self, belief: BeliefSet, iterations: int = 2000, c_e: float = 1.5, seed: int = 0,
-                 chance_rule: str = "sample", rebuild_iterations: int | None = 500,
-                 rollout_targets: Sequence[str] = TARGETS, rollout_sweeps: Sequence[str] = SWEEPS,
-                 backend: str = "auto") -> None:
-        self.belief, self.backend = belief, backend
-        self.rollout_set = (tuple(rollout_targets), tuple(rollout_sweeps))
-        self.iterations = int(iterations)
-        self.rebuild_iterations = int(rebuild_iterations if rebuild_iterations is not None else iterations)
-        self.c_e, self.seed, self.chance_rule = c_e, seed, chance_rule
+    def __init__(self, conf: BWTSConf, belief: BeliefSet, seed: int) -> None:
+        """``belief``: the prior (``conf.belief`` built by the factory, or a generated set); ``seed``:
+        the run's planner seed."""
+        self.belief, self.backend = belief, conf.backend
+        self.rollout_set = (tuple(conf.rollout_targets), tuple(conf.rollout_sweeps))
+        self.iterations, self.rebuild_iterations = int(conf.iterations), int(conf.rebuild_iterations)
+        self.c_e, self.seed, self.chance_rule = conf.c_e, seed, conf.chance_rule
         self.searches: dict[Cell, BWTS] = {}
         self.trees: dict[tuple[int, int], DNode] = {}
         self.total_iterations = 0
@@ -163,15 +160,10 @@ class InkBWTSPlanner:
 
     name = "bwts"
 
-    def __init__(self, iterations: int = 2000, rebuild_iterations: int | None = 500, c_e: float = 1.5,
-                 seed: int = 0, chance_rule: str = "sample", offsets: tuple[int, ...] = tuple(range(2, 9)),
-                 sparse_beyond: int = 5, margin: int = 1, rollout_targets: Sequence[str] = TARGETS,
-                 rollout_sweeps: Sequence[str] = SWEEPS, reuse: bool = False, backend: str = "auto") -> None:
-        self.options = dict(iterations=iterations, rebuild_iterations=rebuild_iterations, c_e=c_e, seed=seed,
-                            chance_rule=chance_rule, rollout_targets=rollout_targets, rollout_sweeps=rollout_sweeps,
-                            backend=backend)
-        self.offsets, self.sparse_beyond, self.margin = tuple(offsets), sparse_beyond, margin
-        self.reuse = reuse
+    def __init__(self, conf: BWTSConf, seed: int) -> None:
+        self.conf, self.seed = conf, seed
+        self.offsets, self.sparse_beyond, self.margin = tuple(conf.offsets), conf.sparse_beyond, conf.margin
+        self.reuse = conf.reuse
         self.generations = 0
 
     def reset(self, knowledge: GridMap, start: Cell, goal: Cell) -> None:
@@ -205,7 +197,7 @@ class InkBWTSPlanner:
         m = self.margin
         self.box = Box(max(b.x0 - m, 0), max(b.y0 - m, 0), min(b.x1 + m, w - 1), min(b.y1 + m, h - 1))
         belief = generate(knowledge, self.box, cell, self.goal, self.offsets, self.sparse_beyond)
-        self.inner = BWTSPlanner(belief, **self.options)
+        self.inner = BWTSPlanner(self.conf, belief, self.seed)
         local = GridMap(self.box.crop(knowledge.cells).copy())
         self.inner.reset(local, self.box.to_local(cell), self.box.to_local(self.goal))
         self.generations += 1
@@ -220,10 +212,11 @@ class RestartingBWTSPlanner:
 
     name = "bwts"
 
-    def __init__(self, prior: str, **options: object) -> None:
+    def __init__(self, conf: BWTSConf, prior: str, seed: int) -> None:
+        """``prior``: the line-wall family (``conf.belief``: h, v or hv)."""
         if prior not in ("h", "v", "hv"):
             raise ValueError(f"a restarting prior is a line-wall family h, v or hv, got {prior!r}")
-        self.prior, self.options = prior, options
+        self.conf, self.prior, self.seed = conf, prior, seed
         self.restarts = 0
 
     def reset(self, knowledge: GridMap, start: Cell, goal: Cell) -> None:
@@ -259,6 +252,6 @@ class RestartingBWTSPlanner:
                     worlds.append(w)
                     labels.append(f"{o}:{line}:{opening}")
         belief = BeliefSet(np.stack(worlds), tuple(labels))
-        self.inner = BWTSPlanner(belief, **self.options)  # type: ignore[arg-type]
+        self.inner = BWTSPlanner(self.conf, belief, self.seed)
         self.inner.reset(knowledge, cell, self.goal)
         self.restarts += 1

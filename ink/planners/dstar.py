@@ -13,6 +13,7 @@ import heapq
 
 import numpy as np
 
+from ink.config import PathPlannerConf
 from ink.core.grid import WALL, Cell, GridMap, manhattan, step, tie_order
 from ink.planners.base import Decision, NoPathError
 
@@ -25,8 +26,8 @@ class DStarLite:
 
     name = "dstar"
 
-    def __init__(self, tie: str = "URDL") -> None:
-        self.order = tie_order(tie)
+    def __init__(self, conf: PathPlannerConf) -> None:
+        self.order = tie_order(conf.tie)
         self.expanded = 0
 
     # -- planner interface ---------------------------------------------------------------------

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ink.config import ExactConf
 from ink.core.belief import BeliefSet
 from ink.core.grid import DELTAS, Cell, GridMap, flat_successors
 from ink.core.search import UNREACHABLE, distance_field
@@ -253,9 +254,10 @@ class ExactPlanner:
 
     name = "exact"
 
-    def __init__(self, belief: BeliefSet, seed: int = 0, node_budget: int = 2_000_000,
-                 seconds_budget: float | None = 300.0, progress=None) -> None:
-        self.belief, self.node_budget, self.seconds_budget, self.progress = belief, node_budget, seconds_budget, progress
+    def __init__(self, conf: ExactConf, belief: BeliefSet, progress=None) -> None:
+        """``conf``: planner=exact's budgets; ``belief``: its prior (``conf.belief`` built by the factory)."""
+        self.belief, self.node_budget, self.seconds_budget = belief, conf.node_budget, conf.seconds_budget
+        self.progress = progress
         self.solvers: dict[Cell, ExactSolver] = {}
 
     def reset(self, knowledge: GridMap, start: Cell, goal: Cell) -> None:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections import deque
 
+from ink.config import FullGraphConf
 from ink.core.grid import FREE, UNKNOWN, WALL, Cell, GridMap, step, tie_order
 from ink.core.search import astar
 from ink.planners.base import Decision, NoPathError
@@ -22,9 +23,9 @@ from ink.planners.base import Decision, NoPathError
 class FullGraphPlanner:
     name = "fullgraph"
 
-    def __init__(self, tie: str = "URDL", explore_budget: int | None = None) -> None:
-        self.order = tie_order(tie)
-        self.explore_budget = explore_budget
+    def __init__(self, conf: FullGraphConf) -> None:
+        self.order = tie_order(conf.tie)
+        self.explore_budget = conf.explore_budget
         self.explored = 0  # exploration decisions so far (over the whole run: the graph is kept)
         self.complete = False
         self.work = 0
