@@ -150,7 +150,7 @@ def build_maze(ec: C.MazeEnvConf, layout: Layout | None = None) -> tuple[Any, Ce
     return env, (start[0] * r, start[1] * r), (goal[0] * r, goal[1] * r)
 
 
-def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seeds: Seeds) -> tuple[LowLevel, Path | None]:
+def build_lowlevel(lc: C.LowLevelConf, ec: C.MazeEnvConf, env: Any, seeds: Seeds) -> tuple[LowLevel, Path | None]:
     """The monitored executor with the configured controller (scripted, policy, or the ant's) and
     the checkpoint it acts with (None for the scripted controller)."""
     from ink.lowlevel.continuous import MonitoredExecutor, ScriptedController
@@ -185,10 +185,11 @@ def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seeds: Seeds) -> tuple[
             from ink.lowlevel.ant import AntController
 
             controller = AntController(controller, env.abstraction, lc, seeds.recovery)
-    return MonitoredExecutor(controller, lc.radius, ec.executor.stall_steps, ec.executor.budget), checkpoint
+    ex = ec.executor
+    return MonitoredExecutor(controller, lc.radius, ex.stall_steps, ex.budget, ex.min_progress), checkpoint
 
 
-def build_planner(pc: Any, env_name: str, shape: tuple[int, int], start: Cell, goal: Cell, seed: int) -> Planner:
+def build_planner(pc: C.PlannerConf, env_name: str, shape: tuple[int, int], start: Cell, goal: Cell, seed: int) -> Planner:
     """A planner from its schema object; a named prior (``planner.belief``) becomes the belief set on
     the knowledge grid's shape, refused clearly when its grid differs. On a maze a line-wall prior
     (h, v, hv) is none of the maze's worlds: BWTS then restarts from it at every new wall."""

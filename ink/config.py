@@ -9,7 +9,7 @@ selects its schema with ``defaults: [/schema/<group>/<name>@_here_, _self_]``.
 :class:`ConfigError` is a user error: ``ink.run`` prints it in one or two lines, without a
 traceback, and exits with :data:`ink.loop.outcome.EXIT_USAGE`.
 
-Every schema is in this one module (about 450 lines): every key a user can set, its type and its
+Every schema is in this one module (about 470 lines): every key a user can set, its type and its
 check, read in one place beside ``conf/``'s values.
 """
 
@@ -18,7 +18,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar, Optional
+from typing import Any, ClassVar, Optional, Union
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
@@ -195,10 +195,12 @@ class ExecutorConf:
 
     budget: int = MISSING
     stall_steps: int = MISSING
+    min_progress: float = MISSING  # cells: nearer the subgoal than the best so far by less is no progress
 
     def __post_init__(self) -> None:
         _check(self.budget >= 1, "env.executor.budget", f"must be >= 1 step, got {self.budget}")
         _check(self.stall_steps >= 1, "env.executor.stall_steps", f"must be >= 1 step, got {self.stall_steps}")
+        _check(self.min_progress >= 0, "env.executor.min_progress", f"must be >= 0 cells, got {self.min_progress}")
 
 
 @dataclass
@@ -289,9 +291,14 @@ class ScriptedConf:
 
 @dataclass
 class RunConfig:
-    planner: Any = MISSING
-    env: Any = MISSING
-    lowlevel: Any = MISSING
+    """The run. Its three groups are typed ``Any`` for OmegaConf, which cannot type a field as a
+    union of structured configs; :func:`validate` gives each as its option's schema object (a
+    :data:`PlannerConf`, :data:`EnvConf`, :data:`LowLevelConf`: each YAML selects its schema, and
+    a test checks every option), which is what the factory dispatches on."""
+
+    planner: Any = MISSING  # PlannerConf
+    env: Any = MISSING  # EnvConf
+    lowlevel: Any = MISSING  # LowLevelConf
     seed: int = MISSING
     goals: int = MISSING
     revisit: bool = MISSING
@@ -316,6 +323,11 @@ def _can_make_dir(path: str) -> bool:
     existing = next((q for q in (p, *p.parents) if q.exists()), None)
     return existing is not None and existing.is_dir() and os.access(existing, os.W_OK | os.X_OK)
 
+
+#: the schema objects a run's groups are (RunConfig.planner, .env, .lowlevel)
+PlannerConf = Union[PathPlannerConf, FullGraphConf, BWTSConf, BAMCPConf, ExactConf, SorbConf]
+EnvConf = Union[GridEnvConf, MazeEnvConf, PointEnvConf]
+LowLevelConf = Union[PolicyConf, AntConf, ScriptedConf]
 
 SCHEMAS: dict[str, dict[str, type]] = {
     "planner": {"astar": PathPlannerConf, "dstar": PathPlannerConf, "bwts": BWTSConf, "bamcp": BAMCPConf,

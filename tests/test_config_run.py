@@ -77,6 +77,21 @@ def test_components_take_their_schema_object_and_default_no_setting(cls_path, sc
             f"{cls}({name}={p.default!r}): a default outside conf/"
 
 
+def test_every_group_option_validates_to_its_schema_object():
+    """RunConfig's groups are typed Any for OmegaConf; validate gives each option's schema object."""
+    import typing
+
+    from ink import config as C
+    from ink.compose import planner_names
+
+    for group, union in (("planner", C.PlannerConf), ("env", C.EnvConf), ("lowlevel", C.LowLevelConf)):
+        for yaml in sorted((C.CONF_DIR / group).glob("*.yaml")):
+            extra = ["env=antmaze"] if yaml.stem == "ant" else ["env=pointenv"] if group == "lowlevel" else []
+            obj = getattr(validate(compose([*extra, f"{group}={yaml.stem}"])), group)
+            assert isinstance(obj, typing.get_args(union)), (group, yaml.stem, type(obj))
+    assert planner_names() == {p.stem for p in (C.CONF_DIR / "planner").glob("*.yaml")}
+
+
 def test_make_planner_takes_conf_values_and_checks_changes():
     from ink.planners import make_planner
 
@@ -435,6 +450,7 @@ def _settings(obj, depth: int = 5, seen=None) -> list:
     (["env=antmaze"], "lowlevel.min_progress", "0.05"),
     (["env=antmaze"], "env.executor.budget", "333"),
     (["env=antmaze"], "env.executor.stall_steps", "33"),
+    (["env=antmaze"], "env.executor.min_progress", "0.05"),
     (["env=pointenv"], "lowlevel.radius", "0.317"),
     (["env=pointenv"], "lowlevel.carrot", "1.1"),
     (["env=pointenv"], "env.substeps", "7"),

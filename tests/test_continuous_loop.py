@@ -32,7 +32,7 @@ class Frozen:
 
 def executor(controller, stall_steps=30, budget=200):
     """The point env's executor settings (conf/env/pointenv.yaml)."""
-    return MonitoredExecutor(controller, radius=0.25, stall_steps=stall_steps, budget=budget)
+    return MonitoredExecutor(controller, radius=0.25, stall_steps=stall_steps, budget=budget, min_progress=0.02)
 
 
 def run(controller, planner="dstar", seed=0):

@@ -62,7 +62,7 @@ def test_pointmaze_u_is_solved_with_the_shipped_policy():
     env = MAZES["point"](load_layout("u"))
     obs, _ = env.reset(seed=0, options={"start": (0, 0), "goal": (0, 2)})
     knowledge = GridMap.unknown(env.grid_shape)
-    executor = MonitoredExecutor(PolicyController(CHECKPOINT_DIR / "pointmaze.pt"), radius=0.25, stall_steps=60, budget=300)
+    executor = MonitoredExecutor(PolicyController(CHECKPOINT_DIR / "pointmaze.pt"), radius=0.25, stall_steps=60, budget=300, min_progress=0.02)
     agent = Agent(env, make_planner("dstar"), executor, knowledge)
     _, result = agent.run_goal(obs, (0, 2))
     assert result.reached
@@ -101,6 +101,6 @@ def test_shipped_ant_walks_to_the_next_cell_in_antmaze_u():
     for seed in (0, 1):
         controller = PolicyController("antmaze", carrot=0.6, stochastic=True, seed=seed)
         obs, _ = env.reset(seed=seed, options={"start": (1, 0), "goal": (0, 2)})
-        _, ex = MonitoredExecutor(controller, radius=0.25, stall_steps=150, budget=600).execute(env, obs, (2, 0), known)
+        _, ex = MonitoredExecutor(controller, radius=0.25, stall_steps=150, budget=600, min_progress=0.02).execute(env, obs, (2, 0), known)
         assert [e.kind for e in ex.events] == ["reached"], (seed, ex.events)
     env.close()

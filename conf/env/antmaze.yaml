@@ -14,3 +14,4 @@ env:
   executor:
     budget: 600        # 4 m cells: the ant needs ~100-200 steps per cell
     stall_steps: 150
+    min_progress: 0.02 # cells: a step nearer the subgoal than the best by less is no progress (counts toward the stall)

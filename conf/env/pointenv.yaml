@@ -13,6 +13,7 @@ goal: null           # null = the last free cell (top-right)
 executor:
   budget: 200        # low-level steps per subgoal before the monitor reports a timeout
   stall_steps: 30    # steps without progress before it reports a stall
+  min_progress: 0.02 # cells: a step nearer the subgoal than the best by less is no progress
 scripted:            # lowlevel=scripted: action = gain (target - position) - damping velocity
   gain: 1.0
   damping: 0.0

@@ -10,6 +10,7 @@ goal: null           # null = the last free cell
 executor:
   budget: 300
   stall_steps: 60
+  min_progress: 0.02 # cells: a step nearer the subgoal than the best by less is no progress
 scripted:            # a force-driven point: a straight line needs damping
   gain: 3.0
   damping: 1.0

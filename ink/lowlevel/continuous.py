@@ -60,7 +60,7 @@ class MonitoredExecutor:
     """
 
     def __init__(self, controller: Controller, radius: float, stall_steps: int, budget: int,
-                 min_progress: float = 0.02) -> None:
+                 min_progress: float) -> None:
         self.controller = controller
         self.name = controller.name
         self.radius, self.stall_steps, self.budget, self.min_progress = radius, stall_steps, budget, min_progress
