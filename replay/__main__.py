@@ -55,12 +55,14 @@ def _compare(args: argparse.Namespace) -> int:
     if failed:
         print(f"error: {len(failed)} of {len(records) * len(planners) * len(modes)} candidate runs failed "
               f"({', '.join(sorted({r.planner for r in failed}))}: the FAILED rows); the other rows stand", file=sys.stderr)
-    for r in rows:
-        if r.mode == "open_loop" and r.first_divergence is not None and len(records) == 1:
-            d = r.first_divergence
-            print(f"  {r.planner} goal {r.goal_index}: first divergence at step {d['step']} (decision {d['index']}) "
-                  f"from {tuple(d['cell'])}: recorded {tuple(d['recorded'])}, {r.planner} "
-                  f"{tuple(d['candidate']) if d['candidate'] else 'no path'}")
+    for line in C.format_paired(rows):
+        print(line)
+    divergences = C.divergence_lines(rows)
+    if len(divergences) <= 20:
+        print("\n".join(divergences)) if divergences else None
+    else:
+        print(f"  {len(divergences)} first divergences (one per trace, goal and candidate): in --out" if args.out else
+              f"  {len(divergences)} first divergences (one per trace, goal and candidate): --out FILE.json lists them")
     if args.out:
         with open(args.out, "w") as f:
             json.dump(C.rows_json(rows), f, indent=2)
@@ -76,9 +78,12 @@ def _compare(args: argparse.Namespace) -> int:
 
 
 def _view(args: argparse.Namespace) -> int:
+    from ink.config import ConfigError
     from replay.view import view
 
-    view(args.trace, save=args.save, connect=args.connect)
+    if not args.play_seconds > 0:
+        raise ConfigError(f"--play-seconds: must be > 0 seconds, got {args.play_seconds}")
+    view(args.trace, save=args.save, connect=args.connect, play_seconds=args.play_seconds)
     return 0
 
 
@@ -104,14 +109,16 @@ def parser() -> argparse.ArgumentParser:
                    help="an option of one candidate, e.g. bwts.iterations=20000 (repeatable)")
     c.add_argument("--lowlevel", action="store_true",
                    help="closed loop on continuous traces in the real env with the run's low level (samples)")
-    c.add_argument("--out", help="rows as JSON")
-    c.add_argument("--plot", help="a PNG of agreement and steps per planner")
+    c.add_argument("--out", help="the rows as JSON (one per trace, goal, planner and mode; fields: docs/replay.md)")
+    c.add_argument("--plot", help="a PNG, one panel per metric (agreement, steps, samples, bumps) with 95%% intervals")
     c.add_argument("--view", action="store_true", help="show the candidates' closed-loop paths in rerun")
     c.add_argument("--save", help="with --view: write an .rrd instead of opening the viewer")
     v = sub.add_parser("view", help="the rerun view of a trace")
     v.add_argument("trace")
     v.add_argument("--save", help="write the recording to this .rrd instead of opening the viewer")
     v.add_argument("--connect", action="store_true", help="send to a running viewer instead of spawning one")
+    v.add_argument("--play-seconds", type=float, default=5.0,
+                   help="how long the step timeline takes to play the whole run (default 5)")
     r = sub.add_parser("reproduce", help="re-execute a run from its trace and compare the message streams")
     r.add_argument("trace")
     r.add_argument("--trace-out", help="also write the new run's trace here")

@@ -4,7 +4,15 @@ the low-level trajectory, subgoals and plans, monitor events, and the planner's 
 rerun's own viewer opens an ``.mcap`` with its built-in importer and shows our JSON channels as raw
 blobs, so the InK view is built here from the trace: ``--save out.rrd`` writes a recording that
 ``rerun out.rrd`` opens anywhere, otherwise the viewer is spawned (or connected to). A blueprint
-lays out the map, the plots and the log. Timelines: ``step`` (env samples) and ``goal``.
+lays out the map, one plot per quantity, the event log and a legend. Timelines: ``step`` (env
+samples) and ``goal``.
+
+What the map shows: the map's extent outlined; the true maze beneath (dark walls); over it the
+knowledge map: unknown cells translucent grey (the maze shows through, darker where a wall is not
+yet known), free cells light, known walls red; outside the map, the viewer's background. Every
+monitor event that reports something (bump, stall, timeout, failure) is its own entity
+``/map/events/NNNN_kind`` at its cell, from its step on; each goal's trajectory is one line in its
+own colour (``/map/trajectory/goal_N``); the agent's state at every step is ``/map/agent``.
 
 rerun's 2D views grow y downward; the knowledge map's y grows upward, so every y is logged negated:
 the picture reads the right way up (north is up) and hovered y values are shown as -y.
@@ -22,10 +30,18 @@ from ink.loop.outcome import Outcome
 from ink.trace import EpisodeMsg, KnowledgeUpdate, Subgoal, WorldMsg
 from replay.rebuild import Recorded, load
 
-UNKNOWN, FREE_C, WALL_C = (0, 0, 0, 0), (90, 170, 110, 150), (210, 60, 60, 220)  # knowledge map (RGBA)
-MAZE_C = (140, 140, 150, 110)  # the true walls, dimmed
-EVENT_COLOURS = {Event.BUMP: (255, 80, 40), Event.REACHED: (80, 220, 120), Event.STALLED: (240, 200, 40),
-                 Event.TIMEOUT: (240, 140, 40), Event.FAILED: (255, 0, 255)}
+UNKNOWN_C, FREE_C, WALL_C = (200, 200, 215, 110), (238, 242, 232, 240), (215, 50, 50, 240)  # knowledge map (RGBA)
+MAZE_WALL_C, MAZE_FREE_C = (8, 8, 12, 255), (92, 92, 104, 255)  # the true maze, beneath the knowledge map
+EXTENT_C = (200, 200, 210)
+EVENT_COLOURS = {Event.BUMP: (255, 110, 0), Event.STALLED: (240, 210, 40), Event.TIMEOUT: (170, 90, 255),
+                 Event.FAILED: (255, 0, 255)}
+GOAL_COLOURS = [(60, 140, 255), (0, 190, 170), (250, 150, 40), (200, 90, 220), (120, 200, 60), (240, 90, 120),
+                (100, 100, 240), (180, 160, 60)]
+START_C, GOAL_C = (80, 160, 255), (255, 215, 0)
+MAX_LINE_POINTS = 2000  # a goal's trajectory line is thinned to this many points (every state is in /map/agent)
+LEGEND = """**Map**: outline = the map's extent; pale grey = unknown (darker where a wall is not yet known);
+white = free; red = known wall; beneath, the true maze (black walls). **Events**: orange = bump, yellow = stalled, violet = timeout,
+magenta = failed. **Lines**: one colour per goal; white = the current plan; blue dot = start, gold = goal."""
 
 
 class Frame:
@@ -56,6 +72,14 @@ class Frame:
         top = -(self.origin[1] + self.h * self.size)
         return rr.Transform3D(translation=[self.origin[0], top, 0.0], scale=[self.size, self.size, 1.0])
 
+    def extent(self) -> Any:
+        """The outline of the map."""
+        import rerun as rr
+
+        top = -(self.origin[1] + self.h * self.size)
+        return rr.Boxes2D(mins=[[self.origin[0], top]], sizes=[[self.w * self.size, self.h * self.size]],
+                          colors=[EXTENT_C], radii=self.size * 0.03, draw_order=20.0)
+
 
 def grid_image(mask_by_colour: list[tuple[np.ndarray, tuple]], shape: tuple[int, int]) -> np.ndarray:
     """An RGBA image of a grid ``[y, x]`` (y up), top row first: each mask painted in its colour."""
@@ -65,38 +89,63 @@ def grid_image(mask_by_colour: list[tuple[np.ndarray, tuple]], shape: tuple[int,
     return img[::-1]
 
 
-def blueprint() -> Any:
+def maze_image(walls: np.ndarray) -> np.ndarray:
+    """The true maze, opaque: walls near black, free cells mid grey (outside the map: nothing)."""
+    return grid_image([(walls, MAZE_WALL_C), (~walls, MAZE_FREE_C)], walls.shape)
+
+
+def thinned(points: np.ndarray, most: int = MAX_LINE_POINTS) -> np.ndarray:
+    """At most ``most`` of ``points``, evenly spaced, the first and the last kept."""
+    if len(points) <= most:
+        return points
+    idx = np.unique(np.linspace(0, len(points) - 1, most).round().astype(int))
+    return points[idx]
+
+
+def blueprint(last_step: int = 0, play_seconds: float = 5.0) -> Any:
+    """The layout; the ``step`` timeline plays the whole run in about ``play_seconds``, then stops."""
     import rerun.blueprint as rrb
 
+    plots = [rrb.TimeSeriesView(origin=f"/plots/{name}", name=title) for name, title in
+             (("samples", "cumulative samples"), ("belief_size", "belief-set size"),
+              ("expected_cost", "expected cost to the goal"), ("planning_seconds", "planning seconds per decision"))]
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial2DView(origin="/map", name="maze and knowledge map (y up)"),
-            rrb.Vertical(rrb.TimeSeriesView(origin="/plots/samples", name="cumulative samples"),
-                         rrb.TimeSeriesView(origin="/plots/planner", name="belief-set size, expected cost"),
-                         rrb.TextLogView(origin="/log", name="events"), row_shares=[2, 2, 3]),
-            column_shares=[1, 1]),
+            rrb.Vertical(rrb.Spatial2DView(origin="/map", name="maze and knowledge map (y up)"),
+                         rrb.TextDocumentView(origin="/legend", name="legend"), row_shares=[6, 1]),
+            rrb.Vertical(*plots, rrb.TextLogView(origin="/log", name="events"), row_shares=[2, 2, 2, 2, 3]),
+            column_shares=[3, 2]),
         # (rerun 0.45 moved the play state out of the blueprint: the viewer opens the step timeline as it likes)
-        rrb.TimePanel(timeline="step", state="collapsed"),
+        rrb.TimePanel(timeline="step", state="collapsed", fps=max(30.0, last_step / play_seconds),
+                     loop_mode="Off"),
         collapse_panels=True)
+
+
+def log_static(rec: Recorded, rr_rec: Any, frame: Frame, prefix: str = "") -> None:
+    """The maze, the map's extent, the start and the legend."""
+    import rerun as rr
+
+    rr_rec.log(f"{prefix}/map/grid", frame.image_transform(), static=True)
+    rr_rec.log(f"{prefix}/map/grid/maze", rr.Image(maze_image(rec.true_walls), draw_order=-10.0), static=True)
+    rr_rec.log(f"{prefix}/map/extent", frame.extent(), static=True)
+    rr_rec.log(f"{prefix}/map/start", rr.Points2D(frame.center([rec.world.start]), radii=frame.size * 0.18,
+                                                   colors=[START_C], labels=["start"]), static=True)
+    rr_rec.log(f"{prefix}/legend", rr.TextDocument(LEGEND, media_type=rr.MediaType.MARKDOWN), static=True)
 
 
 def log_trace(rec: Recorded, rr_rec: Any, prefix: str = "") -> None:
     """Log one recorded run into a rerun recording: one pass over the messages in emission order,
     logging each entity as its message comes (one function, so the order of the stream is the
-    order of the recording)."""
+    order of the recording; about 80 lines, one branch per message type)."""
     import rerun as rr
 
-    world, frame = rec.world, Frame(rec.world)
+    frame = Frame(rec.world)
     shape = (frame.h, frame.w)
-    rr_rec.log(f"{prefix}/map/grid", frame.image_transform(), static=True)
-    rr_rec.log(f"{prefix}/map/grid/maze", rr.Image(grid_image([(rec.true_walls, MAZE_C)], shape), draw_order=-10.0),
-               static=True)
-    rr_rec.log(f"{prefix}/map/start_goal", rr.Points2D(frame.center([world.start, world.goal]), radii=frame.size * 0.18,
-                                                        colors=[(80, 160, 255), (255, 215, 0)], labels=["start", "goal"]),
-               static=True)
+    log_static(rec, rr_rec, frame, prefix)
     state = np.zeros(shape, dtype=np.int8)  # 0 unknown, 1 free, 2 wall
-    samples = 0
+    samples, events = 0, 0
     steps, xy, heading_steps, headings, heading_xy = [], [], [], [], []
+    goal_xy: list[np.ndarray] = []  # this goal's states so far
     dirty = True
     goal_index = 0
     for r in rec.trace.records:
@@ -108,29 +157,32 @@ def log_trace(rec: Recorded, rr_rec: Any, prefix: str = "") -> None:
             dirty = True
             continue
         if dirty:  # the map as it is now, before the next decision or episode record
-            img = grid_image([(state == 1, FREE_C), (state == 2, WALL_C)], shape)
+            img = grid_image([(state == 0, UNKNOWN_C), (state == 1, FREE_C), (state == 2, WALL_C)], shape)
             rr_rec.log(f"{prefix}/map/grid/knowledge", rr.Image(img, draw_order=-5.0))
             dirty = False
         if isinstance(m, EpisodeMsg):
             goal_index = m.goal_index
             if m.outcome == Outcome.RUNNING:
-                rr_rec.log(f"{prefix}/log", rr.TextLog(f"goal {m.goal_index}: {tuple(m.start)} -> {tuple(m.goal)}", level="INFO"))
+                goal_xy = []
+                rr_rec.log(f"{prefix}/log", rr.TextLog(f"step {m.step}: goal {m.goal_index} {tuple(m.start)} -> {tuple(m.goal)}",
+                                                       level="INFO"))
                 rr_rec.log(f"{prefix}/map/goal", rr.Points2D(frame.center([m.goal]), radii=frame.size * 0.25,
-                                                              colors=[(255, 215, 0)], labels=[f"goal {m.goal_index}"]))
+                                                              colors=[GOAL_C], labels=[f"goal {m.goal_index}"]))
             else:
                 level = "INFO" if m.outcome == Outcome.REACHED else "WARN"
-                rr_rec.log(f"{prefix}/log", rr.TextLog(f"goal {m.goal_index} {m.outcome}: {m.steps} steps, {m.samples} samples"
-                                                       + (f" ({m.message})" if m.message else ""), level=level))
+                rr_rec.log(f"{prefix}/log", rr.TextLog(f"step {m.step}: goal {m.goal_index} {m.outcome}: {m.steps} steps, "
+                                                       f"{m.samples} samples" + (f" ({m.message})" if m.message else ""),
+                                                       level=level))
         elif isinstance(m, Subgoal):
             rr_rec.log(f"{prefix}/map/subgoal", rr.Points2D(frame.center([m.cell]), radii=frame.size * 0.15,
                                                              colors=[(255, 255, 255)]))
             if m.path is not None:
                 rr_rec.log(f"{prefix}/map/plan", rr.LineStrips2D([frame.center(m.path)], colors=[(255, 255, 255, 160)],
                                                                   radii=frame.size * 0.04))
-            if m.belief_size is not None:
-                rr_rec.log(f"{prefix}/plots/planner/belief_size", rr.Scalars(float(m.belief_size)))
-            if m.expected_cost is not None:
-                rr_rec.log(f"{prefix}/plots/planner/expected_cost", rr.Scalars(float(m.expected_cost)))
+            for name, value in (("belief_size", m.belief_size), ("expected_cost", m.expected_cost),
+                                ("planning_seconds", m.seconds)):
+                if value is not None:
+                    rr_rec.log(f"{prefix}/plots/{name}", rr.Scalars(float(value)))
             pos = frame.positions(m.positions)
             n = len(pos)
             steps += range(m.step + 1, m.step + 1 + n)
@@ -145,15 +197,18 @@ def log_trace(rec: Recorded, rr_rec: Any, prefix: str = "") -> None:
             rr_rec.set_time("step", sequence=m.step + n)
             rr_rec.log(f"{prefix}/plots/samples", rr.Scalars(float(samples)))
             if n:
-                rr_rec.log(f"{prefix}/map/trajectory", rr.LineStrips2D([np.concatenate(xy[-200:])], radii=frame.size * 0.03,
-                                                                        colors=[(90, 170, 255)]))
+                goal_xy.append(pos)
+                colour = GOAL_COLOURS[m.goal_index % len(GOAL_COLOURS)]
+                rr_rec.log(f"{prefix}/map/trajectory/goal_{m.goal_index}",
+                           rr.LineStrips2D([thinned(np.concatenate(goal_xy))], radii=frame.size * 0.03, colors=[colour]))
             for e in m.events:
-                colour = EVENT_COLOURS.get(e.kind, (255, 255, 255))
-                if e.kind != Event.REACHED:
-                    rr_rec.log(f"{prefix}/map/events", rr.Points2D(frame.center([e.cell]), radii=frame.size * 0.2,
-                                                                    colors=[colour], labels=[e.kind]))
-                    rr_rec.log(f"{prefix}/log", rr.TextLog(f"{e.kind} at {tuple(e.cell)} (subgoal {tuple(m.cell)})",
-                                                           level="WARN" if e.kind == Event.FAILED else "DEBUG"))
+                if e.kind == Event.REACHED:
+                    continue
+                rr_rec.log(f"{prefix}/map/events/{events:04d}_{e.kind}",
+                           rr.Points2D(frame.center([e.cell]), radii=frame.size * 0.2, colors=[EVENT_COLOURS[e.kind]]))
+                events += 1
+                rr_rec.log(f"{prefix}/log", rr.TextLog(f"step {m.step + n}: {e.kind} at {tuple(e.cell)} (subgoal {tuple(m.cell)})",
+                                                       level="WARN" if e.kind == Event.FAILED else "DEBUG"))
     if steps:
         all_xy = np.concatenate(xy)
         rr_rec.send_columns(f"{prefix}/map/agent", indexes=[rr.TimeColumn("step", sequence=steps)],
@@ -164,47 +219,81 @@ def log_trace(rec: Recorded, rr_rec: Any, prefix: str = "") -> None:
                             columns=rr.Arrows2D.columns(origins=np.concatenate(heading_xy), vectors=np.concatenate(headings)))
 
 
-def recording(save: str | None, connect: bool = False, name: str = "ink") -> Any:
+def recording(save: str | None, connect: bool = False, name: str = "ink", layout: Any = None) -> Any:
     import rerun as rr
 
     rec = rr.RecordingStream(name)
+    layout = layout if layout is not None else blueprint()
     if save:
-        rec.save(save, default_blueprint=blueprint())
+        rec.save(save, default_blueprint=layout)
     elif connect:
-        rec.connect_grpc(default_blueprint=blueprint())
+        rec.connect_grpc(default_blueprint=layout)
     else:
-        rec.spawn(default_blueprint=blueprint())
+        rec.spawn(default_blueprint=layout)
     return rec
 
 
-def view(path: str, save: str | None = None, connect: bool = False) -> None:
+def view(path: str, save: str | None = None, connect: bool = False, play_seconds: float = 5.0) -> None:
     rec = load(path)
     if rec.trace.warning:
         import sys
 
         print(rec.trace.warning, file=sys.stderr)
-    rr_rec = recording(save, connect, "ink_replay")
+    last = max((r.message.step for r in rec.trace.records), default=0)
+    rr_rec = recording(save, connect, "ink_replay", blueprint(last, play_seconds))
     log_trace(rec, rr_rec)
     rr_rec.flush() if hasattr(rr_rec, "flush") else None
     if save:
         print(f"wrote {save} (open it with: rerun {save})")
 
 
+CANDIDATE_COLOURS = [(60, 140, 255), (250, 150, 40), (0, 190, 170), (200, 90, 220), (240, 220, 70)]
+CANDIDATE_NAMES = ["blue", "orange", "teal", "purple", "yellow"]
+
+
+def compare_blueprint(stems: list[str]) -> Any:
+    import rerun.blueprint as rrb
+
+    views = [rrb.Spatial2DView(origin=f"/map/{s}", name=f"{s}: candidates' closed-loop paths") for s in stems]
+    return rrb.Blueprint(rrb.Vertical(rrb.Grid(*views), rrb.TextDocumentView(origin="/legend", name="legend"),
+                                      row_shares=[8, 1]), collapse_panels=True)
+
+
 def compare_view(records: list[Recorded], paths: dict, save: str | None = None) -> None:
-    """The candidates' closed-loop paths side by side, over each trace's maze."""
+    """Each trace's maze with its start and goal, the recorded path (grey) and each candidate's
+    closed-loop path with its bumps (dots in its colour), side by side; ``paths[trace][(planner, goal)]`` is
+    ``(cells, bump cells)`` from :func:`replay.compare.closed_loop`."""
     import rerun as rr
 
-    rr_rec = recording(save, name="ink_replay_compare")
-    colours = [(90, 170, 255), (255, 140, 40), (120, 220, 120), (230, 90, 200), (255, 230, 80)]
-    for rec in records:
+    stems = [Path(r.path).stem for r in records]
+    rr_rec = recording(save, name="ink_replay_compare", layout=compare_blueprint(stems))
+    planners = sorted({p for rec in records for (p, _g) in paths.get(rec.path, {})})
+    legend = ["**Paths** (one per candidate, side by side): grey = recorded; "
+              + ", ".join(f"{p} = {CANDIDATE_NAMES[i % len(CANDIDATE_NAMES)]}" for i, p in enumerate(planners)),
+              "dots on walls, in the candidate's colour = its bumps; blue dot = start, gold = goal; black = the true walls."]
+    rr_rec.log("/legend", rr.TextDocument("\n\n".join(legend), media_type=rr.MediaType.MARKDOWN), static=True)
+    for rec, stem in zip(records, stems):
         frame = Frame(rec.world)
-        base = f"/map/{Path(rec.path).stem}"
+        base = f"/map/{stem}"
         rr_rec.log(f"{base}/grid", frame.image_transform(), static=True)
-        rr_rec.log(f"{base}/grid/maze", rr.Image(grid_image([(rec.true_walls, MAZE_C)], (frame.h, frame.w))), static=True)
-        for i, ((planner, goal), cells) in enumerate(sorted(paths.get(rec.path, {}).items())):
-            jitter = (i - 2) * frame.size * 0.06  # side by side, not on top of each other
-            rr_rec.log(f"{base}/{planner}/goal_{goal}", rr.LineStrips2D([frame.center(cells) + jitter], radii=frame.size * 0.05,
-                                                                        colors=[colours[i % len(colours)]], labels=[planner]),
-                       static=True)
+        rr_rec.log(f"{base}/grid/maze", rr.Image(grid_image([(rec.true_walls, MAZE_WALL_C), (~rec.true_walls, FREE_C)],
+                                                            (frame.h, frame.w)), draw_order=-10.0), static=True)
+        rr_rec.log(f"{base}/extent", frame.extent(), static=True)
+        for ep in rec.finished:
+            rr_rec.log(f"{base}/goal_{ep.goal_index}/start_goal",
+                       rr.Points2D(frame.center([ep.start, ep.goal]), radii=frame.size * 0.2, colors=[START_C, GOAL_C],
+                                   labels=[f"start {ep.goal_index}", f"goal {ep.goal_index}"]), static=True)
+            recorded = [ep.start] + [tuple(d.end_cell) for d in ep.decisions]
+            rr_rec.log(f"{base}/goal_{ep.goal_index}/recorded", rr.LineStrips2D([frame.center(recorded)], radii=frame.size * 0.05,
+                                                                               colors=[(150, 150, 150)]), static=True)
+        for (planner, goal), (cells, bumped) in sorted(paths.get(rec.path, {}).items()):
+            i = planners.index(planner)
+            colour = CANDIDATE_COLOURS[i % len(CANDIDATE_COLOURS)]
+            jitter = (i - (len(planners) - 1) / 2) * frame.size * 0.08  # side by side, not on top of each other
+            rr_rec.log(f"{base}/goal_{goal}/{planner}/path", rr.LineStrips2D([frame.center(cells) + jitter], radii=frame.size * 0.05,
+                                                                             colors=[colour]), static=True)
+            if bumped:
+                rr_rec.log(f"{base}/goal_{goal}/{planner}/bumps",
+                           rr.Points2D(frame.center(bumped) + jitter, radii=frame.size * 0.15, colors=[colour]), static=True)
     if save:
         print(f"wrote {save} (open it with: rerun {save})")

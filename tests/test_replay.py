@@ -61,7 +61,7 @@ def test_closed_loop_dstar_reproduces_the_recorded_steps_exactly(tmp_path):
         assert (closed.steps, closed.bumps, closed.outcome) == (rec_row.steps, rec_row.bumps, "reached")
 
 
-def test_closed_loop_on_a_prior_trace_reports_the_optimum_as_floor(tmp_path):
+def test_closed_loop_on_a_prior_trace_reports_the_optimum(tmp_path):
     rec = load(recorded(tmp_path, "planner=bwts", "planner.belief=h", "env.world=h:4:6"))
     rows = C.closed_loop(rec, "exact", []) + C.closed_loop(rec, "bwts", [])
     assert all(r.cstar == pytest.approx(22.5) for r in rows)  # C* of W_h (the closed form)
@@ -108,8 +108,9 @@ def test_view_saves_a_recording_that_rerun_verifies(tmp_path):
     verify = subprocess.run([rerun, "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=300)
     assert verify.returncode == 0, verify.stderr[-2000:]
     printed = subprocess.run([rerun, "rrd", "print", str(rrd)], capture_output=True, text=True, timeout=300).stdout
-    for entity in ("/map/grid/maze", "/map/grid/knowledge", "/map/agent", "/map/trajectory", "/map/subgoal",
-                   "/map/events", "/plots/samples", "/plots/planner/belief_size", "/log"):
+    for entity in ("/map/grid/maze", "/map/grid/knowledge", "/map/extent", "/map/agent", "/map/trajectory/goal_0",
+                   "/map/trajectory/goal_1", "/map/subgoal", "/map/events/0000_bump", "/plots/samples",
+                   "/plots/belief_size", "/plots/expected_cost", "/plots/planning_seconds", "/log", "/legend"):
         assert entity in printed, entity
     from replay.view import view
 
@@ -209,7 +210,7 @@ def test_compare_isolates_a_failing_candidate(tmp_path):
     assert {r["mode"] for r in dstar} == {"recorded", "open_loop", "closed_loop"} and not any(r["error"] for r in dstar)
     table = res.stdout.splitlines()
     assert sum("FAILED" in ln and "sorb" in ln for ln in table) == 2
-    assert any(ln.split()[1:3] == ["dstar", "closed_loop"] for ln in table)
+    assert any(ln.split()[3:5] == ["dstar", "closed_loop"] for ln in table)  # env world recorded planner mode ...
 
 
 def test_replay_on_bad_files_is_a_clear_error(tmp_path):
@@ -242,7 +243,8 @@ def test_compare_view_saves_the_candidates_closed_loop_paths(tmp_path):
     printed = subprocess.run([rerun_cli(), "rrd", "print", str(rrd)], capture_output=True, text=True,
                              timeout=300).stdout
     stem = trace.stem
-    assert f"/map/{stem}/dstar/goal_0" in printed and f"/map/{stem}/astar/goal_0" in printed
+    for entity in ("dstar/path", "astar/path", "dstar/bumps", "astar/bumps", "recorded", "start_goal"):
+        assert f"/map/{stem}/goal_0/{entity}" in printed, entity
 
 
 def test_reproduce_uses_the_recorded_world_not_the_layout_file(tmp_path):
@@ -278,3 +280,91 @@ def test_a_trace_with_options_this_ink_no_longer_has_replays_without_them(tmp_pa
     res = subprocess.run([sys.executable, "-m", "replay", "compare", str(old), "--planners", "dstar"], cwd=ROOT,
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == 0 and "no longer has (planner.retired_option, retired_top)" in res.stderr, res.stderr
+
+
+def rows_by_entity(rrd: Path) -> dict[str, int]:
+    """The rows each entity of a saved recording holds (``rerun rrd print``, summed over chunks)."""
+    import re
+
+    printed = subprocess.run([rerun_cli(), "rrd", "print", str(rrd)], capture_output=True, text=True, timeout=300).stdout
+    rows: dict[str, int] = {}
+    for n, entity in re.findall(r"with (\d+) rows \([^)]*\) - (\S+) - data columns", printed):
+        rows[entity] = rows.get(entity, 0) + int(n)
+    return rows
+
+
+@pytest.mark.parametrize("overrides", [
+    ("planner=dstar", "env=pointenv", "env.layout=hard", "lowlevel=scripted", "goals=3"),
+    ("planner=bwts", "planner.belief=hv", "env.world=v:4:2"),
+])
+def test_the_view_holds_every_monitor_event_and_every_subgoals_states(tmp_path, overrides):
+    from ink.lowlevel.monitor import Event
+    from ink.trace import Subgoal
+    from replay.view import view
+
+    trace = recorded(tmp_path, *overrides)
+    subgoals = [r.message for r in load(trace).trace.records if isinstance(r.message, Subgoal)]
+    events = [(e.kind, tuple(e.cell)) for m in subgoals for e in m.events if e.kind != Event.REACHED]
+    assert events, "the run bumped"
+    rrd = tmp_path / "v.rrd"
+    view(str(trace), save=str(rrd))
+    rows = rows_by_entity(rrd)
+    drawn = sorted(e for e in rows if e.startswith("/map/events/"))
+    assert len(drawn) == len(events) and all(rows[e] == 1 for e in drawn), "one entity per event, logged once"
+    assert [e.split("_", 1)[1] for e in drawn] == [k for k, _ in events], "in order, named by kind"
+    assert rows["/map/agent"] == sum(len(m.positions) // 2 for m in subgoals), "every state of every subgoal"
+    goals = {m.goal_index for m in subgoals}
+    assert {e for e in rows if e.startswith("/map/trajectory/")} == {f"/map/trajectory/goal_{g}" for g in goals}
+
+
+def _row(trace, env, world, planner, mode, goal=0, **values):
+    return C.Row(trace, world, goal, planner, mode, env=env, recorded_planner=values.pop("recorded", "dstar"), **values)
+
+
+def test_report_rows_group_by_env_layout_recorded_planner_and_setting():
+    rows = [_row("a", "pointmaze", "u", "dstar", "recorded", steps=4, samples=127, options={"seed": 0}),
+            _row("b", "antmaze", "u", "dstar", "recorded", steps=6, samples=1571, options={"seed": 0}),
+            _row("c", "antmaze", "u", "dstar", "recorded", steps=8, samples=1000, options={"seed": 1}),
+            _row("d", "antmaze", "u", "dstar", "recorded", steps=5, samples=900,
+                 options={"seed": 0, "env.executor.budget": 300}),
+            _row("e", "antmaze", "u", "bwts", "recorded", steps=5, samples=800, recorded="bwts")]
+    agg = {(a["env"], a["recorded_planner"], json.dumps(a["setting"])): a for a in C.aggregate(rows)}
+    assert agg[("pointmaze", "dstar", "{}")]["samples"] == 127, "PointMaze U is not pooled with AntMaze U"
+    assert agg[("antmaze", "dstar", "{}")]["samples"] == (1571 + 1000) / 2, "the seeds are pooled"
+    assert agg[("antmaze", "dstar", '{"env.executor.budget": 300}')]["samples"] == 900, "another setting: its own row"
+    assert agg[("antmaze", "bwts", "{}")]["goals"] == 1 and len(agg) == 4
+
+
+def test_agreement_is_counted_over_decisions_not_averaged_over_goals():
+    rows = [_row("a", "grid", "h", "bwts", "open_loop", 0, decisions=10, agreed=10, agreement=1.0),
+            _row("a", "grid", "h", "bwts", "open_loop", 1, decisions=90, agreed=45, agreement=0.5)]
+    (a,) = C.aggregate(rows)
+    assert a["agreement"] == pytest.approx(0.55) and a["decisions"] == 100  # the mean over goals would say 0.75
+
+
+def test_paired_differences_have_known_answers_and_honest_intervals():
+    rec = [_row(f"t{i}", "grid", "h", "dstar", "recorded", steps=s) for i, s in enumerate((10, 20, 30, 40))]
+    scaled = [_row(f"t{i}", "grid", "h", "bwts", "closed_loop", steps=s) for i, s in enumerate((9, 18, 27, 36))]
+    same = [_row(f"t{i}", "grid", "h", "dstar", "closed_loop", steps=s) for i, s in enumerate((10, 20, 30, 40))]
+    (p,) = C.paired(rec + scaled + same)  # the recorded planner against itself is no candidate
+    assert p["planner"] == "bwts" and p["metric"] == "steps" and p["pairs"] == 4
+    assert p["relative"] == pytest.approx(-0.1) and p["relative_ci"] == pytest.approx([-0.1, -0.1])
+    assert p["difference"] == pytest.approx(-2.5)
+    lo, hi = p["difference_ci"]
+    assert -4.0 <= lo <= -2.5 <= hi <= -1.0, "the bootstrap interval of the mean lies within the pairs' range"
+    noisy = [_row(f"t{i}", "grid", "h", "bwts", "closed_loop", steps=s) for i, s in enumerate((12, 15, 33, 38))]
+    (q,) = C.paired(rec + noisy)
+    assert q["relative_ci"][0] < q["relative"] < q["relative_ci"][1], "spread pairs: a real interval around the estimate"
+    line = C.format_paired(rec + scaled)[0]
+    assert line.startswith("bwts vs recorded dstar (grid h, 4 goals paired): steps -10.0% [-10.0%, -10.0%]")
+
+
+def test_a_sweeps_varying_options_become_columns_and_group_keys_stay_within_their_planner(tmp_path):
+    traces = [recorded(tmp_path, f"planner={p}", "env.world=h:3:5", f"seed={s}") for p in ("dstar", "bwts") for s in (0, 1)]
+    records = [load(t) for t in traces]
+    options = C.varying_options(records)
+    assert options[0] == {"planner.name": "dstar", "seed": 0} and options[3] == {"planner.name": "bwts", "seed": 1}
+    rows = C.compare(records, ["dstar"], {}, ("closed_loop",), progress=False)
+    assert all(r.options for r in rows)
+    groups = {(a["recorded_planner"], a["mode"]) for a in C.aggregate(rows)}
+    assert groups == {("dstar", "recorded"), ("dstar", "closed_loop"), ("bwts", "recorded"), ("bwts", "closed_loop")}

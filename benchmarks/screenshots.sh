@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# The rerun screenshots in docs/replay.md, taken with the real viewer on a virtual screen:
+#   apt-get install xvfb xauth xdotool mesa-vulkan-drivers    (Debian's packages)
+#   bash benchmarks/screenshots.sh [OUT_DIR]                  (default docs/img)
+# Each run is recorded with `python -m ink.run`, drawn with `python -m replay view|compare --save`,
+# opened with `rerun FILE.rrd --screenshot-to`. The view plays its whole run in 0.02 s
+# (`--play-seconds`), so the shot shows the end of the run; the pointer is kept on the menu bar,
+# where hovering shows no tooltip.
+set -euo pipefail
+out=${1:-docs/img}
+work=$(mktemp -d)
+mkdir -p "$out"
+Xvfb :77 -screen 0 3000x2000x24 >/dev/null 2>&1 & xvfb=$!
+sleep 2
+export DISPLAY=:77
+(while true; do xdotool mousemove 1 1 2>/dev/null; sleep 0.3; done) & pointer=$!
+trap 'kill $pointer $xvfb 2>/dev/null || true; rm -rf "$work"' EXIT
+
+run() {  # NAME OVERRIDES...
+  local name=$1; shift
+  python -m ink.run "$@" logs_dir="$work/logs" trace_name="$name.mcap" hydra.run.dir="$work/$name" >/dev/null
+}
+shot() {  # RRD PNG
+  timeout 300 rerun "$1" --screenshot-to "$2" --window-size 1600x1000 >/dev/null 2>&1
+  echo "wrote $2"
+}
+
+run grid planner=bwts planner.belief=hv env.world=v:4:2
+run pointenv env=pointenv env.layout=hard goals=3
+run antmaze planner=bwts env=antmaze
+for p in dstar bwts; do run "fr-$p" planner=$p env=pointenv env.layout=four_rooms seed=3; done
+for name in grid pointenv antmaze; do
+  python -m replay view "$work/$name/$name.mcap" --save "$work/$name.rrd" --play-seconds 0.02 >/dev/null
+  shot "$work/$name.rrd" "$out/replay_$name.png"
+done
+python -m replay compare "$work"/fr-*/fr-*.mcap --planners dstar bwts --modes closed_loop --view \
+  --save "$work/compare.rrd" >/dev/null 2>&1
+shot "$work/compare.rrd" "$out/replay_compare.png"
