@@ -26,6 +26,7 @@ from ink.core.grid import Cell, GridMap
 from ink.envs.layouts import Layout, load_layout
 from ink.loop.agent import Agent, Emit, LowLevel, discard
 from ink.planners import Planner, planner_for
+from ink.planners.subgoals import LineOfSight, reach_in_cells
 
 
 @dataclass(frozen=True)
@@ -93,7 +94,9 @@ def build(cfg: DictConfig | C.RunConfig, layout: Layout | None = None) -> Run:
         check_sorb(rc, checkpoint)
         planner: Any = None  # SoRB plans over states, not cells: Run.agent builds its own loop
     else:
-        planner = build_planner(rc.planner, rc.env.name, env.grid_shape, start, goal, seeds.planner)
+        reach = 1.0 if isinstance(rc.env, C.GridEnvConf) else reach_in_cells(lowlevel.controller.trained_reach,
+                                                                              rc.env.resolution)
+        planner = build_planner(rc.planner, rc.env.name, env.grid_shape, start, goal, seeds.planner, reach)
     return Run(rc, env, planner, lowlevel, start, goal, goal_sequence(env, start, goal, rc.goals, seeds.goals), seeds,
                checkpoint)
 
@@ -161,7 +164,7 @@ def build_lowlevel(lc: C.LowLevelConf, ec: C.MazeEnvConf, env: Any, seeds: Seeds
                                 "lowlevel=policy (or the ant's lowlevel=ant)")
         gain = lc.gain if lc.gain is not None else ec.scripted.gain
         damping = lc.damping if lc.damping is not None else ec.scripted.damping
-        controller: Any = ScriptedController(gain, damping, env.velocity)
+        controller: Any = ScriptedController(gain, damping, env.velocity, lc.reach)
         checkpoint = None
     else:
         from ink.lowlevel.policy import PolicyController, set_threads
@@ -189,17 +192,26 @@ def build_lowlevel(lc: C.LowLevelConf, ec: C.MazeEnvConf, env: Any, seeds: Seeds
     return MonitoredExecutor(controller, lc.radius, ex.stall_steps, ex.budget, ex.min_progress), checkpoint
 
 
-def build_planner(pc: C.PlannerConf, env_name: str, shape: tuple[int, int], start: Cell, goal: Cell, seed: int) -> Planner:
+def build_planner(pc: C.PlannerConf, env_name: str, shape: tuple[int, int], start: Cell, goal: Cell, seed: int,
+                  reach: float = 1.0) -> Planner:
     """A planner from its schema object; a named prior (``planner.belief``) becomes the belief set on
     the knowledge grid's shape, refused clearly when its grid differs. On a maze a line-wall prior
-    (h, v, hv) is none of the maze's worlds: BWTS then restarts from it at every new wall."""
+    (h, v, hv) is none of the maze's worlds: BWTS then restarts from it at every new wall. With
+    ``planner.subgoals=line_of_sight`` its subgoals move along its path within ``reach``
+    knowledge cells (the low level's; 1 on the grid, whose low level moves one cell)."""
+    rule = getattr(pc, "subgoals", "cell")
+    if rule == "line_of_sight" and env_name == "grid":
+        raise C.ConfigError("planner.subgoals=line_of_sight: the grid's low level moves one cell at a time; use it on "
+                            "env=pointenv, pointmaze or antmaze (or planner.subgoals=cell)")
     name = getattr(pc, "belief", None)
     if env_name != "grid" and isinstance(pc, C.BWTSConf) and name in ("h", "v", "hv"):
         # a maze is none of W_hv's worlds: the family models the next wall, and BWTS restarts from it
-        return planner_for(pc, seed=seed, restart_prior=name)
-    belief = None if name is None else prior_belief(str(name), env_name, shape, start, goal)
-    progress = search_progress("exact search", pc.node_budget) if isinstance(pc, C.ExactConf) else None
-    return planner_for(pc, belief=belief, seed=seed if pc.seeded else 0, progress=progress)
+        planner = planner_for(pc, seed=seed, restart_prior=name)
+    else:
+        belief = None if name is None else prior_belief(str(name), env_name, shape, start, goal)
+        progress = search_progress("exact search", pc.node_budget) if isinstance(pc, C.ExactConf) else None
+        planner = planner_for(pc, belief=belief, seed=seed if pc.seeded else 0, progress=progress)
+    return LineOfSight(planner, reach, pc.clearance) if rule == "line_of_sight" else planner
 
 
 def prior_belief(name: str, env_name: str, shape: tuple[int, int], start: Cell, goal: Cell) -> Any:

@@ -50,6 +50,11 @@ def _prior(name: str) -> bool:
     return name in PRIORS or Path(name).is_file()
 
 
+def _subgoal_rule(subgoals: str, clearance: float) -> None:
+    _check(subgoals in ("cell", "line_of_sight"), "planner.subgoals", f"use cell or line_of_sight, got {subgoals!r}")
+    _check(0 <= clearance < 1, "planner.clearance", f"must be in [0, 1) cells, got {clearance}")
+
+
 def _show(value: Any) -> str:
     return repr(value) if value is None or isinstance(value, (str, int, float)) else str(list(value))
 
@@ -64,9 +69,12 @@ class PathPlannerConf:
     seeded: ClassVar[bool] = False  # whether the factory passes it the run's planner seed
     name: str = MISSING
     tie: str = MISSING
+    subgoals: str = MISSING  # cell, or line_of_sight: the farthest path cell a straight move reaches (ink.planners.subgoals)
+    clearance: float = MISSING  # line_of_sight: knowledge cells kept from every cell not known free
 
     def __post_init__(self) -> None:
         _check(sorted(self.tie) == sorted("URDL"), "planner.tie", f"{self.tie!r} is not a tie order: use {TIE_ORDERS}")
+        _subgoal_rule(self.subgoals, self.clearance)
 
 
 @dataclass
@@ -86,6 +94,8 @@ class BWTSConf:
     seeded: ClassVar[bool] = True  # the factory passes it the run's planner seed
     name: str = MISSING
     belief: Optional[str] = MISSING
+    subgoals: str = MISSING  # cell, or line_of_sight where BWTS follows a path (a rollout strategy)
+    clearance: float = MISSING
     iterations: int = MISSING
     rebuild_iterations: int = MISSING
     c_e: float = MISSING
@@ -99,6 +109,7 @@ class BWTSConf:
     backend: str = MISSING
 
     def __post_init__(self) -> None:
+        _subgoal_rule(self.subgoals, self.clearance)
         _check(self.backend in ("auto", "c", "python"), "planner.backend",
                f"use auto (compiled where built), c or python, got {self.backend!r}")
         _check(self.iterations >= 1, "planner.iterations", f"must be >= 1, got {self.iterations}")
@@ -279,11 +290,13 @@ class AntConf(PolicyConf):
 class ScriptedConf:
     name: str = MISSING
     radius: float = MISSING
+    reach: float = MISSING  # maze cells: the farthest subgoal it is sent to (planner.subgoals=line_of_sight)
     gain: Optional[float] = MISSING  # null: the env's (env.scripted)
     damping: Optional[float] = MISSING
 
     def __post_init__(self) -> None:
         _check(self.radius > 0, "lowlevel.radius", f"must be > 0 cells, got {self.radius}")
+        _check(self.reach >= 1, "lowlevel.reach", f"must be >= 1 cell, got {self.reach}")
 
 
 # -- the run --------------------------------------------------------------------------------------

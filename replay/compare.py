@@ -68,6 +68,7 @@ class Row:
     agreed: int | None = None  # open loop: decisions where the candidate chose the recorded subgoal
     options: dict[str, Any] = field(default_factory=dict)  # the options that vary over the compared traces
     bump_cells: list | None = None  # closed loop: the cells it bumped into, in order
+    candidate_options: list[str] = field(default_factory=list)  # the --set overrides the candidate ran with
 
 
 def _row(rec: Recorded, options: dict[str, Any], goal_index: int | None, planner: str, mode: str, **values: Any) -> Row:
@@ -150,7 +151,8 @@ def open_loop(rec: Recorded, name: str, overrides: list[str], options: dict[str,
     return [_row(rec, options or {}, g, name, "open_loop", decisions=a["n"],
                  agreement=a["agree"] / a["n"] if a["n"] else None, first_divergence=a["first"],
                  seconds_per_decision=a["seconds"] / a["n"] if a["n"] else None,
-                 expected_cost_mean=float(np.mean(a["costs"])) if a["costs"] else None, agreed=a["agree"])
+                 expected_cost_mean=float(np.mean(a["costs"])) if a["costs"] else None, agreed=a["agree"],
+                 candidate_options=list(overrides))
             for g, a in per.items()]
 
 
@@ -170,7 +172,7 @@ def closed_loop(rec: Recorded, name: str, overrides: list[str], lowlevel: bool =
         cells = bump_cells(msgs)
         rows.append(_row(rec, options or {}, ep.goal_index, name, "closed_loop", outcome=r.outcome, steps=r.steps,
                          samples=r.samples if (lowlevel or not continuous) else None, bumps=len(cells), cstar=cstar,
-                         bump_cells=cells))
+                         bump_cells=cells, candidate_options=list(overrides)))
         if paths is not None:
             paths[(name, ep.goal_index)] = (r.path, cells)
     return rows
@@ -229,7 +231,7 @@ def compare(records: list[Recorded], planners: list[str], overrides: dict[str, l
                 rows += closed_loop(rec, p, overrides.get(p, []), lowlevel,
                                     None if paths is None else paths.setdefault(rec.path, {}), opts)
         except Exception as exc:  # noqa: BLE001 - one candidate's failure is its row; the others go on
-            rows.append(_row(rec, opts, None, p, mode, error=error_line(exc)))
+            rows.append(_row(rec, opts, None, p, mode, error=error_line(exc), candidate_options=list(overrides.get(p, []))))
         if bar is not None:
             bar.update(1)
     if bar is not None:
@@ -252,9 +254,17 @@ def setting(r: Row) -> tuple[tuple[str, str], ...]:
     return tuple((k, json.dumps(v)) for k, v in sorted(r.options.items()) if k != "seed" and k != "planner.name")
 
 
+def candidate(r: Row) -> str:
+    """The candidate as the report names it: the planner, and the options it ran with, if any."""
+    if not r.candidate_options:
+        return r.planner
+    return f"{r.planner}[{','.join(o.split('=', 1)[0].split('.')[-1] + '=' + o.split('=', 1)[1] for o in r.candidate_options)}]"
+
+
 def group_of(r: Row) -> tuple:
-    """A report line's key: env, layout, recorded planner, the setting, candidate, mode."""
-    return (r.env, r.world, r.recorded_planner, setting(r), r.planner, r.mode)
+    """A report line's key: env, layout, recorded planner, the setting, candidate (with its
+    options), mode."""
+    return (r.env, r.world, r.recorded_planner, setting(r), candidate(r), r.mode)
 
 
 def aggregate(rows: list[Row]) -> list[dict[str, Any]]:
@@ -301,13 +311,14 @@ def bootstrap_ratio(cand: np.ndarray, rec: np.ndarray, resamples: int = 10_000, 
 
 
 def paired(rows: list[Row]) -> list[dict[str, Any]]:
-    """Each closed-loop candidate other than the recorded planner against it, goal by goal (the same
+    """Each closed-loop candidate other than the recorded planner as recorded (another planner, or it
+    with other options) against the recorded run, goal by goal (the same
     trace and goal), per group and metric: the mean difference (candidate - recorded) with its 95%
     bootstrap interval, and the relative change of the total with its interval."""
     recorded = {(r.trace, r.goal_index): r for r in rows if r.mode == "recorded"}
     groups: dict[tuple, list[tuple[Row, Row]]] = {}
     for r in rows:
-        if (r.mode == "closed_loop" and r.error is None and r.planner != r.recorded_planner
+        if (r.mode == "closed_loop" and r.error is None and (r.planner != r.recorded_planner or r.candidate_options)
                 and (r.trace, r.goal_index) in recorded):
             groups.setdefault(group_of(r), []).append((recorded[(r.trace, r.goal_index)], r))
     out = []
@@ -339,18 +350,19 @@ def format_table(rows: list[Row]) -> str:
 
     agg = aggregate(rows)
     show_setting = any(a["setting"] for a in agg)
+    pw = max([9] + [len(a["planner"]) for a in agg])
     head = (f"{'env':<9} {'world':<11} {'recorded':<9} " + (f"{'setting':<18} " if show_setting else "")
-            + f"{'planner':<9} {'mode':<11} {'goals':>5} {'reached':>7} {'decisions':>9} {'agree':>6} {'s/decision':>10} "
+            + f"{'planner':<{pw}} {'mode':<11} {'goals':>5} {'reached':>7} {'decisions':>9} {'agree':>6} {'s/decision':>10} "
             f"{'steps':>8} {'samples':>8} {'bumps':>6} {'C*':>7}")
     lines = [head, "-" * len(head)]
     for a in agg:
         setting = f"{_setting_text(a['setting'])[:18]:<18} " if show_setting else ""
-        lines.append(f"{a['env'][:9]:<9} {a['world'][:11]:<11} {a['recorded_planner'][:9]:<9} {setting}{a['planner'][:9]:<9} "
+        lines.append(f"{a['env'][:9]:<9} {a['world'][:11]:<11} {a['recorded_planner'][:9]:<9} {setting}{a['planner']:<{pw}} "
                      f"{a['mode']:<11} {a['goals']:>5} {f(a['reached'], 'd'):>7} {f(a['decisions'], 'd'):>9} "
                      f"{f(a['agreement'], '.3f'):>6} {f(a['seconds_per_decision'], '.5f'):>10} {f(a['steps'], '.2f'):>8} "
                      f"{f(a['samples'], '.1f'):>8} {f(a['bumps'], '.2f'):>6} {f(a['cstar'], '.3f'):>7}")
     for r in errors(rows):
-        lines.append(f"{r.env[:9]:<9} {r.world[:11]:<11} {r.recorded_planner[:9]:<9} {r.planner:<9} {r.mode:<11} "
+        lines.append(f"{r.env[:9]:<9} {r.world[:11]:<11} {r.recorded_planner[:9]:<9} {candidate(r):<{pw}} {r.mode:<11} "
                      f"FAILED on {r.trace}: {r.error}")
     return "\n".join(lines)
 
@@ -377,9 +389,9 @@ def divergence_lines(rows: list[Row]) -> list[str]:
     for r in rows:
         if r.mode == "open_loop" and r.first_divergence is not None:
             d = r.first_divergence
-            out.append(f"  {r.trace} goal {r.goal_index}: {r.planner} first diverges at step {d['step']} "
+            out.append(f"  {r.trace} goal {r.goal_index}: {candidate(r)} first diverges at step {d['step']} "
                        f"(decision {d['index']}) from {tuple(d['cell'])}: recorded {tuple(d['recorded'])}, "
-                       f"{r.planner} {tuple(d['candidate']) if d['candidate'] else 'no path'}")
+                       f"{candidate(r)} {tuple(d['candidate']) if d['candidate'] else 'no path'}")
     return out
 
 

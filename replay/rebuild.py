@@ -176,4 +176,25 @@ def make_planner_for(rec: Recorded, name: str, overrides: list[str], start: Cell
     layers.append(OmegaConf.from_dotlist(list(overrides)).get("planner", {}))
     base.planner = OmegaConf.merge(*layers)
     return build_planner(validate(base).planner, str(rec.config.env.name), rec.shape, start, goal,
-                         Seeds.of(int(rec.config.seed)).planner)
+                         Seeds.of(int(rec.config.seed)).planner, recorded_reach(rec))
+
+
+def recorded_reach(rec: Recorded) -> float:
+    """The run's low level's reach in knowledge cells (``planner.subgoals=line_of_sight``): 1 on
+    the grid; the scripted controller's ``lowlevel.reach``; a policy's trained distance (its
+    checkpoint's metadata, the one the trace names when it still exists)."""
+    import json
+
+    from ink.lowlevel.policy import checkpoint_path
+    from ink.planners.subgoals import reach_in_cells
+
+    if rec.world.env == "grid":
+        return 1.0
+    low = rec.config.lowlevel
+    if low.name == "scripted":
+        reach = float(low.get("reach") or compose(["lowlevel=scripted"]).lowlevel.reach)
+    else:
+        named = rec.trace.metadata.get("lowlevel", {}).get("checkpoint")
+        path = Path(named) if named and Path(named).is_file() else checkpoint_path(low.get("checkpoint") or rec.world.env)
+        reach = float(json.loads(path.with_suffix(".json").read_text()).get("train", {}).get("max_goal_end", "inf"))
+    return reach_in_cells(reach, int(rec.world.resolution))

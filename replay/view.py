@@ -38,10 +38,11 @@ EVENT_COLOURS = {Event.BUMP: (255, 110, 0), Event.STALLED: (240, 210, 40), Event
 GOAL_COLOURS = [(60, 140, 255), (0, 190, 170), (250, 150, 40), (200, 90, 220), (120, 200, 60), (240, 90, 120),
                 (100, 100, 240), (180, 160, 60)]
 START_C, GOAL_C = (80, 160, 255), (255, 215, 0)
+STRAIGHT_C = (255, 255, 255, 230)  # the latest straight move past the next cell
 MAX_LINE_POINTS = 2000  # a goal's trajectory line is thinned to this many points (every state is in /map/agent)
 LEGEND = """**Map**: outline = the map's extent; pale grey = unknown (darker where a wall is not yet known);
 white = free; red = known wall; beneath, the true maze (black walls). **Events**: orange = bump, yellow = stalled, violet = timeout,
-magenta = failed. **Lines**: one colour per goal; white = the current plan; blue dot = start, gold = goal."""
+magenta = failed. **Lines**: one colour per goal; white = the current plan (thick: the latest straight move past the next cell); blue dot = start, gold = goal."""
 
 
 class Frame:
@@ -179,6 +180,9 @@ def log_trace(rec: Recorded, rr_rec: Any, prefix: str = "") -> None:
             if m.path is not None:
                 rr_rec.log(f"{prefix}/map/plan", rr.LineStrips2D([frame.center(m.path)], colors=[(255, 255, 255, 160)],
                                                                   radii=frame.size * 0.04))
+            if m.crossed:  # a straight move past the next cell (planner.subgoals=line_of_sight)
+                rr_rec.log(f"{prefix}/map/straight", rr.LineStrips2D([frame.center([m.from_cell, m.cell])], radii=frame.size * 0.05,
+                                                                      colors=[STRAIGHT_C]))
             for name, value in (("belief_size", m.belief_size), ("expected_cost", m.expected_cost),
                                 ("planning_seconds", m.seconds)):
                 if value is not None:

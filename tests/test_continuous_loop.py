@@ -22,6 +22,7 @@ class Frozen:
     """A controller that never moves the agent."""
 
     name = "frozen"
+    trained_reach = float("inf")
 
     def start(self, obs, target):
         pass

@@ -82,6 +82,9 @@ def test_decoding_is_strict_and_versions_are_checked(tmp_path):
     _raw_mcap(p, version=str(SCHEMA_VERSION + 1))
     with pytest.raises(TraceError, match="newer than this InK"):
         read_trace(p)
+    _raw_mcap(p, version="1")
+    with pytest.raises(TraceError, match="re-record the run"):
+        read_trace(p)
 
 
 def test_foreign_garbage_and_missing_files_give_clear_errors(tmp_path):

@@ -4,5 +4,6 @@ defaults:
   - _self_
 name: scripted
 radius: 0.25
+reach: 3.0           # maze cells: the farthest subgoal planner.subgoals=line_of_sight sends it
 gain: null           # null: the env's (env.scripted.gain)
 damping: null        # null: the env's (env.scripted.damping)

@@ -283,7 +283,7 @@ def plot(rows: list[dict[str, Any]], path: str) -> None:
             seqs = [d["goal_samples"] for d in r["run_details"]]
             n = min(len(s) for s in seqs)
             curve = np.cumsum(np.mean([s[:n] for s in seqs], axis=0))
-            label = ("non-InK " if r["planner"] in NON_INK else "InK-") + r["planner"]
+            label = r.get("label") or ("non-InK " if r["planner"] in NON_INK else "InK-") + r["planner"]
             if n < max(len(s) for s in seqs):  # the mean is over every run, so it stops where the first run stopped
                 label += f" (a run stopped at goal {n})"
             ax.plot(np.arange(1, n + 1), curve, label=label, marker="x" if n < max(len(s) for s in seqs) else None,

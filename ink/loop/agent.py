@@ -169,4 +169,5 @@ def subgoal_message(step: int, goal_index: int, index: int, cell: Cell, decision
     return Subgoal(step, goal_index, index, list(cell), list(decision.subgoal), planner, seconds, list(ex.cell),
                    list(ex.events), flat_rounded(ex.positions),
                    decision.belief_size, decision.expected_cost, decision.work, path, decision.strategy,
-                   flat.get("orientation"), flat.get("joints"))
+                   flat.get("orientation"), flat.get("joints"),
+                   None if decision.crossed is None else [list(c) for c in decision.crossed])

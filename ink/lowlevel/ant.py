@@ -34,6 +34,7 @@ class AntController:
         ``seed``: the wander points' (:attr:`ink.build.Seeds.recovery`)."""
         self.inner, self.ab = inner, abstraction
         self.name = f"{inner.name}+recovery"
+        self.trained_reach = inner.trained_reach
         self.unstick_after, self.unstick_steps = conf.unstick_after, conf.unstick_steps
         self.min_progress = conf.min_progress * abstraction.cell_size
         self.rng = np.random.default_rng(seed)

@@ -20,6 +20,7 @@ from ink.lowlevel.monitor import Event, Execution, MonitorEvent
 
 class Controller(Protocol):
     name: str
+    trained_reach: float  # maze cells: the farthest target it is sent (planner.subgoals=line_of_sight)
 
     def start(self, obs: np.ndarray, target: np.ndarray) -> None:
         """A new execution toward the world position ``target`` begins (controllers with memory reset it)."""
@@ -35,10 +36,12 @@ class ScriptedController:
     name = "scripted"
 
     def __init__(self, gain: float = 1.0, damping: float = 0.0,
-                 velocity: Callable[[np.ndarray], np.ndarray] | None = None) -> None:
+                 velocity: Callable[[np.ndarray], np.ndarray] | None = None, reach: float = np.inf) -> None:
+        """``reach``: maze cells, the farthest subgoal it is sent to (``lowlevel.reach``)."""
         if damping and velocity is None:
             raise ValueError("a damped scripted controller needs the env's velocity(obs)")
         self.gain, self.damping, self.velocity = gain, damping, velocity
+        self.trained_reach = float(reach)
 
     def start(self, obs: np.ndarray, target: np.ndarray) -> None:
         pass

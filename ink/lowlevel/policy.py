@@ -172,6 +172,7 @@ class PolicyController:
         # targets farther than the curriculum's last goal distance are out of the training
         # distribution: the policy is shown a point that far along the line instead (a carrot)
         self.reach = float(self.meta.get("train", {}).get("max_goal_end", np.inf))
+        self.trained_reach = self.reach  # maze cells: the farthest goal it was trained on (subgoals=line_of_sight)
         self.action_scale = float(self.meta.get("train", {}).get("action_scale", 1.0))  # as trained (train.action_scale)
         if carrot is not None:  # a closer carrot keeps the agent walking (the ant freezes near the edge of its reach)
             if not 0 < carrot <= self.reach:

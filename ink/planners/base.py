@@ -13,7 +13,8 @@ from ink.core.grid import Cell, GridMap
 
 @dataclass
 class Decision:
-    """A planner's proposal: the next cell to reach (a 4-neighbour of the current cell), with the
+    """A planner's proposal: the next cell to reach (a 4-neighbour of the current cell, or farther
+    along its path under ``planner.subgoals=line_of_sight``), with the
     same typed facts from every planner (planning seconds are measured by the agent loop)."""
 
     subgoal: Cell
@@ -22,6 +23,7 @@ class Decision:
     work: int = 0  # this decision's search effort: nodes expanded (A*, D* Lite, exact) or iterations (BWTS, BAMCP)
     path: list[Cell] | None = None  # path planners: the planned path from the current cell to the goal
     strategy: str | None = None  # BWTS: the rollout strategy it follows, when it follows one
+    crossed: list[Cell] | None = None  # a subgoal beyond the next cell (planner.subgoals): the cells the straight move crosses
 
 
 class NoPathError(RuntimeError):

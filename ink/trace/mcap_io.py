@@ -32,7 +32,7 @@ from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader, get_chunk_data_stream
 
-from ink.trace.messages import BY_CHANNEL, MESSAGE_TYPES, SCHEMA_VERSION, WorldMsg, json_schema
+from ink.trace.messages import BY_CHANNEL, MESSAGE_TYPES, OLDEST_READABLE, SCHEMA_VERSION, WorldMsg, json_schema
 
 STEP_NS = 1_000_000  # one step = 1 ms of log time
 PROFILE = "ink"
@@ -328,8 +328,9 @@ def _check_version(path: Path, ink: dict[str, str]) -> None:
         version = -1
     if version > SCHEMA_VERSION:
         raise TraceError(f"{path} uses trace schema v{version}, newer than this InK's v{SCHEMA_VERSION}: upgrade InK")
-    if version != SCHEMA_VERSION:
-        raise TraceError(f"{path} uses trace schema v{version}; this InK reads v{SCHEMA_VERSION} (re-record the run)")
+    if version < OLDEST_READABLE:
+        raise TraceError(f"{path} uses trace schema v{version}; this InK reads v{OLDEST_READABLE} to "
+                         f"v{SCHEMA_VERSION} (re-record the run)")
 
 
 __all__ = ["MAGIC", "STEP_NS", "Trace", "TraceError", "TraceRecord", "TraceWriter", "read_trace"]

@@ -20,7 +20,8 @@ from typing import ClassVar
 import msgspec
 
 #: bumped when a message changes incompatibly; readers refuse newer versions
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3  # v3 added Subgoal.crossed; v2 traces read as v3 (crossed: none)
+OLDEST_READABLE = 2
 
 
 class Message(msgspec.Struct, forbid_unknown_fields=True):
@@ -91,6 +92,7 @@ class Subgoal(Message):
     strategy: str | None = None  # BWTS following a rollout strategy
     orientation: list[float] | None = None
     joints: list[float] | None = None
+    crossed: list[list[int]] | None = None  # a subgoal beyond the next cell (planner.subgoals=line_of_sight): the cells crossed
 
     @property
     def samples(self) -> int:

@@ -1,0 +1,77 @@
+"""The subgoal rule over a planned path (``planner.subgoals``).
+
+- ``cell``: the next cell of the path (a 4-neighbour), as the planners decide.
+- ``line_of_sight``: the farthest cell along the planned path that a straight move from the
+  agent's cell reaches through cells known to be free, keeping ``planner.clearance`` cells from
+  every other cell, and no farther than the low level was trained to reach
+  (:func:`ink.core.sight.farthest_in_sight`). Planning itself stays on the 4-connected graph: the
+  planner is asked at every step as before, so bumps, knowledge updates and D* Lite's incremental
+  repair are unchanged; only the subgoal handed to the low level moves along the path.
+
+Theta* (Nash et al. 2007) links a node to its parent's parent when in sight, during the search;
+incremental Phi* (Nash, Koenig, Likhachev 2009) does so incrementally in unknown terrain; Field
+D* (Ferguson and Stentz 2006) interpolates costs along cell edges. Here the line-of-sight test
+is applied after the search, on the path the planner returned, and only through cells the map
+knows are free: the move never enters an unknown cell it skips, so what it can find out (a bump)
+is what a 4-connected move would, and D* keeps its own repair.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from ink.core.grid import Cell, GridMap
+from ink.core.sight import farthest_in_sight, swept_cells
+from ink.planners.base import Decision, Planner
+
+
+class LineOfSight:
+    """A planner whose subgoal moves to the farthest cell of its planned path in sight; a decision
+    without a path (BAMCP, exact, BWTS away from a strategy) is passed on as it is, and so is the
+    decision after a straight move that did not arrive (the monitor reported where it stopped:
+    the next move is one cell, so a low level that cannot make a long move still gets on)."""
+
+    def __init__(self, inner: Planner, reach: float, clearance: float) -> None:
+        """``reach``: knowledge cells, centre to centre (the low level's trained reach);
+        ``clearance``: knowledge cells kept from cells not known free."""
+        self.inner, self.reach, self.clearance = inner, float(reach), float(clearance)
+        self.name = inner.name
+        self.skipped = 0  # decisions whose subgoal skipped cells of the path
+        self.fell_back = 0  # decisions after a straight move that did not arrive: the next cell instead
+        self._straight: Cell | None = None  # the subgoal of the last straight move
+
+    def reset(self, knowledge: GridMap, start: Cell, goal: Cell) -> None:
+        self.inner.reset(knowledge, start, goal)
+        self._straight = None
+
+    def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
+        d = self.inner.decide(knowledge, cell)
+        missed = self._straight is not None and cell != self._straight
+        self._straight = None
+        if missed:  # the low level stopped short of the last straight move (a stall, a timeout): one cell now
+            self.fell_back += 1
+            return d
+        if not d.path or d.path[0] != cell or len(d.path) < 3:
+            return d
+        i = farthest_in_sight(knowledge.cells, d.path, self.reach, self.clearance)
+        if i <= 1:
+            return d
+        self.skipped += 1
+        self._straight = tuple(d.path[i])
+        crossed = swept_cells(cell, d.path[i], 0.0, knowledge.shape)
+        return replace(d, subgoal=self._straight, crossed=crossed)
+
+    def __getattr__(self, name: str) -> object:  # the inner planner's own figures (generations, ...)
+        if name == "inner":
+            raise AttributeError(name)
+        return getattr(self.inner, name)
+
+
+def reach_in_cells(reach: float, resolution: int) -> float:
+    """A low level's reach in maze cells as knowledge cells (``resolution`` of them a maze cell)."""
+    return float(reach) * int(resolution) if np.isfinite(reach) else float("inf")
+
+
+__all__ = ["LineOfSight", "reach_in_cells"]
