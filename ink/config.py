@@ -9,7 +9,7 @@ selects its schema with ``defaults: [/schema/<group>/<name>@_here_, _self_]``.
 :class:`ConfigError` is a user error: ``ink.run`` prints it in one or two lines, without a
 traceback, and exits with :data:`ink.loop.outcome.EXIT_USAGE`.
 
-Every schema is in this one module (about 470 lines): every key a user can set, its type and its
+Every schema is in this one module (about 485 lines): every key a user can set, its type and its
 check, read in one place beside ``conf/``'s values.
 """
 

@@ -37,6 +37,7 @@ def _compare(args: argparse.Namespace) -> int:
     from ink.compose import parse_overrides
     from ink.versions import change_lines
     from replay import compare as C
+    from replay import report as R
     from replay.rebuild import load, trace_paths
 
     records = [load(p) for p in trace_paths(args.traces)]
@@ -50,14 +51,14 @@ def _compare(args: argparse.Namespace) -> int:
     modes = [m for m in C.MODES if m in args.modes]
     paths: dict | None = {} if args.view else None
     rows = C.compare(records, planners, parse_overrides(args.set, planners), modes, args.lowlevel, paths=paths)
-    print(C.format_table(rows))
+    print(R.format_table(rows))
     failed = C.errors(rows)
     if failed:
         print(f"error: {len(failed)} of {len(records) * len(planners) * len(modes)} candidate runs failed "
               f"({', '.join(sorted({r.planner for r in failed}))}: the FAILED rows); the other rows stand", file=sys.stderr)
-    for line in C.format_paired(rows):
+    for line in R.format_paired(rows):
         print(line)
-    divergences = C.divergence_lines(rows)
+    divergences = R.divergence_lines(rows)
     if len(divergences) <= 20:
         print("\n".join(divergences)) if divergences else None
     else:
@@ -68,7 +69,7 @@ def _compare(args: argparse.Namespace) -> int:
             json.dump(C.rows_json(rows), f, indent=2)
         print(f"wrote {args.out}")
     if args.plot:
-        C.plot(rows, args.plot)
+        R.plot(rows, args.plot)
         print(f"wrote {args.plot}")
     if args.view:
         from replay.view import compare_view

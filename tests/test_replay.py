@@ -13,6 +13,7 @@ import pytest
 from ink.compose import compose
 from ink.record import record
 from replay import compare as C
+from replay import report as R
 from replay.rebuild import load
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -328,7 +329,7 @@ def test_report_rows_group_by_env_layout_recorded_planner_and_setting():
             _row("d", "antmaze", "u", "dstar", "recorded", steps=5, samples=900,
                  options={"seed": 0, "env.executor.budget": 300}),
             _row("e", "antmaze", "u", "bwts", "recorded", steps=5, samples=800, recorded="bwts")]
-    agg = {(a["env"], a["recorded_planner"], json.dumps(a["setting"])): a for a in C.aggregate(rows)}
+    agg = {(a["env"], a["recorded_planner"], json.dumps(a["setting"])): a for a in R.aggregate(rows)}
     assert agg[("pointmaze", "dstar", "{}")]["samples"] == 127, "PointMaze U is not pooled with AntMaze U"
     assert agg[("antmaze", "dstar", "{}")]["samples"] == (1571 + 1000) / 2, "the seeds are pooled"
     assert agg[("antmaze", "dstar", '{"env.executor.budget": 300}')]["samples"] == 900, "another setting: its own row"
@@ -338,7 +339,7 @@ def test_report_rows_group_by_env_layout_recorded_planner_and_setting():
 def test_agreement_is_counted_over_decisions_not_averaged_over_goals():
     rows = [_row("a", "grid", "h", "bwts", "open_loop", 0, decisions=10, agreed=10, agreement=1.0),
             _row("a", "grid", "h", "bwts", "open_loop", 1, decisions=90, agreed=45, agreement=0.5)]
-    (a,) = C.aggregate(rows)
+    (a,) = R.aggregate(rows)
     assert a["agreement"] == pytest.approx(0.55) and a["decisions"] == 100  # the mean over goals would say 0.75
 
 
@@ -346,16 +347,16 @@ def test_paired_differences_have_known_answers_and_honest_intervals():
     rec = [_row(f"t{i}", "grid", "h", "dstar", "recorded", steps=s) for i, s in enumerate((10, 20, 30, 40))]
     scaled = [_row(f"t{i}", "grid", "h", "bwts", "closed_loop", steps=s) for i, s in enumerate((9, 18, 27, 36))]
     same = [_row(f"t{i}", "grid", "h", "dstar", "closed_loop", steps=s) for i, s in enumerate((10, 20, 30, 40))]
-    (p,) = C.paired(rec + scaled + same)  # the recorded planner against itself is no candidate
+    (p,) = R.paired(rec + scaled + same)  # the recorded planner against itself is no candidate
     assert p["planner"] == "bwts" and p["metric"] == "steps" and p["pairs"] == 4
     assert p["relative"] == pytest.approx(-0.1) and p["relative_ci"] == pytest.approx([-0.1, -0.1])
     assert p["difference"] == pytest.approx(-2.5)
     lo, hi = p["difference_ci"]
     assert -4.0 <= lo <= -2.5 <= hi <= -1.0, "the bootstrap interval of the mean lies within the pairs' range"
     noisy = [_row(f"t{i}", "grid", "h", "bwts", "closed_loop", steps=s) for i, s in enumerate((12, 15, 33, 38))]
-    (q,) = C.paired(rec + noisy)
+    (q,) = R.paired(rec + noisy)
     assert q["relative_ci"][0] < q["relative"] < q["relative_ci"][1], "spread pairs: a real interval around the estimate"
-    line = C.format_paired(rec + scaled)[0]
+    line = R.format_paired(rec + scaled)[0]
     assert line.startswith("bwts vs recorded dstar (grid h, 4 goals paired): steps -10.0% [-10.0%, -10.0%]")
 
 
@@ -366,5 +367,5 @@ def test_a_sweeps_varying_options_become_columns_and_group_keys_stay_within_thei
     assert options[0] == {"planner.name": "dstar", "seed": 0} and options[3] == {"planner.name": "bwts", "seed": 1}
     rows = C.compare(records, ["dstar"], {}, ("closed_loop",), progress=False)
     assert all(r.options for r in rows)
-    groups = {(a["recorded_planner"], a["mode"]) for a in C.aggregate(rows)}
+    groups = {(a["recorded_planner"], a["mode"]) for a in R.aggregate(rows)}
     assert groups == {("dstar", "recorded"), ("dstar", "closed_loop"), ("bwts", "recorded"), ("bwts", "closed_loop")}

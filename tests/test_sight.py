@@ -135,6 +135,7 @@ def test_the_rule_through_the_factory_the_trace_and_replay(tmp_path):
     from ink.record import record
     from ink.trace import Subgoal, read_trace
     from replay import compare as C
+    from replay import report as R
     from replay.rebuild import load
 
     with pytest.raises(ConfigError, match="grid's low level moves one cell"):
@@ -156,7 +157,7 @@ def test_the_rule_through_the_factory_the_trace_and_replay(tmp_path):
     assert all(r.outcome == "reached" for r in rows + again)
     assert sum(r.steps for r in again) < sum(r.steps for r in rows), "straight moves take fewer high-level steps"
     # the same planner with another rule is a candidate of its own, paired against the recording
-    paired = C.paired(C.recorded_rows(rec) + rows + again)
+    paired = R.paired(C.recorded_rows(rec) + rows + again)
     # (the symbolic closed loop of a continuous run has no samples: steps only)
     assert [(p["planner"], p["metric"]) for p in paired] == [("dstar[subgoals=cell]", "steps")]
     assert paired[0]["relative"] > 0, "the cell rule takes more high-level steps than the recorded straight moves"

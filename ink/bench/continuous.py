@@ -311,7 +311,8 @@ def plot(rows: list[dict[str, Any]], path: str) -> None:
 
 def main(args: argparse.Namespace) -> list[dict[str, Any]]:
     """The bench as a user runs it: check the flags, plan every row's runs, run them (inline or as
-    one Hydra multirun), print the table, write --out, --plot and --traces."""
+    one Hydra multirun), print the table, write --out, --plot and --traces. (About 70 lines: the
+    bench's steps in the order it takes them, as a CleanRL script reads.)"""
     from tqdm import tqdm
 
     per_planner = parse_overrides(args.set, args.planner)
