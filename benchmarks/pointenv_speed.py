@@ -13,7 +13,7 @@ from ink.envs.layouts import load_layout
 from ink.envs.pointenv import PointEnv
 
 if __name__ == "__main__":
-    env = PointEnv(load_layout("four_rooms"), resize=2, noise=0.1)
+    env = PointEnv(load_layout("four_rooms"), resize=2, noise=0.1, substeps=10)
     env.reset(seed=0)
     actions = np.random.default_rng(0).uniform(-1, 1, (100_000, 2)).tolist()
     t0 = time.perf_counter()

@@ -122,7 +122,7 @@ def train_config(cfg: DictConfig) -> C.TrainConfig:
     options = asdict(tc.train)
     options["env"] = tc.env.name
     if tc.env.name == "pointenv":
-        options.update(resize=tc.env.resize, noise=tc.env.noise)
+        options.update(resize=tc.env.resize, noise=tc.env.noise, substeps=tc.env.substeps)
     if tc.env.name not in MAZE_ENVS:
         raise C.ConfigError(f"env={tc.env.name}: low levels are trained for the continuous envs {MAZE_ENVS}")
     if options["maze_eval_seeds"] and tc.env.name != "antmaze":

@@ -397,6 +397,7 @@ class TrainConfig:
     checkpoint_every: int = 5_000
     resize: int = 2  # pointenv only
     noise: float = 0.1  # pointenv only
+    substeps: int = 10  # pointenv only (env.substeps)
     arena_walls: int = 0  # wall cells placed at random in the arena (teaches surviving contact)
     algo: str = "sac"  # "sac", or "ppo" (vectorised envs; better throughput for the ant)
     n_envs: int = 8  # ppo only

@@ -38,7 +38,7 @@ def executor(controller, stall_steps=30, budget=200):
 
 def run(controller, planner="dstar", seed=0):
     layout = parse_layout(SMALL)
-    env = PointEnv(layout, resize=2, noise=0.1)
+    env = PointEnv(layout, resize=2, noise=0.1, substeps=10)
     start, goal = (0, 0), (4, 3)
     obs, _ = env.reset(seed=seed, options={"start": start, "goal": goal})
     knowledge = GridMap.unknown(env.grid_shape)
@@ -63,7 +63,7 @@ def test_loop_reaches_goal_with_shipped_sac_low_level():
 
 def test_monitor_turns_a_blocked_subgoal_into_a_wall():
     layout = parse_layout("...\n.#.\n...\n")
-    env = PointEnv(layout, resize=2, noise=0.0)
+    env = PointEnv(layout, resize=2, noise=0.0, substeps=10)
     obs, _ = env.reset(options={"start": (1, 0), "goal": (1, 2)})
     ex_obs, ex = executor(ScriptedController()).execute(env, obs, (1, 1))
     assert [e.kind for e in ex.events] == ["bump"] and ex.events[0].cell == (1, 1)
@@ -84,7 +84,7 @@ def test_brushing_a_known_wall_does_not_stop_the_low_level():
 
     layout = parse_layout("#..\n...\n")
     for known_wall in (False, True):
-        env = Brushing(layout, resize=2, noise=0.0)
+        env = Brushing(layout, resize=2, noise=0.0, substeps=10)
         obs, _ = env.reset(options={"start": (0, 0), "goal": (2, 0)})
         knowledge = GridMap.unknown(env.grid_shape)
         if known_wall:
@@ -122,7 +122,7 @@ class Stubborn(ScriptedController):
 def test_unsticking_moves_a_stalled_body_with_monitored_steps_of_its_own_gait():
     from ink.lowlevel.ant import AntController
 
-    env = PointEnv(parse_layout("\n".join(["....."] * 5)), resize=2, noise=0.0)
+    env = PointEnv(parse_layout("\n".join(["....."] * 5)), resize=2, noise=0.0, substeps=10)
     obs, _ = env.reset(options={"start": (2, 2), "goal": (4, 2)})
     start = obs.copy()
     walker = Stubborn(env.abstraction.center((4, 2)))
@@ -148,7 +148,7 @@ def test_unsticking_uses_the_walkers_gait_toward_a_point_half_a_cell_off():
             self.aims.append(np.asarray(target, dtype=float).copy())
             return np.zeros(2)
 
-    env = PointEnv(parse_layout("\n".join(["....."] * 5)), resize=2, noise=0.0)
+    env = PointEnv(parse_layout("\n".join(["....."] * 5)), resize=2, noise=0.0, substeps=10)
     obs, _ = env.reset(options={"start": (2, 2), "goal": (4, 2)})
     goal = np.array([9.0, 9.0])
     walker = Aims()
@@ -171,7 +171,7 @@ def test_unsticking_uses_the_walkers_gait_toward_a_point_half_a_cell_off():
 
 
 def test_stall_is_reported_when_no_progress():
-    env = PointEnv(parse_layout("...\n"), resize=2, noise=0.0)
+    env = PointEnv(parse_layout("...\n"), resize=2, noise=0.0, substeps=10)
     obs, _ = env.reset(options={"start": (0, 0), "goal": (2, 0)})
     _, ex = executor(Frozen(), stall_steps=5).execute(env, obs, (1, 0))
     assert [e.kind for e in ex.events] == ["stalled"] and ex.samples == 5
@@ -230,7 +230,7 @@ def test_a_low_level_that_breaks_down_ends_the_goal_as_failed():
             self.n = getattr(self, "n", 0) + 1
             return self.n >= 3
 
-    env = Toppling(parse_layout(SMALL), resize=2, noise=0.0)
+    env = Toppling(parse_layout(SMALL), resize=2, noise=0.0, substeps=10)
     obs, _ = env.reset(options={"start": (0, 0), "goal": (4, 3)})
     agent = Agent(env, make_planner("dstar"), executor(ScriptedController()), GridMap.unknown(env.grid_shape))
     _, result = agent.run_goal(obs, (4, 3))

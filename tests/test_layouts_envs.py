@@ -67,7 +67,7 @@ def test_layout_file(tmp_path):
 
 
 def test_pointenv_never_enters_a_wall_and_reports_collisions():
-    env = PointEnv(load_layout("four_rooms"), resize=2, noise=0.3)
+    env = PointEnv(load_layout("four_rooms"), resize=2, noise=0.3, substeps=10)
     env.reset(seed=0)
     rng = np.random.default_rng(0)
     collisions = 0
@@ -85,7 +85,7 @@ def test_pointenv_never_enters_a_wall_and_reports_collisions():
 
 
 def test_pointenv_step_follows_action_without_noise():
-    env = PointEnv(parse_layout("....\n....\n"), resize=2, noise=0.0)
+    env = PointEnv(parse_layout("....\n....\n"), resize=2, noise=0.0, substeps=10)
     obs, _ = env.reset(options={"start": (0, 0), "goal": (3, 1)})
     obs2, *_ = env.step(np.array([0.5, 0.25]))
     assert np.allclose(obs2 - obs, [0.5, 0.25])
@@ -116,7 +116,7 @@ def test_every_env_speaks_the_declared_protocols():
     layout = load_layout("u")
     grid = GridEnv(np.zeros((3, 3), dtype=bool), (0, 0), (2, 2))
     assert isinstance(grid, CellEnv) and not isinstance(grid, MazeEnv)
-    mazes = [PointEnv(layout), MAZES["point"](layout), MAZES["ant"](layout)]
+    mazes = [PointEnv(layout, 2, 0.1, 10), MAZES["point"](layout), MAZES["ant"](layout)]
     for env in mazes:
         assert isinstance(env, MazeEnv), type(env).__name__
     for env in mazes[1:]:

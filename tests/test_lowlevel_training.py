@@ -178,3 +178,11 @@ def test_action_scale_weakens_the_ant_in_training_and_in_use_alike(tmp_path):
     for bad in (0.0, 1.5):
         with pytest.raises(ConfigError, match="train.action_scale"):
             TrainConfig(action_scale=bad)
+
+
+def test_the_training_arena_takes_the_point_envs_settings_from_its_config():
+    from ink.compose import compose, train_config
+
+    cfg = train_config(compose(["env=pointenv", "env.substeps=7", "env.noise=0.2"], config_name="train"))
+    env = ReachArena(cfg).env
+    assert (env.substeps, env.noise, env.resize) == (7, 0.2, 2), "env.* reaches training, no constructor default wins"

@@ -22,9 +22,12 @@ from ink.envs.layouts import Layout
 class PointEnv(gym.Env):
     metadata = {"render_modes": []}
 
-    def __init__(self, layout: Layout, resize: int = 2, noise: float = 0.1, substeps: int = 10,
+    def __init__(self, layout: Layout, resize: int, noise: float, substeps: int,
                  resolution: int = 1, start: Cell | None = None, goal: Cell | None = None,
                  goal_radius: float = 0.5) -> None:
+        """``resize``, ``noise``, ``substeps``: ``env=pointenv``'s settings (conf/env/pointenv.yaml);
+        ``goal_radius``: this gymnasium env's own episode end, which InK's loop does not use (its
+        executor's is ``lowlevel.radius``)."""
         self.layout = layout
         self.walls = layout.walls
         self.resize, self.noise, self.substeps = int(resize), float(noise), int(substeps)

@@ -38,7 +38,7 @@ class ReachArena(gym.Env):
                 walls.reshape(-1)[rng.choice(walls.size, cfg.arena_walls, replace=False)] = True
             layout = Layout("arena", walls)
         if cfg.env == "pointenv":
-            self.env: Any = PointEnv(layout, resize=cfg.resize, noise=cfg.noise)
+            self.env: Any = PointEnv(layout, resize=cfg.resize, noise=cfg.noise, substeps=cfg.substeps)
         elif cfg.env in ("pointmaze", "antmaze"):
             from ink.envs.mujoco import MAZES
 

@@ -28,7 +28,8 @@ def check_resumable(config_file: Path, cfg: TrainConfig, out_dir: Path) -> None:
         return  # a state saved before the settings were kept beside it
     was, now = json.loads(config_file.read_text()), json.loads(json.dumps(asdict(cfg)))
     # (a setting this InK no longer has is not compared: it was one of the removed no-op experiments)
-    differ = [k for k in sorted(now) if k not in RESUMABLE_CHANGES and was.get(k) != now.get(k)]
+    # (and one added since is assumed at its default, which is what the older training ran with)
+    differ = [k for k in sorted(now) if k in was and k not in RESUMABLE_CHANGES and was[k] != now[k]]
     if differ:
         shown = ", ".join(f"train.{k}: {was.get(k)!r} -> {now.get(k)!r}" for k in differ[:4])
         more = f" and {len(differ) - 4} more" if len(differ) > 4 else ""
