@@ -4,8 +4,10 @@ SoRB with cleanup after its training, on the point env's three mazes; the paper'
 
     python -m ink.bench continuous --seeds 5 --pairs 10 --goals 75 --out cell.json
     python -m ink.bench continuous --seeds 5 --pairs 10 --goals 75 --set planner.subgoals=line_of_sight --out los.json
-    python -m ink.bench continuous --layouts four_rooms medium --planner sorb --seeds 5 --pairs 10 --goals 75 \\
+    python -m ink.bench continuous --planner sorb --seeds 1 --pairs 10 --goals 75 \\
         --set lowlevel.checkpoint=pointenv_critic --set sorb.prune_failed=true --out sorb.json
+    (SoRB: 1 seed, the 10 runs in benchmarks/results/ink_vs_sorb_after75_cleanup_pointenv.json; its
+    runs take 25-60 s each, so 5 seeds did not fit the session that measured the others)
     python benchmarks/any_angle.py cell.json los.json sorb.json --out any_angle.json --plot any_angle.png
 
 Prints one table (mean +- sd samples; the ratios the issue's targets name) and draws the paper's
