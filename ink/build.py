@@ -146,8 +146,9 @@ def build_maze(ec: C.MazeEnvConf, layout: Layout | None = None) -> tuple[Any, Ce
 
         env = MAZES[ec.name](layout, resolution=ec.resolution)
     free = layout.free_cells()
-    start = _cell(ec.start) if ec.start is not None else free[0]
-    goal = _cell(ec.goal) if ec.goal is not None else free[-1]
+    first, last = layout.pair if layout.pair is not None else (free[0], free[-1])
+    start = _cell(ec.start) if ec.start is not None else first
+    goal = _cell(ec.goal) if ec.goal is not None else last
     layout.check(start, goal)
     r = int(ec.resolution)
     return env, (start[0] * r, start[1] * r), (goal[0] * r, goal[1] * r)

@@ -73,7 +73,7 @@ def maze_evaluation(checkpoint: Path, seeds: int) -> dict[str, Any]:
     from ink.bench.antmaze import CLASSES, evaluate
     from ink.loop.outcome import Outcome
 
-    rows = evaluate(list(CLASSES), seeds, "dstar", [f"lowlevel.checkpoint={checkpoint}"], None, 0, seed0=500_000)
+    rows = evaluate(list(CLASSES), seeds, "dstar", [f"lowlevel.checkpoint={checkpoint}"], [], 0, seed0=500_000)
     samples = [d["first_goal_samples"] for r in rows for d in r["run_details"] if d["outcome"] == Outcome.REACHED]
     return {"runs": sum(r["runs"] for r in rows), "reached": sum(r["reached"] for r in rows),
             "flips": sum(r["flips"] for r in rows), "classes": {r["class"]: r["reached"] for r in rows},

@@ -121,3 +121,22 @@ def test_every_env_speaks_the_declared_protocols():
         assert isinstance(env, MazeEnv), type(env).__name__
     for env in mazes[1:]:
         env.close()
+
+
+def test_the_gymnasium_robotics_standard_mazes_come_from_the_installed_maps():
+    from gymnasium_robotics.envs.maze import maps
+
+    from ink.bench.continuous import pairs
+    from ink.core.search import distance_field
+    from ink.envs.layouts import load_layout, shipped_layouts
+
+    for name, rows in (("gr_medium", maps.MEDIUM_MAZE), ("gr_large", maps.LARGE_MAZE)):
+        layout = load_layout(name)
+        assert name in shipped_layouts()
+        assert layout.maze_map(border=True) == [[int(c == 1) for c in row] for row in rows], "the map, outer wall added back"
+        (s, g) = layout.pair
+        assert s == (0, layout.shape[0] - 1), "the reset cell: the map's row 1, column 1 (top left inside the wall)"
+        assert distance_field(layout.walls, g)[s[1], s[0]] >= 10, "the far pair"
+        for a, b in pairs(name, 20, None, min_distance=5):
+            assert distance_field(layout.walls, b)[a[1], a[0]] >= 5
+    assert pairs("u", 3, None) == pairs("u", 3, None, min_distance=0), "no minimum: the same draws as before"

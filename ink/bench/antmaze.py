@@ -6,8 +6,12 @@ random pairs in a larger layout (``python -m ink.bench antmaze``).
 
 Classes of the U (free cells (0,0) (1,0) (2,0) (2,1) (2,2) (1,2) (0,2), one corridor around the
 inner wall), each in both directions: ``straight`` (0,0)<->(2,0), ``turn`` (1,0)<->(2,1),
-``end_to_end`` (0,0)<->(0,2) (the benchmark pair). ``--large LAYOUT --pairs N`` adds N random
-pairs there. Every run is a ``python -m ink.run env=antmaze ...`` run (InK-D* by default), so its
+``end_to_end`` (0,0)<->(0,2) (the benchmark pair). ``--large LAYOUT... --pairs N`` adds N random
+pairs in each (``--min-distance`` cells apart along the maze, ``--large-seeds`` runs each) and,
+for a layout with a standard pair (gymnasium-robotics' ``gr_medium``, ``gr_large``), that pair:
+
+    python -m ink.bench antmaze --classes --large gr_medium gr_large --pairs 20 --min-distance 5 --large-seeds 2
+ Every run is a ``python -m ink.run env=antmaze ...`` run (InK-D* by default), so its
 row's ``run_details`` hold each command.
 """
 
@@ -28,16 +32,24 @@ CLASSES: dict[str, tuple[tuple[int, int], tuple[int, int]]] = {
 }
 
 
-def evaluate(classes: list[str], seeds: int, planner: str, extra: list[str], large: str | None, pairs: int,
-             progress: Any = None, seed0: int = 0) -> list[dict[str, Any]]:
-    """One row per class and direction (and one for ``large``); run i of a pair has seed ``seed0 + 1000 i``."""
+def evaluate(classes: list[str], seeds: int, planner: str, extra: list[str], large: list[str], pairs: int,
+             progress: Any = None, seed0: int = 0, large_seeds: int = 1, min_distance: int = 0) -> list[dict[str, Any]]:
+    """One row per class and direction, and for each ``large`` layout one of random pairs and one of
+    its standard pair (if it has one); run i of a pair has seed ``seed0 + 1000 i``."""
+    from ink.envs.layouts import load_layout
+
     rows = []
     for name in classes:
         s, g = CLASSES[name]
         for label, pair in ((f"{name} ->", (s, g)), (f"{name} <-", (g, s))):
             rows.append(_row(label, run_layout("antmaze", "u", planner, seeds, 1, 0, extra, pair, progress=progress, seed0=seed0)))
-    if large:
-        rows.append(_row(f"{large} random", run_layout("antmaze", large, planner, 1, pairs, 0, extra, progress=progress, seed0=seed0)))
+    for layout in large:
+        rows.append(_row(f"{layout} random", run_layout("antmaze", layout, planner, large_seeds, pairs, 0, extra,
+                                                       progress=progress, seed0=seed0, min_distance=min_distance)))
+        pair = load_layout(layout).pair
+        if pair is not None:
+            rows.append(_row(f"{layout} standard", run_layout("antmaze", layout, planner, large_seeds * pairs, 1, 0, extra,
+                                                             pair, progress=progress, seed0=seed0)))
     return rows
 
 
@@ -71,15 +83,18 @@ def format_table(rows: list[dict[str, Any]]) -> str:
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
-    ap.add_argument("--classes", nargs="+", default=list(CLASSES), choices=list(CLASSES))
+    ap.add_argument("--classes", nargs="*", default=list(CLASSES), choices=list(CLASSES),
+                    help="the U's pair classes (none: --classes alone, e.g. with --large)")
     ap.add_argument("--seeds", type=at_least_one, default=20, help="runs per pair (seeds SEED0 + 1000 i)")
     ap.add_argument("--seed0", type=int, default=0, help="first seed (training selects snapshots on seed0=500000, apart from these)")
     ap.add_argument("--planner", default="dstar")
     ap.add_argument("--checkpoint", help="the ant's checkpoint (a name or a path; default: the shipped one)")
     ap.add_argument("--lowlevel", choices=["ant", "policy"], help="default: lowlevel=ant (the ant with its recovery)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a Hydra override for every run")
-    ap.add_argument("--large", help="also random pairs in this layout, e.g. medium or four_rooms")
-    ap.add_argument("--pairs", type=at_least_one, default=20, help="random pairs in --large")
+    ap.add_argument("--large", nargs="+", default=[], help="also random pairs in these layouts, e.g. gr_medium gr_large")
+    ap.add_argument("--pairs", type=at_least_one, default=20, help="random pairs in each --large layout")
+    ap.add_argument("--large-seeds", type=at_least_one, default=1, help="runs per --large pair (seeds SEED0 + 1000 i)")
+    ap.add_argument("--min-distance", type=int, default=0, help="--large pairs at least this many cells apart")
     ap.add_argument("--out")
 
 
@@ -93,9 +108,13 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
         extra.insert(0, f"lowlevel={args.lowlevel}")
     if args.checkpoint:
         extra.append(f"lowlevel.checkpoint={args.checkpoint}")
-    total = len(args.classes) * 2 * args.seeds + (args.pairs if args.large else 0)
+    from ink.envs.layouts import load_layout
+
+    standard = sum(load_layout(layout).pair is not None for layout in args.large)
+    total = len(args.classes) * 2 * args.seeds + (len(args.large) + standard) * args.pairs * args.large_seeds
     with tqdm(total=total, desc="ant runs", unit="run") as bar:
-        rows = evaluate(args.classes, args.seeds, args.planner, extra, args.large, args.pairs, bar, args.seed0)
+        rows = evaluate(args.classes, args.seeds, args.planner, extra, args.large, args.pairs, bar, args.seed0,
+                        args.large_seeds, args.min_distance)
     print(format_table(rows))
     if args.out:
         with open(args.out, "w") as f:

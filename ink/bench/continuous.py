@@ -51,16 +51,25 @@ PAPER_ANT = {"dstar": 1507, "bwts": 1134}
 
 
 def pairs(layout: str, n: int, fixed: tuple[tuple[int, int], tuple[int, int]] | None,
-          prior: str | None = None) -> list[tuple]:
-    """``n`` random start-goal pairs of distinct free maze cells (numpy seed 0), or the fixed one;
-    with a prior belief set, cells free in every world of it, connected in each and at least half
-    the grid's side apart in each."""
+          prior: str | None = None, min_distance: int = 0) -> list[tuple]:
+    """``n`` random start-goal pairs of distinct free maze cells (numpy seed 0), at least
+    ``min_distance`` cells apart along the maze's shortest path, or the fixed one; with a prior
+    belief set, cells free in every world of it, connected in each and at least half the grid's
+    side apart in each."""
     if fixed is not None:
         return [fixed] * n
     rng = np.random.default_rng(0)
     if prior is None:
-        free = load_layout(layout).free_cells()
-        return [tuple(free[i] for i in rng.choice(len(free), 2, replace=False)) for _ in range(n)]
+        from ink.core.search import distance_field
+
+        maze = load_layout(layout)
+        free = maze.free_cells()
+        out_pairs: list[tuple] = []
+        while len(out_pairs) < n:
+            s, g = (free[i] for i in rng.choice(len(free), 2, replace=False))
+            if not min_distance or distance_field(maze.walls, g)[s[1], s[0]] >= min_distance:
+                out_pairs.append((s, g))
+        return out_pairs
     from ink.core.belief import named_belief
     from ink.core.search import UNREACHABLE
 
@@ -133,7 +142,8 @@ def one_run(overrides: list[str], trace: Path | None = None) -> RunResult:
 
 def plan_layout(env_name: str, layout: str, planner: str, seeds: int, n_pairs: int, goals: int,
                 extra: list[str], fixed: tuple[tuple[int, int], tuple[int, int]] | None = None,
-                traces: Path | None = None, prior: str | None = None, seed0: int = 0) -> list[dict[str, Any]]:
+                traces: Path | None = None, prior: str | None = None, seed0: int = 0,
+                min_distance: int = 0) -> list[dict[str, Any]]:
     """The runs of one row: their ``python -m ink.run`` overrides (run i of pair p has seed
     ``seed0 + 1000 i + p``) and trace paths. With a ``prior`` (``w3``), every planner runs on the
     layout resized to the prior's grid (``LAYOUT@12``), on pairs valid in every world of it, and
@@ -141,15 +151,16 @@ def plan_layout(env_name: str, layout: str, planner: str, seeds: int, n_pairs: i
     layout_name, extra = with_prior(layout, planner, extra, prior)
     return [{"overrides": run_overrides(env_name, layout_name, planner, s, g, seed0 + 1000 * i + p, goals, extra),
              "trace": traces / f"{env_name}-{layout}-{planner}-{i}-{p}.mcap" if traces is not None else None}
-            for i in range(seeds) for p, (s, g) in enumerate(pairs(layout, n_pairs, fixed, prior))]
+            for i in range(seeds) for p, (s, g) in enumerate(pairs(layout, n_pairs, fixed, prior, min_distance))]
 
 
 def run_layout(env_name: str, layout: str, planner: str, seeds: int, n_pairs: int, goals: int,
                extra: list[str], fixed: tuple[tuple[int, int], tuple[int, int]] | None = None,
                traces: Path | None = None, progress: Any = None, prior: str | None = None,
-               seed0: int = 0) -> dict[str, Any]:
+               seed0: int = 0, min_distance: int = 0) -> dict[str, Any]:
     """One row, its runs made here one after another (:func:`plan_layout`, :func:`one_run`)."""
-    planned = plan_layout(env_name, layout, planner, seeds, n_pairs, goals, extra, fixed, traces, prior, seed0)
+    planned = plan_layout(env_name, layout, planner, seeds, n_pairs, goals, extra, fixed, traces, prior, seed0,
+                          min_distance)
     done = []
     for run in planned:
         done.append(one_run(run["overrides"], run["trace"]))

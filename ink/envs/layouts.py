@@ -20,10 +20,12 @@ class LayoutError(ValueError):
 
 @dataclass(frozen=True)
 class Layout:
-    """A maze: ``walls[y, x]`` (y up, like every InK grid) and a name."""
+    """A maze: ``walls[y, x]`` (y up, like every InK grid) and a name; ``pair``: its standard start
+    and goal cells, where it has them (``env.start`` / ``env.goal`` null take them)."""
 
     name: str
     walls: np.ndarray
+    pair: tuple[Cell, Cell] | None = None
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -125,12 +127,42 @@ def resized(layout: Layout, size: int) -> Layout:
     return Layout(f"{layout.name}@{size}", walls)
 
 
+#: gymnasium-robotics' standard mazes (``gymnasium_robotics.envs.maze.maps``, as D4RL and OGBench use
+#: them), read from the installed package; the maps include their outer wall, which InK's mazes add
+GR_MAPS = {"gr_medium": "MEDIUM_MAZE", "gr_large": "LARGE_MAZE"}
+#: their standard far pair: D4RL's antmaze-medium / -large reset cell (row 1, column 1 of the map,
+#: its top row first, the outer wall counted) and goal cell ((6, 6) on Medium, (7, 9) on Large)
+GR_PAIRS = {"gr_medium": ((1, 1), (6, 6)), "gr_large": ((1, 1), (7, 9))}
+
+
+def gr_layout(name: str) -> Layout:
+    """A gymnasium-robotics standard maze without its outer wall, with its standard pair as cells
+    (x, y up) of that interior."""
+    from gymnasium_robotics.envs.maze import maps
+
+    rows = getattr(maps, GR_MAPS[name])
+    inner = [[int(c == 1) for c in row[1:-1]] for row in rows[1:-1]]
+    walls = np.array(inner[::-1], dtype=bool)
+    h = len(inner)
+
+    def cell(rowcol: tuple[int, int]) -> Cell:
+        return (rowcol[1] - 1, h - rowcol[0])
+
+    (s, g) = GR_PAIRS[name]
+    layout = Layout(name, walls, (cell(s), cell(g)))
+    layout.check(*layout.pair)
+    return layout
+
+
 def load_layout(name_or_path: str) -> Layout:
-    """A shipped layout by name (``u``, ``four_rooms``, ``medium``, ``hard``), a layout file, or
-    ``NAME@SIZE``: that layout resized to ``SIZE`` x ``SIZE`` (:func:`resized`)."""
+    """A shipped layout by name (``u``, ``four_rooms``, ``medium``, ``hard``; ``gr_medium`` and
+    ``gr_large`` from gymnasium-robotics' maps), a layout file, or ``NAME@SIZE``: that layout
+    resized to ``SIZE`` x ``SIZE`` (:func:`resized`)."""
     base, at, size = name_or_path.rpartition("@")
     if at and size.isdigit() and base:
         return resized(load_layout(base), int(size))
+    if name_or_path in GR_MAPS:
+        return gr_layout(name_or_path)
     shipped = LAYOUT_DIR / f"{name_or_path}.txt"
     path = shipped if shipped.is_file() else Path(name_or_path)
     if not path.is_file():
@@ -139,4 +171,4 @@ def load_layout(name_or_path: str) -> Layout:
 
 
 def shipped_layouts() -> list[str]:
-    return sorted(p.stem for p in LAYOUT_DIR.glob("*.txt"))
+    return sorted([p.stem for p in LAYOUT_DIR.glob("*.txt")] + list(GR_MAPS))
