@@ -78,11 +78,6 @@ def bump_cells(steps: list[Any]) -> list[list[int]]:
     return [list(e.cell) for m in steps if isinstance(m, Subgoal) for e in m.events if e.kind == Event.BUMP]
 
 
-def bumps(steps: list[Any]) -> int:
-    """Bumps reported in these ``/subgoal`` records (other messages are skipped)."""
-    return len(bump_cells(steps))
-
-
 def _flat(node: Any, prefix: str = "") -> dict[str, Any]:
     if isinstance(node, dict):
         out: dict[str, Any] = {}
@@ -114,9 +109,12 @@ def varying_options(records: list[Recorded]) -> list[dict[str, Any]]:
 
 
 def recorded_rows(rec: Recorded, options: dict[str, Any] | None = None) -> list[Row]:
-    return [_row(rec, options or {}, ep.goal_index, rec.planner_name, "recorded", outcome=ep.end.outcome,
-                 steps=ep.end.steps, samples=ep.end.samples, bumps=bumps(ep.decisions), bump_cells=bump_cells(ep.decisions))
-            for ep in rec.finished]
+    rows = []
+    for ep in rec.finished:
+        cells = bump_cells(ep.decisions)
+        rows.append(_row(rec, options or {}, ep.goal_index, rec.planner_name, "recorded", outcome=ep.end.outcome,
+                         steps=ep.end.steps, samples=ep.end.samples, bumps=len(cells), bump_cells=cells))
+    return rows
 
 
 def open_loop(rec: Recorded, name: str, overrides: list[str], options: dict[str, Any] | None = None) -> list[Row]:

@@ -185,16 +185,18 @@ def recorded_reach(rec: Recorded) -> float:
     checkpoint's metadata, the one the trace names when it still exists)."""
     import json
 
-    from ink.lowlevel.policy import checkpoint_path
+    from ink.compose import typed_config
+    from ink.config import ScriptedConf
+    from ink.lowlevel.policy import checkpoint_path, trained_reach
     from ink.planners.subgoals import reach_in_cells
 
     if rec.world.env == "grid":
         return 1.0
-    low = rec.config.lowlevel
-    if low.name == "scripted":
-        reach = float(low.get("reach") or compose(["lowlevel=scripted"]).lowlevel.reach)
+    low = typed_config(rec.config).lowlevel  # the recorded settings, with this InK's defaults for newer keys
+    if isinstance(low, ScriptedConf):
+        reach = float(low.reach)
     else:
         named = rec.trace.metadata.get("lowlevel", {}).get("checkpoint")
-        path = Path(named) if named and Path(named).is_file() else checkpoint_path(low.get("checkpoint") or rec.world.env)
-        reach = float(json.loads(path.with_suffix(".json").read_text()).get("train", {}).get("max_goal_end", "inf"))
+        path = Path(named) if named and Path(named).is_file() else checkpoint_path(low.checkpoint or rec.world.env)
+        reach = trained_reach(json.loads(path.with_suffix(".json").read_text()))
     return reach_in_cells(reach, int(rec.world.resolution))

@@ -32,17 +32,23 @@ def group_of(r: Row) -> tuple:
     return (r.env, r.world, r.recorded_planner, setting(r), candidate(r), r.mode)
 
 
-def aggregate(rows: list[Row]) -> list[dict[str, Any]]:
-    """One line per group (:func:`group_of`): agreement over all its decisions, other figures
-    means over its goals (error rows aside)."""
+def grouped(rows: list[Row]) -> list[tuple[tuple, list[Row]]]:
+    """The rows (error rows aside) by group (:func:`group_of`), in the report's order: per env,
+    layout, recorded planner and setting, the recorded planner's own lines first, then each mode
+    in turn."""
     groups: dict[tuple, list[Row]] = {}
     for r in rows:
         if r.error is None:
             groups.setdefault(group_of(r), []).append(r)
-    out = []
     order = {"recorded": 0, "open_loop": 1, "closed_loop": 2}
-    for (env, world, recorded, opts, planner, mode), rs in sorted(groups.items(), key=lambda kv: (
-            kv[0][:4], kv[0][4] != kv[0][2], kv[0][4], order.get(kv[0][5], 3))):
+    return sorted(groups.items(), key=lambda kv: (kv[0][:4], kv[0][4] != kv[0][2], kv[0][4], order.get(kv[0][5], 3)))
+
+
+def aggregate(rows: list[Row]) -> list[dict[str, Any]]:
+    """One line per group (:func:`grouped`): agreement over all its decisions, other figures
+    means over its goals."""
+    out = []
+    for (env, world, recorded, opts, planner, mode), rs in grouped(rows):
         def mean(key: str) -> float | None:
             vals = [getattr(r, key) for r in rs if getattr(r, key) is not None]
             return float(np.mean(vals)) if vals else None
@@ -170,24 +176,18 @@ def plot(rows: list[Row], path: str) -> None:
     import matplotlib.pyplot as plt
     from scipy import stats
 
-    groups: dict[tuple, list[Row]] = {}
-    for r in rows:
-        if r.error is None:
-            groups.setdefault(group_of(r), []).append(r)
-    keys = [(a["env"], a["world"], a["recorded_planner"], tuple((k, json.dumps(v)) for k, v in a["setting"].items()),
-             a["planner"], a["mode"]) for a in aggregate(rows)]  # the table's order
+    groups = grouped(rows)  # the table's order
     panels = [("agreement", ("open_loop",), "agreement with the recorded decisions"),
               ("steps", ("recorded", "closed_loop"), "high-level steps per goal"),
               ("samples", ("recorded", "closed_loop"), "env samples per goal"),
               ("bumps", ("recorded", "closed_loop"), "bumps per goal")]
-    panels = [p for p in panels if any(getattr(r, p[0]) is not None for k in keys if k[5] in p[1] for r in groups[k])]
-    width = max(4.2, 0.8 * max(sum(k[5] in p[1] for k in keys) for p in panels)) if panels else 4.2
+    panels = [p for p in panels if any(getattr(r, p[0]) is not None for k, rs in groups if k[5] in p[1] for r in rs)]
+    width = max(4.2, 0.8 * max(sum(k[5] in p[1] for k, _ in groups) for p in panels)) if panels else 4.2
     fig, axes = plt.subplots(1, max(len(panels), 1), figsize=(width * max(len(panels), 1), 4.8), squeeze=False)
     for ax, (metric, modes, label) in zip(axes[0], panels):
         names, means, errs, colours, cstars = [], [], [], [], []
-        for key in keys:
-            env, world, recorded, opts, planner, mode = key
-            rs = [r for r in groups[key] if getattr(r, metric) is not None]
+        for (env, world, recorded, opts, planner, mode), group in groups:
+            rs = [r for r in group if getattr(r, metric) is not None]
             if mode not in modes or not rs:
                 continue
             setting = "".join(f"\n{k.split('.')[-1]}={json.loads(v)}" for k, v in opts)
@@ -226,5 +226,5 @@ def plot(rows: list[Row], path: str) -> None:
     plt.close(fig)
 
 
-__all__ = ["aggregate", "bootstrap_mean", "bootstrap_ratio", "candidate", "divergence_lines", "format_paired",
+__all__ = ["aggregate", "grouped", "bootstrap_mean", "bootstrap_ratio", "candidate", "divergence_lines", "format_paired",
            "format_table", "group_of", "paired", "plot"]

@@ -50,42 +50,40 @@ def segment_square_distance(p: np.ndarray, q: np.ndarray, lo: np.ndarray) -> np.
     return np.where(meets, 0.0, best)
 
 
-def swept_cells(a: Cell, b: Cell, clearance: float, shape: tuple[int, int]) -> list[Cell]:
-    """The cells ``(x, y)`` of a ``shape`` = (rows, columns) grid that a straight move from the
-    centre of ``a`` to the centre of ``b`` sweeps, in the order the move passes them (by the
-    projection of their centres on it; cells off the grid are left out)."""
-    h, w = shape
+def _swept(a: Cell, b: Cell, clearance: float) -> np.ndarray:
+    """The cells ``[n, 2]`` (x, y; off any grid too) that a straight move from the centre of ``a``
+    to the centre of ``b`` sweeps, in the order the move passes them (by the projection of their
+    centres on it)."""
     p, q = np.array(a, dtype=np.float64) + 0.5, np.array(b, dtype=np.float64) + 0.5
     m = int(np.ceil(clearance)) + 1
-    x0, x1 = max(min(a[0], b[0]) - m, 0), min(max(a[0], b[0]) + m, w - 1)
-    y0, y1 = max(min(a[1], b[1]) - m, 0), min(max(a[1], b[1]) + m, h - 1)
-    ys, xs = np.mgrid[y0:y1 + 1, x0:x1 + 1]
+    ys, xs = np.mgrid[min(a[1], b[1]) - m:max(a[1], b[1]) + m + 1, min(a[0], b[0]) - m:max(a[0], b[0]) + m + 1]
     lo = np.stack([xs.ravel(), ys.ravel()], 1)
     near = lo[segment_square_distance(p, q, lo) <= clearance + 1e-9]
     d = q - p
     along = (near + 0.5 - p) @ d if d @ d else np.zeros(len(near))
     off = np.abs((near + 0.5 - p) @ np.array([-d[1], d[0]]))
-    order = np.lexsort((near[:, 1], near[:, 0], off, np.round(along, 9)))
-    return [(int(x), int(y)) for x, y in near[order]]
+    return near[np.lexsort((near[:, 1], near[:, 0], off, np.round(along, 9)))]
+
+
+def _on_grid(cells: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    h, w = shape
+    return (cells[:, 0] >= 0) & (cells[:, 0] < w) & (cells[:, 1] >= 0) & (cells[:, 1] < h)
+
+
+def swept_cells(a: Cell, b: Cell, clearance: float, shape: tuple[int, int]) -> list[Cell]:
+    """The cells ``(x, y)`` of a ``shape`` = (rows, columns) grid that a straight move from the
+    centre of ``a`` to the centre of ``b`` sweeps, in the order the move passes them (cells off the
+    grid are left out)."""
+    swept = _swept(a, b, clearance)
+    return [(int(x), int(y)) for x, y in swept[_on_grid(swept, shape)]]
 
 
 def in_sight(cells: np.ndarray, a: Cell, b: Cell, clearance: float) -> bool:
     """Whether a straight move from ``a`` to ``b`` sweeps only known-free cells of the knowledge
-    grid ``cells`` (``[y, x]``), none off the grid."""
-    h, w = cells.shape
-    if not (0 <= b[0] < w and 0 <= b[1] < h):
-        return False
-    m = int(np.ceil(clearance)) + 1  # a clearance that reaches past the grid's edge is not in sight
-    near_edge = (min(a[0], b[0]) - m < 0 or min(a[1], b[1]) - m < 0 or max(a[0], b[0]) + m >= w
-                 or max(a[1], b[1]) + m >= h)
-    if near_edge:
-        p, q = np.array(a, dtype=np.float64) + 0.5, np.array(b, dtype=np.float64) + 0.5
-        lo = np.array([[x, y] for y in range(min(a[1], b[1]) - m, max(a[1], b[1]) + m + 1)
-                       for x in range(min(a[0], b[0]) - m, max(a[0], b[0]) + m + 1)
-                       if not (0 <= x < w and 0 <= y < h)], dtype=np.float64).reshape(-1, 2)
-        if len(lo) and (segment_square_distance(p, q, lo) <= clearance + 1e-9).any():
-            return False
-    return all(cells[y, x] == FREE for x, y in swept_cells(a, b, clearance, (h, w)))
+    grid ``cells`` (``[y, x]``), none off the grid (a clearance that reaches past the grid's edge is
+    not in sight)."""
+    swept = _swept(a, b, clearance)
+    return bool(_on_grid(swept, cells.shape).all() and (cells[swept[:, 1], swept[:, 0]] == FREE).all())
 
 
 def farthest_in_sight(cells: np.ndarray, path: Sequence[Cell], reach: float, clearance: float) -> int:

@@ -147,6 +147,12 @@ def read_checkpoint(path: Path) -> tuple[dict[str, torch.Tensor], dict]:
     return state, meta
 
 
+def trained_reach(meta: dict) -> float:
+    """Maze cells: the farthest goal a checkpoint's policy was trained on (its curriculum's last
+    distance, ``train.max_goal_end`` in its metadata); unbounded when the metadata does not say."""
+    return float(meta.get("train", {}).get("max_goal_end", np.inf))
+
+
 def set_threads(n: int) -> None:
     """Torch's intra-op threads for this process's inference (``lowlevel.threads``). Torch's
     default, one per core, makes N concurrent runs on N cores fight over N x N threads; a policy's
@@ -171,7 +177,7 @@ class PolicyController:
         self.frame = str(self.meta.get("train", {}).get("obs_frame", "world"))
         # targets farther than the curriculum's last goal distance are out of the training
         # distribution: the policy is shown a point that far along the line instead (a carrot)
-        self.reach = float(self.meta.get("train", {}).get("max_goal_end", np.inf))
+        self.reach = trained_reach(self.meta)
         self.trained_reach = self.reach  # maze cells: the farthest goal it was trained on (subgoals=line_of_sight)
         self.action_scale = float(self.meta.get("train", {}).get("action_scale", 1.0))  # as trained (train.action_scale)
         if carrot is not None:  # a closer carrot keeps the agent walking (the ant freezes near the edge of its reach)

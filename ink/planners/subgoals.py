@@ -20,8 +20,6 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-import numpy as np
-
 from ink.core.grid import Cell, GridMap
 from ink.core.sight import farthest_in_sight, swept_cells
 from ink.planners.base import Decision, Planner
@@ -63,15 +61,10 @@ class LineOfSight:
         crossed = swept_cells(cell, d.path[i], 0.0, knowledge.shape)
         return replace(d, subgoal=self._straight, crossed=crossed)
 
-    def __getattr__(self, name: str) -> object:  # the inner planner's own figures (generations, ...)
-        if name == "inner":
-            raise AttributeError(name)
-        return getattr(self.inner, name)
-
 
 def reach_in_cells(reach: float, resolution: int) -> float:
     """A low level's reach in maze cells as knowledge cells (``resolution`` of them a maze cell)."""
-    return float(reach) * int(resolution) if np.isfinite(reach) else float("inf")
+    return float(reach) * int(resolution)
 
 
 __all__ = ["LineOfSight", "reach_in_cells"]
