@@ -12,6 +12,7 @@ wherever the run is built.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -217,7 +218,10 @@ def build_planner(pc: C.PlannerConf, env_name: str, shape: tuple[int, int], star
 
 def prior_belief(name: str, env_name: str, shape: tuple[int, int], start: Cell, goal: Cell) -> Any:
     """The named prior belief set on the knowledge grid (``planner.belief``), refused clearly when
-    its grid differs from the map's or it cannot join the start to the goal."""
+    its grid differs from the map's. Worlds that wall the start or the goal or cut them apart are
+    not worlds this task can be in: they are dropped, with one line on stderr (a family such as
+    ``gr_mazes`` holds mazes whose walls cover a random pair's cells), and a prior with no world
+    left is refused."""
     try:
         belief = named_belief(name, shape, start, goal)
     except ValueError as exc:
@@ -227,10 +231,16 @@ def prior_belief(name: str, env_name: str, shape: tuple[int, int], start: Cell, 
         raise C.ConfigError(f"planner.belief={name}: its worlds are {belief.shape[1]}x{belief.shape[0]} cells but "
                             f"the knowledge map of env={env_name} is {shape[1]}x{shape[0]}; use a maze on the prior's "
                             f"grid{hint}")
-    try:
-        belief.check_solvable(start, goal)
-    except ValueError as exc:
-        raise C.ConfigError(f"planner.belief={name}: {exc}") from None
+    fits = belief.solvable(start, goal)
+    if not fits.any():
+        try:
+            belief.check_solvable(start, goal)
+        except ValueError as exc:
+            raise C.ConfigError(f"planner.belief={name}: no world fits the task: {exc}") from None
+    if not fits.all():
+        print(f"planner.belief={name}: {int((~fits).sum())} of {len(belief)} worlds wall the start {start} or the goal "
+              f"{goal} or cut them apart; BWTS reasons over the other {int(fits.sum())}", file=sys.stderr)
+        belief = belief.subset(np.flatnonzero(fits))
     return belief
 
 

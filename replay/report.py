@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from ink.bench.paired import bootstrap_mean, bootstrap_ratio
 from ink.loop.outcome import Outcome
 from replay.compare import METRICS, Row, errors
 
@@ -62,23 +63,6 @@ def aggregate(rows: list[Row]) -> list[dict[str, Any]]:
                     "samples": mean("samples"), "bumps": mean("bumps"), "cstar": mean("cstar"),
                     "diverged": sum(r.first_divergence is not None for r in rs) if mode == "open_loop" else None})
     return out
-
-
-def bootstrap_mean(values: np.ndarray, resamples: int = 10_000, seed: int = 0) -> tuple[float, float]:
-    """A 95% percentile-bootstrap interval for the mean of ``values`` (seeded: the report is stable)."""
-    rng = np.random.default_rng(seed)
-    means = values[rng.integers(0, len(values), size=(resamples, len(values)))].mean(axis=1)
-    return float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))
-
-
-def bootstrap_ratio(cand: np.ndarray, rec: np.ndarray, resamples: int = 10_000, seed: int = 0) -> tuple[float, float]:
-    """A 95% bootstrap interval for sum(cand) / sum(rec) - 1, resampling the pairs together."""
-    rng = np.random.default_rng(seed)
-    idx = rng.integers(0, len(cand), size=(resamples, len(cand)))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratios = cand[idx].sum(axis=1) / rec[idx].sum(axis=1) - 1.0
-    ratios = ratios[np.isfinite(ratios)]
-    return (float(np.percentile(ratios, 2.5)), float(np.percentile(ratios, 97.5))) if len(ratios) else (np.nan, np.nan)
 
 
 def paired(rows: list[Row]) -> list[dict[str, Any]]:
@@ -226,5 +210,5 @@ def plot(rows: list[Row], path: str) -> None:
     plt.close(fig)
 
 
-__all__ = ["aggregate", "grouped", "bootstrap_mean", "bootstrap_ratio", "candidate", "divergence_lines", "format_paired",
+__all__ = ["aggregate", "grouped", "candidate", "divergence_lines", "format_paired",
            "format_table", "group_of", "paired", "plot"]

@@ -85,3 +85,43 @@ def test_a_shipped_prior_is_accepted_by_name():
 
     run = build(compose(["planner=bwts", "planner.belief=u_shapes", "env=pointmaze", "env.layout=u", "lowlevel=scripted"]))
     assert len(run.planner.belief) == 4
+
+
+@pytest.mark.parametrize("layout", ["gr_medium", "gr_large"])
+def test_the_gr_mazes_prior_holds_the_true_maze_and_its_mirror_images(layout):
+    from ink.envs.layouts import load_layout
+
+    true = load_layout(layout).walls
+    b = named_belief("gr_mazes", true.shape)
+    assert b.shape == true.shape and len({w.tobytes() for w in b.walls}) == len(b)  # one grid, no duplicates
+    held = {w.tobytes() for w in b.walls}
+    for mirror in (true, true[:, ::-1], true[::-1], true[::-1, ::-1]):  # the true maze, exactly, every way round
+        assert np.ascontiguousarray(mirror).tobytes() in held
+    other = load_layout("gr_large" if layout == "gr_medium" else "gr_medium").walls
+    assert not any(np.array_equal(w, other) for w in b.walls if w.shape == other.shape)  # the other maze only stretched
+    assert 9 <= len(b) <= 12  # three mazes, four mirror images each, less those a mirror leaves unchanged
+
+
+def test_a_prior_keeps_only_the_worlds_the_task_can_be_in():
+    """planner.belief=gr_mazes with a pair whose cells some stretched mazes wall: the planner's set is
+    exactly the worlds where the pair is free and joined, as the layout's own check finds them."""
+    from ink.build import build
+    from ink.compose import compose
+    from ink.envs.layouts import Layout, LayoutError
+
+    start, goal = (1, 0), (9, 3)
+    run = build(compose(["planner=bwts", "planner.belief=gr_mazes", "env=pointmaze", "env.layout=gr_large",
+                         "lowlevel=scripted", f"env.start=[{start[0]},{start[1]}]", f"env.goal=[{goal[0]},{goal[1]}]"]))
+    prior = named_belief("gr_mazes", (7, 10))
+
+    def fits(walls):
+        try:
+            Layout("w", walls).check(start, goal)
+            return True
+        except LayoutError:
+            return False
+
+    expected = [lab for lab, w in zip(prior.labels, prior.walls) if fits(w)]
+    assert 0 < len(expected) < len(prior)  # the pair rules some worlds out, not all
+    assert list(run.planner.belief.labels) == expected
+    assert "LARGE_MAZE" in expected  # the true maze is never dropped

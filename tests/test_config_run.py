@@ -320,9 +320,11 @@ def test_help_starts_with_a_usage_text():
     assert "Exit status" in res.stdout and "logs/run.mcap" in res.stdout
 
 
-def test_mujoco_import_prints_no_adroit_notice():
-    res = subprocess.run([sys.executable, "-c", "import ink.envs.mujoco, gymnasium_robotics"], cwd=ROOT,
-                         capture_output=True, text=True, timeout=60)
+@pytest.mark.parametrize("code", ["import ink.envs.mujoco, gymnasium_robotics",
+                                  # the gr_* layouts import gymnasium_robotics' maps before any env
+                                  "from ink.envs.layouts import load_layout; load_layout('gr_large'); import ink.envs.mujoco"])
+def test_gymnasium_robotics_prints_no_adroit_notice(code):
+    res = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert res.returncode == 0 and "Adroit" not in res.stderr + res.stdout
 
 
@@ -412,10 +414,13 @@ def test_an_ant_run_reports_its_lowest_up_axis_alike_live_and_from_its_trace(tmp
     assert live.lowest_up == again.lowest_up == pytest.approx(min(ups))
     assert [g.samples for g in live.goals] == [g.samples for g in again.goals]
     row = {"runs": 3, "reached_first": 2, "outcomes_first": {"reached": 2, "failed": 1}, "layout": "u", "lowlevel": "ant",
+           "seconds_per_first_goal": 1.5,
            "run_details": [{"outcome": "reached", "first_goal_samples": 100, "lowest_up": 0.9},
                            {"outcome": "reached", "first_goal_samples": 300, "lowest_up": -0.2},
                            {"outcome": "failed", "first_goal_samples": 50, "lowest_up": -0.05}]}
     assert _row("x", row)["tumbles"] == 2 and _row("x", row)["flips"] == 1
+    row["run_details"].append({"outcome": "reached", "first_goal_samples": 800, "lowest_up": 0.9})
+    assert _row("x", row)["samples_median"] == 300 and _row("x", row)["samples_mean"] == 400  # of the reached runs only
 
 
 def _settings(obj, depth: int = 5, seen=None) -> list:

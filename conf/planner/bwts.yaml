@@ -3,7 +3,7 @@ defaults:
   - /schema/planner/bwts@_here_
   - _self_
 name: bwts
-belief: null            # null: InK-BWTS, belief sets generated from the map (Alg. 2); or a prior: h, v, hv
+belief: null            # null: InK-BWTS, belief sets generated from the map (Alg. 2); or a prior: h, v, hv, w3, u_shapes, gr_mazes, a prior file
 iterations: 2000        # search budget per tree (the paper: 200000; stops early once the tree is complete)
 rebuild_iterations: 500   # budget each time the policy leaves the expanded tree
 c_e: 1.5                # LCB exploration constant

@@ -61,24 +61,28 @@ def _row(label: str, r: dict[str, Any]) -> dict[str, Any]:
             "tumbles": tumbles,
             "step_cap": r["outcomes_first"].get(Outcome.STEP_CAP, 0), "success": r["reached_first"] / r["runs"],
             "samples_mean": float(np.mean(reached)) if reached else None,
-            "samples_std": float(np.std(reached)) if reached else None, "layout": r["layout"], "lowlevel": r["lowlevel"],
+            "samples_std": float(np.std(reached)) if reached else None,
+            "samples_median": float(np.median(reached)) if reached else None,
+            "seconds_per_run": r["seconds_per_first_goal"], "layout": r["layout"], "lowlevel": r["lowlevel"],
             "run_details": r["run_details"]}
 
 
 def format_table(rows: list[dict[str, Any]]) -> str:
     head = (f"{'class':<20} {'runs':>4} {'reached':>7} {'flips':>5} {'tumbles':>7} {'capped':>6} {'success':>7} "
-            f"{'samples (reached)':>20}")
+            f"{'samples (reached)':>20} {'median':>7} {'s/run':>6}")
     lines = [head, "-" * len(head)]
     for r in rows:
         samples = f"{r['samples_mean']:.1f} +- {r['samples_std']:.1f}" if r["samples_mean"] is not None else "-"
+        median = f"{r['samples_median']:.0f}" if r.get("samples_median") is not None else "-"
+        seconds = f"{r['seconds_per_run']:.1f}" if r.get("seconds_per_run") is not None else "-"
         lines.append(f"{r['class']:<20} {r['runs']:>4} {r['reached']:>7} {r['flips']:>5} {r['tumbles']:>7} "
-                     f"{r['step_cap']:>6} {r['success']:>7.2f} {samples:>20}")
+                     f"{r['step_cap']:>6} {r['success']:>7.2f} {samples:>20} {median:>7} {seconds:>6}")
     total = sum(r["runs"] for r in rows)
     lines.append(f"{'all':<20} {total:>4} {sum(r['reached'] for r in rows):>7} {sum(r['flips'] for r in rows):>5} "
                  f"{sum(r['tumbles'] for r in rows):>7} {sum(r['step_cap'] for r in rows):>6} "
                  f"{sum(r['reached'] for r in rows) / total:>7.2f}")
     lines.append("flips: runs a fall ended; tumbles: runs whose ant went past lying on its side (up-z < 0), "
-                 "caught or not")
+                 "caught or not; s/run: wall-clock seconds a run (planning and simulation)")
     return "\n".join(lines)
 
 

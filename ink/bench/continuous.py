@@ -253,6 +253,32 @@ def results_from_trace(path: Path, overrides: list[str]) -> RunResult:
     return RunResult(results or crashed, tally.explored, lowlevel, tally.lowest_up)
 
 
+def paired_lines(rows: list[dict[str, Any]]) -> list[str]:
+    """Each planner after the first against the first, on each layout, run by run: run i of both
+    rows has the same seed and pair (:func:`plan_layout`), so the ant's own spread cancels. Pairs
+    are the runs both reached (samples to the first goal); each row gains ``paired_with``."""
+    from ink.bench.paired import paired_difference
+
+    lines = []
+    for r in rows:
+        base = next(b for b in rows if b["layout"] == r["layout"])
+        if base is r:
+            continue
+        both = [(c["first_goal_samples"], b["first_goal_samples"]) for c, b in zip(r["run_details"], base["run_details"])
+                if c["outcome"] == b["outcome"] == Outcome.REACHED]
+        if len(both) < 2:
+            continue
+        p = paired_difference(*map(np.array, zip(*both)))
+        r["paired_with"] = {"planner": base["planner"], "metric": "first_goal_samples", **p}
+        lines.append(f"{r['planner']} vs {base['planner']} ({r['env']} {r['layout']}, {p['pairs']} of {r['runs']} runs "
+                     f"paired, both reached): samples to the first goal {p['ratio']:.3f}x [{p['ratio_ci'][0]:.3f}, "
+                     f"{p['ratio_ci'][1]:.3f}] of {base['planner']}'s, mean difference {p['difference']:+.1f} "
+                     f"[{p['difference_ci'][0]:+.1f}, {p['difference_ci'][1]:+.1f}] ({p['candidate_mean']:.1f} vs "
+                     f"{p['base_mean']:.1f}); fewer on {p['lower']}, more on {p['higher']}, equal on {p['equal']} "
+                     "(95% bootstrap intervals)")
+    return lines
+
+
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--env", default="pointenv", choices=["pointenv", "pointmaze", "antmaze"])
     ap.add_argument("--layouts", nargs="+", default=["four_rooms", "medium", "hard"])
@@ -263,6 +289,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--goals", type=int, default=75, help="random goals of experience before the repeat")
     ap.add_argument("--set", action="append", default=[], metavar="[PLANNER.]KEY=VALUE",
                     help="a Hydra override: bwts.iterations=500 for one planner's runs, env.noise=0.2 for all")
+    ap.add_argument("--min-distance", type=int, default=0, help="random pairs at least this many cells apart along the maze")
     ap.add_argument("--start", type=int, nargs=2, metavar=("X", "Y"), help="fixed start cell (with --goal)")
     ap.add_argument("--goal", type=int, nargs=2, metavar=("X", "Y"), help="fixed goal cell (with --start)")
     ap.add_argument("--step-cap", type=int, default=None, help="subgoals per goal before it fails (default 10 x cells)")
@@ -326,6 +353,9 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
     bench's steps in the order it takes them, as a CleanRL script reads.)"""
     from tqdm import tqdm
 
+    if args.prior and args.min_distance:
+        raise SystemExit("error: --min-distance does not apply with --prior (its pairs are half the grid apart in every "
+                         "world); drop one of them")
     per_planner = parse_overrides(args.set, args.planner)
     common = [f"lowlevel={args.lowlevel}"] if args.lowlevel else []
     if args.step_cap is not None:
@@ -345,7 +375,8 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
         import time
 
         planned = {(p, lay): plan_layout(args.env, lay, p, args.seeds, args.pairs, args.goals, common + per_planner[p],
-                                         fixed, args.traces, args.prior) for p, lay in jobs}
+                                         fixed, args.traces, args.prior, min_distance=args.min_distance)
+                   for p, lay in jobs}
         flat = [run for p, lay in jobs for run in planned[(p, lay)]]
         where = Path("logs") / "bench" / time.strftime("%Y-%m-%d_%H-%M-%S")
         done = iter(sweep_runs([r["overrides"] for r in flat], args.launcher, args.launcher_set, where))
@@ -363,7 +394,7 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
         with tqdm(total=len(jobs) * args.seeds * args.pairs, desc="InK runs", unit="run") as bar:
             for p, lay in jobs:
                 rows.append(run_layout(args.env, lay, p, args.seeds, args.pairs, args.goals, common + per_planner[p],
-                                       fixed, args.traces, bar, args.prior))
+                                       fixed, args.traces, bar, args.prior, min_distance=args.min_distance))
     head = (f"{'planner':<8} {'layout':<11} {'runs':>4} {'reached':>7} {'first goal':>16} {'(reached only)':>16} "
             f"{'paper':>7} {'after N goals':>15} {'paper':>6}")
     print(head)
@@ -384,6 +415,8 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
             print(f"{r['planner']} {r['layout']}: exploration (phase 1) {r['training_samples_mean']:.1f} samples")
     if args.env == "pointenv":
         print("paper, RGL from scratch (samples):", PAPER_RGL, "after training:", PAPER_RGL_AFTER)
+    for line in paired_lines(rows):
+        print(line)
     if args.plot:
         plot(rows, args.plot)
         print(f"wrote {args.plot}")

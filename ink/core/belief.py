@@ -113,6 +113,12 @@ class BeliefSet:
             cache[goal] = distance_fields(self.walls, goal)
         return cache[goal]
 
+    def solvable(self, start: Cell, goal: Cell) -> np.ndarray:
+        """``bool[n]``: the worlds where ``start`` and ``goal`` are free and joined: the worlds a
+        task from ``start`` to ``goal`` can be in."""
+        free = ~self.wall_at(start) & ~self.wall_at(goal)
+        return free & (self.goal_distances(goal)[:, start[1], start[0]] < UNREACHABLE)
+
     def check_solvable(self, start: Cell, goal: Cell) -> None:
         """Raise a clear error if start or goal is a wall, or the goal is unreachable, in some world."""
         for cell, what in ((start, "start"), (goal, "goal")):
@@ -181,13 +187,14 @@ def one_wall_worlds(
 W3 = ("four_rooms@12", "medium@12", "hard@12")
 #: shipped prior files (``ink/envs/layouts/priors/NAME.txt``), usable by name
 PRIOR_DIR = Path(__file__).resolve().parent.parent / "envs" / "layouts" / "priors"
-PRIORS = ("h", "v", "hv", "w3", *sorted(p.stem for p in PRIOR_DIR.glob("*.txt")))
+PRIORS = ("h", "v", "hv", "w3", "gr_mazes", *sorted(p.stem for p in PRIOR_DIR.glob("*.txt")))
 
 
 def named_belief(name: str, shape: tuple[int, int] = (10, 10), start: Cell = (0, 0), goal: Cell = (9, 9)) -> BeliefSet:
     """``"h"``, ``"v"`` or ``"hv"`` (W_h, W_v, W_h union W_v on ``shape``), ``"w3"`` (the paper's
-    three mazes, 12 x 12), a shipped prior file's name (``u_shapes``), or the path of a prior file
-    (:func:`prior_file`)."""
+    three mazes, 12 x 12), ``"gr_mazes"`` (gymnasium-robotics' three standard mazes on ``shape``,
+    each in its four mirror images: :func:`ink.envs.layouts.gr_family`), a shipped prior file's
+    name (``u_shapes``), or the path of a prior file (:func:`prior_file`)."""
     if name == "h" or name == "v":
         return one_wall_worlds(name, shape, start, goal)
     if name == "hv":
@@ -197,6 +204,11 @@ def named_belief(name: str, shape: tuple[int, int] = (10, 10), start: Cell = (0,
     if name == "w3":
         layouts = [load_layout(n) for n in W3]
         return BeliefSet(np.stack([lay.walls for lay in layouts]), [lay.name for lay in layouts])
+    if name == "gr_mazes":
+        from ink.envs.layouts import gr_family
+
+        walls, labels = gr_family(shape)
+        return BeliefSet(walls, tuple(labels))
     if (PRIOR_DIR / f"{name}.txt").is_file():
         return prior_file(PRIOR_DIR / f"{name}.txt")
     if Path(name).is_file():

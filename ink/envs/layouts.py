@@ -135,9 +135,24 @@ GR_MAPS = {"gr_medium": "MEDIUM_MAZE", "gr_large": "LARGE_MAZE"}
 GR_PAIRS = {"gr_medium": ((1, 1), (6, 6)), "gr_large": ((1, 1), (7, 9))}
 
 
+def quiet_gymnasium_robotics() -> None:
+    """gymnasium-robotics prints, on import, a notice about its Adroit hand envs' rewards (from
+    ``farama_notifications``); it has nothing to do with the mazes, so that notice alone is dropped.
+    Called before gymnasium_robotics is first imported: for its maps here, its envs in
+    :mod:`ink.envs.mujoco`."""
+    try:
+        from farama_notifications import notifications
+    except ImportError:
+        return
+    notes = notifications.get("gymnasium_robotics", {})
+    for version in [v for v, text in notes.items() if "AdroitHand" in str(text)]:
+        del notes[version]
+
+
 def gr_layout(name: str) -> Layout:
     """A gymnasium-robotics standard maze without its outer wall, with its standard pair as cells
     (x, y up) of that interior."""
+    quiet_gymnasium_robotics()
     from gymnasium_robotics.envs.maze import maps
 
     rows = getattr(maps, GR_MAPS[name])
@@ -152,6 +167,35 @@ def gr_layout(name: str) -> Layout:
     layout = Layout(name, walls, (cell(s), cell(g)))
     layout.check(*layout.pair)
     return layout
+
+
+#: the three standard mazes of the ``gr_mazes`` prior, smallest first
+GR_FAMILY = ("U_MAZE", "MEDIUM_MAZE", "LARGE_MAZE")
+
+
+def gr_family(shape: tuple[int, int]) -> tuple[np.ndarray, list[str]]:
+    """The prior "one of the standard AntMazes, some way round" on a ``shape`` = (H, W) knowledge
+    grid: gymnasium-robotics' U, Medium and Large interiors, each stretched to the grid by nearest
+    cell (a maze already on it is exact) and in its four mirror images (as is, left-right,
+    up-down, both: the symmetries that keep a non-square grid's shape). Duplicates are dropped.
+    Returns ``bool[n, H, W]`` walls and one label per world, e.g. ``LARGE_MAZE flipped lr``."""
+    quiet_gymnasium_robotics()
+    from gymnasium_robotics.envs.maze import maps
+
+    h, w = shape
+    worlds: list[np.ndarray] = []
+    labels: list[str] = []
+    for name in GR_FAMILY:
+        inner = np.array([[c == 1 for c in row[1:-1]] for row in getattr(maps, name)[1:-1]], dtype=bool)[::-1]
+        rows = np.arange(h) * inner.shape[0] // h
+        cols = np.arange(w) * inner.shape[1] // w
+        fitted = inner[np.ix_(rows, cols)]
+        for flip, walls in (("", fitted), (" flipped lr", fitted[:, ::-1]), (" flipped ud", fitted[::-1]),
+                            (" flipped lr+ud", fitted[::-1, ::-1])):
+            if not any(np.array_equal(walls, other) for other in worlds):
+                worlds.append(np.ascontiguousarray(walls))
+                labels.append(name + flip)
+    return np.stack(worlds), labels
 
 
 def load_layout(name_or_path: str) -> Layout:

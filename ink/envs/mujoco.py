@@ -18,22 +18,10 @@ import numpy as np
 
 from ink.core.grid import Cell
 from ink.envs.abstraction import Abstraction
-from ink.envs.layouts import Layout
+from ink.envs.layouts import Layout, quiet_gymnasium_robotics
 
 
-def _drop_adroit_notice() -> None:
-    """gymnasium-robotics prints, on import, a notice about its Adroit hand envs' rewards (from
-    ``farama_notifications``); it has nothing to do with the mazes, so that notice alone is dropped."""
-    try:
-        from farama_notifications import notifications
-    except ImportError:
-        return
-    notes = notifications.get("gymnasium_robotics", {})
-    for version in [v for v, text in notes.items() if "AdroitHand" in str(text)]:
-        del notes[version]
-
-
-_drop_adroit_notice()
+quiet_gymnasium_robotics()
 
 
 def torso_up_z(quaternion: np.ndarray) -> np.ndarray:

@@ -1,0 +1,42 @@
+"""Paired differences with 95% percentile-bootstrap intervals: the one statistic every comparison of
+InK prints (``python -m ink.bench continuous`` with several planners, ``python -m replay compare``).
+
+Two planners are compared on the same runs (the same seed, pair and maze), so the spread of the
+low level, which dominates a single run's samples, cancels run by run. Both intervals resample the
+pairs together; they are seeded, so a report reads the same each time it is printed.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+
+def bootstrap_mean(values: np.ndarray, resamples: int = 10_000, seed: int = 0) -> tuple[float, float]:
+    """A 95% percentile-bootstrap interval for the mean of ``values``."""
+    rng = np.random.default_rng(seed)
+    means = values[rng.integers(0, len(values), size=(resamples, len(values)))].mean(axis=1)
+    return float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))
+
+
+def bootstrap_ratio(cand: np.ndarray, rec: np.ndarray, resamples: int = 10_000, seed: int = 0) -> tuple[float, float]:
+    """A 95% bootstrap interval for sum(cand) / sum(rec) - 1, resampling the pairs together."""
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, len(cand), size=(resamples, len(cand)))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratios = cand[idx].sum(axis=1) / rec[idx].sum(axis=1) - 1.0
+    ratios = ratios[np.isfinite(ratios)]
+    return (float(np.percentile(ratios, 2.5)), float(np.percentile(ratios, 97.5))) if len(ratios) else (np.nan, np.nan)
+
+
+def paired_difference(cand: np.ndarray, base: np.ndarray) -> dict[str, Any]:
+    """``cand`` against ``base``, pair by pair: the ratio of the totals with its interval, the mean
+    difference with its interval, and on how many pairs ``cand`` is lower, higher or equal."""
+    cand, base = np.asarray(cand, dtype=float), np.asarray(base, dtype=float)
+    diff = cand - base
+    lo, hi = bootstrap_ratio(cand, base)
+    return {"pairs": len(diff), "base_mean": float(base.mean()), "candidate_mean": float(cand.mean()),
+            "ratio": float(cand.sum() / base.sum()), "ratio_ci": [1.0 + lo, 1.0 + hi],
+            "difference": float(diff.mean()), "difference_ci": list(bootstrap_mean(diff)),
+            "lower": int((diff < 0).sum()), "higher": int((diff > 0).sum()), "equal": int((diff == 0).sum())}

@@ -1,0 +1,40 @@
+"""The paired statistic of the benches and replay (ink.bench.paired) on known answers."""
+
+import numpy as np
+import pytest
+
+from ink.bench.continuous import paired_lines
+from ink.bench.paired import paired_difference
+
+
+def test_a_scaled_candidate_gives_its_scale_with_no_spread():
+    base = np.array([1000.0, 1400.0, 800.0, 2500.0])
+    p = paired_difference(0.9 * base, base)
+    assert p["ratio"] == pytest.approx(0.9) and p["ratio_ci"] == pytest.approx([0.9, 0.9])
+    assert p["difference"] == pytest.approx(-0.1 * base.mean())
+    assert p["lower"] == 4 and p["higher"] == p["equal"] == 0
+
+
+def test_the_interval_holds_the_estimate_and_the_counts_add_up():
+    rng = np.random.default_rng(3)
+    base = rng.uniform(800, 1600, 40)
+    cand = base + rng.normal(-50, 200, 40)
+    cand[:5] = base[:5]
+    p = paired_difference(cand, base)
+    assert p["ratio_ci"][0] <= p["ratio"] <= p["ratio_ci"][1]
+    assert p["difference_ci"][0] <= p["difference"] <= p["difference_ci"][1]
+    assert p["lower"] + p["higher"] + p["equal"] == 40 and p["equal"] >= 5
+
+
+def test_the_bench_pairs_run_by_run_and_only_runs_both_reached():
+    def row(planner, samples, outcomes):
+        return {"env": "antmaze", "layout": "u", "planner": planner, "runs": len(samples),
+                "run_details": [{"first_goal_samples": s, "outcome": o} for s, o in zip(samples, outcomes)]}
+
+    base = row("dstar", [1000, 1200, 300, 900], ["reached", "reached", "failed", "reached"])
+    cand = row("bwts", [500, 600, 2000, 450], ["reached", "reached", "reached", "reached"])
+    other = dict(row("dstar", [1, 2], ["reached"] * 2), layout="gr_large")  # another layout: its own base
+    lines = paired_lines([base, cand, other])
+    assert len(lines) == 1 and lines[0].startswith("bwts vs dstar (antmaze u, 3 of 4 runs paired")
+    assert cand["paired_with"]["ratio"] == pytest.approx(0.5) and cand["paired_with"]["pairs"] == 3
+    assert "paired_with" not in base and "paired_with" not in other
