@@ -15,9 +15,15 @@ from ink.bench.paired import bootstrap_mean, bootstrap_ratio
 from ink.loop.outcome import Outcome
 from replay.compare import METRICS, Row, errors
 
+#: options that vary between replicates of one experiment, not between its settings: the seed and the
+#: start-goal pair (a bench's random pairs pool, as its seeds do)
+REPLICATE_OPTIONS = ("seed", "env.start", "env.goal")
+
+
 def setting(r: Row) -> tuple[tuple[str, str], ...]:
-    """The row's varying options other than the seed (the replicate): part of its group."""
-    return tuple((k, json.dumps(v)) for k, v in sorted(r.options.items()) if k != "seed" and k != "planner.name")
+    """The row's varying options other than the replicates' (:data:`REPLICATE_OPTIONS`): part of its group."""
+    return tuple((k, json.dumps(v)) for k, v in sorted(r.options.items())
+                 if k not in REPLICATE_OPTIONS and k != "planner.name")
 
 
 def candidate(r: Row) -> str:

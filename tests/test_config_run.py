@@ -471,3 +471,17 @@ def test_every_low_level_setting_reaches_the_built_run(base, key, value):
         return sorted(map(repr, _settings(run.lowlevel) + _settings(run.env)))
 
     assert built() != built(f"{key}={value}"), f"{key}={value} changes nothing in the built run"
+
+
+def test_the_steady_ant_is_the_stage5_checkpoint_acting_deterministically_with_the_ants_unsticking():
+    from ink.lowlevel.ant import AntController
+    from ink.lowlevel.policy import CHECKPOINT_DIR
+
+    steady = build(compose(["env=antmaze", "env.layout=gr_large", "env.start=null", "env.goal=null",
+                            "lowlevel=ant_steady"])).lowlevel.controller
+    shipped = build(compose(["env=antmaze"])).lowlevel.controller
+    assert isinstance(steady, AntController) and isinstance(shipped, AntController)
+    assert steady.inner.path == CHECKPOINT_DIR / "antmaze_stage5.pt" and shipped.inner.path == CHECKPOINT_DIR / "antmaze.pt"
+    assert steady.inner.stochastic is False and shipped.inner.stochastic is True
+    assert steady.inner.action_scale == pytest.approx(0.6) and shipped.inner.action_scale == pytest.approx(0.7)
+    assert (steady.unstick_after, steady.unstick_steps) == (shipped.unstick_after, shipped.unstick_steps)

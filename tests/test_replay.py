@@ -328,12 +328,18 @@ def test_report_rows_group_by_env_layout_recorded_planner_and_setting():
             _row("c", "antmaze", "u", "dstar", "recorded", steps=8, samples=1000, options={"seed": 1}),
             _row("d", "antmaze", "u", "dstar", "recorded", steps=5, samples=900,
                  options={"seed": 0, "env.executor.budget": 300}),
-            _row("e", "antmaze", "u", "bwts", "recorded", steps=5, samples=800, recorded="bwts")]
-    agg = {(a["env"], a["recorded_planner"], json.dumps(a["setting"])): a for a in R.aggregate(rows)}
+            _row("e", "antmaze", "u", "bwts", "recorded", steps=5, samples=800, recorded="bwts"),
+            # a bench's random pairs are replicates too: they pool as seeds do
+            _row("f", "antmaze", "gr_large", "dstar", "recorded", samples=3000, options={"seed": 0, "env.start": [0, 0]}),
+            _row("g", "antmaze", "gr_large", "dstar", "recorded", samples=5000, options={"seed": 1, "env.start": [3, 2]})]
+    agg = {(a["env"], a["recorded_planner"], json.dumps(a["setting"])): a for a in R.aggregate(rows) if a["world"] == "u"}
     assert agg[("pointmaze", "dstar", "{}")]["samples"] == 127, "PointMaze U is not pooled with AntMaze U"
     assert agg[("antmaze", "dstar", "{}")]["samples"] == (1571 + 1000) / 2, "the seeds are pooled"
     assert agg[("antmaze", "dstar", '{"env.executor.budget": 300}')]["samples"] == 900, "another setting: its own row"
-    assert agg[("antmaze", "bwts", "{}")]["goals"] == 1 and len(agg) == 4
+    assert agg[("antmaze", "bwts", "{}")]["goals"] == 1
+    large = [a for a in R.aggregate(rows) if a["world"] == "gr_large"]
+    assert len(large) == 1 and large[0]["samples"] == 4000 and large[0]["goals"] == 2, "the pairs are pooled"
+    assert len(agg) == 4
 
 
 def test_agreement_is_counted_over_decisions_not_averaged_over_goals():

@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from ink.bench import at_least_one
+from ink.config import group_options
 from ink.bench.symbolic import PRIOR_PLANNERS
 from ink.build import build
 from ink.compose import command, compose, parse_overrides
@@ -283,7 +284,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--env", default="pointenv", choices=["pointenv", "pointmaze", "antmaze"])
     ap.add_argument("--layouts", nargs="+", default=["four_rooms", "medium", "hard"])
     ap.add_argument("--planner", nargs="+", default=["dstar"])
-    ap.add_argument("--lowlevel", choices=["policy", "ant", "scripted"], help="default: the env's (conf/)")
+    ap.add_argument("--lowlevel", choices=group_options("lowlevel").split(", "), help="default: the env's (conf/)")
     ap.add_argument("--seeds", type=at_least_one, default=5, help="runs per pair, seeds 1000 i + pair")
     ap.add_argument("--pairs", type=at_least_one, default=10, help="random start-goal pairs")
     ap.add_argument("--goals", type=int, default=75, help="random goals of experience before the repeat")
