@@ -38,3 +38,11 @@ def test_the_bench_pairs_run_by_run_and_only_runs_both_reached():
     assert len(lines) == 1 and lines[0].startswith("bwts vs dstar (antmaze u, 3 of 4 runs paired")
     assert cand["paired_with"]["ratio"] == pytest.approx(0.5) and cand["paired_with"]["pairs"] == 3
     assert "paired_with" not in base and "paired_with" not in other
+
+
+def test_the_sign_test_has_its_textbook_values():
+    from ink.bench.paired import sign_test
+
+    assert sign_test(5, 5) == 1.0 and sign_test(0, 0) == 1.0
+    assert sign_test(10, 0) == pytest.approx(2 / 1024)  # all ten one way: 2 * 0.5**10
+    assert sign_test(2, 8) == pytest.approx(sign_test(8, 2)) == pytest.approx(2 * (1 + 10 + 45) / 1024)

@@ -276,7 +276,7 @@ def paired_lines(rows: list[dict[str, Any]]) -> list[str]:
                      f"{p['ratio_ci'][1]:.3f}] of {base['planner']}'s, mean difference {p['difference']:+.1f} "
                      f"[{p['difference_ci'][0]:+.1f}, {p['difference_ci'][1]:+.1f}] ({p['candidate_mean']:.1f} vs "
                      f"{p['base_mean']:.1f}); fewer on {p['lower']}, more on {p['higher']}, equal on {p['equal']} "
-                     "(95% bootstrap intervals)")
+                     f"(sign test p = {p['sign_test_p']:.3f}; 95% bootstrap intervals)")
     return lines
 
 

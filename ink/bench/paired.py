@@ -8,6 +8,7 @@ pairs together; they are seeded, so a report reads the same each time it is prin
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -30,13 +31,24 @@ def bootstrap_ratio(cand: np.ndarray, rec: np.ndarray, resamples: int = 10_000, 
     return (float(np.percentile(ratios, 2.5)), float(np.percentile(ratios, 97.5))) if len(ratios) else (np.nan, np.nan)
 
 
+def sign_test(lower: int, higher: int) -> float:
+    """The exact two-sided sign test's p-value for ``lower`` pairs below and ``higher`` above (ties
+    dropped): how often a fair coin splits as unevenly. Robust where a few long runs dominate a mean."""
+    n, k = lower + higher, min(lower, higher)
+    if n == 0:
+        return 1.0
+    return min(1.0, 2.0 * sum(math.comb(n, i) for i in range(k + 1)) / 2.0 ** n)
+
+
 def paired_difference(cand: np.ndarray, base: np.ndarray) -> dict[str, Any]:
     """``cand`` against ``base``, pair by pair: the ratio of the totals with its interval, the mean
-    difference with its interval, and on how many pairs ``cand`` is lower, higher or equal."""
+    difference with its interval, on how many pairs ``cand`` is lower, higher or equal, and the
+    sign test's p-value of that split."""
     cand, base = np.asarray(cand, dtype=float), np.asarray(base, dtype=float)
     diff = cand - base
     lo, hi = bootstrap_ratio(cand, base)
     return {"pairs": len(diff), "base_mean": float(base.mean()), "candidate_mean": float(cand.mean()),
             "ratio": float(cand.sum() / base.sum()), "ratio_ci": [1.0 + lo, 1.0 + hi],
             "difference": float(diff.mean()), "difference_ci": list(bootstrap_mean(diff)),
-            "lower": int((diff < 0).sum()), "higher": int((diff > 0).sum()), "equal": int((diff == 0).sum())}
+            "lower": int((diff < 0).sum()), "higher": int((diff > 0).sum()), "equal": int((diff == 0).sum()),
+            "sign_test_p": sign_test(int((diff < 0).sum()), int((diff > 0).sum()))}
