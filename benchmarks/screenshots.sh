@@ -28,7 +28,7 @@ shot() {  # RRD PNG
 run grid planner=bwts planner.belief=hv env.world=v:4:2
 run pointenv env=pointenv env.layout=hard goals=3
 run antmaze planner=bwts env=antmaze
-run gr_large env=antmaze env.layout=gr_large env.start=null env.goal=null seed=1   # InK-D*, the standard pair
+run gr_large env=antmaze env.layout=gr_large seed=1   # InK-D*, the standard pair
 for p in dstar bwts; do run "fr-$p" planner=$p env=pointenv env.layout=four_rooms seed=3; done
 for name in grid pointenv antmaze gr_large; do
   python -m replay view "$work/$name/$name.mcap" --save "$work/$name.rrd" --play-seconds 0.02 >/dev/null

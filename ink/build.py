@@ -136,7 +136,8 @@ def build_grid(ec: C.GridEnvConf, layout: Layout | None = None) -> tuple[Any, Ce
 
 def build_maze(ec: C.MazeEnvConf, layout: Layout | None = None) -> tuple[Any, Cell, Cell]:
     """A continuous maze env and its start and goal knowledge cells (``env.start`` / ``env.goal``
-    are maze cells; null = the first / last free cell)."""
+    are maze cells; null = the layout's standard pair where it has one, else its first / last free
+    cell)."""
     layout = layout or load_layout(ec.layout)
     if isinstance(ec, C.PointEnvConf):
         from ink.envs.pointenv import PointEnv

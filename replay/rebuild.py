@@ -74,8 +74,13 @@ class Recorded:
 
     @property
     def layout(self) -> Layout:
-        """The recorded maze (the grid's world for grid runs), to rebuild the env without any file."""
-        return parse_layout("\n".join(self.world.layout), self.world.layout_name)
+        """The recorded maze (the grid's world for grid runs), to rebuild the env without any file,
+        with the recorded start and goal (maze cells) as its pair: a run whose config left them
+        null (a layout's standard pair) rebuilds with the cells it ran between."""
+        maze = parse_layout("\n".join(self.world.layout), self.world.layout_name)
+        r = int(self.world.resolution)
+        pair = ((self.world.start[0] // r, self.world.start[1] // r), (self.world.goal[0] // r, self.world.goal[1] // r))
+        return Layout(maze.name, maze.walls, pair)
 
     @property
     def finished(self) -> list[Episode]:

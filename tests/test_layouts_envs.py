@@ -140,3 +140,24 @@ def test_the_gymnasium_robotics_standard_mazes_come_from_the_installed_maps():
         for a, b in pairs(name, 20, None, min_distance=5):
             assert distance_field(layout.walls, b)[a[1], a[0]] >= 5
     assert pairs("u", 3, None) == pairs("u", 3, None, min_distance=0), "no minimum: the same draws as before"
+
+
+@pytest.mark.parametrize("env", ["antmaze", "pointmaze"])
+def test_a_maze_run_without_a_pair_takes_its_layouts_standard_pair(env):
+    """env.start / env.goal null (both mazes' defaults): the U end to end, each gr maze its D4RL far
+    pair, the other layouts their first and last free cells; a given pair still wins."""
+    from ink.build import build_maze
+    from ink.compose import compose
+    from ink.config import validate
+    from ink.envs.layouts import load_layout
+
+    def cells(*extra):
+        e, start, goal = build_maze(validate(compose([f"env={env}", *extra])).env)
+        e.close()
+        return start, goal
+
+    assert cells() == ((0, 0), (0, 2)), "the U traversed end to end, the benchmark pair"
+    assert cells("env.layout=gr_large") == load_layout("gr_large").pair == ((0, 6), (8, 0))
+    free = load_layout("four_rooms").free_cells()
+    assert cells("env.layout=four_rooms") == (free[0], free[-1])
+    assert cells("env.layout=gr_large", "env.start=[1,0]", "env.goal=[9,3]") == ((1, 0), (9, 3))

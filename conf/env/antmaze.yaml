@@ -9,8 +9,8 @@ env:
   name: antmaze
   layout: u
   resolution: 1
-  start: [0, 0]        # the U traversed end to end (the benchmark pair); null = the first free cell
-  goal: [0, 2]         # null = the last free cell
+  start: null          # [x, y] maze cell; null = the layout's standard pair (the U: (0, 0) -> (0, 2), end to end,
+  goal: null           # the benchmark pair; gr_medium / gr_large: D4RL's far pair), else the first / last free cell
   executor:
     budget: 600        # 4 m cells: the ant needs ~100-200 steps per cell
     stall_steps: 150

@@ -8,8 +8,8 @@ resize: 2            # world units per maze cell
 noise: 0.1           # std of the Gaussian action noise
 substeps: 10         # integration substeps of a step (walls are checked at each)
 resolution: 1        # knowledge-map cells per maze cell
-start: null          # [x, y] maze cell; null = the first free cell (bottom-left)
-goal: null           # null = the last free cell (top-right)
+start: null          # [x, y] maze cell; null = the layout's standard pair (u, gr_medium, gr_large), else the first free cell (bottom-left)
+goal: null           # null = the standard pair's goal, else the last free cell (top-right)
 executor:
   budget: 200        # low-level steps per subgoal before the monitor reports a timeout
   stall_steps: 30    # steps without progress before it reports a stall

@@ -5,8 +5,8 @@ defaults:
 name: pointmaze
 layout: u            # u, four_rooms, medium, hard, or a layout file
 resolution: 1
-start: null          # [x, y] maze cell; null = the first free cell
-goal: null           # null = the last free cell
+start: null          # [x, y] maze cell; null = the layout's standard pair (u, gr_medium, gr_large), else the first free cell
+goal: null           # null = the standard pair's goal, else the last free cell
 executor:
   budget: 300
   stall_steps: 60

@@ -169,6 +169,10 @@ def gr_layout(name: str) -> Layout:
     return layout
 
 
+#: the standard pair of a shipped layout file: the U traversed end to end (InK's AntMaze benchmark
+#: pair, the paper's; D4RL's antmaze-umaze goes the other way)
+SHIPPED_PAIRS: dict[str, tuple[Cell, Cell]] = {"u": ((0, 0), (0, 2))}
+
 #: the three standard mazes of the ``gr_mazes`` prior, smallest first
 GR_FAMILY = ("U_MAZE", "MEDIUM_MAZE", "LARGE_MAZE")
 
@@ -211,7 +215,11 @@ def load_layout(name_or_path: str) -> Layout:
     path = shipped if shipped.is_file() else Path(name_or_path)
     if not path.is_file():
         raise LayoutError(f"no layout {name_or_path!r}: use one of {shipped_layouts()} or the path of a layout file")
-    return read_layout_file(path)
+    layout = read_layout_file(path)
+    if shipped.is_file() and name_or_path in SHIPPED_PAIRS:
+        layout = Layout(layout.name, layout.walls, SHIPPED_PAIRS[name_or_path])
+        layout.check(*layout.pair)
+    return layout
 
 
 def shipped_layouts() -> list[str]:
