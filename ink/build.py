@@ -228,7 +228,8 @@ def prior_belief(name: str, env_name: str, shape: tuple[int, int], start: Cell, 
     except ValueError as exc:
         raise C.ConfigError(f"planner.belief: {exc}") from None
     if belief.shape != tuple(shape):
-        hint = " (e.g. env.layout=four_rooms@12 with planner.belief=w3)" if env_name != "grid" else ""
+        hint = (" (e.g. env.layout=four_rooms@12 with planner.belief=w3, or planner.belief=gr_mazes, made on any "
+                "maze's grid)" if env_name != "grid" else "")
         raise C.ConfigError(f"planner.belief={name}: its worlds are {belief.shape[1]}x{belief.shape[0]} cells but "
                             f"the knowledge map of env={env_name} is {shape[1]}x{shape[0]}; use a maze on the prior's "
                             f"grid{hint}")
