@@ -353,9 +353,14 @@ SCHEMAS: dict[str, dict[str, type]] = {
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"  # config.yaml and its groups
 
 
+def group_option_names(group: str) -> list[str]:
+    """The options of a config group (``conf/<group>/*.yaml``), sorted."""
+    return sorted(p.stem for p in (CONF_DIR / group).glob("*.yaml"))
+
+
 def group_options(group: str) -> str:
-    """The options of a config group (``conf/<group>/*.yaml``), comma-separated."""
-    return ", ".join(sorted(p.stem for p in (CONF_DIR / group).glob("*.yaml")))
+    """The options of a config group, comma-separated (``--help``'s ``ink.options`` resolver)."""
+    return ", ".join(group_option_names(group))
 
 
 def register() -> None:

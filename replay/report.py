@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from ink.bench.paired import bootstrap_mean, bootstrap_ratio
+from ink.bench.paired import bootstrap_ratio, paired_difference
 from ink.loop.outcome import Outcome
 from replay.compare import METRICS, Row, errors
 
@@ -90,14 +90,12 @@ def paired(rows: list[Row]) -> list[dict[str, Any]]:
             if len(both) < 2:
                 continue
             rec_v, cand_v = (np.array(v, dtype=float) for v in zip(*both))
-            diff = cand_v - rec_v
-            total = rec_v.sum()
+            p = paired_difference(cand_v, rec_v)
             out.append({"env": env, "world": world, "recorded_planner": rec_planner,
                         "setting": {k: json.loads(v) for k, v in opts}, "planner": planner, "metric": metric,
-                        "pairs": len(both), "recorded": float(rec_v.mean()), "candidate": float(cand_v.mean()),
-                        "difference": float(diff.mean()), "difference_ci": list(bootstrap_mean(diff)),
-                        "relative": float(cand_v.sum() / total - 1.0) if total else None,
-                        "relative_ci": list(bootstrap_ratio(cand_v, rec_v)) if total else None})
+                        "pairs": p["pairs"], "recorded": p["base_mean"], "candidate": p["candidate_mean"],
+                        "difference": p["difference"], "difference_ci": p["difference_ci"],
+                        "relative": p["relative"], "relative_ci": p["relative_ci"]})
     return out
 
 

@@ -24,8 +24,8 @@ from typing import Any
 import numpy as np
 
 from ink.bench import at_least_one
-from ink.config import group_options
 from ink.bench.continuous import run_layout
+from ink.config import group_option_names
 from ink.loop.outcome import Outcome
 
 CLASSES: dict[str, tuple[tuple[int, int], tuple[int, int]]] = {
@@ -94,7 +94,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--seed0", type=int, default=0, help="first seed (training selects snapshots on seed0=500000, apart from these)")
     ap.add_argument("--planner", default="dstar")
     ap.add_argument("--checkpoint", help="the ant's checkpoint (a name or a path; default: the shipped one)")
-    ap.add_argument("--lowlevel", choices=[o for o in group_options("lowlevel").split(", ") if o != "scripted"],
+    ap.add_argument("--lowlevel", choices=[o for o in group_option_names("lowlevel") if o != "scripted"],
                     help="default: lowlevel=ant (the ant with its recovery); ant_steady: the stage-5 ant, deterministic")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a Hydra override for every run")
     ap.add_argument("--large", nargs="+", default=[], help="also random pairs in these layouts, e.g. gr_medium gr_large")

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from ink.bench import at_least_one
-from ink.config import group_options
+from ink.config import group_option_names
 from ink.bench.symbolic import PRIOR_PLANNERS
 from ink.build import build
 from ink.compose import command, compose, parse_overrides
@@ -271,9 +271,10 @@ def paired_lines(rows: list[dict[str, Any]]) -> list[str]:
             continue
         p = paired_difference(*map(np.array, zip(*both)))
         r["paired_with"] = {"planner": base["planner"], "metric": "first_goal_samples", **p}
+        lo, hi = p["relative_ci"]
         lines.append(f"{r['planner']} vs {base['planner']} ({r['env']} {r['layout']}, {p['pairs']} of {r['runs']} runs "
-                     f"paired, both reached): samples to the first goal {p['ratio']:.3f}x [{p['ratio_ci'][0]:.3f}, "
-                     f"{p['ratio_ci'][1]:.3f}] of {base['planner']}'s, mean difference {p['difference']:+.1f} "
+                     f"paired, both reached): samples to the first goal {1 + p['relative']:.3f}x [{1 + lo:.3f}, "
+                     f"{1 + hi:.3f}] of {base['planner']}'s, mean difference {p['difference']:+.1f} "
                      f"[{p['difference_ci'][0]:+.1f}, {p['difference_ci'][1]:+.1f}] ({p['candidate_mean']:.1f} vs "
                      f"{p['base_mean']:.1f}); fewer on {p['lower']}, more on {p['higher']}, equal on {p['equal']} "
                      f"(sign test p = {p['sign_test_p']:.3f}; 95% bootstrap intervals)")
@@ -284,7 +285,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--env", default="pointenv", choices=["pointenv", "pointmaze", "antmaze"])
     ap.add_argument("--layouts", nargs="+", default=["four_rooms", "medium", "hard"])
     ap.add_argument("--planner", nargs="+", default=["dstar"])
-    ap.add_argument("--lowlevel", choices=group_options("lowlevel").split(", "), help="default: the env's (conf/)")
+    ap.add_argument("--lowlevel", choices=group_option_names("lowlevel"), help="default: the env's (conf/)")
     ap.add_argument("--seeds", type=at_least_one, default=5, help="runs per pair, seeds 1000 i + pair")
     ap.add_argument("--pairs", type=at_least_one, default=10, help="random start-goal pairs")
     ap.add_argument("--goals", type=int, default=75, help="random goals of experience before the repeat")

@@ -41,14 +41,17 @@ def sign_test(lower: int, higher: int) -> float:
 
 
 def paired_difference(cand: np.ndarray, base: np.ndarray) -> dict[str, Any]:
-    """``cand`` against ``base``, pair by pair: the ratio of the totals with its interval, the mean
-    difference with its interval, on how many pairs ``cand`` is lower, higher or equal, and the
-    sign test's p-value of that split."""
+    """``cand`` against ``base``, pair by pair: the relative change of the total (sum(cand) /
+    sum(base) - 1, None when the base sums to 0) with its interval, the mean difference with its
+    interval, on how many pairs ``cand`` is lower, higher or equal, and the sign test's p-value of
+    that split."""
     cand, base = np.asarray(cand, dtype=float), np.asarray(base, dtype=float)
     diff = cand - base
-    lo, hi = bootstrap_ratio(cand, base)
+    total = base.sum()
+    lower, higher = int((diff < 0).sum()), int((diff > 0).sum())
     return {"pairs": len(diff), "base_mean": float(base.mean()), "candidate_mean": float(cand.mean()),
-            "ratio": float(cand.sum() / base.sum()), "ratio_ci": [1.0 + lo, 1.0 + hi],
+            "relative": float(cand.sum() / total - 1.0) if total else None,
+            "relative_ci": list(bootstrap_ratio(cand, base)) if total else None,
             "difference": float(diff.mean()), "difference_ci": list(bootstrap_mean(diff)),
-            "lower": int((diff < 0).sum()), "higher": int((diff > 0).sum()), "equal": int((diff == 0).sum()),
-            "sign_test_p": sign_test(int((diff < 0).sum()), int((diff > 0).sum()))}
+            "lower": lower, "higher": higher, "equal": len(diff) - lower - higher,
+            "sign_test_p": sign_test(lower, higher)}

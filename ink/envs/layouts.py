@@ -149,16 +149,21 @@ def quiet_gymnasium_robotics() -> None:
         del notes[version]
 
 
-def gr_layout(name: str) -> Layout:
-    """A gymnasium-robotics standard maze without its outer wall, with its standard pair as cells
-    (x, y up) of that interior."""
+def gr_interior(map_name: str) -> np.ndarray:
+    """The walls ``[y, x]`` (y up) of gymnasium-robotics' map ``map_name`` (e.g. ``LARGE_MAZE``) inside
+    its outer wall, read from the installed package."""
     quiet_gymnasium_robotics()
     from gymnasium_robotics.envs.maze import maps
 
-    rows = getattr(maps, GR_MAPS[name])
-    inner = [[int(c == 1) for c in row[1:-1]] for row in rows[1:-1]]
-    walls = np.array(inner[::-1], dtype=bool)
-    h = len(inner)
+    rows = getattr(maps, map_name)
+    return np.array([[c == 1 for c in row[1:-1]] for row in rows[1:-1]][::-1], dtype=bool)
+
+
+def gr_layout(name: str) -> Layout:
+    """A gymnasium-robotics standard maze without its outer wall, with its standard pair as cells
+    (x, y up) of that interior."""
+    walls = gr_interior(GR_MAPS[name])
+    h = walls.shape[0]
 
     def cell(rowcol: tuple[int, int]) -> Cell:
         return (rowcol[1] - 1, h - rowcol[0])
@@ -183,14 +188,11 @@ def gr_family(shape: tuple[int, int]) -> tuple[np.ndarray, list[str]]:
     cell (a maze already on it is exact) and in its four mirror images (as is, left-right,
     up-down, both: the symmetries that keep a non-square grid's shape). Duplicates are dropped.
     Returns ``bool[n, H, W]`` walls and one label per world, e.g. ``LARGE_MAZE flipped lr``."""
-    quiet_gymnasium_robotics()
-    from gymnasium_robotics.envs.maze import maps
-
     h, w = shape
     worlds: list[np.ndarray] = []
     labels: list[str] = []
     for name in GR_FAMILY:
-        inner = np.array([[c == 1 for c in row[1:-1]] for row in getattr(maps, name)[1:-1]], dtype=bool)[::-1]
+        inner = gr_interior(name)
         rows = np.arange(h) * inner.shape[0] // h
         cols = np.arange(w) * inner.shape[1] // w
         fitted = inner[np.ix_(rows, cols)]
