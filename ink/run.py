@@ -57,45 +57,50 @@ def discard_run_dir(out_dir: Path, trace_path: Path) -> None:
             pass
 
 
-_STARTED = False
+_STARTED = False  # a job began: an interrupt from here on is after Hydra composed the run's config
 
 
 def job(cfg: DictConfig) -> int:
     """One run; returns its exit status. User errors print one or two lines; a bug re-raises
-    (its traceback is shown) after the trace has recorded it as ``error``."""
+    (its traceback is shown) after the trace has recorded it as ``error``. Ctrl-C and SIGTERM raise
+    where the run is (noted, not raised, while Hydra composed it and while the trace is published)."""
     global _STARTED
     _STARTED = True
     out_dir = Path(HydraConfig.get().runtime.output_dir)
     trace_path = out_dir / str(cfg.trace_name)
-    signal.signal(signal.SIGTERM, O.on_signal)
-    try:
-        run, results = record(cfg, trace_path)
-        info = summary(run, results)
-        print(f"{cfg.planner.name} on {cfg.env.name}: {info}")
-        (out_dir / "result.json").write_text(json.dumps(info))
-        return O.run_exit_code([r.outcome for r in results])
-    except USER_ERRORS as exc:
-        if getattr(exc, "before_run", False):  # nothing ran: no trace, no empty run directory
-            discard_run_dir(out_dir, trace_path)
-            print(f"error: {user_error(exc)} (no trace written)", file=sys.stderr)
-        else:  # e.g. a search past its budget: the trace records the goal as 'error' with this message
-            print(f"error: {user_error(exc)} (the trace records the goal as 'error')", file=sys.stderr)
-        return O.EXIT_USAGE
-    except O.Interrupted as exc:
-        print(f"interrupted by {signal.Signals(exc.signum).name}", file=sys.stderr)
-        return O.signal_exit(exc.signum)
-    except KeyboardInterrupt:
-        print("interrupted by SIGINT", file=sys.stderr)
-        return O.signal_exit(signal.SIGINT)
-    finally:
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)
-        if trace_path.exists():
-            latest = publish(trace_path, Path(str(cfg.logs_dir)))
-            print(f"trace: {trace_path} (latest: {latest})")
-            if cfg.get("rrd"):
-                from replay.view import view
+    with O.raising_interrupts():
+        try:
+            O.raise_pending()  # one noted while Hydra composed this job's config
+            run, results = record(cfg, trace_path)
+            info = summary(run, results)
+            print(f"{cfg.planner.name} on {cfg.env.name}: {info}")
+            (out_dir / "result.json").write_text(json.dumps(info))
+            return O.run_exit_code([r.outcome for r in results])
+        except USER_ERRORS as exc:
+            if getattr(exc, "before_run", False):  # nothing ran: no trace, no empty run directory
+                discard_run_dir(out_dir, trace_path)
+                print(f"error: {user_error(exc)} (no trace written)", file=sys.stderr)
+            else:  # e.g. a search past its budget: the trace records the goal as 'error' with this message
+                print(f"error: {user_error(exc)} (the trace records the goal as 'error')", file=sys.stderr)
+            return O.EXIT_USAGE
+        except KeyboardInterrupt as exc:  # O.Interrupted (Ctrl-C or SIGTERM), or a KeyboardInterrupt of Python's
+            signum = getattr(exc, "signum", signal.SIGINT)
+            if not trace_path.exists():
+                discard_run_dir(out_dir, trace_path)
+                print(f"interrupted by {signal.Signals(signum).name} before the run began: no trace written "
+                      "(logs/run.mcap is still the previous run's)", file=sys.stderr)
+            else:
+                print(f"interrupted by {signal.Signals(signum).name}", file=sys.stderr)
+            return O.signal_exit(signum)
+        finally:
+            with O.deferred_interrupts():  # logs/run.mcap is refreshed whole; a signal now stops what follows
+                if trace_path.exists():
+                    latest = publish(trace_path, Path(str(cfg.logs_dir)))
+                    print(f"trace: {trace_path} (latest: {latest})")
+                    if cfg.get("rrd"):
+                        from replay.view import view
 
-                view(str(latest), save=str(latest.with_suffix(".rrd")))
+                        view(str(latest), save=str(latest.with_suffix(".rrd")))
 
 
 @hydra.main(version_base=None, config_path="../conf", config_name="config")
@@ -119,18 +124,28 @@ def _main(cfg: DictConfig) -> None:
 
 def main() -> None:
     """Entry point: config errors exit 2 with one line (Hydra's own, for a wrong type or an
-    unknown key, included); a sweep exits 1 if any job did not reach every goal."""
+    unknown key, included); a sweep exits 1 if any job did not reach every goal. Ctrl-C and SIGTERM
+    exit 128 + the signal with one line, whenever they come."""
     signal.signal(signal.SIGPIPE, signal.SIG_DFL)  # `python -m ink.run | head` ends quietly
-    signal.signal(signal.SIGINT, O.on_signal)  # Ctrl-C and SIGTERM raise O.Interrupted where the run is
-    signal.signal(signal.SIGTERM, O.on_signal)
     try:
-        _cli()
-    except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM before a run opened its trace (job() handles the rest)
-        _before_start(getattr(exc, "signum", signal.SIGINT))
+        with O.deferred_interrupts():  # while configs compose; job() raises them where the run is
+            _cli()
+        O.raise_pending()  # one that came after the last job, while Hydra finished
+    except KeyboardInterrupt as exc:
+        signum = getattr(exc, "signum", signal.SIGINT)
+        if not _STARTED:
+            _before_start(signum)
+        print(f"interrupted by {signal.Signals(signum).name} after the run ended "
+              "(its trace is complete; logs/run.mcap is this run's)", file=sys.stderr)
+        sys.exit(O.signal_exit(signum))
+    finally:  # the process exits with the run's status: a signal while Python shuts down changes nothing
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
 
 def _cli() -> None:
     problem = config_error(sys.argv[1:])
+    O.raise_pending()  # Ctrl-C while the overrides were checked: before Hydra makes a run directory
     if problem:
         print(f"error: {problem}\n(`python -m ink.run --help` lists the config groups and keys)", file=sys.stderr)
         sys.exit(O.EXIT_USAGE)
@@ -139,6 +154,7 @@ def _cli() -> None:
         _main()
     except SystemExit as exc:
         if exc.code == 1 and not _STARTED:
+            O.raise_pending()  # Hydra's composition, cut short by a signal, said it failed
             sys.exit(O.EXIT_USAGE)
         raise
     if {"-m", "--multirun"} & set(sys.argv[1:]):

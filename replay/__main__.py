@@ -143,7 +143,12 @@ def cli() -> None:
     import signal
 
     signal.signal(signal.SIGPIPE, signal.SIG_DFL)  # `python -m replay t.mcap | head` ends quietly
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except KeyboardInterrupt:  # Ctrl-C: replay only reads traces
+        print("interrupted by SIGINT: the traces are unchanged; an --out or --save file may be missing or partial",
+              file=sys.stderr)
+        sys.exit(130)
 
 
 if __name__ == "__main__":

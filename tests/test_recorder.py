@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from ink.trace import read_trace
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -93,6 +95,69 @@ def test_an_interrupt_during_start_up_is_one_line(tmp_path):
             continue
         assert proc.returncode == code and "Traceback" not in err and len(err.strip().splitlines()) <= 2, err
         assert "interrupted by" in err
+
+
+# `python -m ink.run` with a signal sent to itself at one point of its life; a library that gets the
+# interrupt's exception turns it into another (OmegaConf did, mid-composition: an AttributeError
+# that Hydra then reported as a config error, exit 2)
+_SIGNAL_AT = """
+import os, runpy, signal, sys
+import hydra._internal.config_loader_impl as loader
+import ink.record
+
+when, signum = sys.argv[1], getattr(signal, sys.argv[2])
+calls = []
+
+def send():
+    try:
+        os.kill(os.getpid(), signum)
+        sum(range(10000))  # the handler runs here
+    except KeyboardInterrupt:
+        raise RuntimeError("an interrupt's exception, lost inside a library") from None
+
+load = loader.ConfigLoaderImpl.load_configuration
+def loading(self, *args, **kwargs):
+    calls.append(1)
+    if when == f"compose{len(calls)}":
+        send()
+    return load(self, *args, **kwargs)
+loader.ConfigLoaderImpl.load_configuration = loading
+
+publish = ink.record.publish
+def publishing(*args):
+    latest = publish(*args)
+    if when == "published":
+        send()
+    return latest
+ink.record.publish = publishing
+
+sys.argv = ["ink.run", *sys.argv[3:]]
+runpy.run_module("ink.run", run_name="__main__", alter_sys=True)
+"""
+
+
+@pytest.mark.parametrize("when", ["compose1", "compose2", "compose3", "published"])
+def test_an_interrupt_at_any_point_is_honoured_and_tells_the_truth(tmp_path, when):
+    # compose1: while ink.run checks the overrides; compose2/3: while Hydra composes the job's config;
+    # published: just after logs/run.mcap was refreshed with the (complete, reached) run
+    import signal
+
+    (tmp_path / "run.mcap").write_bytes(b"an older, unrelated run")
+    for name, code in (("SIGINT", 130), ("SIGTERM", 143)):
+        res = subprocess.run([sys.executable, "-c", _SIGNAL_AT, when, name, f"logs_dir={tmp_path}"], cwd=ROOT,
+                             capture_output=True, text=True, timeout=120)
+        err = res.stderr.strip()
+        assert res.returncode == code and "Traceback" not in err and len(err.splitlines()) == 1, (when, name, err)
+        assert err.startswith(f"interrupted by {name}"), err
+        if when == "published":
+            assert "after the run ended" in err
+            episodes = read_trace(tmp_path / "run.mcap").on("/episode")
+            assert episodes[-1].outcome == "reached"
+        else:
+            assert "before the run began: no trace written" in err
+            assert (tmp_path / "run.mcap").read_bytes() == b"an older, unrelated run"
+            assert not list(tmp_path.rglob("trace.mcap")) and not list(tmp_path.rglob(".hydra"))
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # (this process: untouched)
 
 
 def test_a_usage_error_says_no_trace_was_written_and_leaves_no_run_directory(tmp_path):

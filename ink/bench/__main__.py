@@ -22,6 +22,9 @@ def main() -> None:
     except USER_ERRORS as exc:
         print(f"error: {user_error(exc)}", file=sys.stderr)
         sys.exit(2)
+    except KeyboardInterrupt:  # Ctrl-C: the table and --out come at the end, so nothing was written
+        print("interrupted by SIGINT before the bench finished: no table, nothing written to --out", file=sys.stderr)
+        sys.exit(130)
 
 
 if __name__ == "__main__":

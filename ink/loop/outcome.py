@@ -7,8 +7,8 @@ with the code of the first goal that was not.
 from __future__ import annotations
 
 import signal
-from collections.abc import Iterator
-from contextlib import contextmanager
+from collections.abc import Callable, Iterator
+from contextlib import AbstractContextManager, contextmanager
 from enum import StrEnum
 
 
@@ -60,17 +60,33 @@ def on_signal(signum: int, _frame: object) -> None:
 
 
 @contextmanager
-def deferred_interrupts() -> Iterator[None]:
-    """Ctrl-C and SIGTERM are noted, not raised, inside this block (a file being set up is not left
-    half-made); the next :func:`raise_pending` raises them."""
+def _interrupts_handled_by(handler: Callable[[int, object], None]) -> Iterator[None]:
+    """Ctrl-C and SIGTERM go to ``handler`` inside this block; the handlers before it come back after."""
     previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
     for s in previous:
-        signal.signal(s, lambda signum, _frame: _pending.append(int(signum)))
+        signal.signal(s, handler)
     try:
         yield
     finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
+        for s, handler_before in previous.items():
+            signal.signal(s, handler_before)
+
+
+def _note(signum: int, _frame: object) -> None:
+    _pending.append(int(signum))
+
+
+def deferred_interrupts() -> AbstractContextManager[None]:
+    """Ctrl-C and SIGTERM are noted, not raised, inside this block (a file being set up is not left
+    half-made; Hydra and OmegaConf, composing a config, are not cut off mid-way: an exception raised
+    there can come out as another, a config error); the next :func:`raise_pending` raises them."""
+    return _interrupts_handled_by(_note)
+
+
+def raising_interrupts() -> AbstractContextManager[None]:
+    """Ctrl-C and SIGTERM raise :class:`Interrupted` where the run is, inside this block (the run
+    itself: its loop records the goal as ``interrupted``)."""
+    return _interrupts_handled_by(on_signal)
 
 
 def raise_pending() -> None:
