@@ -12,6 +12,8 @@ wherever the run is built.
 
 from __future__ import annotations
 
+import functools
+
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -240,10 +242,16 @@ def prior_belief(name: str, env_name: str, shape: tuple[int, int], start: Cell, 
         except ValueError as exc:
             raise C.ConfigError(f"planner.belief={name}: no world fits the task: {exc}") from None
     if not fits.all():
-        print(f"planner.belief={name}: {int((~fits).sum())} of {len(belief)} worlds wall the start {start} or the goal "
-              f"{goal} or cut them apart; BWTS reasons over the other {int(fits.sum())}", file=sys.stderr)
+        _note_once(f"planner.belief={name}: {int((~fits).sum())} of {len(belief)} worlds wall the start {start} or the "
+                   f"goal {goal} or cut them apart; BWTS reasons over the other {int(fits.sum())}")
         belief = belief.subset(np.flatnonzero(fits))
     return belief
+
+
+@functools.cache
+def _note_once(line: str) -> None:
+    """A line on stderr, once a process (a bench builds the same task's prior for each seed)."""
+    print(line, file=sys.stderr)
 
 
 def search_progress(desc: str, budget: int) -> Callable[[int, int], None]:

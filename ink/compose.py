@@ -21,6 +21,7 @@ from ink.envs.layouts import LayoutError
 from ink.planners.exact import BudgetExceeded
 
 CONF_DIR = C.CONF_DIR
+compose = C.compose  # the composed config of `python -m ink.run OVERRIDES...` (it lives beside the schemas)
 MAZE_ENVS = ("pointenv", "pointmaze", "antmaze")
 #: the errors a user can fix (a value, a file, a world, a checkpoint; Hydra's composition errors):
 #: one or two lines, exit 2
@@ -41,18 +42,6 @@ def user_error(exc: Exception) -> str:
     if exc.__cause__ is not None:  # e.g. "Error merging override x=abc" <- "Value 'abc' ... Float"
         msg += f": {str(exc.__cause__).splitlines()[0]}"
     return msg
-
-
-def compose(overrides: Sequence[str] = (), config_name: str = "config") -> DictConfig:
-    """The config ``python -m ink.run OVERRIDES...`` would run with (Hydra's compose API over ``conf/``)."""
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-
-    if GlobalHydra.instance().is_initialized():  # e.g. inside a Hydra app: compose beside it
-        return hydra_compose(config_name, overrides=list(overrides))
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
-        return hydra_compose(config_name, overrides=list(overrides))
 
 
 def config_error(args: list[str], config_name: str = "config") -> str | None:

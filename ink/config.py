@@ -9,16 +9,19 @@ selects its schema with ``defaults: [/schema/<group>/<name>@_here_, _self_]``.
 :class:`ConfigError` is a user error: ``ink.run`` prints it in one or two lines, without a
 traceback, and exits with :data:`ink.loop.outcome.EXIT_USAGE`.
 
-Every schema is in this one module (about 485 lines): every key a user can set, its type and its
-check, read in one place beside ``conf/``'s values.
+Every schema is in this one module (about 510 lines): every key a user can set, its type and its
+check, read in one place beside ``conf/``'s values; :func:`compose` composes ``conf/`` with them as a
+run does, and :func:`planner_conf` gives one planner's settings from that composition.
 """
 
 from __future__ import annotations
 
+import functools
+
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar, Optional, Union
+from typing import Any, ClassVar, Optional, Sequence, Union
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
@@ -461,18 +464,35 @@ class TrainRunConfig:
 
 def planner_conf(name: str, **changes: Any) -> Any:
     """``planner=NAME``'s schema object with ``conf/planner/NAME.yaml``'s values (the one place they
-    live) and ``changes`` applied, every value checked: how code outside a run (tests, notebooks,
-    ``ink.planners.make_planner``) gets a planner's settings."""
+    live; composed by Hydra as a run composes them) and ``changes`` applied, every value checked:
+    how code outside a run (tests, notebooks, ``ink.planners.make_planner``) gets a planner's settings."""
     schemas = SCHEMAS["planner"]
     if name not in schemas:
         raise ConfigError(f"planner: unknown planner {name!r}; choose one of {', '.join(sorted(schemas))}")
-    values = OmegaConf.load(CONF_DIR / "planner" / f"{name}.yaml")
-    values.pop("defaults", None)
     try:
-        merged = OmegaConf.merge(OmegaConf.structured(schemas[name]), values, changes)
+        merged = OmegaConf.merge(_composed_planner(name), changes)
     except Exception as exc:  # an unknown key or a wrong type in changes
         raise ConfigError(f"planner={name}: {str(exc).splitlines()[0]}") from None
     return validate(merged)
+
+
+@functools.cache
+def _composed_planner(name: str) -> DictConfig:
+    """The ``planner`` node of ``python -m ink.run planner=NAME``'s config (composed once a name:
+    a merge leaves it as it is)."""
+    return compose([f"planner={name}"]).planner
+
+
+def compose(overrides: Sequence[str] = (), config_name: str = "config") -> DictConfig:
+    """The config ``python -m ink.run OVERRIDES...`` would run with (Hydra's compose API over ``conf/``)."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    if GlobalHydra.instance().is_initialized():  # e.g. inside a Hydra app: compose beside it
+        return hydra_compose(config_name, overrides=list(overrides))
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
+        return hydra_compose(config_name, overrides=list(overrides))
 
 
 def validate(cfg: DictConfig) -> Any:
@@ -488,4 +508,4 @@ def validate(cfg: DictConfig) -> Any:
 
 register()
 
-__all__ = ["ConfigError", "RunConfig", "TrainConfig", "TrainRunConfig", "planner_conf", "register", "validate"]
+__all__ = ["ConfigError", "RunConfig", "TrainConfig", "TrainRunConfig", "compose", "planner_conf", "register", "validate"]

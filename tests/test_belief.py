@@ -102,16 +102,22 @@ def test_the_gr_mazes_prior_holds_the_true_maze_and_its_mirror_images(layout):
     assert 9 <= len(b) <= 12  # three mazes, four mirror images each, less those a mirror leaves unchanged
 
 
-def test_a_prior_keeps_only_the_worlds_the_task_can_be_in():
+def test_a_prior_keeps_only_the_worlds_the_task_can_be_in(capsys):
     """planner.belief=gr_mazes with a pair whose cells some stretched mazes wall: the planner's set is
     exactly the worlds where the pair is free and joined, as the layout's own check finds them."""
     from ink.build import build
     from ink.compose import compose
     from ink.envs.layouts import Layout, LayoutError
 
+    from ink.build import _note_once
+
     start, goal = (1, 0), (9, 3)
-    run = build(compose(["planner=bwts", "planner.belief=gr_mazes", "env=pointmaze", "env.layout=gr_large",
-                         "lowlevel=scripted", f"env.start=[{start[0]},{start[1]}]", f"env.goal=[{goal[0]},{goal[1]}]"]))
+    _note_once.cache_clear()
+    cfg = compose(["planner=bwts", "planner.belief=gr_mazes", "env=pointmaze", "env.layout=gr_large",
+                   "lowlevel=scripted", f"env.start=[{start[0]},{start[1]}]", f"env.goal=[{goal[0]},{goal[1]}]"])
+    run = build(cfg)
+    build(cfg)  # a bench's next seed: the same task, the same note, said once
+    notes = [ln for ln in capsys.readouterr().err.splitlines() if "planner.belief=gr_mazes" in ln]
     prior = named_belief("gr_mazes", (7, 10))
 
     def fits(walls):
@@ -125,3 +131,4 @@ def test_a_prior_keeps_only_the_worlds_the_task_can_be_in():
     assert 0 < len(expected) < len(prior)  # the pair rules some worlds out, not all
     assert list(run.planner.belief.labels) == expected
     assert "LARGE_MAZE" in expected  # the true maze is never dropped
+    assert len(notes) == 1 and f"BWTS reasons over the other {len(expected)}" in notes[0]
