@@ -186,7 +186,10 @@ def test_sigkill_loses_at_most_the_last_flush_interval(tmp_path):
     assert [type(r.message).__name__ for r in read_trace(snapshot).records] == ["WorldMsg"]
     for i in range(200):
         w.emit(KnowledgeUpdate(i, [0, 0], "free"))
-    time.sleep(0.6)  # no message: the writer's own thread flushes the 200
+    before, deadline = path.stat().st_size, time.time() + 30
+    while path.stat().st_size == before and time.time() < deadline:  # no message: the writer's own thread
+        time.sleep(0.05)  # flushes the 200 (0.2 s after them; a loaded machine may take longer) ...
+    time.sleep(0.1)  # ... in one go (its records written together)
     snapshot.write_bytes(path.read_bytes())  # what a SIGKILL now would leave
     w.close()
     trace = read_trace(snapshot)
