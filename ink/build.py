@@ -13,7 +13,6 @@ wherever the run is built.
 from __future__ import annotations
 
 import functools
-
 import sys
 from dataclasses import dataclass
 from pathlib import Path

@@ -79,7 +79,7 @@ def config_error(args: list[str], config_name: str = "config") -> str | None:
 
 def planner_names() -> set[str]:
     """The ``planner=`` choices of ``conf/planner/`` (the cell planners and SoRB's own loop)."""
-    return {p.stem for p in (CONF_DIR / "planner").glob("*.yaml")}
+    return set(C.group_option_names("planner"))
 
 
 def parse_overrides(items: list[str], planners: list[str]) -> dict[str, list[str]]:

@@ -17,7 +17,6 @@ run does, and :func:`planner_conf` gives one planner's settings from that compos
 from __future__ import annotations
 
 import functools
-
 import os
 from dataclasses import dataclass
 from pathlib import Path

@@ -17,10 +17,14 @@ import signal
 import sys
 
 
+def _not_begun(signum: int) -> str:
+    return (f"interrupted by {signal.Signals(signum).name} before the run began: no trace written "
+            "(logs/run.mcap is still the previous run's)")
+
+
 def _before_start(signum: int, _frame: object = None) -> None:
     """Ctrl-C or SIGTERM before a run opened its trace: one line, no traceback, 128 + the signal."""
-    print(f"interrupted by {signal.Signals(signum).name} before the run began: no trace written "
-          "(logs/run.mcap is still the previous run's)", file=sys.stderr)
+    print(_not_begun(signum), file=sys.stderr)
     sys.exit(128 + signum)
 
 
@@ -87,8 +91,7 @@ def job(cfg: DictConfig) -> int:
             signum = getattr(exc, "signum", signal.SIGINT)
             if not trace_path.exists():
                 discard_run_dir(out_dir, trace_path)
-                print(f"interrupted by {signal.Signals(signum).name} before the run began: no trace written "
-                      "(logs/run.mcap is still the previous run's)", file=sys.stderr)
+                print(_not_begun(signum), file=sys.stderr)
             else:
                 print(f"interrupted by {signal.Signals(signum).name}", file=sys.stderr)
             return O.signal_exit(signum)

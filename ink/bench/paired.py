@@ -8,7 +8,6 @@ pairs together; they are seeded, so a report reads the same each time it is prin
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -34,10 +33,10 @@ def bootstrap_ratio(cand: np.ndarray, rec: np.ndarray, resamples: int = 10_000, 
 def sign_test(lower: int, higher: int) -> float:
     """The exact two-sided sign test's p-value for ``lower`` pairs below and ``higher`` above (ties
     dropped): how often a fair coin splits as unevenly. Robust where a few long runs dominate a mean."""
-    n, k = lower + higher, min(lower, higher)
-    if n == 0:
-        return 1.0
-    return min(1.0, 2.0 * sum(math.comb(n, i) for i in range(k + 1)) / 2.0 ** n)
+    from scipy.stats import binomtest
+
+    n = lower + higher
+    return float(binomtest(lower, n).pvalue) if n else 1.0
 
 
 def paired_difference(cand: np.ndarray, base: np.ndarray) -> dict[str, Any]:
