@@ -249,7 +249,12 @@ def test_empty_benches_and_unwritable_outputs_are_refused_before_any_run(tmp_pat
                           (["continuous", "--pairs", "0"], "--pairs: must be >= 1"),
                           (["antmaze", "--seeds", "0"], "--seeds: must be >= 1"),
                           (["symbolic", "--goal", "99", "99"], "--goal 99 99: outside the 10x10 grid"),
-                          (["symbolic", "--out", "/dev/null/rows.json"], "/dev/null is not a directory")):
+                          (["symbolic", "--out", "/dev/null/rows.json"], "/dev/null is not a directory"),
+                          # the U's ends are 6 moves apart around its inner wall: no pair is 7 apart
+                          (["antmaze", "--classes", "--large", "u", "--min-distance", "7"],
+                           "no two free cells of u are that far apart along the maze (the farthest are 6 cells apart)"),
+                          (["continuous", "--env", "pointmaze", "--layouts", "u", "--min-distance", "7"],
+                           "(the farthest are 6 cells apart)")):
         res = bench(*args)
         assert res.returncode == 2 and message in res.stderr and "Traceback" not in res.stderr, (args, res.stderr)
         assert len(res.stderr.strip().splitlines()) <= 2, res.stderr

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from ink.bench import at_least_one
-from ink.bench.continuous import run_layout
+from ink.bench.continuous import pairs, run_layout
 from ink.config import group_option_names
 from ink.loop.outcome import Outcome
 
@@ -116,6 +116,8 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
         extra.append(f"lowlevel.checkpoint={args.checkpoint}")
     from ink.envs.layouts import load_layout
 
+    for layout in args.large:  # a --min-distance the maze cannot give fails here, before any run
+        pairs(layout, 1, None, min_distance=args.min_distance)
     standard = sum(load_layout(layout).pair is not None for layout in args.large)
     total = len(args.classes) * 2 * args.seeds + (len(args.large) + standard) * args.pairs * args.large_seeds
     with tqdm(total=total, desc="ant runs", unit="run") as bar:

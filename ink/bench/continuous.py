@@ -61,14 +61,20 @@ def pairs(layout: str, n: int, fixed: tuple[tuple[int, int], tuple[int, int]] | 
         return [fixed] * n
     rng = np.random.default_rng(0)
     if prior is None:
-        from ink.core.search import distance_field
+        from ink.config import ConfigError
+        from ink.core.search import UNREACHABLE, distance_field
 
         maze = load_layout(layout)
         free = maze.free_cells()
+        fields = {g: distance_field(maze.walls, g) for g in free} if min_distance else {}
+        farthest = max((int(f[f < UNREACHABLE].max()) for f in fields.values()), default=0)
+        if min_distance > farthest:
+            raise ConfigError(f"--min-distance {min_distance}: no two free cells of {layout} are that far apart along "
+                              f"the maze (the farthest are {farthest} cells apart)")
         out_pairs: list[tuple] = []
         while len(out_pairs) < n:
             s, g = (free[i] for i in rng.choice(len(free), 2, replace=False))
-            if not min_distance or distance_field(maze.walls, g)[s[1], s[0]] >= min_distance:
+            if not min_distance or fields[g][s[1], s[0]] >= min_distance:
                 out_pairs.append((s, g))
         return out_pairs
     from ink.core.belief import named_belief
@@ -367,6 +373,8 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
     fixed = (tuple(args.start), tuple(args.goal)) if args.start and args.goal else None
     if args.traces is not None:
         args.traces.mkdir(parents=True, exist_ok=True)
+    for lay in args.layouts if args.min_distance and fixed is None else []:  # an unreachable distance, here
+        pairs(lay, 1, None, min_distance=args.min_distance)
     for p in args.planner:  # a bad option fails here, in one line
         s, g = pairs(args.layouts[0], 1, fixed, args.prior)[0]
         lay, extra = with_prior(args.layouts[0], p, common + per_planner[p], args.prior)
