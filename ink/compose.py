@@ -9,6 +9,7 @@ The factory that builds a run from a composed config is :mod:`ink.build`.
 from __future__ import annotations
 
 import shlex
+from pathlib import Path
 from dataclasses import asdict
 from typing import Sequence
 
@@ -32,7 +33,17 @@ USER_ERRORS: tuple[type[Exception], ...] = (C.ConfigError, LayoutError, HydraExc
 
 def user_error(exc: Exception) -> str:
     """A user error in one line (Hydra's multi-line messages folded, its cause appended)."""
+    import re
+
     text = str(exc).split("Config search path")[0]
+    cause = str(exc.__cause__).splitlines()[0] if exc.__cause__ is not None else ""
+    hydra_unknown = re.match(r"Could not override '([^']+)'\. To append to your config use \+\S+ ?Key '[^']+' not in '([^']+)'",
+                             " ".join((text.replace("\n", " ").strip(), cause)))
+    if hydra_unknown:  # Hydra suggests the '+', which would add a key nothing reads
+        key, schema = hydra_unknown.groups()
+        fields = _schema_fields(schema)
+        return (f"{key}: not an option of {schema}" + (f" (its options: {', '.join(fields)})" if fields else "")
+                + "; check the spelling (`--help` lists every key)")
     lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
     msg = lines[0] if lines else type(exc).__name__
     if len(lines) > 1 and lines[1].startswith("Available options"):
@@ -42,6 +53,13 @@ def user_error(exc: Exception) -> str:
     if exc.__cause__ is not None:  # e.g. "Error merging override x=abc" <- "Value 'abc' ... Float"
         msg += f": {str(exc.__cause__).splitlines()[0]}"
     return msg
+
+
+def _schema_fields(name: str) -> list[str]:
+    import dataclasses
+
+    schema = getattr(C, name, None)
+    return [f.name for f in dataclasses.fields(schema)] if dataclasses.is_dataclass(schema) else []
 
 
 def config_error(args: list[str], config_name: str = "config") -> str | None:
@@ -75,6 +93,62 @@ def config_error(args: list[str], config_name: str = "config") -> str | None:
         except USER_ERRORS as exc:
             return user_error(exc)
     return None
+
+
+#: Hydra's launcher plugins and the extra of pyproject.toml that installs each
+LAUNCHER_EXTRAS = {"joblib": "sweeps", "ray": "ray", "submitit_slurm": "slurm", "submitit_local": "slurm"}
+SWEEP_FLAGS = ("-m", "--multirun")
+
+
+def flags_first(args: list[str]) -> list[str]:
+    """Hydra's ``-m`` / ``--multirun`` moved before the overrides, where Hydra's parser wants it
+    (``python -m ink.run planner=dstar,bwts -m`` is the same sweep as ``-m planner=dstar,bwts``)."""
+    return [a for a in args if a in SWEEP_FLAGS] + [a for a in args if a not in SWEEP_FLAGS]
+
+
+def _hydra_composed(overrides: Sequence[str]) -> DictConfig:
+    """The config with its ``hydra`` node, as ``python -m ink.run OVERRIDES`` composes it (hydra/
+    overrides included)."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
+        return hydra_compose("config", overrides=list(overrides), return_hydra_config=True)
+
+
+def launcher_error(overrides: Sequence[str]) -> str | None:
+    """A sweep's ``hydra/launcher=`` and ``hydra.launcher.*`` overrides checked before Hydra runs:
+    a launcher whose plugin is not installed names the extra that installs it."""
+    wanted = [o.split("=", 1)[1] for o in overrides if o.lstrip("+").startswith("hydra/launcher=")]
+    try:
+        _hydra_composed([o for o in overrides if o.lstrip("+~").startswith(("hydra/", "hydra."))])
+    except USER_ERRORS as exc:
+        name = wanted[-1] if wanted else ""
+        if name in LAUNCHER_EXTRAS and f"hydra/launcher/{name}" in str(exc):
+            return (f"hydra/launcher={name}: that launcher's Hydra plugin is not installed; install it with "
+                    f"pip install -e \".[{LAUNCHER_EXTRAS[name]}]\"")
+        return user_error(exc)
+    return None
+
+
+def pinned_sweep_dir(overrides: Sequence[str]) -> str:
+    """The sweep directory of ``python -m ink.run -m OVERRIDES``, resolved once, here: its
+    ``${now:}`` and ``${ink.pid:}`` are this process's. Passed on as a literal
+    ``hydra.sweep.dir=``, it keeps every job of a parallel sweep (joblib, Ray, Slurm workers, which
+    resolve the directory again in their own processes) in the one directory Hydra announces."""
+    from omegaconf import OmegaConf
+
+    cfg = _hydra_composed([o for o in overrides if o.startswith(("logs_dir=", "hydra.sweep.dir="))])
+    return str(OmegaConf.select(cfg, "hydra.sweep.dir"))
+
+
+def override_value(text: str) -> str:
+    """``text`` as a Hydra override value (quoted where Hydra's grammar needs it)."""
+    import re
+
+    if re.fullmatch(r"[\w./@:+-]+", text):
+        return text
+    return "'" + text.replace("\\", "\\\\").replace("'", "\\'") + "'"
 
 
 def planner_names() -> set[str]:
@@ -116,9 +190,23 @@ def train_config(cfg: DictConfig) -> C.TrainConfig:
         raise C.ConfigError(f"env={tc.env.name}: low levels are trained for the continuous envs {MAZE_ENVS}")
     if options["maze_eval_seeds"] and tc.env.name != "antmaze":
         raise C.ConfigError("train.maze_eval_seeds: the maze evaluation is the ant's (env=antmaze); use 0 for other envs")
+    if options["init_from"]:
+        from ink.lowlevel.policy import CHECKPOINT_DIR
+
+        _check_init_from(options["init_from"], options["algo"], CHECKPOINT_DIR)
     options["net"] = tuple(options["net"])
     options["arena_layouts"] = tuple(options["arena_layouts"])
     return C.TrainConfig(**options)
+
+
+def _check_init_from(name: str, algo: str, shipped: Path) -> None:
+    if algo != "ppo":
+        raise C.ConfigError("train.init_from: needs train.algo=ppo (the checkpoint holds PPO's actor)")
+    path = Path(name) if Path(name).suffix else shipped / f"{name}.pt"
+    if not path.is_file():
+        names = ", ".join(sorted(p.stem for p in shipped.glob("*.pt")))
+        raise C.ConfigError(f"train.init_from={name}: no checkpoint {path}; give a shipped checkpoint's name "
+                            f"({names}) or the path of a .pt file")
 
 
 def group_defaults(cfg: DictConfig) -> DictConfig:

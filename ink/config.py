@@ -26,6 +26,9 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
 
 TIE_ORDERS = "the four letters U, R, D, L in any order, e.g. URDL"
+#: BWTS's strategic rollouts: the targets a strategy heads for, and its sweep rules (ink.planners.rollouts)
+ROLLOUT_TARGETS = ("goal", "left_mid", "right_mid", "bottom_mid", "top_mid")
+ROLLOUT_SWEEPS = ("left", "right")
 
 
 class ConfigError(ValueError):
@@ -124,6 +127,10 @@ class BWTSConf:
                f"use null (InK-BWTS, generated belief sets), a prior (h, v, hv, w3) or a prior file; got {self.belief!r}")
         _check(len(self.rollout_targets) > 0 and len(self.rollout_sweeps) > 0, "planner.rollout_targets",
                "BWTS needs at least one rollout target and one sweep")
+        for key, given, known in (("rollout_targets", self.rollout_targets, ROLLOUT_TARGETS),
+                                  ("rollout_sweeps", self.rollout_sweeps, ROLLOUT_SWEEPS)):
+            bad = [v for v in given if v not in known]
+            _check(not bad, f"planner.{key}", f"unknown {', '.join(map(repr, bad))}; choose from {', '.join(known)}")
         _check(len(self.offsets) > 0 and min(self.offsets) >= 1, "planner.offsets",
                f"wall offsets must be >= 1 cell, got {list(self.offsets)}")
 
@@ -327,7 +334,9 @@ class RunConfig:
         _check(self.step_cap is None or self.step_cap >= 1, "step_cap",
                f"high-level actions per goal must be >= 1 (or null = 10 x cells), got {self.step_cap}")
         _check(self.seed >= 0, "seed", f"must be a non-negative integer, got {self.seed}")
-        _check(bool(self.trace_name) and "/" not in self.trace_name, "trace_name", "must be a file name, e.g. trace.mcap")
+        _check(self.trace_name.endswith(".mcap") and len(self.trace_name) > len(".mcap") and "/" not in self.trace_name
+               and "\\" not in self.trace_name and not self.trace_name.startswith("."), "trace_name",
+               f"must be a plain file name ending in .mcap (not hidden, no directory), e.g. trace.mcap; got {self.trace_name!r}")
         _check(_can_make_dir(self.logs_dir), "logs_dir",
                f"cannot make or write the directory {self.logs_dir!r} (a file is in its way, or no permission)")
 
@@ -499,10 +508,36 @@ def validate(cfg: DictConfig) -> Any:
     value check run; raises :class:`ConfigError` naming the key."""
     from omegaconf.errors import OmegaConfBaseException
 
+    unknown = unknown_keys(cfg)
+    if unknown:
+        key, schema, fields = unknown[0]
+        raise ConfigError(f"{key}: not an option of {schema} (its options: {', '.join(fields)}); "
+                          "check the spelling (`python -m ink.run --help` lists every key)")
     try:
         return OmegaConf.to_object(cfg)
     except OmegaConfBaseException as exc:  # e.g. a value missing from a user's own YAML
         raise ConfigError(str(exc).splitlines()[0]) from None
+
+
+def unknown_keys(node: Any, prefix: str = "") -> list[tuple[str, str, list[str]]]:
+    """Keys a schema does not have that ``+KEY=VALUE`` added to a structured config (Hydra lets
+    ``+`` append to any node; ``OmegaConf.to_object`` would drop them without a word): each as
+    (dotted key, what it is not an option of, that schema's fields)."""
+    import dataclasses
+
+    if not isinstance(node, DictConfig):
+        return []
+    out = []
+    schema = OmegaConf.get_type(node)
+    fields = [f.name for f in dataclasses.fields(schema)] if dataclasses.is_dataclass(schema) else None
+    for key in node.keys():
+        if fields is not None and key not in fields:
+            name = node.get("name") if "name" in fields else None
+            what = f"{prefix.rstrip('.')}={name}" if name and prefix else (prefix.rstrip(".") or "the run")
+            out.append((f"{prefix}{key}", f"{what} ({schema.__name__})", fields))
+        elif OmegaConf.is_dict(node._get_node(key)):
+            out += unknown_keys(node._get_node(key), f"{prefix}{key}.")
+    return out
 
 
 register()

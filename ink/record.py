@@ -6,6 +6,7 @@ record, the trace's metadata (config, versions, git, checkpoints), the run into 
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import os
 import shutil
@@ -133,12 +134,51 @@ def sha256(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def publish(trace_path: Path, logs_dir: Path) -> Path:
-    """Copy the trace to ``logs/run.mcap`` atomically (readers never see half a file; the jobs of a
-    parallel sweep each copy to a file of their own first, and the last to finish wins)."""
+def publish(trace_path: Path, logs_dir: Path, name: str = "run.mcap") -> Path:
+    """Copy the trace (or its ``.rrd`` view) to ``logs/run.mcap`` atomically (readers never see
+    half a file; the jobs of a parallel sweep each copy to a file of their own first, and the last
+    to finish wins). A copy that fails (a full disk) leaves no temporary file and raises OSError."""
     logs_dir.mkdir(parents=True, exist_ok=True)
-    latest = logs_dir / "run.mcap"
-    tmp = logs_dir / f".run.mcap.{os.getpid()}.tmp"
-    shutil.copyfile(trace_path, tmp)
-    os.replace(tmp, latest)
+    latest = logs_dir / name
+    tmp = logs_dir / f".{name}.{os.getpid()}.tmp"
+    try:
+        shutil.copyfile(trace_path, tmp)
+        os.replace(tmp, latest)
+    except OSError:
+        tmp.unlink(missing_ok=True)
+        raise
     return latest
+
+
+def held_up_to(trace_path: Path) -> int | None:
+    """The last step a (cut) trace holds, read back from the file; None when it holds no message."""
+    from ink.trace import TraceError, read_trace
+
+    try:
+        steps = [r.message.step for r in read_trace(trace_path).records]
+    except TraceError:
+        return None
+    return max(steps) if steps else None
+
+
+def logs_dir_problem(logs_dir: Path, need: int = 128 << 10) -> str | None:
+    """Why runs cannot write under ``logs_dir`` (it cannot be made, it is not writable, its disk
+    is full: ``need`` bytes free at least), in one line; None when they can. Makes the directory."""
+    try:
+        logs_dir.mkdir(parents=True, exist_ok=True)
+        probe = logs_dir / f".ink-probe.{os.getpid()}"
+        try:
+            with open(probe, "wb") as f:
+                f.write(b"\0" * 4096)
+                f.flush()
+                os.fsync(f.fileno())
+        finally:
+            probe.unlink(missing_ok=True)
+        free = shutil.disk_usage(logs_dir).free
+    except OSError as exc:
+        if exc.errno == errno.ENOSPC:
+            return f"logs_dir={logs_dir}: disk full (no space left on device): free some space or choose another logs_dir"
+        return f"logs_dir={logs_dir}: cannot write there ({exc.strerror or exc})"
+    if free < need:
+        return f"logs_dir={logs_dir}: disk full ({free // 1024} KB free): free some space or choose another logs_dir"
+    return None

@@ -18,8 +18,7 @@ import sys
 
 
 def _not_begun(signum: int) -> str:
-    return (f"interrupted by {signal.Signals(signum).name} before the run began: no trace written "
-            "(logs/run.mcap is still the previous run's)")
+    return f"interrupted by {signal.Signals(signum).name} before the run began: no trace written"
 
 
 def _before_start(signum: int, _frame: object = None) -> None:
@@ -33,6 +32,7 @@ if __name__ == "__main__":  # while Python still imports (a second or so)
     signal.signal(signal.SIGTERM, _before_start)
 
 import json
+import logging
 import shutil
 import time
 from pathlib import Path
@@ -42,9 +42,11 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
-from ink.compose import USER_ERRORS, compose, config_error, user_error
+from ink.compose import (SWEEP_FLAGS, USER_ERRORS, compose, config_error, flags_first, launcher_error, override_value,
+                         pinned_sweep_dir, user_error)
 from ink.loop import outcome as O
-from ink.record import publish, record, summary
+from ink.record import held_up_to, logs_dir_problem, publish, record, summary
+from ink.trace import EpisodeMsg, TraceWriteError
 
 
 def discard_run_dir(out_dir: Path, trace_path: Path) -> None:
@@ -67,22 +69,40 @@ _STARTED = False  # a job began: an interrupt from here on is after Hydra compos
 def job(cfg: DictConfig) -> int:
     """One run; returns its exit status. User errors print one or two lines; a bug re-raises
     (its traceback is shown) after the trace has recorded it as ``error``. Ctrl-C and SIGTERM raise
-    where the run is (noted, not raised, while Hydra composed it and while the trace is published)."""
+    where the run is (noted, not raised, while Hydra composed it and while the trace is published).
+    A trace that cannot be written (a full disk) stops the run at the first failed write."""
     global _STARTED
     _STARTED = True
     out_dir = Path(HydraConfig.get().runtime.output_dir)
     trace_path = out_dir / str(cfg.trace_name)
+    ends: list[EpisodeMsg] = []  # the goals' end records, for the reason a goal was not reached
+
+    def goal_ends(msg: object) -> None:
+        if isinstance(msg, EpisodeMsg) and msg.outcome != O.Outcome.RUNNING:
+            ends.append(msg)
+
+    publishing = True
     with O.raising_interrupts():
         try:
             O.raise_pending()  # one noted while Hydra composed this job's config
-            run, results = record(cfg, trace_path)
+            run, results = record(cfg, trace_path, goal_ends)
             info = summary(run, results)
             print(f"{cfg.planner.name} on {cfg.env.name}: {info}")
+            for end in ends:
+                if end.outcome in (O.Outcome.NO_PATH, O.Outcome.ERROR) and end.message:
+                    print(f"goal {end.goal_index}: {end.outcome}: {end.message}", file=sys.stderr)
             (out_dir / "result.json").write_text(json.dumps(info))
             return O.run_exit_code([r.outcome for r in results])
+        except TraceWriteError as exc:
+            logging.raiseExceptions = False  # Hydra's log file is on the same disk: its errors are not news
+            step = held_up_to(trace_path)
+            held = f"the trace holds the run up to step {step}" if step is not None else "the trace holds nothing readable"
+            print(f"error: {exc.reason} writing {trace_path}: the run stopped; {held}", file=sys.stderr)
+            return O.EXIT_TRACE
         except USER_ERRORS as exc:
             if getattr(exc, "before_run", False):  # nothing ran: no trace, no empty run directory
                 discard_run_dir(out_dir, trace_path)
+                publishing = False
                 print(f"error: {user_error(exc)} (no trace written)", file=sys.stderr)
             else:  # e.g. a search past its budget: the trace records the goal as 'error' with this message
                 print(f"error: {user_error(exc)} (the trace records the goal as 'error')", file=sys.stderr)
@@ -97,13 +117,25 @@ def job(cfg: DictConfig) -> int:
             return O.signal_exit(signum)
         finally:
             with O.deferred_interrupts():  # logs/run.mcap is refreshed whole; a signal now stops what follows
-                if trace_path.exists():
-                    latest = publish(trace_path, Path(str(cfg.logs_dir)))
-                    print(f"trace: {trace_path} (latest: {latest})")
-                    if cfg.get("rrd"):
-                        from replay.view import view
+                if publishing and trace_path.exists():
+                    _publish(cfg, trace_path)
 
-                        view(str(latest), save=str(latest.with_suffix(".rrd")))
+
+def _publish(cfg: DictConfig, trace_path: Path) -> None:
+    """``logs/run.mcap`` (and with ``rrd=true`` the view, beside the trace and as ``logs/run.rrd``)."""
+    logs_dir = Path(str(cfg.logs_dir))
+    try:
+        latest = publish(trace_path, logs_dir)
+    except OSError as exc:
+        print(f"trace: {trace_path} ({logs_dir / 'run.mcap'} not refreshed: {exc.strerror or exc})", file=sys.stderr)
+        return
+    print(f"trace: {trace_path} (latest: {latest})")
+    if cfg.get("rrd"):
+        from replay.view import view
+
+        rrd = trace_path.with_suffix(".rrd")  # each job's own: a sweep keeps every job's view
+        view(str(trace_path), save=str(rrd))
+        publish(rrd, logs_dir, "run.rrd")
 
 
 @hydra.main(version_base=None, config_path="../conf", config_name="config")
@@ -139,7 +171,7 @@ def main() -> None:
         if not _STARTED:
             _before_start(signum)
         print(f"interrupted by {signal.Signals(signum).name} after the run ended "
-              "(its trace is complete; logs/run.mcap is this run's)", file=sys.stderr)
+              "(its trace is complete and published)", file=sys.stderr)
         sys.exit(O.signal_exit(signum))
     finally:  # the process exits with the run's status: a signal while Python shuts down changes nothing
         signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -147,12 +179,26 @@ def main() -> None:
 
 
 def _cli() -> None:
-    problem = config_error(sys.argv[1:])
+    args = flags_first(sys.argv[1:])
+    problem = config_error(args)
+    sweep = bool(set(SWEEP_FLAGS) & set(args))
+    overrides = [a for a in args if not a.startswith("-")]
+    if not problem and sweep:
+        problem = launcher_error(overrides)
+    if not problem:
+        problem = logs_dir_problem(_logs_dir(overrides))
+        if problem:
+            print(f"error: {problem}", file=sys.stderr)
+            sys.exit(O.EXIT_TRACE if "disk full" in problem else O.EXIT_USAGE)
     O.raise_pending()  # Ctrl-C while the overrides were checked: before Hydra makes a run directory
     if problem:
         print(f"error: {problem}\n(`python -m ink.run --help` lists the config groups and keys)", file=sys.stderr)
         sys.exit(O.EXIT_USAGE)
-    started = time.time()
+    sweep_dir = None
+    if sweep:  # one directory for every job, whichever process or machine runs it
+        sweep_dir = Path(pinned_sweep_dir(overrides))
+        args = [a for a in args if not a.startswith("hydra.sweep.dir=")] + [f"hydra.sweep.dir={override_value(str(sweep_dir))}"]
+    sys.argv[1:] = args
     try:
         _main()
     except SystemExit as exc:
@@ -160,10 +206,10 @@ def _cli() -> None:
             O.raise_pending()  # Hydra's composition, cut short by a signal, said it failed
             sys.exit(O.EXIT_USAGE)
         raise
-    if {"-m", "--multirun"} & set(sys.argv[1:]):
-        failed = sweep_failures(_logs_dir(sys.argv[1:]), started)
+    if sweep_dir is not None:
+        failed = sweep_failures(sweep_dir)
         if failed:
-            print(f"sweep: {len(failed)} job(s) did not reach every goal: {', '.join(failed)}", file=sys.stderr)
+            print(f"sweep {sweep_dir}: {len(failed)} job(s) did not reach every goal: {', '.join(failed)}", file=sys.stderr)
             sys.exit(O.EXIT_ERROR)
 
 
@@ -172,16 +218,19 @@ def _logs_dir(overrides: list[str]) -> Path:
     return Path(given[-1] if given else str(compose([]).logs_dir))
 
 
-def sweep_failures(logs_dir: Path, since: float) -> list[str]:
-    """Jobs of the sweep started at ``since`` that exited non-zero (from their ``exit.json``)."""
+def sweep_failures(sweep_dir: Path) -> list[str]:
+    """The jobs of the sweep in ``sweep_dir`` that exited non-zero (from their ``exit.json``), and
+    those that left a job directory without one (a worker that died)."""
     out = []
-    for f in sorted((logs_dir / "multirun").glob("*/*/*/exit.json")):
-        if f.stat().st_mtime >= since - 1:
+    for d in sorted((p for p in sweep_dir.iterdir() if p.is_dir() and p.name != ".hydra"), key=lambda p: p.name):
+        f = d / "exit.json"
+        if f.is_file():
             job = json.loads(f.read_text())
             if job["exit"]:
                 out.append(f"{job['job']} (exit {job['exit']})")
+        elif any(d.iterdir()):
+            out.append(f"{d.name} (no exit.json: the job's process died)")
     return out
-
 
 if __name__ == "__main__":
     main()

@@ -34,28 +34,34 @@ def _summary(args: argparse.Namespace) -> int:
 
 
 def _compare(args: argparse.Namespace) -> int:
-    from ink.compose import parse_overrides
     from ink.versions import change_lines
     from replay import compare as C
     from replay import report as R
     from replay.rebuild import load, trace_paths
 
+    _outputs(("--out", args.out), ("--plot", args.plot), ("--save", args.save))
+    args.view = args.view or bool(args.save)  # --save is where the view goes
+    if args.view and not args.save:
+        _display_or_exit()
     records = [load(p) for p in trace_paths(args.traces)]
+    planners = args.planners or sorted({r.planner_name for r in records})
+    overrides = C.candidate_overrides(args.set, planners)  # unknown names, keys and values: exit 2, before any work
     for r in records:
-        for warning in (r.dropped_warning(), r.left_out()):
-            if warning:
-                print(warning, file=sys.stderr)
+        for warning in r.warnings():
+            print(warning, file=sys.stderr)
     for line in change_lines({r.path: r.trace.metadata.get("versions", {}) for r in records}):
         print(line, file=sys.stderr)
-    planners = args.planners or sorted({r.planner_name for r in records})
     modes = [m for m in C.MODES if m in args.modes]
     paths: dict | None = {} if args.view else None
-    rows = C.compare(records, planners, parse_overrides(args.set, planners), modes, args.lowlevel, paths=paths)
+    rows = C.compare(records, planners, overrides, modes, args.lowlevel, paths=paths)
     print(R.format_table(rows))
     failed = C.errors(rows)
     if failed:
-        print(f"error: {len(failed)} of {len(records) * len(planners) * len(modes)} candidate runs failed "
+        runs = len({(r.trace, r.planner, r.mode, tuple(r.candidate_options)) for r in rows if r.mode != "recorded"})
+        print(f"error: {len(failed)} of {runs} candidate runs failed "
               f"({', '.join(sorted({r.planner for r in failed}))}: the FAILED rows); the other rows stand", file=sys.stderr)
+    for line in R.open_loop_gaps(rows):
+        print(line)
     for line in R.format_paired(rows):
         print(line)
     divergences = R.divergence_lines(rows)
@@ -78,12 +84,35 @@ def _compare(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
+def _outputs(*flags: tuple[str, str | None]) -> None:
+    """Every output path checked before any work (a missing parent directory is made): one line, exit 2."""
+    from ink.bench import writable
+
+    for flag, path in flags:
+        writable(path, flag)
+
+
+def _display_or_exit() -> None:
+    """Opening rerun's viewer needs a display: without one, say what to do instead (exit 2) rather
+    than let the viewer fail after the work."""
+    import os
+
+    from ink.config import ConfigError
+
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise ConfigError("no display to open rerun's viewer on (DISPLAY and WAYLAND_DISPLAY are unset): add "
+                          "--save out.rrd and open that file with `rerun out.rrd` where there is a display")
+
+
 def _view(args: argparse.Namespace) -> int:
     from ink.config import ConfigError
     from replay.view import view
 
     if not args.play_seconds > 0:
         raise ConfigError(f"--play-seconds: must be > 0 seconds, got {args.play_seconds}")
+    _outputs(("--save", args.save))
+    if not args.save and not args.connect:
+        _display_or_exit()
     view(args.trace, save=args.save, connect=args.connect, play_seconds=args.play_seconds)
     return 0
 
@@ -92,6 +121,8 @@ def _reproduce(args: argparse.Namespace) -> int:
     from replay.reproduce import reproduce
 
     report = reproduce(args.trace, trace_out=args.trace_out)
+    for line in report.warnings:
+        print(line, file=sys.stderr)
     print(report.text())
     return 0 if report.identical else 1
 
@@ -113,7 +144,7 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--out", help="the rows as JSON (one per trace, goal, planner and mode; fields: docs/replay.md)")
     c.add_argument("--plot", help="a PNG, one panel per metric (agreement, steps, samples, bumps) with 95%% intervals")
     c.add_argument("--view", action="store_true", help="show the candidates' closed-loop paths in rerun")
-    c.add_argument("--save", help="with --view: write an .rrd instead of opening the viewer")
+    c.add_argument("--save", help="write the --view to this .rrd instead of opening the viewer (implies --view)")
     v = sub.add_parser("view", help="the rerun view of a trace")
     v.add_argument("trace")
     v.add_argument("--save", help="write the recording to this .rrd instead of opening the viewer")

@@ -66,6 +66,9 @@ class Row:
     options: dict[str, Any] = field(default_factory=dict)  # the options that vary over the compared traces
     bump_cells: list | None = None  # closed loop: the cells it bumped into, in order
     candidate_options: list[str] = field(default_factory=list)  # the --set overrides the candidate ran with
+    #: closed loop: where it ran: "grid" (the grid env), "abstraction" (a continuous run's maze as a
+    #: grid: steps and bumps) or "env" (the real env and the run's low level: samples too)
+    sim: str | None = None
 
 
 def _row(rec: Recorded, options: dict[str, Any], goal_index: int | None, planner: str, mode: str, **values: Any) -> Row:
@@ -167,7 +170,8 @@ def closed_loop(rec: Recorded, name: str, overrides: list[str], lowlevel: bool =
         cells = bump_cells(msgs)
         rows.append(_row(rec, options or {}, ep.goal_index, name, "closed_loop", outcome=r.outcome, steps=r.steps,
                          samples=r.samples if (lowlevel or not continuous) else None, bumps=len(cells), cstar=cstar,
-                         bump_cells=cells, candidate_options=list(overrides)))
+                         bump_cells=cells, candidate_options=list(overrides),
+                         sim="env" if lowlevel and continuous else "abstraction" if continuous else "grid"))
         if paths is not None:
             paths[(name, ep.goal_index)] = (r.path, cells)
     return rows
@@ -205,11 +209,60 @@ def _cstar(rec: Recorded) -> float | None:
         return None
 
 
+def candidate_overrides(items: list[str], planners: list[str]) -> dict[str, list[str]]:
+    """``--set`` items as each candidate's ``planner.KEY=VALUE`` overrides, checked before any work:
+    ``PLANNER.KEY=VALUE`` for one candidate, ``planner.KEY=VALUE`` for all; an item that applies to no
+    candidate, a key a candidate does not have or a bad value is a :class:`ConfigError` (a row
+    must never name a setting that did not run). Unknown candidate names are one too."""
+    from ink.compose import compose, planner_names
+    from ink.config import ConfigError, validate
+    from ink.planners import REGISTRY
+
+    unknown = [p for p in planners if p not in REGISTRY]
+    if unknown:
+        other = sorted(planner_names() - set(REGISTRY))
+        raise ConfigError(f"--planners {' '.join(unknown)}: not a planner that re-plans on the knowledge map; choose "
+                          f"from {', '.join(sorted(REGISTRY))}" + (f" ({', '.join(other)} plan otherwise)" if other else ""))
+    out: dict[str, list[str]] = {p: [] for p in planners}
+    for item in items:
+        key, sep, value = item.partition("=")
+        head, dot, rest = key.partition(".")
+        if not sep or not dot or not rest:
+            raise ConfigError(f"--set {item!r}: expected PLANNER.KEY=VALUE (e.g. bwts.iterations=2000) or "
+                              "planner.KEY=VALUE (every candidate)")
+        if head == "planner":
+            targets = planners
+        elif head in planner_names():
+            if head not in out:
+                raise ConfigError(f"--set {item!r}: {head} is not a candidate (--planners {' '.join(planners)})")
+            targets = [head]
+        else:
+            raise ConfigError(f"--set {item!r}: {head!r} is not a planner; use PLANNER.KEY=VALUE with PLANNER one of "
+                              f"{', '.join(planners)}, or planner.KEY=VALUE")
+        for p in targets:
+            out[p].append(f"planner.{rest}={value}")
+    for p, extra in out.items():  # a key the candidate lacks or a bad value fails here, in one line
+        if extra:
+            try:
+                validate(compose([f"planner={p}", *extra]))
+            except Exception as exc:  # noqa: BLE001 - Hydra's and the schema's errors alike
+                from ink.compose import user_error
+
+                raise ConfigError(f"--set for {p}: {user_error(exc)}") from None
+    return out
+
+
 def compare(records: list[Recorded], planners: list[str], overrides: dict[str, list[str]], modes=MODES,
             lowlevel: bool = False, progress: bool = True, paths: dict | None = None) -> list[Row]:
+    """The rows of every trace, candidate and mode. In closed loop the recorded planner is re-run
+    too, as recorded (no ``--set``), where it is not a candidate already: the paired differences
+    compare each candidate with it in the same mode, like with like."""
     rows: list[Row] = []
     options = varying_options(records)
-    jobs = [(i, p, m) for i in range(len(records)) for p in planners for m in modes]
+    jobs = [(i, p, m, overrides.get(p, [])) for i in range(len(records)) for p in planners for m in modes]
+    if "closed_loop" in modes:
+        jobs += [(i, r.planner_name, "closed_loop", []) for i, r in enumerate(records)
+                 if r.planner_name not in planners or overrides.get(r.planner_name)]
     bar = None
     if progress:
         from tqdm import tqdm
@@ -217,16 +270,17 @@ def compare(records: list[Recorded], planners: list[str], overrides: dict[str, l
         bar = tqdm(total=len(jobs), desc="replay compare", unit="run", leave=False)
     for rec, opts in zip(records, options):
         rows += recorded_rows(rec, opts)
-    for i, p, mode in jobs:
+    for i, p, mode, extra in jobs:
         rec, opts = records[i], options[i]
         try:
             if mode == "open_loop":
-                rows += open_loop(rec, p, overrides.get(p, []), opts)
+                rows += open_loop(rec, p, extra, opts)
             else:
-                rows += closed_loop(rec, p, overrides.get(p, []), lowlevel,
-                                    None if paths is None else paths.setdefault(rec.path, {}), opts)
+                rows += closed_loop(rec, p, extra, lowlevel,
+                                    None if paths is None or extra != overrides.get(p, []) else paths.setdefault(rec.path, {}),
+                                    opts)
         except Exception as exc:  # noqa: BLE001 - one candidate's failure is its row; the others go on
-            rows.append(_row(rec, opts, None, p, mode, error=error_line(exc), candidate_options=list(overrides.get(p, []))))
+            rows.append(_row(rec, opts, None, p, mode, error=error_line(exc), candidate_options=list(extra)))
         if bar is not None:
             bar.update(1)
     if bar is not None:
@@ -248,5 +302,5 @@ def rows_json(rows: list[Row]) -> list[dict[str, Any]]:
     return [asdict(r) for r in rows]
 
 
-__all__ = ["METRICS", "MODES", "Row", "closed_loop", "compare", "error_line", "errors", "open_loop", "recorded_rows",
+__all__ = ["METRICS", "MODES", "Row", "candidate_overrides", "closed_loop", "compare", "error_line", "errors", "open_loop", "recorded_rows",
            "rows_json", "varying_options"]

@@ -92,10 +92,16 @@ class Recorded:
         out = [ep for ep in self.episodes if not ep.finished]
         if not out:
             return ""
-        why = self.trace.warning.removeprefix("warning: ") if self.trace.truncated else f"{self.path}: interrupted"
         goals = ", ".join(f"{ep.goal_index} ({'cut off' if ep.end is None else ep.end.outcome})" for ep in out)
-        return (f"warning: {why}; {len(out)} unfinished goal{'s' if len(out) > 1 else ''} left out of the rows: "
-                f"goal {goals}")
+        return f"warning: {self.path}: {len(out)} unfinished goal{'s' if len(out) > 1 else ''} left out of the rows: goal {goals}"
+
+    def warnings(self) -> list[str]:
+        """Every line a command prints before using this trace: cut or corrupt (:attr:`Trace.warning`),
+        options this InK no longer has, goals left out; none for a whole, sound trace."""
+        lines = self.trace.warning.splitlines()
+        if self.trace.truncated and not self.episodes:
+            lines.append(f"warning: {self.path}: the trace holds no goal (only its start): nothing to compare or replay")
+        return [ln for ln in (*lines, self.dropped_warning(), self.left_out()) if ln]
 
     @property
     def planner_name(self) -> str:
@@ -149,23 +155,32 @@ def load(path: str | Path) -> Recorded:
 def trace_paths(items: list[str]) -> list[Path]:
     """Trace files from paths, globs and directories (a Hydra run or multirun directory: every
     ``*.mcap`` below it)."""
+    import sys
+
     out: list[Path] = []
     for item in items:
-        p = Path(item)
-        if p.is_dir():
-            out += sorted(q for q in p.rglob("*.mcap") if q.is_file())
-        elif any(ch in item for ch in "*?["):
-            out += sorted(Path(q) for q in glob.glob(item, recursive=True))
-        else:
-            out.append(p)
+        matches = [Path(q) for q in sorted(glob.glob(item, recursive=True))] if any(ch in item for ch in "*?[") else [Path(item)]
+        for p in matches:
+            if p.is_dir():
+                found = sorted(q for q in p.rglob("*.mcap") if q.is_file())
+                if not found and len(matches) > 1:  # one empty directory among a glob's: said, not fatal
+                    print(f"warning: {p}: no trace files in this directory; skipped", file=sys.stderr)
+                out += found
+            else:
+                out.append(p)
     if not out:
         raise TraceError(f"no trace files in {' '.join(items)}")
     return out
 
 
+#: planner settings that are the experiment's rather than one planner's: a candidate that has them
+#: runs with the recorded run's values unless ``--set`` changes them
+SHARED_SETTINGS = ("subgoals", "clearance", "tie")
+
+
 def make_planner_for(rec: Recorded, name: str, overrides: list[str], start: Cell, goal: Cell) -> Planner:
     """Planner ``name`` as the run's config builds it: the recorded planner with its recorded options,
-    any other with its ``conf/`` defaults; then ``overrides`` (``planner.KEY=VALUE``); the run's seed.
+    any other with its ``conf/`` defaults and the recorded :data:`SHARED_SETTINGS`; then ``overrides`` (``planner.KEY=VALUE``); the run's seed.
     A ``planner=`` option that does not plan on the knowledge map (SoRB plans over its replay
     buffer's states) cannot decide on a recorded map: a clear :class:`ConfigError`."""
     from ink.config import ConfigError
@@ -178,6 +193,8 @@ def make_planner_for(rec: Recorded, name: str, overrides: list[str], start: Cell
     layers = [base.planner]
     if name == rec.planner_name:
         layers.append(rec.config.planner)
+    else:  # the experiment's settings every path planner shares follow the recording
+        layers.append({k: rec.config.planner[k] for k in SHARED_SETTINGS if k in base.planner and k in rec.config.planner})
     layers.append(OmegaConf.from_dotlist(list(overrides)).get("planner", {}))
     base.planner = OmegaConf.merge(*layers)
     return build_planner(validate(base).planner, str(rec.config.env.name), rec.shape, start, goal,

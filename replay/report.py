@@ -71,19 +71,30 @@ def aggregate(rows: list[Row]) -> list[dict[str, Any]]:
     return out
 
 
+#: where a closed loop ran, as a paired line says it
+SIMS = {"grid": "closed loop in the grid world", "abstraction": "closed loop in the maze's symbolic abstraction",
+        "env": "closed loop in the env with the run's low level"}
+
+
+def is_baseline(r: Row) -> bool:
+    """The recorded planner re-run in closed loop as recorded (no ``--set``): what candidates pair with."""
+    return r.mode == "closed_loop" and r.planner == r.recorded_planner and not r.candidate_options
+
+
 def paired(rows: list[Row]) -> list[dict[str, Any]]:
     """Each closed-loop candidate other than the recorded planner as recorded (another planner, or it
-    with other options) against the recorded run, goal by goal (the same
-    trace and goal), per group and metric: the mean difference (candidate - recorded) with its 95%
-    bootstrap interval, and the relative change of the total with its interval."""
-    recorded = {(r.trace, r.goal_index): r for r in rows if r.mode == "recorded"}
+    with other options) against the recorded planner re-run in the same mode (like with like: a
+    continuous trace's symbolic closed loop is never paired with the real env's recorded run),
+    goal by goal (the same trace and goal), per group and metric: the mean difference (candidate -
+    recorded planner) with its 95% bootstrap interval, and the relative change of the total with
+    its interval."""
+    base = {(r.trace, r.goal_index, r.sim): r for r in rows if is_baseline(r) and r.error is None}
     groups: dict[tuple, list[tuple[Row, Row]]] = {}
     for r in rows:
-        if (r.mode == "closed_loop" and r.error is None and (r.planner != r.recorded_planner or r.candidate_options)
-                and (r.trace, r.goal_index) in recorded):
-            groups.setdefault(group_of(r), []).append((recorded[(r.trace, r.goal_index)], r))
+        if r.mode == "closed_loop" and r.error is None and not is_baseline(r) and (r.trace, r.goal_index, r.sim) in base:
+            groups.setdefault((*group_of(r), r.sim), []).append((base[(r.trace, r.goal_index, r.sim)], r))
     out = []
-    for (env, world, rec_planner, opts, planner, _mode), pairs in groups.items():
+    for (env, world, rec_planner, opts, planner, _mode, sim), pairs in groups.items():
         for metric in METRICS:
             both = [(getattr(a, metric), getattr(b, metric)) for a, b in pairs
                     if getattr(a, metric) is not None and getattr(b, metric) is not None]
@@ -93,9 +104,29 @@ def paired(rows: list[Row]) -> list[dict[str, Any]]:
             p = paired_difference(cand_v, rec_v)
             out.append({"env": env, "world": world, "recorded_planner": rec_planner,
                         "setting": {k: json.loads(v) for k, v in opts}, "planner": planner, "metric": metric,
-                        "pairs": p["pairs"], "recorded": p["base_mean"], "candidate": p["candidate_mean"],
+                        "sim": sim, "pairs": p["pairs"], "recorded": p["base_mean"], "candidate": p["candidate_mean"],
                         "difference": p["difference"], "difference_ci": p["difference_ci"],
                         "relative": p["relative"], "relative_ci": p["relative_ci"]})
+    return out
+
+
+def open_loop_gaps(rows: list[Row]) -> list[str]:
+    """One line per trace whose finished goals are not all in the open-loop rows (a goal with no
+    decision to re-decide: the agent began at its goal), so no goal drops out without a word."""
+    goals: dict[str, set] = {}
+    decided: dict[str, set] = {}
+    for r in rows:
+        if r.mode == "recorded":
+            goals.setdefault(r.trace, set()).add(r.goal_index)
+        elif r.mode == "open_loop" and r.error is None:
+            decided.setdefault(r.trace, set()).add(r.goal_index)
+    out = []
+    for trace, gs in goals.items():
+        if trace in decided and gs - decided[trace]:
+            missing = sorted(gs - decided[trace])
+            out.append(f"open loop: {trace}: {len(missing)} of {len(gs)} goals had no decision to re-decide (the "
+                       f"agent began at the goal) and are not in the open-loop rows: goal "
+                       f"{', '.join(map(str, missing[:10]))}{' ...' if len(missing) > 10 else ''}")
     return out
 
 
@@ -109,13 +140,14 @@ def format_table(rows: list[Row]) -> str:
 
     agg = aggregate(rows)
     show_setting = any(a["setting"] for a in agg)
+    sw = max([7] + [len(_setting_text(a["setting"])) for a in agg])
     pw = max([9] + [len(a["planner"]) for a in agg])
-    head = (f"{'env':<9} {'world':<11} {'recorded':<9} " + (f"{'setting':<18} " if show_setting else "")
+    head = (f"{'env':<9} {'world':<11} {'recorded':<9} " + (f"{'setting':<{sw}} " if show_setting else "")
             + f"{'planner':<{pw}} {'mode':<11} {'goals':>5} {'reached':>7} {'decisions':>9} {'agree':>6} {'s/decision':>10} "
             f"{'steps':>8} {'samples':>8} {'bumps':>6} {'C*':>7}")
     lines = [head, "-" * len(head)]
     for a in agg:
-        setting = f"{_setting_text(a['setting'])[:18]:<18} " if show_setting else ""
+        setting = f"{_setting_text(a['setting']):<{sw}} " if show_setting else ""
         lines.append(f"{a['env'][:9]:<9} {a['world'][:11]:<11} {a['recorded_planner'][:9]:<9} {setting}{a['planner']:<{pw}} "
                      f"{a['mode']:<11} {a['goals']:>5} {f(a['reached'], 'd'):>7} {f(a['decisions'], 'd'):>9} "
                      f"{f(a['agreement'], '.3f'):>6} {f(a['seconds_per_decision'], '.5f'):>10} {f(a['steps'], '.2f'):>8} "
@@ -127,7 +159,7 @@ def format_table(rows: list[Row]) -> str:
 
 
 def format_paired(rows: list[Row]) -> list[str]:
-    """One line per candidate, group and metric: 'bwts vs recorded dstar ...: samples -12.0% [-16.0%, -8.0%]'."""
+    """One line per candidate, group and metric: 'bwts vs dstar re-run (closed loop in ...): samples -12.0% [...]'."""
     lines = []
     for p in paired(rows):
         where = f"{p['env']} {p['world']}" + (f" {_setting_text(p['setting'])}" if p["setting"] else "")
@@ -136,7 +168,8 @@ def format_paired(rows: list[Row]) -> list[str]:
             lo, hi = p["relative_ci"]
             rel = f"{100 * p['relative']:+.1f}% [{100 * lo:+.1f}%, {100 * hi:+.1f}%] of the total, "
         lo, hi = p["difference_ci"]
-        lines.append(f"{p['planner']} vs recorded {p['recorded_planner']} ({where}, {p['pairs']} goals paired): "
+        lines.append(f"{p['planner']} vs {p['recorded_planner']} re-run ({SIMS.get(p['sim'], p['sim'])}; {where}, "
+                     f"{p['pairs']} goals paired): "
                      f"{p['metric']} {rel}mean difference {p['difference']:+.2f} [{lo:+.2f}, {hi:+.2f}] "
                      f"({p['candidate']:.1f} vs {p['recorded']:.1f}; 95% bootstrap intervals)")
     return lines
@@ -214,5 +247,5 @@ def plot(rows: list[Row], path: str) -> None:
     plt.close(fig)
 
 
-__all__ = ["aggregate", "grouped", "candidate", "divergence_lines", "format_paired",
+__all__ = ["aggregate", "grouped", "candidate", "divergence_lines", "format_paired", "is_baseline", "open_loop_gaps",
            "format_table", "group_of", "paired", "plot"]

@@ -31,14 +31,22 @@ class Report:
     # new_value, and both whole messages (recorded, new)
     first: dict[str, Any] | None
     differences: list[str] = field(default_factory=list)  # versions, commit, checkpoint that differ
+    #: why the trace holds only a prefix of its run (cut by a kill, or a chunk failing its CRC), or ""
+    cut: str = ""
+    warnings: list[str] = field(default_factory=list)  # the trace's own warnings (cut, corrupt, dropped)
 
     @property
     def identical(self) -> bool:
-        return self.first is None and self.old == self.new
+        """The recorded stream equals the re-run's (a cut trace: its recorded prefix does)."""
+        return self.first is None and (self.old == self.new or bool(self.cut) and self.new >= self.old)
 
     def text(self) -> str:
         lines = [f"reproduce {self.trace}: {self.old} messages recorded, {self.new} re-executed"]
-        if self.identical:
+        if self.cut and self.first is None and self.new >= self.old:
+            lines.append(f"  the trace is cut ({self.cut}): its {self.old} recorded messages are identical to the "
+                         f"re-run's first {self.old} (wall-clock seconds aside); the cut lost at least "
+                         f"{self.new - self.old} more, the rest of the goal it cut (the re-run stopped at that goal's end)")
+        elif self.identical:
             lines.append("  identical (wall-clock seconds aside)")
         elif self.first is not None:
             f = self.first
@@ -85,17 +93,39 @@ def _plain(msg: Any) -> dict[str, Any]:
     return d
 
 
+class _PrefixCovered(BaseException):
+    """The re-run of a cut trace has covered the recorded prefix and the goal it cut: stop it (not an
+    ``Exception``, so the agent loop does not record it as the goal's error)."""
+
+
 def reproduce(path: str | Path, trace_out: str | Path | None = None) -> Report:
+    """Re-execute the run of the trace at ``path`` and compare the streams. A cut trace (killed,
+    or read up to a chunk that fails its CRC) is compared over what it holds: the re-run stops at
+    the end of the goal the cut went through instead of running the whole configured run."""
     from ink.record import execute, record
+    from ink.trace import EpisodeMsg
 
     rec = load(path)
-    new: list[Any] = []
-    if trace_out is not None:
-        run, _ = record(rec.config, Path(trace_out), new.append, rec.layout)
-    else:
-        run = build(rec.config, rec.layout)
-        execute(run, new.append)
     old = [r.message for r in rec.trace.records]
+    new: list[Any] = []
+    cut = rec.trace.error if rec.trace.truncated else ""
+
+    def sink(msg: Any) -> None:
+        new.append(msg)
+        if cut and len(new) >= len(old) and isinstance(msg, EpisodeMsg) and msg.outcome != "running":
+            raise _PrefixCovered
+
+    run = None
+    try:
+        if trace_out is not None:
+            run, _ = record(rec.config, Path(trace_out), sink, rec.layout)
+        else:
+            run = build(rec.config, rec.layout)
+            execute(run, sink)
+    except _PrefixCovered:
+        pass
+    if run is None:  # stopped inside record(): the factory gives the same run again, for its checkpoint
+        run = build(rec.config, rec.layout)
     first = None
     for i, (a, b) in enumerate(zip(old, new)):
         diff = ("channel", a.channel, b.channel) if type(a) is not type(b) else first_difference(_plain(a), _plain(b))
@@ -104,7 +134,8 @@ def reproduce(path: str | Path, trace_out: str | Path | None = None) -> Report:
                      "new_value": diff[2], "recorded": _plain(a), "new": _plain(b)}
             break
     dropped = [f"options no longer in this InK, replayed without: {', '.join(rec.dropped)}"] if rec.dropped else []
-    return Report(str(path), len(old), len(new), first, dropped + _differences(rec.trace.metadata, rec.config, run))
+    return Report(str(path), len(old), len(new), first, dropped + _differences(rec.trace.metadata, rec.config, run),
+                  cut, rec.warnings())
 
 
 def _differences(meta: dict[str, dict[str, str]], config: Any, run: Any) -> list[str]:

@@ -20,6 +20,8 @@ the picture reads the right way up (north is up) and hovered y values are shown 
 
 from __future__ import annotations
 
+import sys
+
 from pathlib import Path
 from typing import Any
 
@@ -239,10 +241,8 @@ def recording(save: str | None, connect: bool = False, name: str = "ink", layout
 
 def view(path: str, save: str | None = None, connect: bool = False, play_seconds: float = 5.0) -> None:
     rec = load(path)
-    if rec.trace.warning:
-        import sys
-
-        print(rec.trace.warning, file=sys.stderr)
+    for line in rec.warnings():
+        print(line, file=sys.stderr)
     last = max((r.message.step for r in rec.trace.records), default=0)
     rr_rec = recording(save, connect, "ink_replay", blueprint(last, play_seconds))
     log_trace(rec, rr_rec)
@@ -263,13 +263,26 @@ def compare_blueprint(stems: list[str]) -> Any:
                                       row_shares=[8, 1]), collapse_panels=True)
 
 
+def trace_names(paths: list[str]) -> list[str]:
+    """A distinct entity name per trace: its path below the traces' common directory, without the
+    suffix (a multirun's ``0/trace``, ``1/trace``, ...: every job's file is ``trace.mcap``), in
+    characters an entity path takes."""
+    import os
+    import re
+
+    full = [str(Path(p).resolve().with_suffix("")) for p in paths]
+    common = os.path.commonpath(full) if len(full) > 1 else str(Path(full[0]).parent)
+    names = [re.sub(r"[^A-Za-z0-9_-]+", "_", os.path.relpath(f, common) if f != common else Path(f).name) for f in full]
+    return [n if names.count(n) == 1 else f"{n}_{i}" for i, n in enumerate(names)]
+
+
 def compare_view(records: list[Recorded], paths: dict, save: str | None = None) -> None:
     """Each trace's maze with its start and goal, the recorded path (grey) and each candidate's
     closed-loop path with its bumps (dots in its colour), side by side; ``paths[trace][(planner, goal)]`` is
     ``(cells, bump cells)`` from :func:`replay.compare.closed_loop`."""
     import rerun as rr
 
-    stems = [Path(r.path).stem for r in records]
+    stems = trace_names([r.path for r in records])
     rr_rec = recording(save, name="ink_replay_compare", layout=compare_blueprint(stems))
     planners = sorted({p for rec in records for (p, _g) in paths.get(rec.path, {})})
     legend = ["**Paths** (one per candidate, side by side): grey = recorded; "

@@ -148,7 +148,7 @@ def test_a_policy_run_infers_on_the_configured_threads_one_by_default():
     (["step_cap=abc"], "step_cap=abc: Value 'abc' of type 'str' could not be converted to Integer"),
     (["env.start=[0.5,0]"], "Value '0.5' of type 'float' could not be converted to Integer"),
     (["planner=nope"], "Available options in 'planner': astar, bamcp, bwts, dstar, exact"),
-    (["env.bogus=1"], "Could not override 'env.bogus'"),
+    (["env.bogus=1"], "env.bogus: not an option of GridEnvConf"),
 ])
 def test_wrong_types_are_rejected_by_hydra_naming_the_key(overrides, message):
     from ink.compose import USER_ERRORS

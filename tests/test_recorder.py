@@ -49,7 +49,8 @@ def test_compare_on_a_cut_trace_leaves_the_unfinished_goal_out_and_says_so(tmp_p
                          cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
     warning = [ln for ln in res.stderr.splitlines() if "left out of the rows" in ln]
-    assert len(warning) == 1 and "truncated" in warning[0] and "(cut off)" in warning[0]
+    assert len(warning) == 1 and "(cut off)" in warning[0]
+    assert sum("is truncated" in ln for ln in res.stderr.splitlines()) == 1
     rows = json.loads(out.read_text())
     recorded = [r for r in rows if r["mode"] == "recorded"]
     closed = [r for r in rows if r["mode"] == "closed_loop"]
@@ -207,7 +208,7 @@ def test_training_refuses_to_resume_with_other_settings(tmp_path):
 def test_train_and_sweep_config_errors_are_one_line_and_exit_2(tmp_path):
     for cmd, message in ((["ink.train", "env=nope"], "Could not find 'env/nope'"),
                          (["ink.train", "train.total_steps=abc"], "could not be converted to Integer"),
-                         (["ink.train", "train.foo=1"], "Could not override 'train.foo'"),
+                         (["ink.train", "train.foo=1"], "train.foo: not an option of TrainConfig"),
                          (["ink.run", "-m", "planner=dstar,nope"], "Could not find 'planner/nope'")):
         res = subprocess.run([sys.executable, "-m", *cmd, f"logs_dir={tmp_path}"], cwd=ROOT, capture_output=True,
                              text=True, timeout=120)
@@ -316,8 +317,8 @@ def test_the_exact_solver_past_its_budgets_is_a_clear_error_and_a_truthful_trace
 
 
 def test_bad_output_locations_are_one_line_errors_before_anything_is_made(tmp_path):
-    for overrides, message in ((["trace_name="], "trace_name: must be a file name"),
-                               (["trace_name=a/b.mcap"], "trace_name: must be a file name"),
+    for overrides, message in ((["trace_name="], "trace_name: must be a plain file name"),
+                               (["trace_name=a/b.mcap"], "trace_name: must be a plain file name"),
                                (["logs_dir=/dev/null/x"], "logs_dir: cannot make or write the directory '/dev/null/x'")):
         res = subprocess.run([sys.executable, "-m", "ink.run", *overrides], cwd=tmp_path, capture_output=True,
                              text=True, timeout=120, env={**__import__("os").environ, "PYTHONPATH": str(ROOT)})

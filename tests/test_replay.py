@@ -195,22 +195,25 @@ def test_reproduce_and_compare_print_each_package_whose_version_differs(tmp_path
 
 
 def test_compare_isolates_a_failing_candidate(tmp_path):
-    # sorb plans over a replay buffer's states, not a knowledge map: it cannot be re-planned on a
-    # trace; dstar's rows, the table and --out must still come, and the exit status says one failed
+    # the exact solver past its node budget fails on this trace (a candidate that fails as it runs;
+    # an unknown one is refused before any work): dstar's rows, the table and --out must still
+    # come, and the exit status says one failed
     trace = recorded(tmp_path, "planner=dstar", "env.world=h:3:5")
     out = tmp_path / "rows.json"
-    res = subprocess.run([sys.executable, "-m", "replay", "compare", str(trace), "--planners", "sorb", "dstar",
-                          "--out", str(out)], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    res = subprocess.run([sys.executable, "-m", "replay", "compare", str(trace), "--planners", "exact", "dstar",
+                          "--set", "exact.node_budget=1", "--out", str(out)], cwd=ROOT, capture_output=True, text=True,
+                         timeout=120)
     assert res.returncode == 1 and "Traceback" not in res.stderr
-    assert "2 of 4 candidate runs failed (sorb" in res.stderr
+    assert "2 of 4 candidate runs failed (exact" in res.stderr
     rows = json.loads(out.read_text())
     failed = [r for r in rows if r["error"]]
-    assert {(r["planner"], r["mode"]) for r in failed} == {("sorb", "open_loop"), ("sorb", "closed_loop")}
-    assert all("planner=sorb does not plan on the knowledge map" in r["error"] and "\n" not in r["error"] for r in failed)
+    assert {(r["planner"], r["mode"]) for r in failed} == {("exact", "open_loop"), ("exact", "closed_loop")}
+    assert all("BudgetExceeded: exact search exceeded its budget of 1 nodes" in r["error"] and "\n" not in r["error"]
+               for r in failed)
     dstar = [r for r in rows if r["planner"] == "dstar"]
     assert {r["mode"] for r in dstar} == {"recorded", "open_loop", "closed_loop"} and not any(r["error"] for r in dstar)
     table = res.stdout.splitlines()
-    assert sum("FAILED" in ln and "sorb" in ln for ln in table) == 2
+    assert sum("FAILED" in ln and "exact[node_budget=1]" in ln for ln in table) == 2
     assert any(ln.split()[3:5] == ["dstar", "closed_loop"] for ln in table)  # env world recorded planner mode ...
 
 
@@ -350,20 +353,25 @@ def test_agreement_is_counted_over_decisions_not_averaged_over_goals():
 
 
 def test_paired_differences_have_known_answers_and_honest_intervals():
-    rec = [_row(f"t{i}", "grid", "h", "dstar", "recorded", steps=s) for i, s in enumerate((10, 20, 30, 40))]
-    scaled = [_row(f"t{i}", "grid", "h", "bwts", "closed_loop", steps=s) for i, s in enumerate((9, 18, 27, 36))]
-    same = [_row(f"t{i}", "grid", "h", "dstar", "closed_loop", steps=s) for i, s in enumerate((10, 20, 30, 40))]
-    (p,) = R.paired(rec + scaled + same)  # the recorded planner against itself is no candidate
+    # the recorded planner re-run in the same mode is what a candidate pairs with; its recorded run
+    # (here 1000 steps a goal: another mode, e.g. the real env) must not enter
+    rec = [_row(f"t{i}", "grid", "h", "dstar", "closed_loop", steps=s, sim="grid") for i, s in enumerate((10, 20, 30, 40))]
+    recorded_rows = [_row(f"t{i}", "grid", "h", "dstar", "recorded", steps=1000) for i in range(4)]
+    scaled = [_row(f"t{i}", "grid", "h", "bwts", "closed_loop", steps=s, sim="grid") for i, s in enumerate((9, 18, 27, 36))]
+    (p,) = R.paired(recorded_rows + rec + scaled)  # the recorded planner against itself is no candidate
     assert p["planner"] == "bwts" and p["metric"] == "steps" and p["pairs"] == 4
     assert p["relative"] == pytest.approx(-0.1) and p["relative_ci"] == pytest.approx([-0.1, -0.1])
     assert p["difference"] == pytest.approx(-2.5)
     lo, hi = p["difference_ci"]
     assert -4.0 <= lo <= -2.5 <= hi <= -1.0, "the bootstrap interval of the mean lies within the pairs' range"
-    noisy = [_row(f"t{i}", "grid", "h", "bwts", "closed_loop", steps=s) for i, s in enumerate((12, 15, 33, 38))]
+    noisy = [_row(f"t{i}", "grid", "h", "bwts", "closed_loop", steps=s, sim="grid") for i, s in enumerate((12, 15, 33, 38))]
     (q,) = R.paired(rec + noisy)
     assert q["relative_ci"][0] < q["relative"] < q["relative_ci"][1], "spread pairs: a real interval around the estimate"
     line = R.format_paired(rec + scaled)[0]
-    assert line.startswith("bwts vs recorded dstar (grid h, 4 goals paired): steps -10.0% [-10.0%, -10.0%]")
+    assert line.startswith("bwts vs dstar re-run (closed loop in the grid world; grid h, 4 goals paired): "
+                           "steps -10.0% [-10.0%, -10.0%]")
+    other_mode = [_row(f"t{i}", "grid", "h", "bwts", "closed_loop", steps=s, sim="env") for i, s in enumerate((9, 18, 27, 36))]
+    assert R.paired(rec + other_mode) == [], "a candidate in another mode than the re-run is not paired with it"
 
 
 def test_a_sweeps_varying_options_become_columns_and_group_keys_stay_within_their_planner(tmp_path):

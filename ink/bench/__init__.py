@@ -35,8 +35,24 @@ def writable(path: str | None, what: str) -> None:
         target.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ConfigError(f"{what} {path}: cannot make its directory ({exc.strerror})") from None
-    if target.is_dir() or not os.access(target.parent, os.W_OK):
+    if target.is_dir() or not os.access(target.parent, os.W_OK) or target.exists() and not os.access(target, os.W_OK):
         raise ConfigError(f"{what} {path}: cannot write there ({'a directory' if target.is_dir() else 'no write permission'})")
+
+
+def writable_dir(path: str | os.PathLike | None, what: str) -> None:
+    """Make an output directory before any run; one that cannot be made or written is a usage error."""
+    from pathlib import Path
+
+    from ink.config import ConfigError
+
+    if not path:
+        return
+    try:
+        Path(path).mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"{what} {path}: cannot make the directory ({exc.strerror})") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise ConfigError(f"{what} {path}: cannot write there (no write permission)")
 
 
 class Parser(argparse.ArgumentParser):

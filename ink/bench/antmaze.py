@@ -25,7 +25,7 @@ import numpy as np
 
 from ink.bench import at_least_one
 from ink.bench.continuous import pairs, run_layout
-from ink.config import group_option_names
+from ink.config import ConfigError, group_option_names
 from ink.loop.outcome import Outcome
 
 CLASSES: dict[str, tuple[tuple[int, int], tuple[int, int]]] = {
@@ -108,7 +108,10 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
     from tqdm import tqdm
 
     if args.seeds < 1 or args.pairs < 1:
-        raise SystemExit("error: --seeds and --pairs must be >= 1 (use --classes to run fewer pair classes)")
+        raise ConfigError("--seeds and --pairs must be >= 1 (use --classes to run fewer pair classes)")
+    if not args.classes and not args.large:
+        raise ConfigError("nothing to run: --classes with no class runs none of the U's pairs; name classes "
+                         f"({', '.join(CLASSES)}) or add --large LAYOUT...")
     extra = list(args.set)
     if args.lowlevel:
         extra.insert(0, f"lowlevel={args.lowlevel}")

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from ink.bench import at_least_one
-from ink.config import group_option_names
+from ink.config import ConfigError, group_option_names
 from ink.bench.symbolic import PRIOR_PLANNERS
 from ink.build import build
 from ink.compose import command, compose, parse_overrides
@@ -61,7 +61,6 @@ def pairs(layout: str, n: int, fixed: tuple[tuple[int, int], tuple[int, int]] | 
         return [fixed] * n
     rng = np.random.default_rng(0)
     if prior is None:
-        from ink.config import ConfigError
         from ink.core.search import UNREACHABLE, distance_field
 
         maze = load_layout(layout)
@@ -362,7 +361,7 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
     from tqdm import tqdm
 
     if args.prior and args.min_distance:
-        raise SystemExit("error: --min-distance does not apply with --prior (its pairs are half the grid apart in every "
+        raise ConfigError("--min-distance does not apply with --prior (its pairs are half the grid apart in every "
                          "world); drop one of them")
     per_planner = parse_overrides(args.set, args.planner)
     common = [f"lowlevel={args.lowlevel}"] if args.lowlevel else []
@@ -370,6 +369,9 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
         common.append(f"step_cap={args.step_cap}")
     if args.checkpoint:
         common.append(f"lowlevel.checkpoint={args.checkpoint}")
+    if bool(args.start) != bool(args.goal):
+        raise ConfigError(f"{'--start' if args.start else '--goal'} without {'--goal' if args.start else '--start'}: "
+                         "a fixed pair needs both (leave both out for random pairs)")
     fixed = (tuple(args.start), tuple(args.goal)) if args.start and args.goal else None
     if args.traces is not None:
         args.traces.mkdir(parents=True, exist_ok=True)

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from ink.bench import at_least_one
+from ink.bench import at_least_one, writable_dir
 from ink.build import Seeds, build_planner
 from ink.compose import command, compose, parse_overrides
 from ink.config import validate
@@ -133,8 +133,13 @@ def format_table(rows: list[Row]) -> str:
     return "\n".join(lines)
 
 
+#: the planners this bench runs: those that plan on the knowledge map (SoRB plans over its replay buffer)
+SYMBOLIC_PLANNERS = ("astar", "bamcp", "bwts", "dstar", "exact", "fullgraph")
+
+
 def add_arguments(ap: argparse.ArgumentParser) -> None:
-    ap.add_argument("--planner", nargs="+", default=["dstar"], help="planners to compare (astar, dstar, bwts, bamcp, exact)")
+    ap.add_argument("--planner", nargs="+", default=["dstar"], choices=SYMBOLIC_PLANNERS,
+                    help="planners to compare (the map planners: " + ", ".join(SYMBOLIC_PLANNERS) + ")")
     ap.add_argument("--worlds", nargs="+", default=["h", "v", "hv"], choices=["h", "v", "hv"])
     ap.add_argument("--seeds", type=at_least_one, default=1, help="seeds for stochastic planners (mean +- std over seeds)")
     ap.add_argument("--jobs", type=at_least_one, default=1, help="worker processes")
@@ -173,6 +178,12 @@ def main(args: argparse.Namespace) -> list[Row]:
         if not (0 <= cell[0] < w and 0 <= cell[1] < h):
             raise ConfigError(f"{flag} {cell[0]} {cell[1]}: outside the {w}x{h} grid of the world sets "
                               f"(cells are X Y from 0 to {w - 1} {h - 1})")
+        for worlds in args.worlds:
+            walled = int(named_belief(worlds).walls[:, cell[1], cell[0]].sum())
+            if walled:
+                raise ConfigError(f"{flag} {cell[0]} {cell[1]}: a wall in {walled} of the {len(named_belief(worlds))} "
+                                  f"worlds of W_{worlds}; choose a cell free in every world (the default is 0 0 -> 9 9)")
+    writable_dir(args.traces, "--traces")
     overrides = parse_overrides(args.set, args.planner)
     for p in args.planner:  # a bad option fails here, in one line, not in a worker
         validate(compose(run_overrides(p, args.worlds[0], tuple(args.start), tuple(args.goal), overrides[p])))

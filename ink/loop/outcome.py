@@ -31,6 +31,7 @@ OUTCOMES = tuple(o for o in Outcome if o is not Outcome.RUNNING)
 EXIT_OK = 0
 EXIT_ERROR = 1  # an internal error: a bug (its traceback is printed; the trace says "error")
 EXIT_USAGE = 2  # a user error: a bad config value, file, world or checkpoint (one or two lines, no traceback)
+EXIT_TRACE = 6  # the trace could not be written (disk full, an I/O error): the run stopped at the first failed write
 EXIT_CODES = {Outcome.REACHED: EXIT_OK, Outcome.ERROR: EXIT_ERROR, Outcome.NO_PATH: 3, Outcome.STEP_CAP: 4,
               Outcome.FAILED: 5}
 

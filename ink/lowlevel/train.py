@@ -70,8 +70,9 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
     maze: list[dict[str, Any]] = []  # the maze evaluation of each snapshot (train.maze_eval_seeds)
     maze_file = out_dir / "maze_curve.json"
     config_file = out_dir / "train_config.json"  # the settings the resumable state was trained with
-    if resume and resume_file.is_file():
+    if resume:  # whether or not this algorithm's state is there: another train.algo's training is refused too
         check_resumable(config_file, cfg, out_dir)
+    if resume and resume_file.is_file():
         model = algo.load(resume_file, env=env)  # our own file from an earlier run of this command
         if curve_file.is_file():
             curve = [tuple(p) for p in json.loads(curve_file.read_text())]
@@ -85,8 +86,6 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
                     seed=cfg.seed, verbose=0)
         if cfg.init_from:
             _init_actor(model, norm, cfg.init_from)
-    elif cfg.init_from:
-        raise ValueError("train.init_from needs train.algo=ppo (the checkpoint holds PPO's actor)")
     else:
         model = SAC("MlpPolicy", env, learning_rate=cfg.learning_rate, batch_size=cfg.batch_size, gamma=cfg.gamma,
                     learning_starts=cfg.learning_starts, train_freq=cfg.train_freq,

@@ -75,6 +75,8 @@ class BAMCPPlanner:
         for _ in range(self.simulations):
             world = base[:]
             self._simulate(root, v0, world, 0)
+        while not any(root.n):  # a fresh root's first simulation is a rollout: at least one action is tried
+            self._simulate(root, v0, base[:], 0)
         # act greedily on the mean cost among tried actions that are not known to bump
         choices = [a for a in range(4) if root.n[a] > 0 and self.succ[v0][a] >= 0 and base[self.succ[v0][a]] != 1]
         if not choices:

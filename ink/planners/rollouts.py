@@ -21,12 +21,12 @@ from typing import Sequence
 
 import numpy as np
 
+from ink.config import ROLLOUT_SWEEPS, ROLLOUT_TARGETS
 from ink.core.belief import BeliefSet
 from ink.core.grid import DELTAS, Cell
 from ink.planners.compiled import compiled, not_built
 
-SWEEPS = ("left", "right")
-TARGETS = ("goal", "left_mid", "right_mid", "bottom_mid", "top_mid")
+SWEEPS, TARGETS = ROLLOUT_SWEEPS, ROLLOUT_TARGETS  # the names a config may give (checked by BWTSConf)
 # direction indices into DELTAS: 0 up, 1 right, 2 down, 3 left
 
 

@@ -18,6 +18,7 @@ a cut chunk included, and says how much it recovered.
 from __future__ import annotations
 
 import io
+import logging
 import os
 import struct
 import threading
@@ -26,10 +27,10 @@ from pathlib import Path
 from typing import Any
 
 import msgspec
-from mcap.exceptions import EndOfFile, McapError
+from mcap.exceptions import EndOfFile, McapError, RecordLengthLimitExceeded
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
-from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Schema
+from mcap.records import Channel, Chunk, DataEnd, Footer, Header, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader, get_chunk_data_stream
 
 from ink.trace.messages import BY_CHANNEL, MESSAGE_TYPES, OLDEST_READABLE, SCHEMA_VERSION, WorldMsg, json_schema
@@ -42,6 +43,51 @@ MAGIC = b"\x89MCAP0\r\n"
 # ----------------------------------------------------------------------------------------------
 # Writer
 # ----------------------------------------------------------------------------------------------
+
+
+class TraceWriteError(OSError):
+    """The trace file could not be written (a full disk, an I/O error): the run must stop, since
+    nothing it did from here on would be recorded."""
+
+    def __init__(self, path: Path, reason: str) -> None:
+        super().__init__(f"cannot write the trace {path}: {reason}")
+        self.path, self.reason = path, reason
+
+
+class _FailedWrites(logging.Filter):
+    """The Foxglove writer reports a failed write while a message is logged as a warning on its
+    ``foxglove.log_sink_set`` logger (and then one per message after it), not as an exception: the
+    writer logging in this thread is told, and the warnings are not shown."""
+
+    active = threading.local()
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        writer = getattr(self.active, "writer", None)
+        if writer is None or "error logging message" not in record.getMessage():
+            return True
+        if writer.failure is None:
+            writer.failure = _reason(record.getMessage())
+        return False
+
+
+def _disk_hint(path: Path) -> str:
+    """' No space left' when the trace's file system is full (the writer's flush error does not say)."""
+    import shutil
+
+    try:
+        return " No space left" if shutil.disk_usage(path.parent).free < 64 * 1024 else ""
+    except OSError:
+        return ""
+
+
+def _reason(text: str) -> str:
+    """A writer's error in words."""
+    if "StorageFull" in text or "No space left" in text or "os error 28" in text:
+        return "disk full"
+    return f"write failed ({text.split(': ', 1)[-1][:120]})"
+
+
+logging.getLogger("foxglove.log_sink_set").addFilter(_FailedWrites())
 
 
 class TraceWriter:
@@ -76,6 +122,7 @@ class TraceWriter:
         self._lock = threading.Lock()  # the writer is used by the run's thread and the flusher
         self._waiting = False  # messages logged since the last flush
         self.closed = False
+        self.failure: str | None = None  # why a write failed (then every later emit raises TraceWriteError)
         for name, data in (metadata or {}).items():
             self.write_metadata(name, data)
         self._writer.flush()
@@ -85,30 +132,55 @@ class TraceWriter:
         self._flusher.start()
 
     def emit(self, msg: Any) -> None:
+        """Log one message; raises :class:`TraceWriteError` once a write has failed (here or in the
+        flusher), so the run stops at the first message it could not record."""
         with self._lock:
             if self.closed:
                 raise RuntimeError(f"trace {self.path} is already closed")
-            self._channels[type(msg)].log(self._encode(msg), log_time=msg.step * STEP_NS)
+            self._raise_failure()
+            _FailedWrites.active.writer = self
+            try:
+                self._channels[type(msg)].log(self._encode(msg), log_time=msg.step * STEP_NS)
+            finally:
+                _FailedWrites.active.writer = None
+            self._raise_failure()
             self._waiting = True
             if isinstance(msg, WorldMsg):  # the start of the run reaches the file at once
                 self._flush_locked()
+                self._raise_failure()
+
+    def _raise_failure(self) -> None:
+        if self.failure is not None:
+            raise TraceWriteError(self.path, self.failure)
 
     def write_metadata(self, name: str, data: dict[str, Any]) -> None:
         """A metadata record (string values), written now: also after messages (the run's end)."""
         with self._lock:
             if self.closed:
                 raise RuntimeError(f"trace {self.path} is already closed")
-            self._writer.write_metadata(name, {k: str(v) for k, v in data.items()})
+            self._raise_failure()
+            try:
+                self._writer.write_metadata(name, {k: str(v) for k, v in data.items()})
+            except RuntimeError as exc:  # FoxgloveError: an I/O error
+                self.failure = self.failure or _reason(str(exc) + _disk_hint(self.path))
             self._flush_locked()
+            self._raise_failure()
 
     def _flush_locked(self) -> None:
-        self._writer.flush()
+        """Write what is waiting; a failed write is remembered (:attr:`failure`), not raised here
+        (the flusher thread must not die with a traceback): the next emit raises it."""
+        if self.failure is not None:
+            return
+        try:
+            self._writer.flush()
+        except RuntimeError as exc:  # FoxgloveError: "MCAP error: I/O error from writing ..."
+            self.failure = _reason(str(exc) + _disk_hint(self.path))
         self._waiting = False
 
     def _flush_every(self, seconds: float) -> None:
         while not self._stop.wait(seconds):
             with self._lock:
-                if self.closed:
+                if self.closed or self.failure is not None:
                     return
                 if self._waiting:
                     self._flush_locked()
@@ -117,7 +189,10 @@ class TraceWriter:
         with self._lock:
             if self.closed:
                 return
-            self._writer.close()
+            try:
+                self._writer.close()
+            except RuntimeError as exc:  # a failed write: what reached the file is a readable prefix
+                self.failure = self.failure or _reason(str(exc) + _disk_hint(self.path))
             for ch in self._channels.values():
                 ch.close()
             self.closed = True
@@ -154,6 +229,10 @@ class Trace:
     error: str = ""  # why reading stopped, in words
     path: str = ""
     from_cut_chunk: int = 0  # of the records, how many came out of the chunk the cut went through
+    #: CRC failures that did not stop the reading (the data section's records outside the chunks,
+    #: the summary section), one line each; a chunk that fails its CRC ends the records instead
+    corrupt: list[str] = field(default_factory=list)
+    bad_chunk: bool = False  # the records end where a chunk failed its CRC (or its decompression), not at a cut
     _by_channel: dict[str, list] = field(default_factory=dict, repr=False)
 
     def on(self, channel: str) -> list[Any]:
@@ -169,16 +248,21 @@ class Trace:
 
     @property
     def warning(self) -> str:
-        """One line for a truncated trace, else empty."""
-        if not self.truncated:
-            return ""
-        cut = f", {self.from_cut_chunk} of them from the chunk it cut" if self.from_cut_chunk else ""
-        return (f"warning: {self.path} is truncated ({self.error}); recovered the {len(self.records)} "
-                f"messages before the break{cut}")
+        """One line for a trace that is not whole and sound (truncated, or failing a CRC), else empty."""
+        lines = []
+        if self.truncated:
+            cut = f", {self.from_cut_chunk} of them from the chunk it cut" if self.from_cut_chunk else ""
+            what = "is corrupt" if self.bad_chunk else "is truncated"
+            lines.append(f"warning: {self.path} {what} ({self.error}); recovered the {len(self.records)} "
+                         f"messages before the break{cut}")
+        lines += [f"warning: {self.path} is corrupt: {c}" for c in self.corrupt]
+        return "\n".join(lines)
 
 
 def _explain(exc: Exception) -> str:
     """A reader error in words (the decoders' own messages say little: 'unpack requires a buffer')."""
+    if isinstance(exc, RecordLengthLimitExceeded):  # a kill mid-write leaves a length with no record behind it
+        return "the file ends in the middle of a record (was the run killed?)"
     if isinstance(exc, (struct.error, EOFError, EndOfFile)) or "unpack requires" in str(exc) or "end of" in str(exc).lower():
         return "the file ends in the middle of a record (was the run killed?)"
     if "crc" in str(exc).lower():
@@ -286,25 +370,36 @@ def read_trace(path: str | os.PathLike) -> Trace:
         f.seek(0)
         header: Header | None = None
         truncated, error, cut = False, "", 0
+        corrupt: list[str] = []
+        bad_chunk = False
         good = 0  # where the last whole record ended
+        chunks = 0
         try:
             for rec in StreamReader(f, emit_chunks=True, record_size_limit=1 << 28).records:
                 if isinstance(rec, Header):
                     header = rec
                 elif isinstance(rec, Chunk):
-                    inside, whole = _chunk_records(get_chunk_data_stream(rec)[0].read(rec.uncompressed_size))
+                    chunks += 1
+                    data = _chunk_data(rec, chunks, good)
+                    if isinstance(data, str):  # a corrupt chunk: it and what follows are not used
+                        truncated, error, bad_chunk = True, data, True
+                        break
+                    inside, whole = _chunk_records(data)
                     if not whole:
                         raise McapError("a chunk's records end inside a record")
                     for r in inside:
                         take(r)
+                elif isinstance(rec, DataEnd):
+                    corrupt += _data_section_check(f, good, rec)
                 elif isinstance(rec, Footer):
+                    corrupt += _summary_check(f, rec)
                     break
                 else:
                     take(rec)
                 good = f.tell()
         except TraceError:
             raise
-        except (McapError, EOFError, struct.error, ValueError, OSError) as exc:
+        except (McapError, EOFError, struct.error, ValueError, OSError, MemoryError, OverflowError) as exc:
             if header is None:
                 raise TraceError(f"{path} is not a valid MCAP file: {_explain(exc)}") from None
             truncated, error = True, _explain(exc)
@@ -318,7 +413,56 @@ def read_trace(path: str | os.PathLike) -> Trace:
         if header.profile != PROFILE or "ink" not in metadata and not truncated:
             raise TraceError(f"{path} is an MCAP file but not an InK trace (profile {header.profile!r}, "
                              f"library {header.library!r}); InK traces are written by `python -m ink.run`")
-    return Trace(records, metadata, truncated, error, str(path), cut)
+    return Trace(records, metadata, truncated, error, str(path), cut, corrupt, bad_chunk)
+
+
+def _chunk_data(chunk: Chunk, number: int, at: int) -> bytes | str:
+    """A chunk's records, decompressed and checked against the CRC the writer stored; a line
+    saying why instead where they cannot be trusted."""
+    import zlib
+
+    where = f"chunk {number} at byte {at}"
+    try:
+        data = get_chunk_data_stream(chunk)[0].read(chunk.uncompressed_size)
+    except Exception as exc:  # noqa: BLE001 - zstd's or mcap's error on damaged bytes, whichever it is
+        return f"{where} cannot be decompressed ({type(exc).__name__}): it and the messages after it are not used"
+    if len(data) != chunk.uncompressed_size or chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
+        return f"{where} fails its CRC: it and the messages after it are not used"
+    return data
+
+
+def _data_section_check(f: Any, data_end_at: int, rec: DataEnd) -> list[str]:
+    """The data section's CRC (every byte before the DataEnd record): it covers the header and the
+    metadata records (the recorded config), which carry no CRC of their own."""
+    import zlib
+
+    if not rec.data_section_crc:
+        return []
+    here = f.tell()
+    f.seek(0)
+    crc = zlib.crc32(f.read(data_end_at))
+    f.seek(here)
+    if crc == rec.data_section_crc:
+        return []
+    return ["its data section fails its CRC, though every chunk passes its own: a record outside the chunks "
+            "(the header or the metadata: config, versions, checkpoint) is damaged"]
+
+
+def _summary_check(f: Any, footer: Footer) -> list[str]:
+    """The summary section's CRC (its indexes, which indexed readers seek with)."""
+    import zlib
+
+    if not footer.summary_crc or not footer.summary_start:
+        return []
+    here = f.tell()
+    footer_at = f.seek(0, os.SEEK_END) - len(MAGIC) - (1 + 8 + 8 + 8 + 4)  # the footer record, then the magic
+    f.seek(footer.summary_start)
+    crc = zlib.crc32(f.read(footer_at - footer.summary_start + 1 + 8 + 8 + 8))
+    f.seek(here)
+    if crc == footer.summary_crc:
+        return []
+    return ["its summary section (the indexes) fails its CRC: indexed readers may misread the file "
+            "(InK read the data section, which passes)"]
 
 
 def _check_version(path: Path, ink: dict[str, str]) -> None:
@@ -333,4 +477,4 @@ def _check_version(path: Path, ink: dict[str, str]) -> None:
                          f"v{SCHEMA_VERSION} (re-record the run)")
 
 
-__all__ = ["MAGIC", "STEP_NS", "Trace", "TraceError", "TraceRecord", "TraceWriter", "read_trace"]
+__all__ = ["MAGIC", "STEP_NS", "Trace", "TraceError", "TraceRecord", "TraceWriteError", "TraceWriter", "read_trace"]
