@@ -44,7 +44,8 @@ hydra:
 
       Exit status: 0 every goal reached; 1 internal error (a bug: traceback shown, the trace says
       'error'); 2 usage error (bad config, file or world); 3 no path to the goal; 4 step cap hit;
-      5 the low level failed (the ant fell); 130 interrupted (Ctrl-C); 143 terminated (SIGTERM).
+      5 the low level failed (the ant fell); 6 the trace could not be written (disk full);
+      130 interrupted (Ctrl-C); 143 terminated (SIGTERM).
 
       == Config groups (GROUP=OPTION) ==
       planner: ${ink.options:planner}

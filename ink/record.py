@@ -30,7 +30,7 @@ INTERRUPTED_META = "interrupted"
 
 def run_metadata(cfg: DictConfig) -> dict[str, dict[str, str]]:
     """Resolved config, package versions and git commit, for the trace's MCAP metadata."""
-    from ink.versions import installed
+    from ink.versions import installed, machine
 
     versions = installed()
     commit, dirty = "unknown", False
@@ -48,6 +48,7 @@ def run_metadata(cfg: DictConfig) -> dict[str, dict[str, str]]:
         "config": {"yaml": OmegaConf.to_yaml(cfg, resolve=True)},
         "versions": versions,
         "git": {"commit": commit, "dirty": str(dirty)},
+        "machine": machine(),
     }
 
 

@@ -68,3 +68,35 @@ def change_lines(by_trace: dict[str, dict[str, str]]) -> list[str]:
 
 
 __all__ = ["NOT_INSTALLED", "Change", "change_lines", "changes", "installed", "recorded_packages"]
+
+
+@cache
+def machine() -> dict[str, str]:
+    """The CPU a run ran on, as a trace records it: its model and its widest vector extension.
+    Floating point in a policy's inference (torch and MKL pick kernels by the extension) can
+    differ in its last digits between CPUs, so a continuous run is identical only on the same kind."""
+    import platform
+
+    model, flags = platform.processor() or "unknown", set()
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name") and model in ("unknown", "x86_64", ""):
+                    model = line.split(":", 1)[1].strip()
+                elif line.startswith("flags"):
+                    flags = set(line.split(":", 1)[1].split())
+                    break
+    except OSError:
+        pass
+    simd = next((f for f in ("avx512f", "avx2", "avx", "sse4_2", "neon", "asimd") if f in flags), "unknown")
+    return {"cpu": model, "simd": simd, "machine": platform.machine()}
+
+
+def machine_change(recorded: dict[str, str]) -> str:
+    """One line when this CPU's vector extension is not the recorded one (empty when it is, or
+    when the trace did not record it)."""
+    now = machine()
+    if not recorded or recorded.get("simd") == now["simd"]:
+        return ""
+    return (f"CPU differs: recorded {recorded.get('cpu')} ({recorded.get('simd')}), now {now['cpu']} ({now['simd']}): "
+            "a policy's floating point can differ in its last digits")

@@ -141,9 +141,11 @@ def reproduce(path: str | Path, trace_out: str | Path | None = None) -> Report:
 def _differences(meta: dict[str, dict[str, str]], config: Any, run: Any) -> list[str]:
     """What differs between the recorded run's environment and this one's: versions, commit, checkpoint."""
     from ink.record import run_metadata, sha256
-    from ink.versions import changes
+    from ink.versions import changes, machine_change
 
     out = [c.line() for c in changes(meta.get("versions", {}))]
+    if machine_change(meta.get("machine", {})):
+        out.append(machine_change(meta.get("machine", {})))
     now = run_metadata(config)
     old_git, new_git = meta.get("git", {}), now["git"]
     if old_git.get("commit") != new_git.get("commit"):
