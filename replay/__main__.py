@@ -120,6 +120,7 @@ def _view(args: argparse.Namespace) -> int:
 def _reproduce(args: argparse.Namespace) -> int:
     from replay.reproduce import reproduce
 
+    _outputs(("--trace-out", args.trace_out))
     report = reproduce(args.trace, trace_out=args.trace_out)
     for line in report.warnings:
         print(line, file=sys.stderr)

@@ -73,7 +73,7 @@ class BWTSPlanner:
         if node is None:
             idx = np.flatnonzero(self.belief.consistent_with(knowledge))
             if not len(idx):
-                raise NoPathError("no world of the belief set is consistent with the knowledge map")
+                raise NoPathError("no world of the belief set is consistent with the knowledge map: the prior does not hold this maze (a wall or an opening it never has)")
             node = self._tree(cell, idx)
         if node.size == 1:  # the world is known: walk its shortest path
             self.node, self.pending = None, None

@@ -270,7 +270,7 @@ class ExactPlanner:
     def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
         idx = np.flatnonzero(self.belief.consistent_with(knowledge))
         if not len(idx):
-            raise NoPathError("no world of the belief set is consistent with the knowledge map")
+            raise NoPathError("no world of the belief set is consistent with the knowledge map: the prior does not hold this maze (a wall or an opening it never has)")
         before = self.solver.nodes
         ch = self.solver.choice(cell, idx)
         target = self.goal if ch.target is None else ch.target
