@@ -143,11 +143,16 @@ def load(path: str | Path) -> Recorded:
         if isinstance(m, EpisodeMsg):
             if m.outcome == Outcome.RUNNING:
                 episodes.append(Episode(m.goal_index, tuple(m.start), tuple(m.goal), None, [], knowledge.copy()))
+            elif not episodes or episodes[-1].end is not None:
+                raise TraceError(f"{path}: message {rec.seq} ends a goal ({m.outcome!r}) that no /episode record started: "
+                                 "the trace is malformed")
             else:
                 episodes[-1].end = m
         elif isinstance(m, KnowledgeUpdate):
             knowledge.set(tuple(m.cell), VALUES[m.value])
         elif isinstance(m, Subgoal):
+            if not episodes:
+                raise TraceError(f"{path}: message {rec.seq} is a /subgoal before any /episode started: the trace is malformed")
             episodes[-1].decisions.append(m)
     return Recorded(str(path), trace, worlds[0], config, episodes, dropped)
 

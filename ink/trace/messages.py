@@ -15,7 +15,7 @@ Cells are ``[x, y]`` knowledge cells; grids are rows of ``'#'`` / ``'.'``, top r
 from __future__ import annotations
 
 from enum import StrEnum
-from typing import ClassVar
+from typing import ClassVar, Literal
 
 import msgspec
 
@@ -105,7 +105,7 @@ class KnowledgeUpdate(Message):
     channel: ClassVar[str] = "/knowledge/update"
     step: int
     cell: list[int]
-    value: str
+    value: Literal["free", "wall"]
 
 
 class EpisodeMsg(Message):

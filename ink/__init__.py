@@ -1,0 +1,1 @@
+"""InK: neurosymbolic hierarchical RL with incremental knowledge (docs/architecture.md lists its modules)."""
