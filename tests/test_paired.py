@@ -47,3 +47,43 @@ def test_the_sign_test_has_its_textbook_values():
     assert sign_test(5, 5) == 1.0 and sign_test(0, 0) == 1.0
     assert sign_test(10, 0) == pytest.approx(2 / 1024)  # all ten one way: 2 * 0.5**10
     assert sign_test(2, 8) == pytest.approx(sign_test(8, 2)) == pytest.approx(2 * (1 + 10 + 45) / 1024)
+
+
+def test_the_intervals_are_the_bootstraps_2_5_and_97_5_percentiles():
+    """Against the bootstrap's known law: the mean of n = 400 resampled values is normal with sd
+    std(values) / sqrt(n) (CLT; symmetric values), so its 2.5 / 97.5 percentiles sit at -/+1.96 sd;
+    10,000 seeded resamples put them within 0.06 sd (a 3.5th or 96.5th percentile is 0.15 sd off)."""
+    from ink.bench.paired import bootstrap_mean, bootstrap_ratio
+
+    values = np.linspace(-1.0, 1.0, 400)
+    sd = values.std() / np.sqrt(len(values))
+    lo, hi = bootstrap_mean(values)
+    assert lo / sd == pytest.approx(-1.96, abs=0.06) and hi / sd == pytest.approx(1.96, abs=0.06)
+    lo, hi = bootstrap_ratio(1.0 + values, np.ones_like(values))  # sum(cand) / sum(ones) - 1 = the mean
+    assert lo / sd == pytest.approx(-1.96, abs=0.06) and hi / sd == pytest.approx(1.96, abs=0.06)
+
+
+@pytest.mark.parametrize("where", [0, -1])
+def test_every_pair_is_resampled_alike(where):
+    """One pair of ten differs: a resample holds it Binomial(10, 0.1) times, whose 97.5th percentile is 3
+    (F(2) = 0.930, F(3) = 0.987): never drawing the first pair, or drawing the last twice as often,
+    moves that to 0 or to 5."""
+    from ink.bench.paired import bootstrap_mean, bootstrap_ratio
+
+    values = np.zeros(10)
+    values[where] = 10.0
+    assert bootstrap_mean(values) == pytest.approx((0.0, 3.0))
+    assert bootstrap_ratio(values, np.ones(10)) == pytest.approx((-1.0, 2.0))
+
+
+def test_the_sign_test_and_its_counts_have_known_answers():
+    from ink.bench.paired import paired_difference, sign_test
+
+    assert sign_test(0, 8) == pytest.approx(2 / 256)  # both tails of 8 fair coins all one way
+    assert sign_test(1, 7) == pytest.approx(2 * 9 / 256)
+    assert sign_test(3, 3) == pytest.approx(1.0) and sign_test(0, 0) == 1.0
+    p = paired_difference(np.array([9.5, 10.5, 10.0, 10.5, 3.0]), np.array([10.0, 10.0, 10.0, 10.0, 10.0]))
+    assert (p["lower"], p["higher"], p["equal"]) == (2, 2, 1)
+    assert p["sign_test_p"] == pytest.approx(1.0)
+    q = paired_difference(np.array([1.0, 1.0, 1.0, 1.0, 1.0, 2.5]), np.zeros(6))
+    assert (q["lower"], q["higher"], q["equal"]) == (0, 6, 0) and q["sign_test_p"] == pytest.approx(2 / 64)

@@ -1,0 +1,137 @@
+"""Mutation testing of the modules whose bugs would falsify results (cosmic-ray; issue #31).
+
+    pip install -c requirements.lock -e ".[test,mutation]"
+    python benchmarks/mutation.py                       every group below (hours on 2 cores; resumable)
+    python benchmarks/mutation.py paired sight          some groups
+    python benchmarks/mutation.py --report              the scores so far, and every survivor's diff
+
+Each group mutates its modules one mutant at a time **in place** (cosmic-ray's way: the editable
+install, the compiled extensions and the tests' ``python -m ink.run`` children all run the mutant;
+a copy elsewhere, mutmut's way, would not be imported by them) and runs the tests that exercise
+them; a mutant is killed when they fail. Sessions live in ``logs/mutation/GROUP.sqlite``: a
+re-run goes on where the last stopped. A run killed mid-mutant leaves that mutant in the file: the
+script refuses to start while a module it mutates has uncommitted changes (``git checkout`` it).
+Mutating in place also means nothing else may run on the working tree meanwhile (use a clone).
+Results: ``benchmarks/results/mutation.json`` and the
+table in docs/architecture.md ("Testing").
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+SESSIONS = ROOT / "logs" / "mutation"
+RESULTS = ROOT / "benchmarks" / "results" / "mutation.json"
+PYTEST = f"{sys.executable} -m pytest -x -q -p no:cacheprovider"
+
+#: group -> (modules, the tests that exercise them, seconds a mutant may take)
+GROUPS: dict[str, tuple[list[str], str, float]] = {
+    "paired": (["ink/bench/paired.py"], "tests/test_paired.py tests/test_survivors.py -k 'bootstrap or relative or paired'", 120),
+    "sight": (["ink/core/sight.py"], "tests/test_sight.py tests/test_properties.py tests/test_survivors.py "
+              "-k '(sight or straight or farthest or swept) and not factory'", 180),
+    "core": (["ink/core/grid.py", "ink/core/belief.py", "ink/core/search.py"],
+             "tests/test_belief.py tests/test_dstar.py tests/test_properties.py tests/test_evaluate.py", 300),
+    "trace": (["ink/trace/messages.py", "ink/trace/mcap_io.py"],
+              "tests/test_trace.py tests/test_properties.py -k 'trip or trace' tests/test_trust.py -k 'flip or chunk or crc or write'", 300),
+    "planners": (["ink/planners/astar.py", "ink/planners/dstar.py", "ink/planners/bwts.py", "ink/planners/bwts_planners.py",
+                  "ink/planners/bamcp.py", "ink/planners/exact.py", "ink/planners/rollouts.py", "ink/planners/subgoals.py",
+                  "ink/planners/fullgraph.py"],
+                 "tests/test_dstar.py tests/test_bwts.py tests/test_bamcp.py tests/test_exact.py tests/test_fullgraph.py "
+                 "tests/test_compiled.py tests/test_sight.py tests/test_evaluate.py", 600),
+    "replay": (["replay/compare.py", "replay/report.py", "replay/reproduce.py"],
+               "tests/test_replay.py tests/test_survivors.py tests/test_golden.py", 600),
+}
+
+
+def config(group: str) -> Path:
+    modules, tests, timeout = GROUPS[group]
+    SESSIONS.mkdir(parents=True, exist_ok=True)
+    path = SESSIONS / f"{group}.toml"
+    mods = ", ".join(json.dumps(m) for m in modules)
+    path.write_text(f"""[cosmic-ray]
+module-path = [{mods}]
+timeout = {timeout}
+excluded-modules = []
+test-command = {json.dumps(f"{PYTEST} {tests}")}
+
+[cosmic-ray.distributor]
+name = "local"
+""")
+    return path
+
+
+def run(group: str) -> None:
+    modules = GROUPS[group][0]
+    if subprocess.run(["git", "diff", "--quiet", "--", *modules], cwd=ROOT).returncode:
+        sys.exit(f"error: {' '.join(modules)} has uncommitted changes (an interrupted run leaves its mutant in the "
+                 f"file): commit them, or restore the file with git checkout -- {' '.join(modules)}")
+    cfg, session = config(group), SESSIONS / f"{group}.sqlite"
+    if not session.exists():
+        subprocess.run(["cosmic-ray", "init", str(cfg), str(session)], cwd=ROOT, check=True)
+    t0 = time.time()
+    subprocess.run(["cosmic-ray", "exec", str(cfg), str(session)], cwd=ROOT, check=True)
+    print(f"{group}: {time.time() - t0:.0f} s this run", flush=True)
+
+
+def results(group: str) -> dict | None:
+    session = SESSIONS / f"{group}.sqlite"
+    if not session.exists():
+        return None
+    out = subprocess.run(["cosmic-ray", "dump", str(session)], cwd=ROOT, capture_output=True, text=True, check=True)
+    per: dict[str, dict] = {}
+    for line in out.stdout.splitlines():
+        item, result = json.loads(line)
+        for m in item["mutations"]:
+            mod = str(Path(m["module_path"]).relative_to(ROOT)) if Path(m["module_path"]).is_absolute() else m["module_path"]
+            d = per.setdefault(mod, {"mutants": 0, "killed": 0, "survived": 0, "incompetent": 0, "pending": 0,
+                                     "survivors": []})
+            d["mutants"] += 1
+            if result is None:
+                d["pending"] += 1
+                continue
+            outcome = result.get("test_outcome")
+            d[outcome if outcome in ("killed", "survived", "incompetent") else "pending"] += 1
+            if outcome == "survived":
+                d["survivors"].append({"line": m["start_pos"][0], "operator": m["operator_name"],
+                                       "occurrence": m["occurrence"], "diff": result.get("diff", "")})
+    for d in per.values():
+        done = d["killed"] + d["survived"]
+        d["score"] = round(d["killed"] / done, 3) if done else None
+    return per
+
+
+def report() -> dict:
+    out = {g: results(g) for g in GROUPS}
+    print(f"{'module':<34} {'mutants':>7} {'killed':>6} {'surv.':>5} {'incomp.':>7} {'pending':>7} {'score':>6}")
+    for g, per in out.items():
+        for mod, d in sorted((per or {}).items()):
+            score = "-" if d["score"] is None else f"{d['score']:.3f}"
+            print(f"{mod:<34} {d['mutants']:>7} {d['killed']:>6} {d['survived']:>5} {d['incompetent']:>7} {d['pending']:>7} {score:>6}")
+    RESULTS.write_text(json.dumps(out, indent=1))
+    print(f"wrote {RESULTS.relative_to(ROOT)}")
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("groups", nargs="*", help=f"default: every group ({', '.join(GROUPS)})")
+    ap.add_argument("--report", action="store_true", help="only print the scores so far")
+    args = ap.parse_args()
+    unknown = [g for g in args.groups if g not in GROUPS]
+    if unknown:
+        ap.error(f"unknown group {', '.join(unknown)}; choose from {', '.join(GROUPS)}")
+    if not args.report:
+        for g in args.groups or list(GROUPS):
+            run(g)
+    report()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
