@@ -176,3 +176,25 @@ def test_a_straight_move_that_does_not_arrive_is_followed_by_one_cell():
     # the low level stalled at (1, 0): the next subgoal is the next cell, then straight moves again
     assert planner.decide(known, (1, 0)).subgoal == (2, 0) and planner.fell_back == 1
     assert planner.decide(known, (2, 0)).subgoal == (5, 0) and planner.skipped == 2
+
+
+@pytest.mark.parametrize("clearance", [0.0, 0.1, 0.35])
+def test_swept_cells_come_in_the_order_the_move_passes_them(clearance):
+    """The order (what a straight move's ``crossed`` cells record): by the projection of each cell's
+    centre on the move, computed here from the nearest point of the segment's line; cells level
+    along it, nearest the line first."""
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        a = (int(rng.integers(9)), int(rng.integers(7)))
+        b = (int(rng.integers(9)), int(rng.integers(7)))
+        cells = swept_cells(a, b, clearance, (7, 9))
+        p, q = np.array(a) + 0.5, np.array(b) + 0.5
+        d = q - p
+        n = float(np.hypot(*d)) or 1.0
+        keys = []
+        for x, y in cells:
+            c = np.array([x + 0.5, y + 0.5])
+            t = float(np.dot(c - p, d)) / n  # the centre's position along the move
+            off = abs(float(d[0] * (c - p)[1] - d[1] * (c - p)[0])) / n  # its distance from the move's line
+            keys.append((round(t, 6), round(off, 6)))
+        assert keys == sorted(keys), (a, b, cells)
