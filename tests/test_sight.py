@@ -24,7 +24,7 @@ def brute_distances(a, b, shape, n=4001):
     return out
 
 
-@pytest.mark.parametrize("clearance", [0.0, 0.1, 0.35])
+@pytest.mark.parametrize("clearance", [0.0, 0.1, 0.35, 0.6])
 def test_swept_cells_match_a_brute_force_oracle_on_random_segments(clearance):
     rng = np.random.default_rng(7)
     shape = (7, 9)
@@ -178,7 +178,7 @@ def test_a_straight_move_that_does_not_arrive_is_followed_by_one_cell():
     assert planner.decide(known, (2, 0)).subgoal == (5, 0) and planner.skipped == 2
 
 
-@pytest.mark.parametrize("clearance", [0.0, 0.1, 0.35])
+@pytest.mark.parametrize("clearance", [0.0, 0.1, 0.35, 0.6])
 def test_swept_cells_come_in_the_order_the_move_passes_them(clearance):
     """The order (what a straight move's ``crossed`` cells record): by the projection of each cell's
     centre on the move, computed here from the nearest point of the segment's line; cells level
