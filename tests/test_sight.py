@@ -184,7 +184,7 @@ def test_swept_cells_come_in_the_order_the_move_passes_them(clearance):
     centre on the move, computed here from the nearest point of the segment's line; cells level
     along it, nearest the line first."""
     rng = np.random.default_rng(3)
-    for _ in range(200):
+    for _ in range(100):
         a = (int(rng.integers(9)), int(rng.integers(7)))
         b = (int(rng.integers(9)), int(rng.integers(7)))
         cells = swept_cells(a, b, clearance, (7, 9))

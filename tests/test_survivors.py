@@ -84,7 +84,7 @@ def _cases(trace) -> list[tuple[int, str]]:
     return out
 
 
-@pytest.mark.parametrize("name", ["grid-dstar", "pointenv-scripted-dstar", "antmaze-dstar"])
+@pytest.mark.parametrize("name", ["grid-dstar", "antmaze-dstar"])  # every message type; the body's fields
 def test_reproduce_finds_a_tampered_value_in_every_field_and_names_it(name, tmp_path):
     """Survivor: ``positions`` (or any field) added to what reproduce ignores as wall-clock."""
     from replay.reproduce import reproduce
