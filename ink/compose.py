@@ -9,8 +9,8 @@ The factory that builds a run from a composed config is :mod:`ink.build`.
 from __future__ import annotations
 
 import shlex
-from pathlib import Path
 from dataclasses import asdict
+from pathlib import Path
 from typing import Sequence
 
 from hydra.errors import HydraException
@@ -41,9 +41,7 @@ def user_error(exc: Exception) -> str:
                              " ".join((text.replace("\n", " ").strip(), cause)))
     if hydra_unknown:  # Hydra suggests the '+', which would add a key nothing reads
         key, schema = hydra_unknown.groups()
-        fields = _schema_fields(schema)
-        return (f"{key}: not an option of {schema}" + (f" (its options: {', '.join(fields)})" if fields else "")
-                + "; check the spelling (`--help` lists every key)")
+        return C.unknown_key(key, schema, C.field_names(getattr(C, schema, None)))
     lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
     msg = lines[0] if lines else type(exc).__name__
     if len(lines) > 1 and lines[1].startswith("Available options"):
@@ -53,13 +51,6 @@ def user_error(exc: Exception) -> str:
     if exc.__cause__ is not None:  # e.g. "Error merging override x=abc" <- "Value 'abc' ... Float"
         msg += f": {str(exc.__cause__).splitlines()[0]}"
     return msg
-
-
-def _schema_fields(name: str) -> list[str]:
-    import dataclasses
-
-    schema = getattr(C, name, None)
-    return [f.name for f in dataclasses.fields(schema)] if dataclasses.is_dataclass(schema) else []
 
 
 def config_error(args: list[str], config_name: str = "config") -> str | None:
@@ -151,6 +142,12 @@ def override_value(text: str) -> str:
     return "'" + text.replace("\\", "\\\\").replace("'", "\\'") + "'"
 
 
+def logs_dir_of(overrides: Sequence[str], config_name: str = "config") -> Path:
+    """The ``logs_dir`` a command line's overrides give (its last ``logs_dir=``), else the config's."""
+    given = [o.split("=", 1)[1] for o in overrides if o.startswith("logs_dir=")]
+    return Path(given[-1] if given else str(compose([], config_name).logs_dir))
+
+
 def planner_names() -> set[str]:
     """The ``planner=`` choices of ``conf/planner/`` (the cell planners and SoRB's own loop)."""
     return set(C.group_option_names("planner"))
@@ -191,20 +188,20 @@ def train_config(cfg: DictConfig) -> C.TrainConfig:
     if options["maze_eval_seeds"] and tc.env.name != "antmaze":
         raise C.ConfigError("train.maze_eval_seeds: the maze evaluation is the ant's (env=antmaze); use 0 for other envs")
     if options["init_from"]:
-        from ink.lowlevel.policy import CHECKPOINT_DIR
-
-        _check_init_from(options["init_from"], options["algo"], CHECKPOINT_DIR)
+        _check_init_from(options["init_from"], options["algo"])
     options["net"] = tuple(options["net"])
     options["arena_layouts"] = tuple(options["arena_layouts"])
     return C.TrainConfig(**options)
 
 
-def _check_init_from(name: str, algo: str, shipped: Path) -> None:
+def _check_init_from(name: str, algo: str) -> None:
+    from ink.lowlevel.policy import CHECKPOINT_DIR, checkpoint_file
+
     if algo != "ppo":
         raise C.ConfigError("train.init_from: needs train.algo=ppo (the checkpoint holds PPO's actor)")
-    path = Path(name) if Path(name).suffix else shipped / f"{name}.pt"
+    path = checkpoint_file(name)
     if not path.is_file():
-        names = ", ".join(sorted(p.stem for p in shipped.glob("*.pt")))
+        names = ", ".join(sorted(p.stem for p in CHECKPOINT_DIR.glob("*.pt")))
         raise C.ConfigError(f"train.init_from={name}: no checkpoint {path}; give a shipped checkpoint's name "
                             f"({names}) or the path of a .pt file")
 

@@ -510,26 +510,35 @@ def validate(cfg: DictConfig) -> Any:
 
     unknown = unknown_keys(cfg)
     if unknown:
-        key, schema, fields = unknown[0]
-        raise ConfigError(f"{key}: not an option of {schema} (its options: {', '.join(fields)}); "
-                          "check the spelling (`python -m ink.run --help` lists every key)")
+        raise ConfigError(unknown_key(*unknown[0]))
     try:
         return OmegaConf.to_object(cfg)
     except OmegaConfBaseException as exc:  # e.g. a value missing from a user's own YAML
         raise ConfigError(str(exc).splitlines()[0]) from None
 
 
+def field_names(schema: Any) -> list[str] | None:
+    """A schema dataclass's fields, in order (None for what is not one)."""
+    import dataclasses
+
+    return [f.name for f in dataclasses.fields(schema)] if dataclasses.is_dataclass(schema) else None
+
+
+def unknown_key(key: str, what: str, fields: Sequence[str] | None) -> str:
+    """The one line for a key no schema has (``+KEY=VALUE`` or a misspelt ``KEY=VALUE``)."""
+    return (f"{key}: not an option of {what}" + (f" (its options: {', '.join(fields)})" if fields else "")
+            + "; check the spelling (`--help` lists every key)")
+
+
 def unknown_keys(node: Any, prefix: str = "") -> list[tuple[str, str, list[str]]]:
     """Keys a schema does not have that ``+KEY=VALUE`` added to a structured config (Hydra lets
     ``+`` append to any node; ``OmegaConf.to_object`` would drop them without a word): each as
     (dotted key, what it is not an option of, that schema's fields)."""
-    import dataclasses
-
     if not isinstance(node, DictConfig):
         return []
     out = []
     schema = OmegaConf.get_type(node)
-    fields = [f.name for f in dataclasses.fields(schema)] if dataclasses.is_dataclass(schema) else None
+    fields = field_names(schema)
     for key in node.keys():
         if fields is not None and key not in fields:
             name = node.get("name") if "name" in fields else None

@@ -34,7 +34,6 @@ if __name__ == "__main__":  # while Python still imports (a second or so)
 import json
 import logging
 import shutil
-import time
 from pathlib import Path
 
 import hydra
@@ -42,8 +41,8 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
-from ink.compose import (SWEEP_FLAGS, USER_ERRORS, compose, config_error, flags_first, launcher_error, override_value,
-                         pinned_sweep_dir, user_error)
+from ink.compose import (SWEEP_FLAGS, USER_ERRORS, config_error, flags_first, launcher_error, logs_dir_of,
+                         override_value, pinned_sweep_dir, user_error)
 from ink.loop import outcome as O
 from ink.record import held_up_to, logs_dir_problem, publish, record, summary
 from ink.trace import EpisodeMsg, TraceWriteError
@@ -186,7 +185,7 @@ def _cli() -> None:
     if not problem and sweep:
         problem = launcher_error(overrides)
     if not problem:
-        problem = logs_dir_problem(_logs_dir(overrides))
+        problem = logs_dir_problem(logs_dir_of(overrides))
         if problem:
             print(f"error: {problem}", file=sys.stderr)
             sys.exit(O.EXIT_TRACE if "disk full" in problem else O.EXIT_USAGE)
@@ -213,11 +212,6 @@ def _cli() -> None:
             sys.exit(O.EXIT_ERROR)
 
 
-def _logs_dir(overrides: list[str]) -> Path:
-    given = [o.split("=", 1)[1] for o in overrides if o.startswith("logs_dir=")]
-    return Path(given[-1] if given else str(compose([]).logs_dir))
-
-
 def sweep_failures(sweep_dir: Path) -> list[str]:
     """The jobs of the sweep in ``sweep_dir`` that exited non-zero (from their ``exit.json``), and
     those that left a job directory without one (a worker that died)."""
@@ -231,6 +225,7 @@ def sweep_failures(sweep_dir: Path) -> list[str]:
         elif any(d.iterdir()):
             out.append(f"{d.name} (no exit.json: the job's process died)")
     return out
+
 
 if __name__ == "__main__":
     main()

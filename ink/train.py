@@ -61,7 +61,7 @@ import hydra
 import numpy as np
 from omegaconf import DictConfig
 
-from ink.compose import USER_ERRORS, compose, config_error, train_config, user_error
+from ink.compose import USER_ERRORS, config_error, logs_dir_of, train_config, user_error
 from ink.lowlevel.policy import CHECKPOINT_DIR
 from ink.lowlevel.train import train
 from ink.record import logs_dir_problem
@@ -110,8 +110,7 @@ def cli() -> None:
     if problem:
         print(f"error: {problem}\n(`python -m ink.train --help` lists the keys)", file=sys.stderr)
         sys.exit(2)
-    given = [a.split("=", 1)[1] for a in sys.argv[1:] if a.startswith("logs_dir=")]
-    problem = logs_dir_problem(Path(given[-1] if given else str(compose([], "train").logs_dir)))
+    problem = logs_dir_problem(logs_dir_of(sys.argv[1:], "train"))
     if problem:
         print(f"error: {problem}", file=sys.stderr)
         sys.exit(2)

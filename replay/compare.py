@@ -214,7 +214,7 @@ def candidate_overrides(items: list[str], planners: list[str]) -> dict[str, list
     ``PLANNER.KEY=VALUE`` for one candidate, ``planner.KEY=VALUE`` for all; an item that applies to no
     candidate, a key a candidate does not have or a bad value is a :class:`ConfigError` (a row
     must never name a setting that did not run). Unknown candidate names are one too."""
-    from ink.compose import compose, planner_names
+    from ink.compose import compose, parse_overrides, planner_names
     from ink.config import ConfigError, validate
     from ink.planners import REGISTRY
 
@@ -223,24 +223,18 @@ def candidate_overrides(items: list[str], planners: list[str]) -> dict[str, list
         other = sorted(planner_names() - set(REGISTRY))
         raise ConfigError(f"--planners {' '.join(unknown)}: not a planner that re-plans on the knowledge map; choose "
                           f"from {', '.join(sorted(REGISTRY))}" + (f" ({', '.join(other)} plan otherwise)" if other else ""))
-    out: dict[str, list[str]] = {p: [] for p in planners}
-    for item in items:
-        key, sep, value = item.partition("=")
+    for item in items:  # the forms only this command refuses; parse_overrides maps them to the candidates
+        key, sep, _ = item.partition("=")
         head, dot, rest = key.partition(".")
         if not sep or not dot or not rest:
             raise ConfigError(f"--set {item!r}: expected PLANNER.KEY=VALUE (e.g. bwts.iterations=2000) or "
                               "planner.KEY=VALUE (every candidate)")
-        if head == "planner":
-            targets = planners
-        elif head in planner_names():
-            if head not in out:
-                raise ConfigError(f"--set {item!r}: {head} is not a candidate (--planners {' '.join(planners)})")
-            targets = [head]
-        else:
+        if head != "planner" and head not in planner_names():
             raise ConfigError(f"--set {item!r}: {head!r} is not a planner; use PLANNER.KEY=VALUE with PLANNER one of "
                               f"{', '.join(planners)}, or planner.KEY=VALUE")
-        for p in targets:
-            out[p].append(f"planner.{rest}={value}")
+        if head != "planner" and head not in planners:
+            raise ConfigError(f"--set {item!r}: {head} is not a candidate (--planners {' '.join(planners)})")
+    out = parse_overrides(items, planners)  # planner.KEY=VALUE goes to every candidate as it is
     for p, extra in out.items():  # a key the candidate lacks or a bad value fails here, in one line
         if extra:
             try:

@@ -144,8 +144,9 @@ def _differences(meta: dict[str, dict[str, str]], config: Any, run: Any) -> list
     from ink.versions import changes, machine_change
 
     out = [c.line() for c in changes(meta.get("versions", {}))]
-    if machine_change(meta.get("machine", {})):
-        out.append(machine_change(meta.get("machine", {})))
+    cpu = machine_change(meta.get("machine", {}))
+    if cpu:
+        out.append(cpu)
     now = run_metadata(config)
     old_git, new_git = meta.get("git", {}), now["git"]
     if old_git.get("commit") != new_git.get("commit"):

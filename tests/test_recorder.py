@@ -35,15 +35,8 @@ def test_runs_started_together_get_their_own_directories_and_traces(tmp_path):
     assert not latest.truncated and (tmp_path / "run.mcap").read_bytes() in [(d / "trace.mcap").read_bytes() for d in dirs]
 
 
-def test_compare_on_a_cut_trace_leaves_the_unfinished_goal_out_and_says_so(tmp_path):
-    from ink.compose import compose
-    from ink.record import record
-
-    trace = tmp_path / "t.mcap"
-    record(compose(["env=pointenv", "env.layout=hard", "goals=20", "lowlevel=scripted"]), trace)
-    data = trace.read_bytes()
-    cut = tmp_path / "cut.mcap"
-    cut.write_bytes(data[:len(data) // 2])
+def test_compare_on_a_cut_trace_leaves_the_unfinished_goal_out_and_says_so(half_cut_trace, tmp_path):
+    cut = half_cut_trace
     out = tmp_path / "rows.json"
     res = subprocess.run([sys.executable, "-m", "replay", "compare", str(cut), "--planners", "dstar", "--out", str(out)],
                          cwd=ROOT, capture_output=True, text=True, timeout=120)

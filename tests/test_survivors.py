@@ -173,18 +173,12 @@ def test_a_start_goal_pair_is_pooled_as_a_replicate_as_a_seed_is():
 # -- what replay counts as a finished goal ---------------------------------------------------------
 
 
-def test_open_loop_rows_and_finished_goals_leave_out_cut_and_interrupted_goals(tmp_path):
+def test_open_loop_rows_and_finished_goals_leave_out_cut_and_interrupted_goals(half_cut_trace):
     """Survivors: unfinished goals counted in open-loop rows; interrupted goals counted as finished."""
-    from ink.compose import compose
-    from ink.record import record
     from replay import compare as C
     from replay.rebuild import Episode, load
 
-    trace = tmp_path / "t.mcap"
-    record(compose(["env=pointenv", "env.layout=hard", "goals=20", "lowlevel=scripted"]), trace)
-    data = trace.read_bytes()
-    cut = tmp_path / "cut.mcap"
-    cut.write_bytes(data[:len(data) // 2])
+    cut = half_cut_trace
     rec = load(cut)
     ended = {m.goal_index for m in read_trace(cut).on("/episode") if m.outcome not in ("running", "interrupted")}
     started = {m.goal_index for m in read_trace(cut).on("/episode") if m.outcome == "running"}

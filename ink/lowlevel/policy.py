@@ -113,11 +113,15 @@ def save_checkpoint(path: Path, actor_state: dict[str, torch.Tensor], meta: dict
     path.with_suffix(".json").write_text(json.dumps(meta, indent=2))
 
 
+def checkpoint_file(checkpoint: str | Path) -> Path:
+    """Where a checkpoint is: a name (no suffix) in ``ink/lowlevel/checkpoints/``, else the path given."""
+    path = Path(checkpoint)
+    return CHECKPOINT_DIR / f"{path}.pt" if not path.suffix else path
+
+
 def checkpoint_path(checkpoint: str | Path) -> Path:
     """A checkpoint's ``.pt`` file: a name in ``ink/lowlevel/checkpoints/`` or a path."""
-    path = Path(checkpoint)
-    if not path.suffix:
-        path = CHECKPOINT_DIR / f"{path}.pt"
+    path = checkpoint_file(checkpoint)
     if path.suffix != ".pt":
         raise FileNotFoundError(f"{path} is not a checkpoint: give a name in {CHECKPOINT_DIR} or the path of a .pt "
                                 "file (with its .json beside it)")

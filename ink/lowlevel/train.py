@@ -196,9 +196,9 @@ def _init_actor(model: Any, norm: Any, checkpoint: str) -> None:
     weights-only checkpoint written by :func:`actor_weights`; the value network stays fresh."""
     import torch
 
-    from ink.lowlevel.policy import CHECKPOINT_DIR
+    from ink.lowlevel.policy import checkpoint_file
 
-    path = Path(checkpoint) if Path(checkpoint).suffix else CHECKPOINT_DIR / f"{checkpoint}.pt"
+    path = checkpoint_file(checkpoint)
     state = torch.load(path, map_location="cpu", weights_only=True)
     actor = {k: v for k, v in state.items() if not k.startswith("obs_")}
     missing = set(actor) - set(model.policy.state_dict())

@@ -31,7 +31,7 @@ from mcap.exceptions import EndOfFile, McapError, RecordLengthLimitExceeded
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, DataEnd, Footer, Header, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader, get_chunk_data_stream
+from mcap.stream_reader import CRCValidationError, StreamReader, get_chunk_data_stream
 
 from ink.trace.messages import BY_CHANNEL, MESSAGE_TYPES, OLDEST_READABLE, SCHEMA_VERSION, WorldMsg, json_schema
 
@@ -162,7 +162,7 @@ class TraceWriter:
             try:
                 self._writer.write_metadata(name, {k: str(v) for k, v in data.items()})
             except RuntimeError as exc:  # FoxgloveError: an I/O error
-                self.failure = self.failure or _reason(str(exc) + _disk_hint(self.path))
+                self._failed(exc)
             self._flush_locked()
             self._raise_failure()
 
@@ -174,8 +174,12 @@ class TraceWriter:
         try:
             self._writer.flush()
         except RuntimeError as exc:  # FoxgloveError: "MCAP error: I/O error from writing ..."
-            self.failure = _reason(str(exc) + _disk_hint(self.path))
+            self._failed(exc)
         self._waiting = False
+
+    def _failed(self, exc: Exception) -> None:
+        """Remember the first failed write (a FoxgloveError, whose text may not say the disk is full)."""
+        self.failure = self.failure or _reason(str(exc) + _disk_hint(self.path))
 
     def _flush_every(self, seconds: float) -> None:
         while not self._stop.wait(seconds):
@@ -192,7 +196,7 @@ class TraceWriter:
             try:
                 self._writer.close()
             except RuntimeError as exc:  # a failed write: what reached the file is a readable prefix
-                self.failure = self.failure or _reason(str(exc) + _disk_hint(self.path))
+                self._failed(exc)
             for ch in self._channels.values():
                 ch.close()
             self.closed = True
@@ -261,9 +265,8 @@ class Trace:
 
 def _explain(exc: Exception) -> str:
     """A reader error in words (the decoders' own messages say little: 'unpack requires a buffer')."""
-    if isinstance(exc, RecordLengthLimitExceeded):  # a kill mid-write leaves a length with no record behind it
-        return "the file ends in the middle of a record (was the run killed?)"
-    if isinstance(exc, (struct.error, EOFError, EndOfFile)) or "unpack requires" in str(exc) or "end of" in str(exc).lower():
+    # (a kill mid-write can also leave a record length with no record behind it)
+    if isinstance(exc, (struct.error, EOFError, EndOfFile, RecordLengthLimitExceeded)) or "unpack requires" in str(exc) or "end of" in str(exc).lower():
         return "the file ends in the middle of a record (was the run killed?)"
     if "crc" in str(exc).lower():
         return "a chunk is corrupt (its CRC does not match)"
@@ -419,14 +422,14 @@ def read_trace(path: str | os.PathLike) -> Trace:
 def _chunk_data(chunk: Chunk, number: int, at: int) -> bytes | str:
     """A chunk's records, decompressed and checked against the CRC the writer stored; a line
     saying why instead where they cannot be trusted."""
-    import zlib
-
     where = f"chunk {number} at byte {at}"
     try:
-        data = get_chunk_data_stream(chunk)[0].read(chunk.uncompressed_size)
+        data = get_chunk_data_stream(chunk, validate_crc=True)[0].read(chunk.uncompressed_size)
+    except CRCValidationError:
+        return f"{where} fails its CRC: it and the messages after it are not used"
     except Exception as exc:  # noqa: BLE001 - zstd's or mcap's error on damaged bytes, whichever it is
         return f"{where} cannot be decompressed ({type(exc).__name__}): it and the messages after it are not used"
-    if len(data) != chunk.uncompressed_size or chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
+    if len(data) != chunk.uncompressed_size:
         return f"{where} fails its CRC: it and the messages after it are not used"
     return data
 
@@ -434,32 +437,36 @@ def _chunk_data(chunk: Chunk, number: int, at: int) -> bytes | str:
 def _data_section_check(f: Any, data_end_at: int, rec: DataEnd) -> list[str]:
     """The data section's CRC (every byte before the DataEnd record): it covers the header and the
     metadata records (the recorded config), which carry no CRC of their own."""
-    import zlib
-
-    if not rec.data_section_crc:
-        return []
-    here = f.tell()
-    f.seek(0)
-    crc = zlib.crc32(f.read(data_end_at))
-    f.seek(here)
-    if crc == rec.data_section_crc:
+    if not rec.data_section_crc or _crc(f, 0, data_end_at) == rec.data_section_crc:
         return []
     return ["its data section fails its CRC, though every chunk passes its own: a record outside the chunks "
             "(the header or the metadata: config, versions, checkpoint) is damaged"]
 
 
-def _summary_check(f: Any, footer: Footer) -> list[str]:
-    """The summary section's CRC (its indexes, which indexed readers seek with)."""
+def _crc(f: Any, start: int, length: int, block: int = 1 << 20) -> int:
+    """The CRC-32 of ``length`` bytes of ``f`` from ``start``, read a block at a time; ``f`` is left where it was."""
     import zlib
 
+    here, crc = f.tell(), 0
+    f.seek(start)
+    while length > 0:
+        data = f.read(min(block, length))
+        if not data:
+            break
+        crc, length = zlib.crc32(data, crc), length - len(data)
+    f.seek(here)
+    return crc
+
+
+def _summary_check(f: Any, footer: Footer) -> list[str]:
+    """The summary section's CRC (its indexes, which indexed readers seek with)."""
     if not footer.summary_crc or not footer.summary_start:
         return []
     here = f.tell()
     footer_at = f.seek(0, os.SEEK_END) - len(MAGIC) - (1 + 8 + 8 + 8 + 4)  # the footer record, then the magic
-    f.seek(footer.summary_start)
-    crc = zlib.crc32(f.read(footer_at - footer.summary_start + 1 + 8 + 8 + 8))
     f.seek(here)
-    if crc == footer.summary_crc:
+    # the summary section, then the footer up to (not with) its own CRC
+    if _crc(f, footer.summary_start, footer_at - footer.summary_start + 1 + 8 + 8 + 8) == footer.summary_crc:
         return []
     return ["its summary section (the indexes) fails its CRC: indexed readers may misread the file "
             "(InK read the data section, which passes)"]
