@@ -3,6 +3,8 @@
     pip install -c requirements.lock -e ".[test,mutation]"
     python benchmarks/mutation.py                       every group below (hours on 2 cores; resumable)
     python benchmarks/mutation.py paired sight          some groups
+    python benchmarks/mutation.py --sample 40 core      a seeded random sample of 40 mutants per module
+    python benchmarks/mutation.py --retest sight        re-run only the survivors (after writing tests)
     python benchmarks/mutation.py --report              the scores so far, and every survivor's diff
 
 Each group mutates its modules one mutant at a time **in place** (cosmic-ray's way: the editable
@@ -12,6 +14,9 @@ them; a mutant is killed when they fail. Sessions live in ``logs/mutation/GROUP.
 re-run goes on where the last stopped. A run killed mid-mutant leaves that mutant in the file: the
 script refuses to start while a module it mutates has uncommitted changes (``git checkout`` it).
 Mutating in place also means nothing else may run on the working tree meanwhile (use a clone).
+``--sample N`` (fixed when a session starts) keeps a seeded random sample of N mutants per module
+and marks the rest skipped, through cosmic-ray's own session API: the score is then an estimate,
+reported with its 95% Wilson interval (the big modules have 300-1000 mutants at 10-90 s each).
 Results: ``benchmarks/results/mutation.json`` and the
 table in docs/architecture.md ("Testing").
 """
@@ -20,6 +25,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import random
 import subprocess
 import sys
 import time
@@ -38,7 +45,7 @@ GROUPS: dict[str, tuple[list[str], str, float]] = {
     "core": (["ink/core/grid.py", "ink/core/belief.py", "ink/core/search.py"],
              "tests/test_belief.py tests/test_dstar.py tests/test_properties.py tests/test_evaluate.py", 300),
     "trace": (["ink/trace/messages.py", "ink/trace/mcap_io.py"],
-              "tests/test_trace.py tests/test_properties.py -k 'trip or trace' tests/test_trust.py -k 'flip or chunk or crc or write'", 300),
+              "tests/test_trace.py tests/test_properties.py tests/test_trust.py -k 'test_trace or trip or flip or chunk or crc or write or cut or corrupt'", 300),
     "planners": (["ink/planners/astar.py", "ink/planners/dstar.py", "ink/planners/bwts.py", "ink/planners/bwts_planners.py",
                   "ink/planners/bamcp.py", "ink/planners/exact.py", "ink/planners/rollouts.py", "ink/planners/subgoals.py",
                   "ink/planners/fullgraph.py"],
@@ -66,7 +73,46 @@ name = "local"
     return path
 
 
-def run(group: str) -> None:
+def sample(session: Path, n: int, seed: int = 0) -> None:
+    """Keep ``n`` mutants per module, chosen with ``seed``; mark the others skipped (cosmic-ray's outcome)."""
+    from cosmic_ray.work_db import use_db
+    from cosmic_ray.work_item import WorkerOutcome, WorkResult
+
+    with use_db(str(session)) as db:
+        per: dict[str, list[tuple]] = {}
+        for item in db.work_items:  # job ids are random: order by what the mutant is, so a sample is reproducible
+            m = item.mutations[0]
+            per.setdefault(str(m.module_path), []).append((tuple(m.start_pos), m.operator_name, m.occurrence, item.job_id))
+        skip = []
+        for _mod, jobs in sorted(per.items()):
+            jobs.sort()
+            keep = set(random.Random(seed).sample(range(len(jobs)), min(n, len(jobs))))
+            skip += [job[-1] for i, job in enumerate(jobs) if i not in keep]
+        db.set_multiple_results(skip, WorkResult(worker_outcome=WorkerOutcome.SKIPPED, output="not in the sample"))
+
+
+def forget_survivors(session: Path) -> int:
+    """Drop the survivors' results so that the next exec runs them again; return how many."""
+    from cosmic_ray.work_db import use_db
+    from cosmic_ray.work_db import WorkResultStorage
+
+    with use_db(str(session)) as db, db._session_maker.begin() as s:  # cosmic-ray has no public call for this
+        rows = s.query(WorkResultStorage).filter(WorkResultStorage.test_outcome == "survived")
+        n = rows.count()
+        rows.delete()
+    return n
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """The 95% Wilson score interval of a proportion k / n."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    mid, half = p + z * z / (2 * n), z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return ((mid - half) / (1 + z * z / n), (mid + half) / (1 + z * z / n))
+
+
+def run(group: str, n: int | None = None, retest: bool = False) -> None:
     modules = GROUPS[group][0]
     if subprocess.run(["git", "diff", "--quiet", "--", *modules], cwd=ROOT).returncode:
         sys.exit(f"error: {' '.join(modules)} has uncommitted changes (an interrupted run leaves its mutant in the "
@@ -74,6 +120,10 @@ def run(group: str) -> None:
     cfg, session = config(group), SESSIONS / f"{group}.sqlite"
     if not session.exists():
         subprocess.run(["cosmic-ray", "init", str(cfg), str(session)], cwd=ROOT, check=True)
+        if n is not None:
+            sample(session, n)
+    elif retest:
+        print(f"{group}: re-testing {forget_survivors(session)} survivors", flush=True)
     t0 = time.time()
     subprocess.run(["cosmic-ray", "exec", str(cfg), str(session)], cwd=ROOT, check=True)
     print(f"{group}: {time.time() - t0:.0f} s this run", flush=True)
@@ -90,10 +140,13 @@ def results(group: str) -> dict | None:
         for m in item["mutations"]:
             mod = str(Path(m["module_path"]).relative_to(ROOT)) if Path(m["module_path"]).is_absolute() else m["module_path"]
             d = per.setdefault(mod, {"mutants": 0, "killed": 0, "survived": 0, "incompetent": 0, "pending": 0,
-                                     "survivors": []})
+                                     "skipped": 0, "survivors": []})
             d["mutants"] += 1
             if result is None:
                 d["pending"] += 1
+                continue
+            if result.get("worker_outcome") == "skipped":
+                d["skipped"] += 1
                 continue
             outcome = result.get("test_outcome")
             d[outcome if outcome in ("killed", "survived", "incompetent") else "pending"] += 1
@@ -103,16 +156,20 @@ def results(group: str) -> dict | None:
     for d in per.values():
         done = d["killed"] + d["survived"]
         d["score"] = round(d["killed"] / done, 3) if done else None
+        d["interval95"] = [round(x, 3) for x in wilson(d["killed"], done)] if d["skipped"] and done else None
     return per
 
 
 def report() -> dict:
     out = {g: results(g) for g in GROUPS}
-    print(f"{'module':<34} {'mutants':>7} {'killed':>6} {'surv.':>5} {'incomp.':>7} {'pending':>7} {'score':>6}")
+    print(f"{'module':<34} {'mutants':>7} {'skipped':>7} {'killed':>6} {'surv.':>5} {'incomp.':>7} {'pending':>7} {'score':>6}"
+          "  (95% interval, sampled modules)")
     for g, per in out.items():
         for mod, d in sorted((per or {}).items()):
             score = "-" if d["score"] is None else f"{d['score']:.3f}"
-            print(f"{mod:<34} {d['mutants']:>7} {d['killed']:>6} {d['survived']:>5} {d['incompetent']:>7} {d['pending']:>7} {score:>6}")
+            ci = f"  [{d['interval95'][0]:.2f}, {d['interval95'][1]:.2f}]" if d.get("interval95") else ""
+            print(f"{mod:<34} {d['mutants']:>7} {d.get('skipped', 0):>7} {d['killed']:>6} {d['survived']:>5} "
+                  f"{d['incompetent']:>7} {d['pending']:>7} {score:>6}{ci}")
     RESULTS.write_text(json.dumps(out, indent=1))
     print(f"wrote {RESULTS.relative_to(ROOT)}")
     return out
@@ -122,13 +179,17 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("groups", nargs="*", help=f"default: every group ({', '.join(GROUPS)})")
     ap.add_argument("--report", action="store_true", help="only print the scores so far")
+    ap.add_argument("--retest", action="store_true", help="run the survivors of the groups' sessions again")
+    ap.add_argument("--sample", type=int, metavar="N", help="a new session tests a seeded sample of N mutants per module")
     args = ap.parse_args()
     unknown = [g for g in args.groups if g not in GROUPS]
+    if args.sample is not None and args.sample < 1:
+        ap.error(f"--sample must be at least 1, got {args.sample}")
     if unknown:
         ap.error(f"unknown group {', '.join(unknown)}; choose from {', '.join(GROUPS)}")
     if not args.report:
         for g in args.groups or list(GROUPS):
-            run(g)
+            run(g, args.sample, args.retest)
     report()
     return 0
 
