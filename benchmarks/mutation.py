@@ -35,7 +35,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 SESSIONS = ROOT / "logs" / "mutation"
 RESULTS = ROOT / "benchmarks" / "results" / "mutation.json"
-PYTEST = f"{sys.executable} -m pytest -x -q -p no:cacheprovider"
+PYTEST = f"{sys.executable} -m pytest -x -q -n 0 -p no:cacheprovider"  # one core: -n 0 overrides the suite's -n auto
 
 #: group -> (modules, the tests that exercise them, seconds a mutant may take)
 GROUPS: dict[str, tuple[list[str], str, float]] = {

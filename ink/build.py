@@ -27,7 +27,7 @@ from ink.core.belief import named_belief, world_from_spec
 from ink.core.grid import Cell, GridMap
 from ink.envs.layouts import Layout, load_layout
 from ink.loop.agent import Agent, Emit, LowLevel, discard
-from ink.planners import Planner, planner_for
+from ink.planners import Planner, Task, planner_for
 from ink.planners.subgoals import LineOfSight, reach_in_cells
 
 
@@ -196,25 +196,25 @@ def build_lowlevel(lc: C.LowLevelConf, ec: C.MazeEnvConf, env: Any, seeds: Seeds
     return MonitoredExecutor(controller, lc.radius, ex.stall_steps, ex.budget, ex.min_progress), checkpoint
 
 
-def build_planner(pc: C.PlannerConf, env_name: str, shape: tuple[int, int], start: Cell, goal: Cell, seed: int,
+def build_planner(pc: Any, env_name: str, shape: tuple[int, int], start: Cell, goal: Cell, seed: int,
                   reach: float = 1.0) -> Planner:
-    """A planner from its schema object; a named prior (``planner.belief``) becomes the belief set on
-    the knowledge grid's shape, refused clearly when its grid differs. On a maze a line-wall prior
-    (h, v, hv) is none of the maze's worlds: BWTS then restarts from it at every new wall. With
-    ``planner.subgoals=line_of_sight`` its subgoals move along its path within ``reach``
+    """A planner from its schema object, through its plug-in's ``build`` (InK's own planners are
+    plug-ins too: :mod:`ink.planners.builtin`), given the run's :class:`~ink.planners.base.Task`. A
+    schema's ``belief`` field names a prior: ``task.prior()`` builds it on the knowledge grid's shape,
+    refused clearly when its grid differs. With ``planner.subgoals=line_of_sight`` (a schema with
+    ``subgoals`` and ``clearance`` fields) the subgoals move along the planner's path within ``reach``
     knowledge cells (the low level's; 1 on the grid, whose low level moves one cell)."""
     rule = getattr(pc, "subgoals", "cell")
     if rule == "line_of_sight" and env_name == "grid":
         raise C.ConfigError("planner.subgoals=line_of_sight: the grid's low level moves one cell at a time; use it on "
                             "env=pointenv, pointmaze or antmaze (or planner.subgoals=cell)")
     name = getattr(pc, "belief", None)
-    if env_name != "grid" and isinstance(pc, C.BWTSConf) and name in ("h", "v", "hv"):
-        # a maze is none of W_hv's worlds: the family models the next wall, and BWTS restarts from it
-        planner = planner_for(pc, seed=seed, restart_prior=name)
-    else:
-        belief = None if name is None else prior_belief(str(name), env_name, shape, start, goal)
-        progress = search_progress("exact search", pc.node_budget) if isinstance(pc, C.ExactConf) else None
-        planner = planner_for(pc, belief=belief, seed=seed if pc.seeded else 0, progress=progress)
+
+    def prior() -> Any:
+        return None if name is None else prior_belief(str(name), env_name, shape, start, goal)
+
+    task = Task(env_name, tuple(shape), start, goal, seed, reach, prior=functools.cache(prior), progress=search_progress)
+    planner = planner_for(pc, task)
     return LineOfSight(planner, reach, pc.clearance) if rule == "line_of_sight" else planner
 
 

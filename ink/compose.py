@@ -20,6 +20,7 @@ from omegaconf.errors import OmegaConfBaseException
 from ink import config as C
 from ink.envs.layouts import LayoutError
 from ink.planners.exact import BudgetExceeded
+from ink.plugins import PluginError
 
 CONF_DIR = C.CONF_DIR
 compose = C.compose  # the composed config of `python -m ink.run OVERRIDES...` (it lives beside the schemas)
@@ -28,7 +29,7 @@ MAZE_ENVS = ("pointenv", "pointmaze", "antmaze")
 #: one or two lines, exit 2
 #: (a search that exceeds its documented node or seconds budget is one too: raise it or use less)
 USER_ERRORS: tuple[type[Exception], ...] = (C.ConfigError, LayoutError, HydraException, OmegaConfBaseException,
-                                            BudgetExceeded)
+                                            BudgetExceeded, PluginError)
 
 
 def user_error(exc: Exception) -> str:
@@ -41,7 +42,7 @@ def user_error(exc: Exception) -> str:
                              " ".join((text.replace("\n", " ").strip(), cause)))
     if hydra_unknown:  # Hydra suggests the '+', which would add a key nothing reads
         key, schema = hydra_unknown.groups()
-        return C.unknown_key(key, schema, C.field_names(getattr(C, schema, None)))
+        return C.unknown_key(key, schema, C.field_names(C.schema_named(schema)))
     lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
     msg = lines[0] if lines else type(exc).__name__
     if len(lines) > 1 and lines[1].startswith("Available options"):
@@ -53,16 +54,53 @@ def user_error(exc: Exception) -> str:
     return msg
 
 
+#: Hydra's flags that take a value (``--config-dir DIR`` or ``--config-dir=DIR``)
+VALUE_FLAGS = ("--config-dir", "-cd", "--config-path", "-cp", "--config-name", "-cn", "--experimental-rerun")
+
+
+def split_args(args: Sequence[str]) -> tuple[list[str], list[str]]:
+    """A command line's Hydra flags (each with its value) and its overrides."""
+    flags: list[str] = []
+    overrides: list[str] = []
+    it = iter(args)
+    for a in it:
+        if a in VALUE_FLAGS:
+            flags += [a, next(it, "")]
+        elif a.startswith("-"):
+            flags.append(a)
+        else:
+            overrides.append(a)
+    return flags, overrides
+
+
+def search_path(args: Sequence[str]) -> list[str]:
+    """The ``hydra.searchpath=[...]`` override that a command line's ``--config-dir DIR`` (``-cd``)
+    and its own ``hydra.searchpath`` give, for composing as Hydra will (empty when neither is there):
+    a user's config directory with planners, envs or whole experiments of their own."""
+    flags, overrides = split_args(args)
+    dirs = [flags[i + 1] for i, f in enumerate(flags) if f in ("--config-dir", "-cd")]
+    dirs += [f.split("=", 1)[1] for f in flags if f.startswith(("--config-dir=", "-cd="))]
+    entries = [f"file://{Path(d).absolute()}" for d in dirs]
+    for o in overrides:
+        if o.startswith("hydra.searchpath="):
+            value = o.split("=", 1)[1].strip("[]")
+            entries += [e.strip().strip("'\"") for e in value.split(",") if e.strip()]
+    return [f"hydra.searchpath=[{','.join(override_value(e) for e in entries)}]"] if entries else []
+
+
 def config_error(args: list[str], config_name: str = "config") -> str | None:
     """Hydra's own verdict on a run's overrides (a wrong type, an unknown key or option), in one
-    line, or None when they compose. A sweep (``-m``) is checked value by value: each value of each
-    swept key with the others at their first. Other Hydra flags are left to Hydra."""
+    line, or None when they compose, with the search path a ``--config-dir`` or ``hydra.searchpath``
+    gives. A sweep (``-m``) is checked value by value: each value of each swept key with the others
+    at their first. Other Hydra flags are left to Hydra."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
-    flags = [a for a in args if a.startswith("-")]
-    if set(flags) - {"-m", "--multirun"}:
+    flags, overrides = split_args(args)
+    names = {f.split("=", 1)[0] for f in flags if f.startswith("-")}
+    if names - {"-m", "--multirun", "--config-dir", "-cd"}:
         return None
-    overrides = [a for a in args if not a.startswith("-")]
+    extra = search_path(args)
+    overrides = [o for o in overrides if not o.startswith("hydra.searchpath=")]
     try:
         parsed = OverridesParser.create().parse_overrides(overrides)
     except USER_ERRORS as exc:
@@ -78,7 +116,7 @@ def config_error(args: list[str], config_name: str = "config") -> str | None:
                 candidates += [first[:i] + [f"{o.get_key_element()}={v}"] + first[i + 1:] for v in o.sweep_string_iterator()]
     for candidate in candidates:
         try:
-            cfg = compose([c for c in candidate if not c.lstrip("+~").startswith(("hydra/", "hydra."))], config_name)
+            cfg = compose([c for c in candidate if not c.lstrip("+~").startswith(("hydra/", "hydra."))] + extra, config_name)
             if config_name == "config":
                 C.validate(cfg)  # the values too (logs_dir, trace_name, ...), before Hydra makes a run directory
         except USER_ERRORS as exc:
@@ -92,9 +130,11 @@ SWEEP_FLAGS = ("-m", "--multirun")
 
 
 def flags_first(args: list[str]) -> list[str]:
-    """Hydra's ``-m`` / ``--multirun`` moved before the overrides, where Hydra's parser wants it
-    (``python -m ink.run planner=dstar,bwts -m`` is the same sweep as ``-m planner=dstar,bwts``)."""
-    return [a for a in args if a in SWEEP_FLAGS] + [a for a in args if a not in SWEEP_FLAGS]
+    """Hydra's flags (``-m``, ``--config-dir DIR``, ...) moved before the overrides, where Hydra's
+    parser wants them (``python -m ink.run planner=dstar,bwts -m`` is the same sweep as
+    ``-m planner=dstar,bwts``)."""
+    flags, overrides = split_args(args)
+    return flags + overrides
 
 
 def _hydra_composed(overrides: Sequence[str]) -> DictConfig:
@@ -103,6 +143,7 @@ def _hydra_composed(overrides: Sequence[str]) -> DictConfig:
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
 
+    C.register()
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
         return hydra_compose("config", overrides=list(overrides), return_hydra_config=True)
 
@@ -149,7 +190,7 @@ def logs_dir_of(overrides: Sequence[str], config_name: str = "config") -> Path:
 
 
 def planner_names() -> set[str]:
-    """The ``planner=`` choices of ``conf/planner/`` (the cell planners and SoRB's own loop)."""
+    """The ``planner=`` choices: every registered planner (InK's own, SoRB's own loop, plug-ins')."""
     return set(C.group_option_names("planner"))
 
 
@@ -162,7 +203,7 @@ def parse_overrides(items: list[str], planners: list[str]) -> dict[str, list[str
         if not sep or not key:
             raise C.ConfigError(f"--set {item!r}: expected PLANNER.KEY=VALUE (e.g. bwts.iterations=2000) or KEY=VALUE")
         head, dot, rest = key.partition(".")
-        if dot and head in planner_names():
+        if dot and (head in out or head in planner_names()):
             if head in out:
                 out[head].append(f"planner.{rest}={value}")
         else:

@@ -71,7 +71,6 @@ def _show(value: Any) -> str:
 class PathPlannerConf:
     """A* (replanning from scratch) and D* Lite: shortest paths on the map, unknown = free."""
 
-    seeded: ClassVar[bool] = False  # whether the factory passes it the run's planner seed
     name: str = MISSING
     tie: str = MISSING
     subgoals: str = MISSING  # cell, or line_of_sight: the farthest path cell a straight move reaches (ink.planners.subgoals)
@@ -96,7 +95,6 @@ class FullGraphConf(PathPlannerConf):
 
 @dataclass
 class BWTSConf:
-    seeded: ClassVar[bool] = True  # the factory passes it the run's planner seed
     name: str = MISSING
     belief: Optional[str] = MISSING
     subgoals: str = MISSING  # cell, or line_of_sight where BWTS follows a path (a rollout strategy)
@@ -137,7 +135,6 @@ class BWTSConf:
 
 @dataclass
 class BAMCPConf:
-    seeded: ClassVar[bool] = True  # the factory passes it the run's planner seed
     name: str = MISSING
     prior: float = MISSING
     simulations: int = MISSING
@@ -162,7 +159,6 @@ class BAMCPConf:
 class SorbConf:
     """SoRB, the non-InK state graph (:mod:`ink.loop.sorb`): exploration budget, graph size, MaxDist."""
 
-    seeded: ClassVar[bool] = False  # whether the factory passes it the run's planner seed
     name: str = MISSING
     explore_samples: int = MISSING
     explore_reach: float = MISSING
@@ -179,7 +175,6 @@ class SorbConf:
 
 @dataclass
 class ExactConf:
-    seeded: ClassVar[bool] = False  # whether the factory passes it the run's planner seed
     name: str = MISSING
     belief: str = MISSING
     node_budget: int = MISSING
@@ -353,20 +348,42 @@ PlannerConf = Union[PathPlannerConf, FullGraphConf, BWTSConf, BAMCPConf, ExactCo
 EnvConf = Union[GridEnvConf, MazeEnvConf, PointEnvConf]
 LowLevelConf = Union[PolicyConf, AntConf, ScriptedConf]
 
+#: the schemas of the env and low-level options; the planners' come from their plug-ins (ink.plugins:
+#: InK's own are registered there as anyone's are), see :func:`schemas`
 SCHEMAS: dict[str, dict[str, type]] = {
-    "planner": {"astar": PathPlannerConf, "dstar": PathPlannerConf, "bwts": BWTSConf, "bamcp": BAMCPConf,
-                "exact": ExactConf, "fullgraph": FullGraphConf, "sorb": SorbConf},
     "env": {"grid": GridEnvConf, "maze": MazeEnvConf, "pointenv": PointEnvConf},
     "lowlevel": {"policy": PolicyConf, "ant": AntConf, "scripted": ScriptedConf},
 }
 
 
+def schemas(group: str) -> dict[str, type]:
+    """Option name -> schema dataclass of a config group (``planner``: every registered plug-in)."""
+    if group == "planner":
+        from ink.plugins import registered
+
+        return {name: found.plugin.schema for name, found in registered().items()}
+    return SCHEMAS[group]
+
+
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"  # config.yaml and its groups
 
 
+def schema_named(class_name: str) -> type | None:
+    """The schema dataclass of that class name (a built-in's or a plug-in's), or None."""
+    for group in ("planner", *SCHEMAS):
+        for schema in schemas(group).values():
+            if schema.__name__ == class_name:
+                return schema
+    return globals().get(class_name)
+
+
 def group_option_names(group: str) -> list[str]:
-    """The options of a config group (``conf/<group>/*.yaml``), sorted."""
-    return sorted(p.stem for p in (CONF_DIR / group).glob("*.yaml"))
+    """The options of a config group (``conf/<group>/*.yaml``, and for ``planner`` every registered
+    plug-in), sorted."""
+    names = {p.stem for p in (CONF_DIR / group).glob("*.yaml")}
+    if group == "planner":
+        names |= set(schemas("planner"))
+    return sorted(names)
 
 
 def group_options(group: str) -> str:
@@ -374,18 +391,50 @@ def group_options(group: str) -> str:
     return ", ".join(group_option_names(group))
 
 
+_REGISTERED = False
+
+
 def register() -> None:
-    """Put the schemas in Hydra's ConfigStore (idempotent): ``schema/<group>/<name>`` and ``schema/run``."""
+    """Put the schemas in Hydra's ConfigStore (once a process): ``schema/<group>/<name>``, the
+    plug-ins' ``planner/<name>``, ``schema/run``. Called by :func:`compose` and before each Hydra
+    app (``ink.run``, ``ink.train``) composes, not on import: loading the planner plug-ins imports
+    modules that import this one."""
+    global _REGISTERED
+    if _REGISTERED:
+        return
+    _REGISTERED = True
     if not OmegaConf.has_resolver("ink.pid"):  # run and sweep directories: runs started in the same second differ
         OmegaConf.register_new_resolver("ink.pid", lambda: str(os.getpid()))
     if not OmegaConf.has_resolver("ink.options"):  # --help lists each config group's real options
         OmegaConf.register_new_resolver("ink.options", group_options)
     cs = ConfigStore.instance()
-    for group, schemas in SCHEMAS.items():
-        for name, node in schemas.items():
+    for group in ("planner", *SCHEMAS):
+        for name, node in schemas(group).items():
             cs.store(group=f"schema/{group}", name=name, node=node)
+    for name, node in schemas("planner").items():
+        if not (CONF_DIR / "planner" / f"{name}.yaml").is_file():  # a plug-in: its schema's defaults are its values
+            store_planner(name, node)
     cs.store(group="schema", name="run", node=RunConfig)
     cs.store(group="schema", name="train", node=TrainRunConfig)
+
+
+def store_planner(name: str, schema: type) -> None:
+    """``planner=NAME`` as Hydra's ConfigStore option ``planner/NAME``: the schema with its defaults."""
+    ConfigStore.instance().store(group="planner", name=name,
+                                 node=OmegaConf.merge(OmegaConf.structured(schema), {"name": name}))
+
+
+def register_paths(overrides: Sequence[str]) -> None:
+    """Make each ``planner=module:Class`` of ``overrides`` (a sweep's values too) a ConfigStore option,
+    so Hydra composes it like a registered plug-in (:mod:`ink.plugins`'s quick path)."""
+    from ink.plugins import find, is_path
+
+    for o in overrides:
+        key, _, value = o.lstrip("+").partition("=")
+        if key == "planner":
+            for name in value.replace("\\", "").split(","):  # a sweep's values come escaped (my_module\:Class)
+                if is_path(name.strip()):
+                    store_planner(name.strip(), find(name.strip()).plugin.schema)
 
 
 @dataclass
@@ -474,9 +523,15 @@ def planner_conf(name: str, **changes: Any) -> Any:
     """``planner=NAME``'s schema object with ``conf/planner/NAME.yaml``'s values (the one place they
     live; composed by Hydra as a run composes them) and ``changes`` applied, every value checked:
     how code outside a run (tests, notebooks, ``ink.planners.make_planner``) gets a planner's settings."""
-    schemas = SCHEMAS["planner"]
-    if name not in schemas:
-        raise ConfigError(f"planner: unknown planner {name!r}; choose one of {', '.join(sorted(schemas))}")
+    from ink.plugins import PluginError, is_path
+
+    if is_path(name):
+        try:
+            register_paths([f"planner={name}"])
+        except PluginError as exc:
+            raise ConfigError(str(exc)) from None
+    elif name not in schemas("planner"):
+        raise ConfigError(f"planner: unknown planner {name!r}; choose one of {', '.join(sorted(schemas('planner')))}")
     try:
         merged = OmegaConf.merge(_composed_planner(name), changes)
     except Exception as exc:  # an unknown key or a wrong type in changes
@@ -497,6 +552,8 @@ def compose(overrides: Sequence[str] = (), config_name: str = "config") -> DictC
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
+    register()
+    register_paths(overrides)
     if GlobalHydra.instance().is_initialized():  # e.g. inside a Hydra app: compose beside it
         return hydra_compose(config_name, overrides=list(overrides))
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
@@ -549,6 +606,5 @@ def unknown_keys(node: Any, prefix: str = "") -> list[tuple[str, str, list[str]]
     return out
 
 
-register()
 
 __all__ = ["ConfigError", "RunConfig", "TrainConfig", "TrainRunConfig", "compose", "planner_conf", "register", "validate"]

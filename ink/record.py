@@ -32,7 +32,12 @@ def run_metadata(cfg: DictConfig) -> dict[str, dict[str, str]]:
     """Resolved config, package versions and git commit, for the trace's MCAP metadata."""
     from ink.versions import installed, machine
 
+    from ink.plugins import find
+
     versions = installed()
+    plugin = find(str(cfg.planner.name)).record()
+    if plugin["distribution"] and plugin["distribution"] not in versions:  # a plug-in's version is checked as InK's are
+        versions[plugin["distribution"]] = plugin["version"]
     commit, dirty = "unknown", False
     try:  # one git call: the commit (branch.oid) and whether tracked files changed
         root = Path(__file__).resolve().parent.parent
@@ -47,6 +52,7 @@ def run_metadata(cfg: DictConfig) -> dict[str, dict[str, str]]:
     return {
         "config": {"yaml": OmegaConf.to_yaml(cfg, resolve=True)},
         "versions": versions,
+        "plugin": plugin,  # the planner's plug-in: its distribution and version (InK's own: distribution ink)
         "git": {"commit": commit, "dirty": str(dirty)},
         "machine": machine(),
     }

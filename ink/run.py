@@ -42,8 +42,9 @@ from hydra.types import RunMode
 from omegaconf import DictConfig
 
 from ink.compose import (SWEEP_FLAGS, USER_ERRORS, config_error, flags_first, launcher_error, logs_dir_of,
-                         override_value, pinned_sweep_dir, user_error)
+                         override_value, pinned_sweep_dir, split_args, user_error)
 from ink.loop import outcome as O
+from ink.planners.base import PlannerError
 from ink.record import held_up_to, logs_dir_problem, publish, record, summary
 from ink.trace import EpisodeMsg, TraceWriteError
 
@@ -98,6 +99,9 @@ def job(cfg: DictConfig) -> int:
             held = f"the trace holds the run up to step {step}" if step is not None else "the trace holds nothing readable"
             print(f"error: {exc.reason} writing {trace_path}: the run stopped; {held}", file=sys.stderr)
             return O.EXIT_TRACE
+        except PlannerError as exc:  # a plug-in broke the interface: its name and what it did, no traceback into InK
+            print(f"error: {exc} (the trace records the goal as 'error')", file=sys.stderr)
+            return O.EXIT_ERROR
         except USER_ERRORS as exc:
             if getattr(exc, "before_run", False):  # nothing ran: no trace, no empty run directory
                 discard_run_dir(out_dir, trace_path)
@@ -178,10 +182,13 @@ def main() -> None:
 
 
 def _cli() -> None:
+    from ink.config import register
+
+    register()  # the schemas and the planner plug-ins, before Hydra composes (its --help too)
     args = flags_first(sys.argv[1:])
     problem = config_error(args)
     sweep = bool(set(SWEEP_FLAGS) & set(args))
-    overrides = [a for a in args if not a.startswith("-")]
+    overrides = split_args(args)[1]
     if not problem and sweep:
         problem = launcher_error(overrides)
     if not problem:

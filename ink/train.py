@@ -106,6 +106,9 @@ def main(cfg: DictConfig) -> None:
 
 def cli() -> None:
     """Config errors in one line and exit 2, as ``ink.run``'s (Hydra's own dump exits 1)."""
+    from ink.config import register
+
+    register()  # the schemas, before Hydra composes (its --help too)
     problem = config_error(sys.argv[1:], "train")
     if problem:
         print(f"error: {problem}\n(`python -m ink.train --help` lists the keys)", file=sys.stderr)

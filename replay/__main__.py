@@ -53,7 +53,7 @@ def _compare(args: argparse.Namespace) -> int:
         print(line, file=sys.stderr)
     modes = [m for m in C.MODES if m in args.modes]
     paths: dict | None = {} if args.view else None
-    rows = C.compare(records, planners, overrides, modes, args.lowlevel, paths=paths)
+    rows = C.compare(records, planners, overrides, modes, args.lowlevel, paths=paths, seconds=args.time_limit)
     print(R.format_table(rows))
     failed = C.errors(rows)
     if failed:
@@ -142,6 +142,8 @@ def parser() -> argparse.ArgumentParser:
                    help="an option of one candidate, e.g. bwts.iterations=20000 (repeatable)")
     c.add_argument("--lowlevel", action="store_true",
                    help="closed loop on continuous traces in the real env with the run's low level (samples)")
+    c.add_argument("--time-limit", type=float, default=600.0, metavar="SECONDS",
+                   help="a candidate taking longer on one trace and mode gets a FAILED row (default 600; 0: none)")
     c.add_argument("--out", help="the rows as JSON (one per trace, goal, planner and mode; fields: docs/replay.md)")
     c.add_argument("--plot", help="a PNG, one panel per metric (agreement, steps, samples, bumps) with 95%% intervals")
     c.add_argument("--view", action="store_true", help="show the candidates' closed-loop paths in rerun")

@@ -19,17 +19,19 @@ documented in docs/replay.md and kept stable.
 
 from __future__ import annotations
 
+import contextlib
+
 import json
 import time
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, Iterator
 
 import numpy as np
 from omegaconf import OmegaConf
 
 from ink.loop.agent import Agent
 from ink.lowlevel.monitor import Event
-from ink.planners.base import NoPathError
+from ink.planners.base import NoPathError, check_decision
 from ink.trace import Subgoal
 from replay.rebuild import Recorded, make_planner_for
 
@@ -135,6 +137,7 @@ def open_loop(rec: Recorded, name: str, overrides: list[str], options: dict[str,
         t0 = time.perf_counter()
         try:
             choice = planner.decide(knowledge, tuple(d.from_cell))
+            check_decision(name, knowledge, tuple(d.from_cell), choice)  # a broken plug-in fails its row
             cell, cost = list(choice.subgoal), choice.expected_cost
         except NoPathError:
             cell, cost = None, None
@@ -216,20 +219,29 @@ def candidate_overrides(items: list[str], planners: list[str]) -> dict[str, list
     must never name a setting that did not run). Unknown candidate names are one too."""
     from ink.compose import compose, parse_overrides, planner_names
     from ink.config import ConfigError, validate
-    from ink.planners import REGISTRY
+    from ink.plugins import PluginError, find, map_planners
 
-    unknown = [p for p in planners if p not in REGISTRY]
+    unknown = []
+    for p in planners:
+        try:
+            if find(p).plugin.build is None:
+                unknown.append(p)
+        except PluginError as exc:
+            if ":" in p:
+                raise ConfigError(f"--planners: {exc}") from None
+            unknown.append(p)
     if unknown:
-        other = sorted(planner_names() - set(REGISTRY))
+        other = sorted(planner_names() - set(map_planners()))
         raise ConfigError(f"--planners {' '.join(unknown)}: not a planner that re-plans on the knowledge map; choose "
-                          f"from {', '.join(sorted(REGISTRY))}" + (f" ({', '.join(other)} plan otherwise)" if other else ""))
+                          f"from {', '.join(map_planners())} or give a module:Class path" +
+                          (f" ({', '.join(other)} plan otherwise)" if other else ""))
     for item in items:  # the forms only this command refuses; parse_overrides maps them to the candidates
         key, sep, _ = item.partition("=")
         head, dot, rest = key.partition(".")
         if not sep or not dot or not rest:
             raise ConfigError(f"--set {item!r}: expected PLANNER.KEY=VALUE (e.g. bwts.iterations=2000) or "
                               "planner.KEY=VALUE (every candidate)")
-        if head != "planner" and head not in planner_names():
+        if head != "planner" and head not in planner_names() and head not in planners:
             raise ConfigError(f"--set {item!r}: {head!r} is not a planner; use PLANNER.KEY=VALUE with PLANNER one of "
                               f"{', '.join(planners)}, or planner.KEY=VALUE")
         if head != "planner" and head not in planners:
@@ -246,11 +258,45 @@ def candidate_overrides(items: list[str], planners: list[str]) -> dict[str, list
     return out
 
 
+class TimeLimit(RuntimeError):
+    """A candidate ran past ``--time-limit`` on one trace (a planner that never returns)."""
+
+
+@contextlib.contextmanager
+def time_limit(seconds: float | None, what: str) -> Iterator[None]:
+    """Raise :class:`TimeLimit` in the block after ``seconds`` of wall time (SIGALRM: the main
+    thread only; elsewhere, or with None, no limit)."""
+    import signal
+    import threading
+
+    if not seconds or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def expire(_signum: int, frame: Any) -> None:
+        while frame is not None:  # never inside an import: a module cut half-way (torch) breaks every later row
+            if frame.f_code.co_filename.startswith("<frozen importlib"):
+                signal.setitimer(signal.ITIMER_REAL, 0.2)
+                return
+            frame = frame.f_back
+        raise TimeLimit(f"{what} took longer than --time-limit {seconds:g} s")
+
+    old = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+
+
 def compare(records: list[Recorded], planners: list[str], overrides: dict[str, list[str]], modes=MODES,
-            lowlevel: bool = False, progress: bool = True, paths: dict | None = None) -> list[Row]:
+            lowlevel: bool = False, progress: bool = True, paths: dict | None = None,
+            seconds: float | None = None) -> list[Row]:
     """The rows of every trace, candidate and mode. In closed loop the recorded planner is re-run
     too, as recorded (no ``--set``), where it is not a candidate already: the paired differences
-    compare each candidate with it in the same mode, like with like."""
+    compare each candidate with it in the same mode, like with like. A candidate that raises, breaks
+    the planner interface or runs past ``seconds`` on a trace gets a FAILED row there; the others stand."""
     rows: list[Row] = []
     options = varying_options(records)
     jobs = [(i, p, m, overrides.get(p, [])) for i in range(len(records)) for p in planners for m in modes]
@@ -267,12 +313,13 @@ def compare(records: list[Recorded], planners: list[str], overrides: dict[str, l
     for i, p, mode, extra in jobs:
         rec, opts = records[i], options[i]
         try:
-            if mode == "open_loop":
-                rows += open_loop(rec, p, extra, opts)
-            else:
-                rows += closed_loop(rec, p, extra, lowlevel,
-                                    None if paths is None or extra != overrides.get(p, []) else paths.setdefault(rec.path, {}),
-                                    opts)
+            with time_limit(seconds, f"{p} ({mode.replace('_', ' ')})"):
+                if mode == "open_loop":
+                    rows += open_loop(rec, p, extra, opts)
+                else:
+                    rows += closed_loop(rec, p, extra, lowlevel,
+                                        None if paths is None or extra != overrides.get(p, []) else paths.setdefault(rec.path, {}),
+                                        opts)
         except Exception as exc:  # noqa: BLE001 - one candidate's failure is its row; the others go on
             rows.append(_row(rec, opts, None, p, mode, error=error_line(exc), candidate_options=list(extra)))
         if bar is not None:

@@ -18,6 +18,7 @@ from omegaconf import DictConfig, OmegaConf
 from ink.build import Seeds, build_planner
 from ink.compose import compose, known_config
 from ink.config import validate
+from ink.plugins import map_planners
 from ink.core.grid import FREE, WALL, Cell, GridMap
 from ink.envs.layouts import Layout, parse_layout
 from ink.loop.outcome import Outcome
@@ -189,11 +190,13 @@ def make_planner_for(rec: Recorded, name: str, overrides: list[str], start: Cell
     A ``planner=`` option that does not plan on the knowledge map (SoRB plans over its replay
     buffer's states) cannot decide on a recorded map: a clear :class:`ConfigError`."""
     from ink.config import ConfigError
-    from ink.planners import REGISTRY
 
-    if name not in REGISTRY:
+    if name == rec.planner_name:
+        check_plugin(rec)
+    found = find_planner(name)
+    if found.plugin.build is None:
         raise ConfigError(f"planner={name} does not plan on the knowledge map, so it cannot re-plan a recorded run; "
-                          f"the map planners are {', '.join(sorted(REGISTRY))}")
+                          f"the map planners are {', '.join(map_planners())}")
     base = compose([f"planner={name}"])
     layers = [base.planner]
     if name == rec.planner_name:
@@ -206,20 +209,45 @@ def make_planner_for(rec: Recorded, name: str, overrides: list[str], start: Cell
                          Seeds.of(int(rec.config.seed)).planner, recorded_reach(rec))
 
 
+def find_planner(name: str):
+    """The plug-in of ``planner=NAME`` (:func:`ink.plugins.find`), its errors as ConfigErrors."""
+    from ink.config import ConfigError
+    from ink.plugins import PluginError, find
+
+    try:
+        return find(name)
+    except PluginError as exc:
+        raise ConfigError(str(exc)) from None
+
+
+def check_plugin(rec: Recorded) -> None:
+    """The recorded planner's plug-in is installed here, or a one-line error naming the distribution
+    to install (from the trace's ``plugin`` metadata)."""
+    from ink.config import ConfigError
+    from ink.plugins import PluginError, find, missing_line
+
+    try:
+        find(rec.planner_name)
+    except PluginError:
+        recorded = rec.trace.metadata.get("plugin") or {"planner": rec.planner_name}
+        raise ConfigError(f"{rec.path}: {missing_line(recorded)}") from None
+
+
 def recorded_reach(rec: Recorded) -> float:
     """The run's low level's reach in knowledge cells (``planner.subgoals=line_of_sight``): 1 on
     the grid; the scripted controller's ``lowlevel.reach``; a policy's trained distance (its
     checkpoint's metadata, the one the trace names when it still exists)."""
     import json
 
-    from ink.compose import typed_config
     from ink.config import ScriptedConf
     from ink.lowlevel.policy import checkpoint_path, trained_reach
     from ink.planners.subgoals import reach_in_cells
 
     if rec.world.env == "grid":
         return 1.0
-    low = typed_config(rec.config).lowlevel  # the recorded settings, with this InK's defaults for newer keys
+    # the recorded settings, with this InK's defaults for newer keys (the planner's plug-in is not needed)
+    base = compose([f"env={rec.config.env.name}", f"lowlevel={rec.config.lowlevel.name}"])
+    low = validate(OmegaConf.merge(base.lowlevel, rec.config.lowlevel))
     if isinstance(low, ScriptedConf):
         reach = float(low.reach)
     else:

@@ -17,7 +17,7 @@ from typing import Any
 import msgspec
 
 from ink.build import build
-from replay.rebuild import load
+from replay.rebuild import check_plugin, load
 
 WALL_CLOCK = ("seconds",)  # fields that measure time, not behaviour
 
@@ -106,6 +106,7 @@ def reproduce(path: str | Path, trace_out: str | Path | None = None) -> Report:
     from ink.trace import EpisodeMsg
 
     rec = load(path)
+    check_plugin(rec)  # the planner that made it, or which distribution to install
     old = [r.message for r in rec.trace.records]
     new: list[Any] = []
     cut = rec.trace.error if rec.trace.truncated else ""

@@ -89,7 +89,7 @@ def test_every_group_option_validates_to_its_schema_object():
             extra = ["env=antmaze"] if yaml.stem == "ant" else ["env=pointenv"] if group == "lowlevel" else []
             obj = getattr(validate(compose([*extra, f"{group}={yaml.stem}"])), group)
             assert isinstance(obj, typing.get_args(union)), (group, yaml.stem, type(obj))
-    assert planner_names() == {p.stem for p in (C.CONF_DIR / "planner").glob("*.yaml")}
+    assert planner_names() >= {p.stem for p in (C.CONF_DIR / "planner").glob("*.yaml")}  # and the installed plug-ins
 
 
 def test_make_planner_takes_conf_values_and_checks_changes():

@@ -48,7 +48,7 @@ def test_evaluator_matches_an_independent_simulation_per_world():
 
 
 class Stubborn:
-    """Always walks into the grid's edge: the episode must end at the step cap, not loop."""
+    """Walks back and forth between the first two cells: the episode must end at the step cap, not loop."""
 
     name = "stubborn"
 
@@ -56,7 +56,7 @@ class Stubborn:
         pass
 
     def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
-        return Decision((cell[0] - 1, cell[1]))
+        return Decision((1 - cell[0], cell[1]))
 
 
 def test_step_cap_ends_episode_as_failed():

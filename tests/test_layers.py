@@ -19,12 +19,19 @@ def layer(module: str) -> str | None:
     head = parts[1]
     if head in ("core", "trace", "planners", "envs", "lowlevel", "loop", "bench", "config"):
         return head
+    if head == "plugins":  # which planners exist: the config's question (it loads them through entry points)
+        return "config"
     return "cli" if head in ("run", "train") else "top"
 
 
 def imports(path: Path) -> set[str]:
+    """The modules a file imports when it runs (not those under ``if TYPE_CHECKING:``, for types only)."""
+    tree = ast.parse(path.read_text())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and getattr(node.test, "id", None) == "TYPE_CHECKING":
+            node.body = []
     out = set()
-    for node in ast.walk(ast.parse(path.read_text())):
+    for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
             out.add(node.module)
         elif isinstance(node, ast.Import):
@@ -51,6 +58,7 @@ def test_no_import_runs_back_up_a_layer():
 def test_the_check_sees_an_upward_import(tmp_path):
     # the check itself: a planner importing the loop is caught
     probe = tmp_path / "probe.py"
-    probe.write_text("from ink.loop.agent import Agent\nimport replay.view\n")
-    found = {layer(t) for t in imports(probe)}
+    probe.write_text("from typing import TYPE_CHECKING\nfrom ink.loop.agent import Agent\nimport replay.view\n"
+                     "if TYPE_CHECKING:\n    from ink.bench import paired\n")
+    found = {layer(t) for t in imports(probe)} - {None}  # the TYPE_CHECKING import is not one
     assert found == {"loop", "replay"} and ORDER.index("loop") > ORDER.index("planners")

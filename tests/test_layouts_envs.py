@@ -161,3 +161,27 @@ def test_a_maze_run_without_a_pair_takes_its_layouts_standard_pair(env):
     free = load_layout("four_rooms").free_cells()
     assert cells("env.layout=four_rooms") == (free[0], free[-1])
     assert cells("env.layout=gr_large", "env.start=[1,0]", "env.goal=[9,3]") == ((1, 0), (9, 3))
+
+
+def test_a_maze_map_file_is_read_as_gymnasium_robotics_writes_it(tmp_path):
+    """Layout.maze_map() written to a file reads back to the same walls; 'r' / 'g' give the pair."""
+    import json
+
+    from ink.envs.layouts import LayoutError, load_layout
+
+    for name in ("u", "four_rooms", "hard", "gr_large"):
+        layout = load_layout(name)
+        rows = layout.maze_map()
+        (tmp_path / f"{name}.json").write_text(json.dumps(rows))
+        back = load_layout(str(tmp_path / f"{name}.json"))
+        assert np.array_equal(back.walls, layout.walls), name
+    rows = load_layout("u").maze_map()
+    h = len(rows) - 2
+    rows[h][1], rows[1][1] = "r", "g"  # bottom-left interior cell (0, 0), top-left (0, h - 1)
+    (tmp_path / "marked.py").write_text(repr(rows))
+    assert load_layout(str(tmp_path / "marked.py")).pair == ((0, 0), (0, h - 1))
+    for text, message in (("[[1, 1], [1, 2]]", "unknown cell 2"), ("[[1, 1, 1], [1, 0, 1], [1, 0, 1]]", "outer wall"),
+                          ("[[1, 1, 1], [1, 0]]", "every row must be as wide"), ("[[1, 1", "not a maze_map literal")):
+        (tmp_path / "bad.txt").write_text(text)
+        with pytest.raises(LayoutError, match=message):
+            load_layout(str(tmp_path / "bad.txt"))

@@ -136,6 +136,7 @@ def test_an_interrupt_at_any_point_is_honoured_and_tells_the_truth(tmp_path, whe
     # published: just after logs/run.mcap was refreshed with the (complete, reached) run
     import signal
 
+    before = signal.getsignal(signal.SIGINT)  # default_int_handler, or SIG_IGN in a pytest-xdist worker
     (tmp_path / "run.mcap").write_bytes(b"an older, unrelated run")
     for name, code in (("SIGINT", 130), ("SIGTERM", 143)):
         res = subprocess.run([sys.executable, "-c", _SIGNAL_AT, when, name, f"logs_dir={tmp_path}"], cwd=ROOT,
@@ -151,7 +152,7 @@ def test_an_interrupt_at_any_point_is_honoured_and_tells_the_truth(tmp_path, whe
             assert "before the run began: no trace written" in err
             assert (tmp_path / "run.mcap").read_bytes() == b"an older, unrelated run"
             assert not list(tmp_path.rglob("trace.mcap")) and not list(tmp_path.rglob(".hydra"))
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # (this process: untouched)
+    assert signal.getsignal(signal.SIGINT) is before  # (this process: untouched)
 
 
 def test_a_usage_error_says_no_trace_was_written_and_leaves_no_run_directory(tmp_path):
@@ -184,7 +185,7 @@ def test_a_lone_hash_inside_a_comment_block_is_a_comment():
 def test_training_refuses_to_resume_with_other_settings(tmp_path):
     def train(*overrides: str) -> subprocess.CompletedProcess:
         return subprocess.run([sys.executable, "-m", "ink.train", "env=pointenv", "train.total_steps=200",
-                               "train.eval_episodes=2", f"logs_dir={tmp_path}", *overrides], cwd=ROOT,
+                               "train.eval_episodes=2", "train.final_eval_episodes=2", f"logs_dir={tmp_path}", *overrides], cwd=ROOT,
                               capture_output=True, text=True, timeout=300)
 
     assert train().returncode == 0
@@ -213,8 +214,10 @@ def test_help_lists_every_option_of_each_config_group():
                          timeout=60)
     listed = {ln.split(":")[0]: ln.split(":")[1].split("(")[0] for ln in res.stdout.splitlines()
               if ln.split(":")[0] in ("planner", "env", "lowlevel") and "," in ln}
+    from ink.plugins import registered
+
     for group, line in listed.items():
-        options = {p.stem for p in (ROOT / "conf" / group).glob("*.yaml")}
+        options = {p.stem for p in (ROOT / "conf" / group).glob("*.yaml")} | (set(registered()) if group == "planner" else set())
         assert {o.strip() for o in line.split(",")} == options, group
     assert {"planner", "env", "lowlevel"} == set(listed) and "sorb" in listed["planner"]
 

@@ -434,7 +434,7 @@ def test_view_without_a_display_says_to_save(grid_trace):
 
 
 @pytest.mark.parametrize("args,needle", [
-    (["ink.bench", "symbolic", "--planner", "sorb"], "invalid choice: 'sorb'"),
+    (["ink.bench", "symbolic", "--planner", "sorb"], "'sorb' is not a map planner"),
     (["ink.bench", "symbolic", "--goal", "3", "3", "--worlds", "h"], "--goal 3 3: a wall in"),
     (["ink.bench", "antmaze", "--classes"], "nothing to run"),
     (["ink.bench", "continuous", "--start", "10", "10"], "--start without --goal"),

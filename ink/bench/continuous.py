@@ -33,7 +33,7 @@ import numpy as np
 
 from ink.bench import at_least_one
 from ink.config import ConfigError, group_option_names
-from ink.bench.symbolic import PRIOR_PLANNERS
+from ink.bench.symbolic import map_planner, takes_prior
 from ink.build import build
 from ink.compose import command, compose, parse_overrides
 from ink.envs.layouts import load_layout
@@ -103,7 +103,7 @@ def with_prior(layout: str, planner: str, extra: list[str], prior: str | None) -
     grid for every planner (``LAYOUT@12``), the prior itself for the planners that take one."""
     if prior is None:
         return layout, extra
-    return f"{layout}@12", [*extra, f"planner.belief={prior}"] if planner in PRIOR_PLANNERS else extra
+    return f"{layout}@12", [*extra, f"planner.belief={prior}"] if takes_prior(planner) else extra
 
 
 @dataclass
@@ -289,7 +289,7 @@ def paired_lines(rows: list[dict[str, Any]]) -> list[str]:
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--env", default="pointenv", choices=["pointenv", "pointmaze", "antmaze"])
     ap.add_argument("--layouts", nargs="+", default=["four_rooms", "medium", "hard"])
-    ap.add_argument("--planner", nargs="+", default=["dstar"])
+    ap.add_argument("--planner", nargs="+", default=["dstar"], type=map_planner, metavar="PLANNER")
     ap.add_argument("--lowlevel", choices=group_option_names("lowlevel"), help="default: the env's (conf/)")
     ap.add_argument("--seeds", type=at_least_one, default=5, help="runs per pair, seeds 1000 i + pair")
     ap.add_argument("--pairs", type=at_least_one, default=10, help="random start-goal pairs")

@@ -37,7 +37,14 @@ PAPER: dict[tuple[str, str], float] = {
     ("bamcp(0.9)", "h"): 45.85, ("bamcp(0.9)", "v"): 50.55, ("bamcp(0.9)", "hv"): 50.70,
 }
 DETERMINISTIC = {"astar", "dstar", "exact"}
-PRIOR_PLANNERS = {"bwts", "exact"}  # they plan over the world set itself (planner.belief)
+def takes_prior(planner: str) -> bool:
+    """Whether a planner plans over the world set itself: its schema has a ``belief`` field
+    (BWTS, the exact solver, a plug-in that declares one)."""
+    from ink.config import field_names, schemas
+    from ink.plugins import find
+
+    schema = schemas("planner").get(planner) or find(planner).plugin.schema
+    return "belief" in (field_names(schema) or [])
 
 
 @dataclass
@@ -65,7 +72,7 @@ def run_overrides(planner: str, worlds: str, start: tuple[int, int], goal: tuple
     """The ``python -m ink.run`` overrides of this bench's runs, less ``seed`` and ``env.world``: a
     planner that takes a prior gets the world set as its ``planner.belief``."""
     out = [f"planner={planner}", "env=grid", f"env.start=[{start[0]},{start[1]}]", f"env.goal=[{goal[0]},{goal[1]}]"]
-    if planner in PRIOR_PLANNERS:
+    if takes_prior(planner):
         out.append(f"planner.belief={worlds}")
     return out + list(extra)
 
@@ -134,12 +141,25 @@ def format_table(rows: list[Row]) -> str:
 
 
 #: the planners this bench runs: those that plan on the knowledge map (SoRB plans over its replay buffer)
-SYMBOLIC_PLANNERS = ("astar", "bamcp", "bwts", "dstar", "exact", "fullgraph")
+def map_planner(name: str) -> str:
+    """argparse's type of ``--planner``: a registered map planner (a plug-in's too) or a module:Class path."""
+    from ink.plugins import PluginError, find, map_planners
+
+    try:
+        if find(name).plugin.build is not None:
+            return name
+    except PluginError as exc:
+        if ":" in name:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+    raise argparse.ArgumentTypeError(f"{name!r} is not a map planner; choose from {', '.join(map_planners())} "
+                                     "or give a module:Class path")
+
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
-    ap.add_argument("--planner", nargs="+", default=["dstar"], choices=SYMBOLIC_PLANNERS,
-                    help="planners to compare (the map planners: " + ", ".join(SYMBOLIC_PLANNERS) + ")")
+    ap.add_argument("--planner", nargs="+", default=["dstar"], type=map_planner, metavar="PLANNER",
+                    help="planners to compare: the registered map planners (python -m ink.run --help lists them) "
+                         "or module:Class paths")
     ap.add_argument("--worlds", nargs="+", default=["h", "v", "hv"], choices=["h", "v", "hv"])
     ap.add_argument("--seeds", type=at_least_one, default=1, help="seeds for stochastic planners (mean +- std over seeds)")
     ap.add_argument("--jobs", type=at_least_one, default=1, help="worker processes")

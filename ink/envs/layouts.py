@@ -110,6 +110,15 @@ def read_layout_file(path: Path) -> Layout:
         text = data.decode("utf-8")
     except UnicodeDecodeError:
         raise LayoutError(f"{path} is not a text layout file (binary or not UTF-8): give rows of {ACCEPTED}") from None
+    if text.lstrip().startswith("["):  # gymnasium-robotics' maze_map, as its users write it (a Python or JSON literal)
+        import ast
+
+        try:
+            rows = ast.literal_eval(text.strip())
+        except (ValueError, SyntaxError) as exc:
+            raise LayoutError(f"{path}: not a maze_map literal ({exc}); write it as nested lists, e.g. "
+                              "[[1, 1, 1], [1, 'r', 1], ...]") from None
+        return maze_map_layout(rows, path.stem)
     return parse_layout(text, path.stem)
 
 
@@ -155,8 +164,35 @@ def gr_interior(map_name: str) -> np.ndarray:
     quiet_gymnasium_robotics()
     from gymnasium_robotics.envs.maze import maps
 
-    rows = getattr(maps, map_name)
-    return np.array([[c == 1 for c in row[1:-1]] for row in rows[1:-1]][::-1], dtype=bool)
+    return maze_map_layout(getattr(maps, map_name), map_name).walls
+
+
+#: the cells of a gymnasium-robotics ``maze_map``: 1 wall; 0 free; "r" / "g" the reset and goal cells; "c" either
+MAZE_MAP_CELLS = (1, 0, "r", "g", "c")
+
+
+def maze_map_layout(rows: object, name: str = "maze_map") -> Layout:
+    """A gymnasium-robotics ``maze_map`` (rows top first, each a list of 1 / 0 / "r" / "g" / "c",
+    inside an outer wall of 1s) as a layout of its interior; one "r" and one "g" give its pair."""
+    where = f"maze_map {name!r}"
+    if not isinstance(rows, list) or not rows or not all(isinstance(r, list) for r in rows):
+        raise LayoutError(f"{where}: expected a list of rows (lists of 1, 0, 'r', 'g', 'c'), as gymnasium-robotics' maps")
+    for i, row in enumerate(rows):
+        bad = [c for c in row if c not in MAZE_MAP_CELLS or isinstance(c, bool)]
+        if bad:
+            raise LayoutError(f"{where}, row {i}: unknown cell {bad[0]!r}; use 1 (wall), 0 (free), 'r', 'g' or 'c'")
+        if len(row) != len(rows[0]):
+            raise LayoutError(f"{where}, row {i}: {len(row)} cells but row 0 has {len(rows[0])}; every row must be as wide")
+    grid = np.array([[c == 1 for c in row] for row in rows], dtype=bool)
+    if grid.shape[0] < 3 or grid.shape[1] < 3 or not (grid[0].all() and grid[-1].all() and grid[:, 0].all() and grid[:, -1].all()):
+        raise LayoutError(f"{where}: a maze_map has an outer wall of 1s all round (gymnasium-robotics' form); add it")
+    inner = [row[1:-1] for row in rows[1:-1]]
+    h = len(inner)
+    marks = {m: [(x, h - 1 - y) for y, row in enumerate(inner) for x, c in enumerate(row) if c == m] for m in ("r", "g")}
+    pair = (marks["r"][0], marks["g"][0]) if len(marks["r"]) == 1 and len(marks["g"]) == 1 else None
+    layout = Layout(name, grid[1:-1, 1:-1][::-1].copy(), pair)
+    layout.check(*(pair or (None, None)))
+    return layout
 
 
 def gr_layout(name: str) -> Layout:

@@ -23,7 +23,7 @@ from ink.core.grid import FREE, VALUE_NAMES, Cell, GridMap
 from ink.envs import CellEnv
 from ink.lowlevel.monitor import Event, Execution, observations
 from ink.loop.outcome import Outcome, raise_pending
-from ink.planners.base import Decision, NoPathError, Planner
+from ink.planners.base import Decision, NoPathError, Planner, check_decision
 from ink.trace.messages import (
     EpisodeMsg,
     KnowledgeUpdate,
@@ -127,6 +127,7 @@ class Agent:
                 except NoPathError as exc:
                     ep.outcome, ep.message = Outcome.NO_PATH, str(exc)
                     break
+                check_decision(planner.name, knowledge, cell, decision)  # a plug-in's bug is named, never executed
                 seconds = time.perf_counter() - t0
                 planning += seconds
                 obs, ex = self.lowlevel.execute(env, obs, decision.subgoal, knowledge)

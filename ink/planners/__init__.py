@@ -1,81 +1,38 @@
 """Symbolic planners behind one interface (:class:`ink.planners.base.Planner`).
 
-Each planner is built from its config group's schema object (``ink.config``: ``conf/planner/*.yaml``
-holds the values, once): :func:`planner_for` is what the factory (``ink.build``) calls;
-:func:`make_planner` is the same from a name and changes (tests, notebooks), with every value
-the run's defaults would give.
+Every planner, InK's own and a plug-in's, is a :class:`ink.plugins.PlannerPlugin` found through
+the ``ink.planners`` entry points (:mod:`ink.plugins`; the built-ins: :mod:`ink.planners.builtin`).
+:func:`planner_for` is what the factory (``ink.build``) calls; :func:`make_planner` is the same from
+a name and changes (tests, notebooks), with every value the run's defaults would give.
 """
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from typing import Any
 
-from ink.planners.base import Decision, NoPathError, Planner
-
-
-def _astar(conf: Any, **_: Any) -> Planner:
-    from ink.planners.astar import AStarPlanner
-
-    return AStarPlanner(conf)
+from ink.planners.base import Decision, NoPathError, Planner, Task
 
 
-def _dstar(conf: Any, **_: Any) -> Planner:
-    from ink.planners.dstar import DStarLite
+def planner_for(conf: Any, task: Task) -> Planner:
+    """The planner of a schema object (``conf.name`` names its plug-in) for ``task``."""
+    from ink.config import ConfigError
+    from ink.plugins import find
 
-    return DStarLite(conf)
-
-
-def _bwts(conf: Any, *, belief: Any = None, seed: int, restart_prior: str | None = None, **_: Any) -> Planner:
-    """BWTS over a prior belief set (``belief``: a BeliefSet), InK-BWTS over generated ones (none),
-    or BWTS restarting from a line-wall family at every new wall (``restart_prior``: a maze)."""
-    from ink.planners import bwts_planners as B
-
-    if restart_prior is not None:
-        return B.RestartingBWTSPlanner(conf, restart_prior, seed)
-    if belief is None:
-        return B.InkBWTSPlanner(conf, seed)
-    return B.BWTSPlanner(conf, belief, seed)
+    found = find(conf.name)
+    if found.plugin.build is None:
+        raise ConfigError(f"planner={conf.name} does not plan on the knowledge map (it runs its own loop); "
+                          "it cannot be built as a map planner")
+    return found.plugin.build(conf, task)
 
 
-def _exact(conf: Any, *, belief: Any, progress: Any = None, **_: Any) -> Planner:
-    from ink.planners.exact import ExactPlanner
-
-    return ExactPlanner(conf, belief, progress)
-
-
-def _bamcp(conf: Any, *, seed: int, **_: Any) -> Planner:
-    from ink.planners.bamcp import BAMCPPlanner
-
-    return BAMCPPlanner(conf, seed)
-
-
-def _fullgraph(conf: Any, **_: Any) -> Planner:
-    from ink.planners.fullgraph import FullGraphPlanner
-
-    return FullGraphPlanner(conf)
-
-
-REGISTRY: dict[str, Callable[..., Planner]] = {"astar": _astar, "dstar": _dstar, "bwts": _bwts, "exact": _exact,
-                                               "bamcp": _bamcp, "fullgraph": _fullgraph}
-
-
-def planner_for(conf: Any, *, belief: Any = None, seed: int = 0, progress: Any = None,
-                restart_prior: str | None = None) -> Planner:
-    """The planner of a schema object; ``belief`` is its prior as a BeliefSet (the schema names it),
-    ``seed`` the run's planner seed (used by the planners whose schema is ``seeded``)."""
-    if conf.name not in REGISTRY:
-        raise ValueError(f"unknown planner {conf.name!r}; choose one of {sorted(REGISTRY)}")
-    return REGISTRY[conf.name](conf, belief=belief, seed=seed, progress=progress, restart_prior=restart_prior)
-
-
-def make_planner(name: str, *, belief: Any = None, seed: int = 0, **changes: Any) -> Planner:
-    """A planner by name with ``conf/planner/NAME.yaml``'s values and ``changes`` (checked by its
-    schema); an unknown name lists the available ones."""
+def make_planner(name: str, *, belief: Any = None, seed: int = 0, shape: tuple[int, int] = (10, 10),
+                 start: tuple[int, int] = (0, 0), goal: tuple[int, int] = (9, 9), **changes: Any) -> Planner:
+    """A planner by name with its defaults (``conf/planner/NAME.yaml`` or its schema's) and
+    ``changes`` (checked by its schema); ``belief`` is the BeliefSet its prior stands for."""
     from ink.config import planner_conf
 
-    if name not in REGISTRY:
-        raise ValueError(f"unknown planner {name!r}; choose one of {sorted(REGISTRY)}")
-    return planner_for(planner_conf(name, **changes), belief=belief, seed=seed)
+    conf = planner_conf(name, **changes)
+    return planner_for(conf, Task("grid", shape, start, goal, seed, 1.0, prior=lambda: belief))
 
 
-__all__ = ["Decision", "NoPathError", "Planner", "REGISTRY", "make_planner", "planner_for"]
+__all__ = ["Decision", "NoPathError", "Planner", "Task", "make_planner", "planner_for"]

@@ -75,12 +75,12 @@ class BAMCPPlanner:
         for _ in range(self.simulations):
             world = base[:]
             self._simulate(root, v0, world, 0)
-        while not any(root.n):  # a fresh root's first simulation is a rollout: at least one action is tried
+        # act greedily on the mean cost among tried moves that are not known to bump (a known wall or the
+        # map's edge is no move: ink.planners.base.check_decision); simulate on until one of them is tried
+        moves = [a for a in range(4) if self.succ[v0][a] >= 0 and base[self.succ[v0][a]] != 1]
+        while not any(root.n[a] for a in moves):
             self._simulate(root, v0, base[:], 0)
-        # act greedily on the mean cost among tried actions that are not known to bump
-        choices = [a for a in range(4) if root.n[a] > 0 and self.succ[v0][a] >= 0 and base[self.succ[v0][a]] != 1]
-        if not choices:
-            choices = [a for a in range(4) if root.n[a] > 0]
+        choices = [a for a in moves if root.n[a] > 0]
         a = min(choices, key=lambda i: root.q[i])
         self._next = (root, a)
         nxt = self.succ[v0][a]

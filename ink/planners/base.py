@@ -5,8 +5,8 @@ Planners see only maps, cells, goals and belief sets: they never import envs, to
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from dataclasses import dataclass, field
+from typing import Any, Callable, Protocol, runtime_checkable
 
 from ink.core.grid import Cell, GridMap
 
@@ -26,8 +26,53 @@ class Decision:
     crossed: list[Cell] | None = None  # a subgoal beyond the next cell (planner.subgoals): the cells the straight move crosses
 
 
+@dataclass(frozen=True)
+class Task:
+    """What the factory tells a planner's ``build`` about the run it plans for (a plug-in's too).
+
+    Cells are knowledge-map cells ``(x, y)``; ``reach`` is how far (knowledge cells) the low level
+    goes in one straight move (1 on the grid). ``prior()`` is the belief set that the schema's
+    ``belief`` field names (h, v, hv, w3, ..., or a prior file) on this map's grid, built on first
+    call and refused with a clear error when its grid differs; planners without priors never call it."""
+
+    env: str  # the env's name (grid, pointenv, pointmaze, antmaze, or a plug-in's): for messages, not for dispatch
+    shape: tuple[int, int]  # the knowledge map's (rows, columns)
+    start: Cell
+    goal: Cell
+    seed: int  # the run's planner seed (ink.build.Seeds): a seeded planner draws from it alone
+    reach: float = 1.0
+    prior: Callable[[], Any] = field(default=lambda: None, repr=False)  # the named prior BeliefSet
+    progress: Callable[[str, int], Callable[[int, int], None]] | None = field(default=None, repr=False)  # a bar for long searches
+
+
 class NoPathError(RuntimeError):
     """The goal cannot be reached on the current knowledge map."""
+
+
+class PlannerError(RuntimeError):
+    """A planner broke the interface (a subgoal that is no move from the cell): a bug in the planner,
+    reported with its name, never recorded or compared as if it were a decision."""
+
+
+def check_decision(name: str, knowledge: GridMap, cell: Cell, decision: Any) -> None:
+    """Raise :class:`PlannerError` unless ``decision`` is one the loop can execute from ``cell``: a
+    :class:`Decision` whose subgoal is a 4-neighbour of ``cell`` on the map and not a known wall (or,
+    for a straight move that names the cells it crosses, any cell on the map not known a wall)."""
+    if not isinstance(decision, Decision):
+        raise PlannerError(f"planner {name} returned {decision!r} from decide(); it must return an "
+                           "ink.planners.base.Decision")
+    try:
+        sub = (int(decision.subgoal[0]), int(decision.subgoal[1]))
+    except (TypeError, ValueError, IndexError):
+        raise PlannerError(f"planner {name} proposed the subgoal {decision.subgoal!r} from {cell}: not a cell (x, y)") from None
+    where = f"planner {name} proposed the subgoal {sub} from {cell}"
+    if not knowledge.in_bounds(sub):
+        raise PlannerError(f"{where}: outside the {knowledge.width}x{knowledge.height} map")
+    if not knowledge.passable(sub):
+        raise PlannerError(f"{where}: a known wall")
+    if decision.crossed is None and abs(sub[0] - cell[0]) + abs(sub[1] - cell[1]) != 1:
+        raise PlannerError(f"{where}: not a 4-neighbour (a farther subgoal must list the cells it crosses in "
+                           "Decision.crossed)")
 
 
 @runtime_checkable

@@ -1,0 +1,185 @@
+"""Plug-ins: how InK finds its planners, built-in or a researcher's own, by one mechanism.
+
+A planner registers a :class:`PlannerPlugin` (its name, its schema dataclass, a ``build``
+function) under the Python entry-point group ``ink.planners`` of its distribution's
+``pyproject.toml``; InK's own planners are registered the same way, in InK's ``pyproject.toml``::
+
+    [project.entry-points."ink.planners"]
+    greedy = "ink_greedy:PLUGIN"
+
+Why entry points rather than Hydra's ``_target_``: a ``_target_`` names a class in a YAML file that
+must be on Hydra's search path, so a plug-in would need both a package and a config directory
+passed on every command line (and replay, which reads a trace, has no command line to take it
+from); an entry point is found wherever the distribution is installed, and names the
+distribution and version a trace records. The schema goes into Hydra's ConfigStore as
+``planner/NAME`` (unless ``conf/planner/NAME.yaml`` gives its values, as for the built-ins), so
+``planner=NAME planner.KEY=VALUE`` composes, validates and shows in ``--help`` like a built-in.
+
+A script being tried out needs no packaging: ``planner=my_module:MyPlanner`` (and ``replay compare
+--planners my_module:MyPlanner``) imports ``MyPlanner`` from ``my_module`` (on ``sys.path``; the
+working directory is) and uses it as the plug-in: a :class:`PlannerPlugin`, or a planner class
+with a ``Schema`` dataclass attribute (built as ``MyPlanner(conf, task)``).
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import sys
+from dataclasses import dataclass, fields, is_dataclass
+from importlib import metadata
+from typing import TYPE_CHECKING, Any, Callable
+
+if TYPE_CHECKING:  # for types only: the plug-ins' registry is part of the config layer, below the planners
+    from ink.planners.base import Planner, Task
+
+GROUP = "ink.planners"
+BUILTIN = "ink"  # the distribution of the built-in planners
+
+
+class PluginError(ValueError):
+    """A plug-in cannot be found or is not a valid one; the message says which and how to fix it."""
+
+
+@dataclass(frozen=True)
+class PlannerPlugin:
+    """A planner as InK registers it.
+
+    ``schema`` is a dataclass of the planner's settings (``planner.KEY``): typed fields with their
+    defaults, value checks in ``__post_init__`` (raise :class:`ink.config.ConfigError` naming
+    ``planner.KEY``), and a ``name: str`` field. ``build(conf, task)`` makes the planner from a
+    schema object and the run's :class:`~ink.planners.base.Task`. ``build=None`` marks a
+    ``planner=`` option that does not plan on the knowledge map (SoRB's own loop over states): it
+    runs, but cannot re-plan a recorded run."""
+
+    name: str
+    schema: type
+    build: "Callable[[Any, Task], Planner] | None"
+    summary: str = ""  # one line for --help and docs
+
+    def __post_init__(self) -> None:
+        if not is_dataclass(self.schema) or "name" not in {f.name for f in fields(self.schema)}:
+            raise PluginError(f"planner plug-in {self.name!r}: its schema must be a dataclass with a 'name: str' field, "
+                              f"got {self.schema!r}")
+
+
+@dataclass(frozen=True)
+class Found:
+    """A registered plug-in and where it comes from (what a trace records)."""
+
+    plugin: PlannerPlugin
+    distribution: str  # the installed distribution that registers it ('' for a module:attr path)
+    version: str
+    source: str  # the entry point's value, e.g. "ink_greedy:PLUGIN", or the module:attr path
+
+    @property
+    def builtin(self) -> bool:
+        return self.distribution == BUILTIN
+
+    def record(self) -> dict[str, str]:
+        """The trace's ``plugin`` metadata of a run with this planner."""
+        return {"planner": self.plugin.name, "distribution": self.distribution, "version": self.version,
+                "source": self.source}
+
+
+def _as_plugin(obj: Any, name: str, where: str) -> PlannerPlugin:
+    """An entry point's or a module:attr path's object as a :class:`PlannerPlugin`."""
+    if isinstance(obj, PlannerPlugin):
+        if obj.name != name:
+            raise PluginError(f"{where}: registers {obj.name!r} under the name {name!r}; the two must match")
+        return obj
+    schema = getattr(obj, "Schema", None)
+    if isinstance(obj, type) and schema is not None:
+        return PlannerPlugin(name, schema, lambda conf, task: obj(conf, task), (obj.__doc__ or "").strip().split("\n")[0])
+    raise PluginError(f"{where}: {obj!r} is neither an ink.plugins.PlannerPlugin nor a planner class with a Schema "
+                      "dataclass attribute (docs/extending.md)")
+
+
+def _warn(line: str) -> None:
+    print(f"warning: {line}", file=sys.stderr)
+
+
+@functools.cache
+def registered() -> dict[str, Found]:
+    """Every planner registered under the ``ink.planners`` entry points, by name. A plug-in that
+    fails to load is skipped with one line on stderr (InK's own planners still work)."""
+    out: dict[str, Found] = {}
+    for ep in metadata.entry_points(group=GROUP):
+        dist = ep.dist.name if ep.dist is not None else ""
+        version = ep.dist.version if ep.dist is not None else ""
+        where = f"planner plug-in {ep.name!r} ({ep.value}, from {dist or 'an unknown distribution'})"
+        try:
+            plugin = _as_plugin(ep.load(), ep.name, where)
+        except Exception as exc:  # a user's broken package must not take InK down
+            _warn(f"{where} did not load and is skipped: {type(exc).__name__}: {exc}")
+            continue
+        if ep.name in out and out[ep.name].distribution != dist:
+            _warn(f"{where}: the name is taken by {out[ep.name].distribution}'s; kept that one")
+            continue
+        out[ep.name] = Found(plugin, dist, version, ep.value)
+    if "dstar" not in out:
+        raise PluginError("InK's own planners are not registered (no 'ink.planners' entry points): its install is "
+                          "missing or predates them; reinstall with pip install -e .")
+    return out
+
+
+def is_path(name: str) -> bool:
+    """``my_module:MyPlanner``, the quick path for a planner not packaged yet."""
+    return ":" in name
+
+
+@functools.cache
+def _from_path(name: str) -> Found:
+    module, _, attr = name.partition(":")
+    if "" not in sys.path and "." not in sys.path:
+        sys.path.insert(0, "")  # the working directory, as `python -m` has it
+    try:
+        obj = getattr(importlib.import_module(module), attr)
+    except (ImportError, AttributeError) as exc:
+        raise PluginError(f"planner={name}: cannot import {attr} from {module} ({type(exc).__name__}: {exc}); the module "
+                          "must be importable from the working directory or the installed packages") from None
+    dist = _distribution_of(module)
+    version = ""
+    if dist:
+        try:
+            version = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            dist = ""
+    return Found(_as_plugin(obj, name, f"planner={name}"), dist, version, name)
+
+
+def _distribution_of(module: str) -> str:
+    names = metadata.packages_distributions().get(module.split(".")[0], [])
+    return names[0] if names else ""
+
+
+def find(name: str) -> Found:
+    """The plug-in ``planner=NAME`` names (a registered name or a module:attr path); an unknown
+    name is a one-line error listing the registered ones."""
+    if is_path(name):
+        return _from_path(name)
+    known = registered()
+    if name not in known:
+        raise PluginError(f"planner={name}: no such planner; choose one of {', '.join(sorted(known))}, install the "
+                          "package that registers it, or give a module:Class path (docs/extending.md)")
+    return known[name]
+
+
+def map_planners() -> list[str]:
+    """The registered planners that plan on the knowledge map (every one but SoRB's kind)."""
+    return sorted(n for n, f in registered().items() if f.plugin.build is not None)
+
+
+def missing_line(recorded: dict[str, str]) -> str:
+    """What to install to replay a trace whose planner plug-in (its recorded ``plugin`` metadata)
+    is not here."""
+    dist, version = recorded.get("distribution", ""), recorded.get("version", "")
+    name = recorded.get("planner", "?")
+    if not dist:
+        return (f"planner={name} was a module:attr path that cannot be imported here; run from the directory that "
+                "has its module (or install it)")
+    return f"planner={name} comes from the distribution {dist} {version}, which is not installed: pip install {dist}"
+
+
+__all__ = ["GROUP", "Found", "PlannerPlugin", "PluginError", "find", "is_path", "map_planners", "missing_line",
+           "registered"]
