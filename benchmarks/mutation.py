@@ -43,7 +43,7 @@ GROUPS: dict[str, tuple[list[str], str, float]] = {
     "sight": (["ink/core/sight.py"], "tests/test_sight.py tests/test_properties.py tests/test_survivors.py "
               "-k '(sight or straight or farthest or swept) and not factory'", 180),
     "core": (["ink/core/grid.py", "ink/core/belief.py", "ink/core/search.py"],
-             "tests/test_belief.py tests/test_dstar.py tests/test_properties.py tests/test_evaluate.py", 300),
+             "tests/test_core_oracles.py tests/test_belief.py tests/test_dstar.py tests/test_properties.py tests/test_evaluate.py", 300),
     "trace": (["ink/trace/messages.py", "ink/trace/mcap_io.py"],
               "tests/test_trace.py tests/test_properties.py tests/test_trust.py -k 'test_trace or trip or flip or chunk or crc or write or cut or corrupt'", 300),
     "planners": (["ink/planners/astar.py", "ink/planners/dstar.py", "ink/planners/bwts.py", "ink/planners/bwts_planners.py",

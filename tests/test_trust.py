@@ -191,15 +191,17 @@ def test_a_bad_chunk_is_named_and_every_command_says_so_in_one_line(point_trace,
 
 
 def test_a_flip_in_the_recorded_config_fails_the_data_section_crc(grid_trace, tmp_path):
-    data = bytearray(grid_trace.read_bytes())
-    at = data.index(b"trace_name")  # inside the config metadata record, outside every chunk
-    data[at] ^= 0x01
-    bad = tmp_path / "meta.mcap"
-    bad.write_bytes(data)
-    trace = read_trace(bad)
-    assert any("data section fails its CRC" in c for c in trace.corrupt), trace.warning
-    assert "is corrupt" in trace.warning
-    assert not read_trace(grid_trace).warning
+    start = bytes(grid_trace.read_bytes()).index(b"trace_name")  # inside the config metadata record, outside every chunk
+    for k in range(8):  # several flips: a CRC compared by order (<, >=) rather than equality lets some through
+        data = bytearray(grid_trace.read_bytes())
+        data[start + 3 * k] ^= 1 << (k % 6)  # ASCII stays ASCII: the config still parses
+        bad = tmp_path / f"meta{k}.mcap"
+        bad.write_bytes(data)
+        trace = read_trace(bad)
+        assert any("data section fails its CRC" in c for c in trace.corrupt), (k, trace.warning)
+        assert "is corrupt" in trace.warning and not trace.bad_chunk
+    good = read_trace(grid_trace)
+    assert not good.warning and not good.corrupt and not good.bad_chunk and not good.truncated
 
 
 # -- 6: pair like with like ----------------------------------------------------------------------
