@@ -170,6 +170,14 @@ def build_lowlevel(lc: C.LowLevelConf, ec: C.MazeEnvConf, env: Any, seeds: Seeds
         damping = lc.damping if lc.damping is not None else ec.scripted.damping
         controller: Any = ScriptedController(gain, damping, env.velocity, lc.reach)
         checkpoint = None
+    elif isinstance(lc, C.SB3Conf):
+        from ink.lowlevel.sb3 import SB3Controller
+
+        try:
+            controller = SB3Controller(lc.path, env, lc.reach, lc.activation)
+        except ValueError as exc:
+            raise C.ConfigError(f"lowlevel.path: {exc}") from None
+        checkpoint = controller.path
     else:
         from ink.lowlevel.policy import PolicyController, set_threads
 

@@ -303,6 +303,25 @@ class ScriptedConf:
         _check(self.reach >= 1, "lowlevel.reach", f"must be >= 1 cell, got {self.reach}")
 
 
+@dataclass
+class SB3Conf:
+    """A stable-baselines3 model trained elsewhere on gymnasium-robotics' goal-conditioned maze
+    (``ink.lowlevel.sb3``; its weights alone are read)."""
+
+    name: str = MISSING
+    path: str = MISSING  # the model's .zip (SB3's model.save)
+    radius: float = MISSING
+    reach: float = MISSING  # maze cells: the farthest subgoal it is sent (planner.subgoals=line_of_sight)
+    activation: Optional[str] = MISSING  # null: SB3's default of the algorithm (relu: SAC, TD3; tanh: PPO, A2C)
+
+    def __post_init__(self) -> None:
+        _check(bool(self.path) and Path(self.path).is_file(), "lowlevel.path",
+               f"no model file {self.path!r}: give the .zip an SB3 model.save wrote (e.g. examples/sb3_pointmaze/train.py)")
+        _check(self.radius > 0, "lowlevel.radius", f"must be > 0 cells, got {self.radius}")
+        _check(self.reach >= 1, "lowlevel.reach", f"must be >= 1 cell, got {self.reach}")
+        _check(self.activation in (None, "relu", "tanh"), "lowlevel.activation", f"use null, relu or tanh, got {self.activation!r}")
+
+
 # -- the run --------------------------------------------------------------------------------------
 
 
@@ -346,13 +365,13 @@ def _can_make_dir(path: str) -> bool:
 #: the schema objects a run's groups are (RunConfig.planner, .env, .lowlevel)
 PlannerConf = Union[PathPlannerConf, FullGraphConf, BWTSConf, BAMCPConf, ExactConf, SorbConf]
 EnvConf = Union[GridEnvConf, MazeEnvConf, PointEnvConf]
-LowLevelConf = Union[PolicyConf, AntConf, ScriptedConf]
+LowLevelConf = Union[PolicyConf, AntConf, ScriptedConf, SB3Conf]
 
 #: the schemas of the env and low-level options; the planners' come from their plug-ins (ink.plugins:
 #: InK's own are registered there as anyone's are), see :func:`schemas`
 SCHEMAS: dict[str, dict[str, type]] = {
     "env": {"grid": GridEnvConf, "maze": MazeEnvConf, "pointenv": PointEnvConf},
-    "lowlevel": {"policy": PolicyConf, "ant": AntConf, "scripted": ScriptedConf},
+    "lowlevel": {"policy": PolicyConf, "ant": AntConf, "scripted": ScriptedConf, "sb3": SB3Conf},
 }
 
 
@@ -568,8 +587,13 @@ def validate(cfg: DictConfig) -> Any:
     unknown = unknown_keys(cfg)
     if unknown:
         raise ConfigError(unknown_key(*unknown[0]))
+    from omegaconf.errors import MissingMandatoryValue
+
     try:
         return OmegaConf.to_object(cfg)
+    except MissingMandatoryValue as exc:  # a ??? value, e.g. lowlevel=sb3's path
+        key = exc.full_key or str(exc).split(": ")[-1]
+        raise ConfigError(f"{key}: no value given and it has no default; set it, e.g. {key}=VALUE") from None
     except OmegaConfBaseException as exc:  # e.g. a value missing from a user's own YAML
         raise ConfigError(str(exc).splitlines()[0]) from None
 

@@ -235,11 +235,10 @@ def check_plugin(rec: Recorded) -> None:
 
 def recorded_reach(rec: Recorded) -> float:
     """The run's low level's reach in knowledge cells (``planner.subgoals=line_of_sight``): 1 on
-    the grid; the scripted controller's ``lowlevel.reach``; a policy's trained distance (its
+    the grid; the scripted and SB3 controllers' ``lowlevel.reach``; a policy's trained distance (its
     checkpoint's metadata, the one the trace names when it still exists)."""
     import json
 
-    from ink.config import ScriptedConf
     from ink.lowlevel.policy import checkpoint_path, trained_reach
     from ink.planners.subgoals import reach_in_cells
 
@@ -248,7 +247,7 @@ def recorded_reach(rec: Recorded) -> float:
     # the recorded settings, with this InK's defaults for newer keys (the planner's plug-in is not needed)
     base = compose([f"env={rec.config.env.name}", f"lowlevel={rec.config.lowlevel.name}"])
     low = validate(OmegaConf.merge(base.lowlevel, rec.config.lowlevel))
-    if isinstance(low, ScriptedConf):
+    if getattr(low, "reach", None) is not None:  # a low level whose reach is a setting (scripted, sb3)
         reach = float(low.reach)
     else:
         named = rec.trace.metadata.get("lowlevel", {}).get("checkpoint")

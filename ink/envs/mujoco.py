@@ -163,6 +163,10 @@ class PointMaze(MuJoCoMaze):
     def velocity(self, obs: np.ndarray) -> np.ndarray:
         return np.asarray(obs[2:4], dtype=np.float64)
 
+    def goal_observation(self, obs: np.ndarray, target: np.ndarray) -> dict[str, np.ndarray]:
+        """gymnasium-robotics' dict observation toward ``target`` (a model trained on PointMaze takes it)."""
+        return {"observation": np.asarray(obs[:4]), "achieved_goal": np.asarray(obs[:2]), "desired_goal": np.asarray(target)}
+
 
 class AntMaze(MuJoCoMaze):
     """AntMaze v5: InK's observation is the position, the torso's height and orientation, the 8
@@ -183,6 +187,10 @@ class AntMaze(MuJoCoMaze):
 
     def _rest(self, observation: np.ndarray) -> np.ndarray:
         return observation[:27]
+
+    def goal_observation(self, obs: np.ndarray, target: np.ndarray) -> dict[str, np.ndarray]:
+        """gymnasium-robotics' dict observation toward ``target`` (a model trained on AntMaze takes it)."""
+        return {"observation": np.asarray(obs[2:29]), "achieved_goal": np.asarray(obs[:2]), "desired_goal": np.asarray(target)}
 
     def state_extras(self, obs: np.ndarray) -> dict:
         return {"orientation": [float(v) for v in obs[3:7]], "joints": [float(v) for v in obs[7:15]]}

@@ -1,0 +1,104 @@
+"""A stable-baselines3 model trained elsewhere as InK's low level (``lowlevel=sb3 lowlevel.path=MODEL.zip``).
+
+A SAC / TD3 / PPO (or A2C) ``MultiInputPolicy`` trained on gymnasium-robotics' goal-conditioned
+mazes (the dict observation: ``observation`` / ``achieved_goal`` / ``desired_goal``, e.g. SAC + HER
+on ``PointMaze_UMaze-v3``) drives InK's subgoals: each subgoal's centre is the ``desired_goal``.
+
+The model's ``.zip`` is read for its weights alone (``policy.pth``, ``torch.load(weights_only=True)``);
+SB3's own ``load`` would unpickle the file's other entries (spaces, schedules), which runs code
+from the file. The actor is rebuilt from the weights' shapes: SB3's CombinedExtractor flattens the
+dict's keys in sorted order (achieved_goal, desired_goal, observation), then the actor's MLP
+(ReLU for SAC / TD3, tanh for PPO / A2C: SB3's defaults; ``lowlevel.activation`` otherwise), and
+the deterministic action (SAC: tanh of the mean; TD3: its last layer's tanh; PPO: the mean, clipped),
+rescaled from [-1, 1] to the env's action bounds as SB3's ``predict`` does.
+"""
+
+from __future__ import annotations
+
+import io
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+ACTIVATIONS = {"relu": torch.relu, "tanh": torch.tanh}
+
+
+def _layers(state: dict[str, torch.Tensor], prefix: str) -> list[tuple[torch.Tensor, torch.Tensor]]:
+    """The Linear layers ``prefix.N.weight`` / ``.bias`` of an SB3 MLP, in order."""
+    idx = sorted({int(k[len(prefix):].split(".")[0]) for k in state if k.startswith(prefix) and k.endswith(".weight")})
+    return [(state[f"{prefix}{i}.weight"], state[f"{prefix}{i}.bias"]) for i in idx]
+
+
+class SB3Actor:
+    """The deterministic actor of an SB3 model's weights (the kind read from the weights' names)."""
+
+    def __init__(self, path: str | Path, activation: str | None = None) -> None:
+        self.path = Path(path)
+        try:
+            with zipfile.ZipFile(self.path) as z:
+                state = torch.load(io.BytesIO(z.read("policy.pth")), map_location="cpu", weights_only=True)
+        except (OSError, KeyError, zipfile.BadZipFile, RuntimeError, EOFError) as exc:
+            raise ValueError(f"{self.path} is not a stable-baselines3 model .zip with a policy.pth "
+                             f"({type(exc).__name__}: {exc})") from None
+        if "actor.latent_pi.0.weight" in state:
+            self.kind, hidden, self.out = "sac", _layers(state, "actor.latent_pi."), (state["actor.mu.weight"], state["actor.mu.bias"])
+        elif "actor.mu.0.weight" in state:
+            layers = _layers(state, "actor.mu.")
+            self.kind, hidden, self.out = "td3", layers[:-1], layers[-1]
+        elif "mlp_extractor.policy_net.0.weight" in state:
+            self.kind, hidden, self.out = "ppo", _layers(state, "mlp_extractor.policy_net."), (state["action_net.weight"], state["action_net.bias"])
+        else:
+            raise ValueError(f"{self.path}: not the weights of an SB3 SAC, TD3 or PPO / A2C policy")
+        self.hidden = hidden
+        name = activation or ("tanh" if self.kind == "ppo" else "relu")
+        if name not in ACTIVATIONS:
+            raise ValueError(f"lowlevel.activation: use relu or tanh, got {name!r}")
+        self.act_fn = ACTIVATIONS[name]
+        self.n_in = int(hidden[0][0].shape[1]) if hidden else int(self.out[0].shape[1])
+        self.n_out = int(self.out[0].shape[0])
+
+    @torch.no_grad()
+    def __call__(self, obs: dict[str, np.ndarray], low: np.ndarray, high: np.ndarray) -> np.ndarray:
+        """The action SB3's ``predict(obs, deterministic=True)`` gives."""
+        x = torch.as_tensor(np.concatenate([np.asarray(obs[k], dtype=np.float32).ravel() for k in sorted(obs)]))
+        if x.shape[0] != self.n_in:
+            raise ValueError(f"{self.path.name} takes {self.n_in} observation values, the env gives {x.shape[0]} "
+                             f"({', '.join(f'{k}: {np.size(v)}' for k, v in sorted(obs.items()))}): train it on this env")
+        for w, b in self.hidden:
+            x = self.act_fn(x @ w.T + b)
+        a = x @ self.out[0].T + self.out[1]
+        if self.kind == "ppo":
+            return np.clip(a.numpy(), low, high)
+        a = torch.tanh(a)  # SAC squashes its mean; TD3's actor ends in a tanh (a module without weights)
+        return low + (a.numpy() + 1.0) * 0.5 * (high - low)
+
+
+class SB3Controller:
+    """InK's controller protocol over an SB3 goal-conditioned model: ``desired_goal`` = the target."""
+
+    def __init__(self, path: str | Path, env: Any, reach: float, activation: str | None = None) -> None:
+        if not hasattr(env, "goal_observation"):
+            raise ValueError(f"lowlevel=sb3 drives gymnasium-robotics' goal-conditioned mazes (env=pointmaze, antmaze); "
+                             f"{type(env).__name__} has no goal-conditioned observation")
+        self.actor = SB3Actor(path, activation)
+        self.env = env
+        self.low = np.asarray(env.action_space.low, dtype=np.float64)
+        self.high = np.asarray(env.action_space.high, dtype=np.float64)
+        if self.actor.n_out != self.low.shape[0]:
+            raise ValueError(f"{self.actor.path.name} acts with {self.actor.n_out} values, the env takes "
+                             f"{self.low.shape[0]}: train it on this env")
+        self.name = f"sb3-{self.actor.kind}:{self.actor.path.stem}"
+        self.trained_reach = float(reach)
+        self.path = self.actor.path
+
+    def start(self, obs: np.ndarray, target: np.ndarray) -> None:
+        pass
+
+    def act(self, obs: np.ndarray, target: np.ndarray) -> np.ndarray:
+        return self.actor(self.env.goal_observation(obs, target), self.low, self.high)
+
+
+__all__ = ["SB3Actor", "SB3Controller"]
