@@ -19,7 +19,7 @@ import numpy as np
 from tqdm import tqdm
 
 from ink.bench.symbolic import _one
-from ink.core.belief import named_belief
+from ink.envs.priors import named_belief
 from ink.planners.exact import ExactSolver
 
 

@@ -23,7 +23,8 @@ from omegaconf import DictConfig
 
 from ink import config as C
 from ink.compose import typed_config
-from ink.core.belief import named_belief, world_from_spec
+from ink.core.belief import world_from_spec
+from ink.envs.priors import named_belief
 from ink.core.grid import Cell, GridMap
 from ink.envs.layouts import Layout, load_layout
 from ink.loop.agent import Agent, Emit, LowLevel, discard

@@ -202,7 +202,7 @@ def _cstar(rec: Recorded) -> float | None:
     belief = rec.config.planner.get("belief")
     if rec.world.env != "grid" or not belief:
         return None
-    from ink.core.belief import named_belief
+    from ink.envs.priors import named_belief
     from ink.planners.exact import BudgetExceeded, ExactSolver
 
     b = named_belief(str(belief), rec.shape, tuple(rec.world.start), tuple(rec.world.goal))

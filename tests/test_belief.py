@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from ink.core.belief import Box, generate, named_belief, world_from_spec
+from ink.core.belief import Box, generate, world_from_spec
+from ink.envs.priors import named_belief
 from ink.core.grid import FREE, WALL, GridMap
 
 

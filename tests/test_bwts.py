@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from ink.core.belief import BeliefSet, named_belief, one_wall_worlds
+from ink.core.belief import BeliefSet, one_wall_worlds
+from ink.envs.priors import named_belief
 from ink.core.search import distance_field
 from ink.loop.evaluate import evaluate
 from ink.planners.bwts import BWTS

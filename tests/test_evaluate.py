@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from ink.core.belief import named_belief
+from ink.envs.priors import named_belief
 from ink.core.grid import Cell, GridMap
 from ink.loop.evaluate import evaluate, run_world
 from ink.planners import make_planner

@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from ink.core.belief import BeliefSet, named_belief, one_wall_worlds
+from ink.core.belief import BeliefSet, one_wall_worlds
+from ink.envs.priors import named_belief
 from ink.loop.evaluate import evaluate
 from ink.planners import make_planner
 from ink.planners.exact import BudgetExceeded, ExactSolver, compiled_available

@@ -40,7 +40,7 @@ def test_explore_budget_stops_phase_1():
 
 
 def test_w3_prior_is_the_three_mazes_on_one_grid_and_bwts_uses_it(tmp_path):
-    from ink.core.belief import named_belief
+    from ink.envs.priors import named_belief
     from ink.envs.layouts import load_layout
 
     b = named_belief("w3")
@@ -55,7 +55,7 @@ def test_w3_prior_is_the_three_mazes_on_one_grid_and_bwts_uses_it(tmp_path):
 
 
 def test_a_prior_file_is_a_list_of_layouts(tmp_path):
-    from ink.core.belief import named_belief
+    from ink.envs.priors import named_belief
     from ink.envs.layouts import LayoutError
 
     f = tmp_path / "prior.txt"

@@ -7,7 +7,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 #: bottom up; "top" is ink/build.py, record.py, versions.py; "cli" is ink/run.py and ink/train.py
 ORDER = ["core", "config", "trace", "planners", "envs", "lowlevel", "loop", "top", "bench", "cli"]
-ALLOWED = {("ink.core.belief", "ink.envs.layouts")}  # prior files are layouts (docs/architecture.md)
+ALLOWED: set[tuple[str, str]] = set()  # none: the priors made of mazes live in ink/envs/priors.py
 
 
 def layer(module: str) -> str | None:

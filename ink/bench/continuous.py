@@ -76,7 +76,7 @@ def pairs(layout: str, n: int, fixed: tuple[tuple[int, int], tuple[int, int]] | 
             if not min_distance or fields[g][s[1], s[0]] >= min_distance:
                 out_pairs.append((s, g))
         return out_pairs
-    from ink.core.belief import named_belief
+    from ink.envs.priors import named_belief
     from ink.core.search import UNREACHABLE
 
     belief = named_belief(prior)

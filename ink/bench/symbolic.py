@@ -24,7 +24,7 @@ from ink.bench import at_least_one, writable_dir
 from ink.build import Seeds, build_planner
 from ink.compose import command, compose, parse_overrides
 from ink.config import validate
-from ink.core.belief import named_belief
+from ink.envs.priors import named_belief
 from ink.loop.evaluate import evaluate
 from ink.loop.outcome import Outcome
 

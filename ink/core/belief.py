@@ -183,61 +183,10 @@ def one_wall_worlds(
     return belief
 
 
-#: the paper's W_3: the three mazes on one 12 x 12 knowledge grid (``ink.envs.layouts.resized``)
-W3 = ("four_rooms@12", "medium@12", "hard@12")
-#: shipped prior files (``ink/envs/layouts/priors/NAME.txt``), usable by name
+#: shipped prior files (``ink/envs/layouts/priors/NAME.txt``), usable by name; the priors made of
+#: mazes (w3, gr_mazes, prior files) are read in :mod:`ink.envs.priors`, where layouts are
 PRIOR_DIR = Path(__file__).resolve().parent.parent / "envs" / "layouts" / "priors"
 PRIORS = ("h", "v", "hv", "w3", "gr_mazes", *sorted(p.stem for p in PRIOR_DIR.glob("*.txt")))
-
-
-def named_belief(name: str, shape: tuple[int, int] = (10, 10), start: Cell = (0, 0), goal: Cell = (9, 9)) -> BeliefSet:
-    """``"h"``, ``"v"`` or ``"hv"`` (W_h, W_v, W_h union W_v on ``shape``), ``"w3"`` (the paper's
-    three mazes, 12 x 12), ``"gr_mazes"`` (gymnasium-robotics' three standard mazes on ``shape``,
-    each in its four mirror images: :func:`ink.envs.layouts.gr_family`), a shipped prior file's
-    name (``u_shapes``), or the path of a prior file (:func:`prior_file`)."""
-    if name == "h" or name == "v":
-        return one_wall_worlds(name, shape, start, goal)
-    if name == "hv":
-        return one_wall_worlds("h", shape, start, goal).union(one_wall_worlds("v", shape, start, goal))
-    from ink.envs.layouts import load_layout
-
-    if name == "w3":
-        layouts = [load_layout(n) for n in W3]
-        return BeliefSet(np.stack([lay.walls for lay in layouts]), [lay.name for lay in layouts])
-    if name == "gr_mazes":
-        from ink.envs.layouts import gr_family
-
-        walls, labels = gr_family(shape)
-        return BeliefSet(walls, tuple(labels))
-    if (PRIOR_DIR / f"{name}.txt").is_file():
-        return prior_file(PRIOR_DIR / f"{name}.txt")
-    if Path(name).is_file():
-        return prior_file(Path(name))
-    raise ValueError(f"unknown belief set {name!r}: choose one of {', '.join(PRIORS)} or give a prior file")
-
-
-def prior_file(path: Path) -> BeliefSet:
-    """A prior belief set file: its possible worlds as layouts (the maze format: '#'/'1' wall,
-    '.'/'0' free, top row first), separated by lines of ``---``; a ``# name: LABEL`` comment names
-    a world. Every world must have the same shape."""
-    from ink.envs.layouts import LayoutError, parse_layout
-
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (UnicodeDecodeError, OSError) as exc:
-        raise LayoutError(f"prior file {path}: {exc}") from None
-    worlds, labels = [], []
-    for i, section in enumerate(s for s in text.split("\n---") if s.strip()):
-        names = [ln.split(":", 1)[1].strip() for ln in section.splitlines() if ln.startswith("# name:")]
-        layout = parse_layout(section, names[0] if names else f"{path.stem}:{i}")
-        worlds.append(layout.walls)
-        labels.append(layout.name)
-    if not worlds:
-        raise LayoutError(f"prior file {path} holds no world: give layouts separated by lines of ---")
-    shapes = {w.shape for w in worlds}
-    if len(shapes) > 1:
-        raise LayoutError(f"prior file {path}: its worlds have different shapes {sorted(shapes)}; give one grid size")
-    return BeliefSet(np.stack(worlds), labels)
 
 
 def world_from_spec(spec: str, shape: tuple[int, int] = (10, 10)) -> np.ndarray:
