@@ -31,7 +31,7 @@ from omegaconf import OmegaConf
 
 from ink.loop.agent import Agent
 from ink.lowlevel.monitor import Event
-from ink.planners.base import NoPathError, check_decision
+from ink.planners.base import Executed, NoPathError, check_decision, notify
 from ink.trace import Subgoal
 from replay.rebuild import Recorded, make_planner_for
 
@@ -139,6 +139,8 @@ def open_loop(rec: Recorded, name: str, overrides: list[str], options: dict[str,
             choice = planner.decide(knowledge, tuple(d.from_cell))
             check_decision(name, knowledge, tuple(d.from_cell), choice)  # a broken plug-in fails its row
             cell, cost = list(choice.subgoal), choice.expected_cost
+            # the recorded execution is what happened next: where it left the agent, what the monitor saw
+            notify(planner, Executed(tuple(choice.subgoal), tuple(d.end_cell), tuple(str(e.kind) for e in d.events)))
         except NoPathError:
             cell, cost = None, None
         acc["seconds"] += time.perf_counter() - t0

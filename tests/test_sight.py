@@ -170,12 +170,18 @@ def test_a_straight_move_that_does_not_arrive_is_followed_by_one_cell():
     known = GridMap.unknown((1, 6))
     for x in range(6):
         known.set((x, 0), FREE)
+    from ink.planners.base import Executed
+
     planner = LineOfSight(make_planner("dstar"), reach=3.0, clearance=0.1)
     planner.reset(known, (0, 0), (5, 0))
     assert planner.decide(known, (0, 0)).subgoal == (3, 0)
-    # the low level stalled at (1, 0): the next subgoal is the next cell, then straight moves again
-    assert planner.decide(known, (1, 0)).subgoal == (2, 0) and planner.fell_back == 1
-    assert planner.decide(known, (2, 0)).subgoal == (5, 0) and planner.skipped == 2
+    planner.observe(Executed((3, 0), (1, 0), ("stall",)))  # the low level stalled at (1, 0) ...
+    assert planner.decide(known, (1, 0)).subgoal == (2, 0) and planner.fell_back == 1  # ... so the next cell
+    planner.observe(Executed((2, 0), (2, 0), ("reached",)))
+    assert planner.decide(known, (2, 0)).subgoal == (5, 0) and planner.skipped == 2  # then straight moves again
+    planner.observe(Executed((5, 0), (5, 0), ("reached",)))
+    planner.reset(known, (5, 0), (0, 0))
+    assert planner.decide(known, (5, 0)).subgoal == (2, 0) and planner.fell_back == 1  # told it arrived: no fallback
 
 
 @pytest.mark.parametrize("clearance", [0.0, 0.1, 0.35, 0.6])

@@ -23,7 +23,7 @@ from ink.core.grid import FREE, VALUE_NAMES, Cell, GridMap
 from ink.envs import CellEnv
 from ink.lowlevel.monitor import Event, Execution, observations
 from ink.loop.outcome import Outcome, raise_pending
-from ink.planners.base import Decision, NoPathError, Planner, check_decision
+from ink.planners.base import Decision, Executed, NoPathError, Planner, check_decision, notify
 from ink.trace.messages import (
     EpisodeMsg,
     KnowledgeUpdate,
@@ -136,6 +136,7 @@ class Agent:
                 self.t += max(ex.samples, 1)
                 ep.samples += ex.samples
                 ep.steps += 1
+                notify(planner, Executed(tuple(decision.subgoal), tuple(ex.cell), tuple(str(e.kind) for e in ex.events)))
                 self._learn(observations(ex))
                 cell = ex.cell
                 path.append(cell)

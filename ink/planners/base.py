@@ -45,6 +45,28 @@ class Task:
     progress: Callable[[str, int], Callable[[int, int], None]] | None = field(default=None, repr=False)  # a bar for long searches
 
 
+@dataclass(frozen=True)
+class Executed:
+    """What the low level did with the last subgoal: what a planner's optional ``observe`` hook is
+    told after every execution (before the map's updates from it are read at the next decision)."""
+
+    subgoal: Cell
+    cell: Cell  # where the execution left the agent
+    events: tuple[str, ...] = ()  # the monitor's event kinds (bump, stall, timeout, failed, ...)
+
+    @property
+    def arrived(self) -> bool:
+        return tuple(self.cell) == tuple(self.subgoal)
+
+
+def notify(planner: Any, executed: Executed) -> None:
+    """Tell ``planner`` what its last subgoal's execution did, if it has an ``observe(executed)``
+    hook (optional: a planner that learns only from the map needs none)."""
+    observe = getattr(planner, "observe", None)
+    if observe is not None:
+        observe(executed)
+
+
 class NoPathError(RuntimeError):
     """The goal cannot be reached on the current knowledge map."""
 
@@ -85,5 +107,6 @@ class Planner(Protocol):
     def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
         """Propose the next subgoal from ``cell``; raise NoPathError if the goal is cut off.
 
-        ``knowledge`` is the only way a planner learns of discoveries: incremental planners
-        (D* Lite) diff it against what they last saw."""
+        ``knowledge`` is how a planner learns of discoveries: incremental planners (D* Lite) diff
+        it against what they last saw. A planner may also define ``observe(executed: Executed)``,
+        called after each execution with its end cell and monitor events (:func:`notify`)."""

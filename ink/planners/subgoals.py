@@ -22,14 +22,14 @@ from dataclasses import replace
 
 from ink.core.grid import Cell, GridMap
 from ink.core.sight import farthest_in_sight, swept_cells
-from ink.planners.base import Decision, Planner
+from ink.planners.base import Decision, Executed, Planner, notify
 
 
 class LineOfSight:
     """A planner whose subgoal moves to the farthest cell of its planned path in sight; a decision
     without a path (BAMCP, exact, BWTS away from a strategy) is passed on as it is, and so is the
-    decision after a straight move that did not arrive (the monitor reported where it stopped:
-    the next move is one cell, so a low level that cannot make a long move still gets on)."""
+    decision after a straight move that did not arrive (told by ``observe``, the execution's end
+    cell: the next move is one cell, so a low level that cannot make a long move still gets on)."""
 
     def __init__(self, inner: Planner, reach: float, clearance: float) -> None:
         """``reach``: knowledge cells, centre to centre (the low level's trained reach);
@@ -39,15 +39,20 @@ class LineOfSight:
         self.skipped = 0  # decisions whose subgoal skipped cells of the path
         self.fell_back = 0  # decisions after a straight move that did not arrive: the next cell instead
         self._straight: Cell | None = None  # the subgoal of the last straight move
+        self._missed = False  # the last straight move did not arrive (observe)
 
     def reset(self, knowledge: GridMap, start: Cell, goal: Cell) -> None:
         self.inner.reset(knowledge, start, goal)
+        self._straight, self._missed = None, False
+
+    def observe(self, executed: Executed) -> None:
+        self._missed = self._straight is not None and not executed.arrived
         self._straight = None
+        notify(self.inner, executed)
 
     def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
         d = self.inner.decide(knowledge, cell)
-        missed = self._straight is not None and cell != self._straight
-        self._straight = None
+        missed, self._missed, self._straight = self._missed, False, None
         if missed:  # the low level stopped short of the last straight move (a stall, a timeout): one cell now
             self.fell_back += 1
             return d
