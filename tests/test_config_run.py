@@ -87,6 +87,8 @@ def test_every_group_option_validates_to_its_schema_object():
     for group, union in (("planner", C.PlannerConf), ("env", C.EnvConf), ("lowlevel", C.LowLevelConf)):
         for yaml in sorted((C.CONF_DIR / group).glob("*.yaml")):
             extra = ["env=antmaze"] if yaml.stem == "ant" else ["env=pointenv"] if group == "lowlevel" else []
+            if yaml.stem == "sb3":  # its one mandatory value: the model file (any existing file passes the schema)
+                extra.append(f"lowlevel.path={C.CONF_DIR / 'config.yaml'}")
             obj = getattr(validate(compose([*extra, f"{group}={yaml.stem}"])), group)
             assert isinstance(obj, typing.get_args(union)), (group, yaml.stem, type(obj))
     assert planner_names() >= {p.stem for p in (C.CONF_DIR / "planner").glob("*.yaml")}  # and the installed plug-ins
