@@ -158,49 +158,19 @@ def build_maze(ec: C.MazeEnvConf, layout: Layout | None = None) -> tuple[Any, Ce
     return env, (start[0] * r, start[1] * r), (goal[0] * r, goal[1] * r)
 
 
-def build_lowlevel(lc: C.LowLevelConf, ec: C.MazeEnvConf, env: Any, seeds: Seeds) -> tuple[LowLevel, Path | None]:
-    """The monitored executor with the configured controller (scripted, policy, or the ant's) and
-    the checkpoint it acts with (None for the scripted controller)."""
-    from ink.lowlevel.continuous import MonitoredExecutor, ScriptedController
+def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seeds: Seeds) -> tuple[LowLevel, Path | None]:
+    """The monitored executor with the configured controller, built by its plug-in (InK's own low
+    levels are plug-ins too: :mod:`ink.lowlevel.builtin`), and the weights file it acts with (None
+    for one without: the scripted controller)."""
+    from ink.lowlevel.builtin import LowLevelTask
+    from ink.lowlevel.continuous import MonitoredExecutor
+    from ink.plugins import PluginError, find_lowlevel
 
-    if isinstance(lc, C.ScriptedConf):
-        if ec.scripted is None:
-            raise C.ConfigError(f"lowlevel=scripted drives the point envs only; env={ec.name} needs "
-                                "lowlevel=policy (or the ant's lowlevel=ant)")
-        gain = lc.gain if lc.gain is not None else ec.scripted.gain
-        damping = lc.damping if lc.damping is not None else ec.scripted.damping
-        controller: Any = ScriptedController(gain, damping, env.velocity, lc.reach)
-        checkpoint = None
-    elif isinstance(lc, C.SB3Conf):
-        from ink.lowlevel.sb3 import SB3Controller
-
-        try:
-            controller = SB3Controller(lc.path, env, lc.reach, lc.activation)
-        except ValueError as exc:
-            raise C.ConfigError(f"lowlevel.path: {exc}") from None
-        checkpoint = controller.path
-    else:
-        from ink.lowlevel.policy import PolicyController, set_threads
-
-        if isinstance(lc, C.AntConf) and ec.name != "antmaze":
-            raise C.ConfigError(f"lowlevel=ant is the ant's (env=antmaze); env={ec.name} takes lowlevel=policy "
-                                "or lowlevel=scripted")
-        set_threads(lc.threads)
-        try:
-            controller = PolicyController(lc.checkpoint or ec.name, carrot=lc.carrot, stochastic=lc.stochastic,
-                                          seed=seeds.lowlevel)
-        except (FileNotFoundError, ValueError) as exc:
-            raise C.ConfigError(f"lowlevel.checkpoint: {exc}") from None
-        trained_on = controller.meta.get("env")
-        if trained_on is not None and trained_on != ec.name:
-            raise C.ConfigError(f"lowlevel.checkpoint: {controller.path.name} was trained on env={trained_on} "
-                                f"(observations of {controller.net.n_in} values); this run is env={ec.name}: "
-                                f"use a checkpoint trained on {ec.name} (the default: lowlevel.checkpoint=null)")
-        checkpoint = controller.path
-        if isinstance(lc, C.AntConf):
-            from ink.lowlevel.ant import AntController
-
-            controller = AntController(controller, env.abstraction, lc, seeds.recovery)
+    try:
+        plugin = find_lowlevel(str(lc.name)).plugin
+    except PluginError as exc:
+        raise C.ConfigError(str(exc)) from None
+    controller, checkpoint = plugin.build(lc, LowLevelTask(env, ec, seeds))
     ex = ec.executor
     return MonitoredExecutor(controller, lc.radius, ex.stall_steps, ex.budget, ex.min_progress), checkpoint
 

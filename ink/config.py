@@ -381,6 +381,10 @@ def schemas(group: str) -> dict[str, type]:
         from ink.plugins import registered
 
         return {name: found.plugin.schema for name, found in registered().items()}
+    if group == "lowlevel":
+        from ink.plugins import registered_lowlevels
+
+        return {**SCHEMAS["lowlevel"], **{n: f.plugin.schema for n, f in registered_lowlevels().items()}}
     return SCHEMAS[group]
 
 
@@ -400,8 +404,8 @@ def group_option_names(group: str) -> list[str]:
     """The options of a config group (``conf/<group>/*.yaml``, and for ``planner`` every registered
     plug-in), sorted."""
     names = {p.stem for p in (CONF_DIR / group).glob("*.yaml")}
-    if group == "planner":
-        names |= set(schemas("planner"))
+    if group in ("planner", "lowlevel"):
+        names |= set(schemas(group))
     return sorted(names)
 
 
@@ -433,13 +437,17 @@ def register() -> None:
     for name, node in schemas("planner").items():
         if not (CONF_DIR / "planner" / f"{name}.yaml").is_file():  # a plug-in: its schema's defaults are its values
             store_planner(name, node)
+    for name, node in schemas("lowlevel").items():
+        if not (CONF_DIR / "lowlevel" / f"{name}.yaml").is_file():
+            store_planner(name, node, group="lowlevel")
     cs.store(group="schema", name="run", node=RunConfig)
     cs.store(group="schema", name="train", node=TrainRunConfig)
 
 
-def store_planner(name: str, schema: type) -> None:
-    """``planner=NAME`` as Hydra's ConfigStore option ``planner/NAME``: the schema with its defaults."""
-    ConfigStore.instance().store(group="planner", name=name,
+def store_planner(name: str, schema: type, group: str = "planner") -> None:
+    """``GROUP=NAME`` (a plug-in planner or low level) as Hydra's ConfigStore option ``GROUP/NAME``:
+    the schema with its defaults."""
+    ConfigStore.instance().store(group=group, name=name,
                                  node=OmegaConf.merge(OmegaConf.structured(schema), {"name": name}))
 
 

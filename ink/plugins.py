@@ -34,7 +34,8 @@ if TYPE_CHECKING:  # for types only: the plug-ins' registry is part of the confi
     from ink.planners.base import Planner, Task
 
 GROUP = "ink.planners"
-BUILTIN = "ink"  # the distribution of the built-in planners
+LOWLEVEL_GROUP = "ink.lowlevels"
+BUILTIN = "ink"  # the distribution of the built-in planners and low levels
 
 
 class PluginError(ValueError):
@@ -64,10 +65,35 @@ class PlannerPlugin:
 
 
 @dataclass(frozen=True)
+class LowLevelPlugin:
+    """A low level (the controller the monitored executor drives) as InK registers it, under the
+    ``ink.lowlevels`` entry points: ``lowlevel=NAME``.
+
+    ``schema``: a dataclass with ``name``, ``radius`` (knowledge cells: a subgoal is reached within
+    it of its centre) and ``reach`` (maze cells: the farthest subgoal it is sent) fields, defaults
+    and checks. ``build(conf, task)`` returns ``(controller, weights_file_or_None)``: the controller
+    has ``name``, ``trained_reach``, ``start(obs, target)`` and ``act(obs, target) -> action``
+    (:class:`ink.lowlevel.continuous.Controller`); ``task`` carries the env (its ``position``,
+    ``velocity``, ``goal_observation``, ``action_space``), the env's schema object and the run's
+    low-level seed (:class:`ink.lowlevel.builtin.LowLevelTask`)."""
+
+    name: str
+    schema: type
+    build: "Callable[[Any, Any], tuple[Any, Any]]"
+    summary: str = ""
+
+    def __post_init__(self) -> None:
+        names = {f.name for f in fields(self.schema)} if is_dataclass(self.schema) else set()
+        if not {"name", "radius"} <= names:
+            raise PluginError(f"low-level plug-in {self.name!r}: its schema must be a dataclass with 'name' and 'radius' "
+                              f"fields, got {self.schema!r}")
+
+
+@dataclass(frozen=True)
 class Found:
     """A registered plug-in and where it comes from (what a trace records)."""
 
-    plugin: PlannerPlugin
+    plugin: Any  # a PlannerPlugin or a LowLevelPlugin
     distribution: str  # the installed distribution that registers it ('' for a module:attr path)
     version: str
     source: str  # the entry point's value, e.g. "ink_greedy:PLUGIN", or the module:attr path
@@ -76,9 +102,9 @@ class Found:
     def builtin(self) -> bool:
         return self.distribution == BUILTIN
 
-    def record(self) -> dict[str, str]:
-        """The trace's ``plugin`` metadata of a run with this planner."""
-        return {"planner": self.plugin.name, "distribution": self.distribution, "version": self.version,
+    def record(self, kind: str = "planner") -> dict[str, str]:
+        """The trace's ``plugin`` (``lowlevel_plugin``) metadata of a run with this planner (low level)."""
+        return {kind: self.plugin.name, "distribution": self.distribution, "version": self.version,
                 "source": self.source}
 
 
@@ -99,17 +125,16 @@ def _warn(line: str) -> None:
     print(f"warning: {line}", file=sys.stderr)
 
 
-@functools.cache
-def registered() -> dict[str, Found]:
-    """Every planner registered under the ``ink.planners`` entry points, by name. A plug-in that
-    fails to load is skipped with one line on stderr (InK's own planners still work)."""
+def _discover(group: str, what: str, check: Callable[[Any, str, str], Any], needed: str) -> dict[str, Found]:
+    """Every plug-in registered under the entry-point ``group``, by name; one that fails to load is
+    skipped with one line on stderr (InK's own still work)."""
     out: dict[str, Found] = {}
-    for ep in metadata.entry_points(group=GROUP):
+    for ep in metadata.entry_points(group=group):
         dist = ep.dist.name if ep.dist is not None else ""
         version = ep.dist.version if ep.dist is not None else ""
-        where = f"planner plug-in {ep.name!r} ({ep.value}, from {dist or 'an unknown distribution'})"
+        where = f"{what} plug-in {ep.name!r} ({ep.value}, from {dist or 'an unknown distribution'})"
         try:
-            plugin = _as_plugin(ep.load(), ep.name, where)
+            plugin = check(ep.load(), ep.name, where)
         except Exception as exc:  # a user's broken package must not take InK down
             _warn(f"{where} did not load and is skipped: {type(exc).__name__}: {exc}")
             continue
@@ -117,10 +142,37 @@ def registered() -> dict[str, Found]:
             _warn(f"{where}: the name is taken by {out[ep.name].distribution}'s; kept that one")
             continue
         out[ep.name] = Found(plugin, dist, version, ep.value)
-    if "dstar" not in out:
-        raise PluginError("InK's own planners are not registered (no 'ink.planners' entry points): its install is "
+    if needed not in out:
+        raise PluginError(f"InK's own {what}s are not registered (no '{group}' entry points): its install is "
                           "missing or predates them; reinstall with pip install -e .")
     return out
+
+
+@functools.cache
+def registered() -> dict[str, Found]:
+    """Every planner registered under the ``ink.planners`` entry points, by name."""
+    return _discover(GROUP, "planner", _as_plugin, "dstar")
+
+
+def _as_lowlevel(obj: Any, name: str, where: str) -> LowLevelPlugin:
+    if not isinstance(obj, LowLevelPlugin) or obj.name != name:
+        raise PluginError(f"{where}: {obj!r} is not an ink.plugins.LowLevelPlugin named {name!r} (docs/extending.md)")
+    return obj
+
+
+@functools.cache
+def registered_lowlevels() -> dict[str, Found]:
+    """Every low level registered under the ``ink.lowlevels`` entry points, by name."""
+    return _discover(LOWLEVEL_GROUP, "low-level", _as_lowlevel, "policy")
+
+
+def find_lowlevel(name: str) -> Found:
+    """The plug-in of ``lowlevel=NAME``; an unknown name lists the registered ones."""
+    known = registered_lowlevels()
+    if name not in known:
+        raise PluginError(f"lowlevel={name}: no such low level; choose one of {', '.join(sorted(known))} or install "
+                          "the package that registers it (docs/extending.md)")
+    return known[name]
 
 
 def is_path(name: str) -> bool:
@@ -170,16 +222,16 @@ def map_planners() -> list[str]:
     return sorted(n for n, f in registered().items() if f.plugin.build is not None)
 
 
-def missing_line(recorded: dict[str, str]) -> str:
-    """What to install to replay a trace whose planner plug-in (its recorded ``plugin`` metadata)
-    is not here."""
+def missing_line(recorded: dict[str, str], kind: str = "planner") -> str:
+    """What to install to replay a trace whose planner (low-level) plug-in, its recorded ``plugin``
+    (``lowlevel_plugin``) metadata, is not here."""
     dist, version = recorded.get("distribution", ""), recorded.get("version", "")
-    name = recorded.get("planner", "?")
+    name = recorded.get(kind, "?")
     if not dist:
-        return (f"planner={name} was a module:attr path that cannot be imported here; run from the directory that "
+        return (f"{kind}={name} was a module:attr path that cannot be imported here; run from the directory that "
                 "has its module (or install it)")
-    return f"planner={name} comes from the distribution {dist} {version}, which is not installed: pip install {dist}"
+    return f"{kind}={name} comes from the distribution {dist} {version}, which is not installed: pip install {dist}"
 
 
-__all__ = ["GROUP", "Found", "PlannerPlugin", "PluginError", "find", "is_path", "map_planners", "missing_line",
-           "registered"]
+__all__ = ["GROUP", "LOWLEVEL_GROUP", "Found", "LowLevelPlugin", "PlannerPlugin", "PluginError", "find", "find_lowlevel",
+           "is_path", "map_planners", "missing_line", "registered", "registered_lowlevels"]

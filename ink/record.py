@@ -32,12 +32,18 @@ def run_metadata(cfg: DictConfig) -> dict[str, dict[str, str]]:
     """Resolved config, package versions and git commit, for the trace's MCAP metadata."""
     from ink.versions import installed, machine
 
-    from ink.plugins import find
+    from ink.plugins import find, find_lowlevel
 
     versions = installed()
     plugin = find(str(cfg.planner.name)).record()
-    if plugin["distribution"] and plugin["distribution"] not in versions:  # a plug-in's version is checked as InK's are
-        versions[plugin["distribution"]] = plugin["version"]
+    plugins = [plugin]
+    lowlevel_plugin = None
+    if str(cfg.env.name) != "grid":  # the grid moves one cell a step: no low level runs
+        lowlevel_plugin = find_lowlevel(str(cfg.lowlevel.name)).record("lowlevel")
+        plugins.append(lowlevel_plugin)
+    for p in plugins:
+        if p["distribution"] and p["distribution"] not in versions:  # a plug-in's version is checked as InK's are
+            versions[p["distribution"]] = p["version"]
     commit, dirty = "unknown", False
     try:  # one git call: the commit (branch.oid) and whether tracked files changed
         root = Path(__file__).resolve().parent.parent
@@ -53,6 +59,7 @@ def run_metadata(cfg: DictConfig) -> dict[str, dict[str, str]]:
         "config": {"yaml": OmegaConf.to_yaml(cfg, resolve=True)},
         "versions": versions,
         "plugin": plugin,  # the planner's plug-in: its distribution and version (InK's own: distribution ink)
+        **({"lowlevel_plugin": lowlevel_plugin} if lowlevel_plugin else {}),  # the low level's, on the continuous envs
         "git": {"commit": commit, "dirty": str(dirty)},
         "machine": machine(),
     }

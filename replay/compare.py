@@ -33,7 +33,7 @@ from ink.loop.agent import Agent
 from ink.lowlevel.monitor import Event
 from ink.planners.base import Executed, NoPathError, check_decision, notify
 from ink.trace import Subgoal
-from replay.rebuild import Recorded, make_planner_for
+from replay.rebuild import Recorded, check_lowlevel, make_planner_for
 
 MODES = ("open_loop", "closed_loop")
 #: options that differ between runs without being an experiment's setting
@@ -193,6 +193,7 @@ def _sim(rec: Recorded, lowlevel: bool) -> tuple[Any, Any, int | None, bool, int
     continuous = rec.world.env != "grid"
     step_cap = rec.config.get("step_cap")
     if lowlevel and continuous:
+        check_lowlevel(rec)  # the run's low level, or what to install
         run = build(rec.config, rec.layout)
         return run.env, run.lowlevel, step_cap, True, run.seeds.env
     grid = GridEnv(rec.true_walls, tuple(rec.world.start), tuple(rec.world.goal))

@@ -231,6 +231,21 @@ def check_plugin(rec: Recorded) -> None:
     except PluginError:
         recorded = rec.trace.metadata.get("plugin") or {"planner": rec.planner_name}
         raise ConfigError(f"{rec.path}: {missing_line(recorded)}") from None
+    if rec.world.env != "grid":
+        check_lowlevel(rec)
+
+
+def check_lowlevel(rec: Recorded) -> None:
+    """The recorded low level's plug-in is installed here, or one line naming what to install."""
+    from ink.config import ConfigError
+    from ink.plugins import PluginError, find_lowlevel, missing_line
+
+    name = str(rec.config.lowlevel.name)
+    try:
+        find_lowlevel(name)
+    except PluginError:
+        recorded = rec.trace.metadata.get("lowlevel_plugin") or {"lowlevel": name}
+        raise ConfigError(f"{rec.path}: {missing_line(recorded, 'lowlevel')}") from None
 
 
 def recorded_reach(rec: Recorded) -> float:
@@ -244,6 +259,7 @@ def recorded_reach(rec: Recorded) -> float:
 
     if rec.world.env == "grid":
         return 1.0
+    check_lowlevel(rec)
     # the recorded settings, with this InK's defaults for newer keys (the planner's plug-in is not needed)
     base = compose([f"env={rec.config.env.name}", f"lowlevel={rec.config.lowlevel.name}"])
     low = validate(OmegaConf.merge(base.lowlevel, rec.config.lowlevel))

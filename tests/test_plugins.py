@@ -120,6 +120,11 @@ def test_the_built_ins_register_through_the_same_entry_points_as_plug_ins():
     found = registered()
     assert all(found[n].distribution == "ink" and found[n].plugin.name == n for n in builtins)
     assert {p.stem for p in (ROOT / "conf" / "planner").glob("*.yaml")} <= builtins  # no YAML without its plug-in
+    from ink.plugins import registered_lowlevels
+
+    lows = {ep.name: ep for ep in metadata.entry_points(group="ink.lowlevels")}
+    assert {p.stem for p in (ROOT / "conf" / "lowlevel").glob("*.yaml")} <= set(lows)
+    assert all(registered_lowlevels()[n].distribution == "ink" for n in ("policy", "ant", "ant_steady", "scripted", "sb3"))
 
 
 def test_a_plug_in_planner_runs_validates_shows_in_help_and_its_trace_names_its_distribution(ghost, tmp_path):
@@ -252,3 +257,58 @@ def test_a_module_path_planner_and_a_users_config_dir(tmp_path):
         assert res.returncode == 0 and "dstar on grid" in res.stdout, res.stderr
         one_line(cli("ink.run", "planner=dstar_ldru", "planner.tie=ABCD", *flags, f"logs_dir={tmp_path}"), 2,
                  "planner.tie: 'ABCD' is not a tie order")
+
+
+GHOST_LOWLEVEL = '''
+from dataclasses import dataclass
+import numpy as np
+from ink.config import ConfigError
+from ink.plugins import LowLevelPlugin
+
+@dataclass
+class PushConf:
+    name: str = "push"
+    radius: float = 0.25
+    reach: float = 1.0
+    gain: float = 2.0
+    def __post_init__(self):
+        if self.gain <= 0:
+            raise ConfigError(f"lowlevel.gain: must be > 0, got {self.gain}")
+
+class Push:
+    """Straight at the target, no damping."""
+    name = "push"
+    def __init__(self, gain, reach):
+        self.gain, self.trained_reach = gain, reach
+    def start(self, obs, target):
+        pass
+    def act(self, obs, target):
+        return np.clip(self.gain * (np.asarray(target) - np.asarray(obs[:2])), -1, 1)
+
+PLUGIN = LowLevelPlugin("push", PushConf, lambda conf, task: (Push(conf.gain, conf.reach), None))
+'''
+
+
+def test_a_plug_in_low_level_drives_a_run_and_its_trace_names_its_distribution(tmp_path):
+    d = tmp_path / "site"
+    d.mkdir()
+    (d / "push_lowlevel.py").write_text(GHOST_LOWLEVEL)
+    info = d / "ink_push-1.2.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: ink-push\nVersion: 1.2\n")
+    (info / "entry_points.txt").write_text("[ink.lowlevels]\npush = push_lowlevel:PLUGIN\n")
+    logs = tmp_path / "logs"
+    res = cli("ink.run", "env=pointenv", "lowlevel=push", "lowlevel.gain=1.5", f"logs_dir={logs}", pythonpath=d)
+    assert res.returncode == 0 and "dstar on pointenv" in res.stdout, res.stderr
+    from ink.trace import read_trace
+
+    meta = read_trace(logs / "run.mcap").metadata
+    assert meta["lowlevel_plugin"] == {"lowlevel": "push", "distribution": "ink-push", "version": "1.2",
+                                       "source": "push_lowlevel:PLUGIN"}
+    one_line(cli("ink.run", "env=pointenv", "lowlevel=push", "lowlevel.gain=0", f"logs_dir={logs}", pythonpath=d), 2,
+             "lowlevel.gain: must be > 0")
+    assert "push" in next(ln for ln in cli("ink.run", "--help", pythonpath=d).stdout.splitlines() if ln.startswith("lowlevel:"))
+    res = cli("replay", "reproduce", str(logs / "run.mcap"), pythonpath=d)
+    assert res.returncode == 0 and "identical" in res.stdout, res.stdout + res.stderr
+    one_line(cli("replay", "reproduce", str(logs / "run.mcap")), 2,
+             "lowlevel=push comes from the distribution ink-push 1.2, which is not installed: pip install ink-push")

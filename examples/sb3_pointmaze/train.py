@@ -3,7 +3,7 @@ researcher would elsewhere: SAC + HER on gymnasium-robotics' PointMaze_UMaze-v3 
 observation: observation / achieved_goal / desired_goal, sparse reward). InK then uses the saved
 model as its low level: ``python -m ink.run env=pointmaze lowlevel=sb3 lowlevel.path=MODEL.zip``.
 
-    python examples/sb3_pointmaze/train.py --steps 60000 --out logs/sb3/pointmaze_sac_her.zip
+    python examples/sb3_pointmaze/train.py --steps 40000 --out logs/sb3/pointmaze_sac_her.zip
 
 Resumable: an existing --out is loaded and trained on (its replay buffer is saved beside it).
 """
@@ -17,6 +17,7 @@ from pathlib import Path
 import gymnasium as gym
 import gymnasium_robotics
 import numpy as np
+import torch
 from stable_baselines3 import SAC, HerReplayBuffer
 
 
@@ -38,12 +39,14 @@ def success_rate(model: SAC, episodes: int, seed: int) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--steps", type=int, default=60_000)
+    ap.add_argument("--steps", type=int, default=40_000)
+    ap.add_argument("--train-freq", type=int, default=4, help="env steps per gradient step (SB3's train_freq)")
     ap.add_argument("--out", default="logs/sb3/pointmaze_sac_her.zip")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--eval-episodes", type=int, default=50)
     args = ap.parse_args()
     gym.register_envs(gymnasium_robotics)
+    torch.set_num_threads(1)  # small networks: one thread is as fast, and leaves the other cores alone
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     env = gym.make("PointMaze_UMaze-v3")
@@ -56,7 +59,7 @@ def main() -> None:
     else:
         model = SAC("MultiInputPolicy", env, replay_buffer_class=HerReplayBuffer,
                     replay_buffer_kwargs={"n_sampled_goal": 4, "goal_selection_strategy": "future"},
-                    learning_starts=1000, batch_size=256, gamma=0.95, learning_rate=1e-3,
+                    learning_starts=1000, batch_size=256, gamma=0.95, learning_rate=1e-3, train_freq=args.train_freq,
                     policy_kwargs={"net_arch": [64, 64]}, seed=args.seed, verbose=0)
     t0 = time.time()
     left = args.steps - model.num_timesteps
