@@ -140,15 +140,14 @@ def build_maze(ec: C.MazeEnvConf, layout: Layout | None = None) -> tuple[Any, Ce
     """A continuous maze env and its start and goal knowledge cells (``env.start`` / ``env.goal``
     are maze cells; null = the layout's standard pair where it has one, else its first / last free
     cell)."""
+    from ink.plugins import PluginError, find_env
+
     layout = layout or load_layout(ec.layout)
-    if isinstance(ec, C.PointEnvConf):
-        from ink.envs.pointenv import PointEnv
-
-        env: Any = PointEnv(layout, ec.resize, ec.noise, ec.substeps, resolution=ec.resolution)
-    else:
-        from ink.envs.mujoco import MAZES
-
-        env = MAZES[ec.name](layout, resolution=ec.resolution)
+    try:
+        make = find_env(str(ec.name)).plugin.make  # InK's own envs are plug-ins too (ink/envs/builtin.py)
+    except PluginError as exc:
+        raise C.ConfigError(str(exc)) from None
+    env: Any = make(ec, layout)
     free = layout.free_cells()
     first, last = layout.pair if layout.pair is not None else (free[0], free[-1])
     start = _cell(ec.start) if ec.start is not None else first

@@ -385,6 +385,10 @@ def schemas(group: str) -> dict[str, type]:
         from ink.plugins import registered_lowlevels
 
         return {**SCHEMAS["lowlevel"], **{n: f.plugin.schema for n, f in registered_lowlevels().items()}}
+    if group == "env":
+        from ink.plugins import registered_envs
+
+        return {**SCHEMAS["env"], **{n: f.plugin.schema for n, f in registered_envs().items()}}
     return SCHEMAS[group]
 
 
@@ -406,6 +410,10 @@ def group_option_names(group: str) -> list[str]:
     names = {p.stem for p in (CONF_DIR / group).glob("*.yaml")}
     if group in ("planner", "lowlevel"):
         names |= set(schemas(group))
+    elif group == "env":
+        from ink.plugins import registered_envs
+
+        names |= set(registered_envs())
     return sorted(names)
 
 
@@ -440,6 +448,11 @@ def register() -> None:
     for name, node in schemas("lowlevel").items():
         if not (CONF_DIR / "lowlevel" / f"{name}.yaml").is_file():
             store_planner(name, node, group="lowlevel")
+    from ink.plugins import registered_envs
+
+    for name, found in registered_envs().items():
+        if not (CONF_DIR / "env" / f"{name}.yaml").is_file():
+            store_planner(name, found.plugin.schema, group="env")
     cs.store(group="schema", name="run", node=RunConfig)
     cs.store(group="schema", name="train", node=TrainRunConfig)
 

@@ -35,6 +35,7 @@ if TYPE_CHECKING:  # for types only: the plug-ins' registry is part of the confi
 
 GROUP = "ink.planners"
 LOWLEVEL_GROUP = "ink.lowlevels"
+ENV_GROUP = "ink.envs"
 BUILTIN = "ink"  # the distribution of the built-in planners and low levels
 
 
@@ -87,6 +88,22 @@ class LowLevelPlugin:
         if not {"name", "radius"} <= names:
             raise PluginError(f"low-level plug-in {self.name!r}: its schema must be a dataclass with 'name' and 'radius' "
                               f"fields, got {self.schema!r}")
+
+
+@dataclass(frozen=True)
+class EnvPlugin:
+    """A continuous maze env (a body in a maze) as InK registers it, under the ``ink.envs`` entry
+    points: ``env=NAME``. ``schema`` is :class:`ink.config.MazeEnvConf` or a dataclass extending it
+    (layout, resolution, start, goal, executor, ...); ``make(conf, layout)`` returns the env, a
+    :class:`ink.envs.MazeEnv` (cells <-> positions through its ``abstraction``, ``reset``,
+    ``step``, ``position``, ``velocity``, ``failed``; ``goal_observation`` for SB3 models), e.g. a
+    subclass of :class:`ink.envs.mujoco.MuJoCoMaze` for a MuJoCo body of one's own. (The grid world
+    is not a plug-in: it has no low level.)"""
+
+    name: str
+    schema: type
+    make: "Callable[[Any, Any], Any]"
+    summary: str = ""
 
 
 @dataclass(frozen=True)
@@ -166,6 +183,27 @@ def registered_lowlevels() -> dict[str, Found]:
     return _discover(LOWLEVEL_GROUP, "low-level", _as_lowlevel, "policy")
 
 
+def _as_env(obj: Any, name: str, where: str) -> EnvPlugin:
+    if not isinstance(obj, EnvPlugin) or obj.name != name:
+        raise PluginError(f"{where}: {obj!r} is not an ink.plugins.EnvPlugin named {name!r} (docs/extending.md)")
+    return obj
+
+
+@functools.cache
+def registered_envs() -> dict[str, Found]:
+    """Every continuous env registered under the ``ink.envs`` entry points, by name."""
+    return _discover(ENV_GROUP, "env", _as_env, "pointenv")
+
+
+def find_env(name: str) -> Found:
+    """The plug-in of ``env=NAME`` (a continuous maze); an unknown name lists the registered ones."""
+    known = registered_envs()
+    if name not in known:
+        raise PluginError(f"env={name}: no such env; choose grid or one of {', '.join(sorted(known))}, or install the "
+                          "package that registers it (docs/extending.md)")
+    return known[name]
+
+
 def find_lowlevel(name: str) -> Found:
     """The plug-in of ``lowlevel=NAME``; an unknown name lists the registered ones."""
     known = registered_lowlevels()
@@ -233,5 +271,5 @@ def missing_line(recorded: dict[str, str], kind: str = "planner") -> str:
     return f"{kind}={name} comes from the distribution {dist} {version}, which is not installed: pip install {dist}"
 
 
-__all__ = ["GROUP", "LOWLEVEL_GROUP", "Found", "LowLevelPlugin", "PlannerPlugin", "PluginError", "find", "find_lowlevel",
+__all__ = ["ENV_GROUP", "GROUP", "LOWLEVEL_GROUP", "EnvPlugin", "Found", "LowLevelPlugin", "find_env", "registered_envs", "PlannerPlugin", "PluginError", "find", "find_lowlevel",
            "is_path", "map_planners", "missing_line", "registered", "registered_lowlevels"]

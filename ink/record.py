@@ -32,15 +32,16 @@ def run_metadata(cfg: DictConfig) -> dict[str, dict[str, str]]:
     """Resolved config, package versions and git commit, for the trace's MCAP metadata."""
     from ink.versions import installed, machine
 
-    from ink.plugins import find, find_lowlevel
+    from ink.plugins import find, find_env, find_lowlevel
 
     versions = installed()
     plugin = find(str(cfg.planner.name)).record()
     plugins = [plugin]
-    lowlevel_plugin = None
+    lowlevel_plugin = env_plugin = None
     if str(cfg.env.name) != "grid":  # the grid moves one cell a step: no low level runs
         lowlevel_plugin = find_lowlevel(str(cfg.lowlevel.name)).record("lowlevel")
-        plugins.append(lowlevel_plugin)
+        env_plugin = find_env(str(cfg.env.name)).record("env")
+        plugins += [lowlevel_plugin, env_plugin]
     for p in plugins:
         if p["distribution"] and p["distribution"] not in versions:  # a plug-in's version is checked as InK's are
             versions[p["distribution"]] = p["version"]
@@ -59,7 +60,7 @@ def run_metadata(cfg: DictConfig) -> dict[str, dict[str, str]]:
         "config": {"yaml": OmegaConf.to_yaml(cfg, resolve=True)},
         "versions": versions,
         "plugin": plugin,  # the planner's plug-in: its distribution and version (InK's own: distribution ink)
-        **({"lowlevel_plugin": lowlevel_plugin} if lowlevel_plugin else {}),  # the low level's, on the continuous envs
+        **({"lowlevel_plugin": lowlevel_plugin, "env_plugin": env_plugin} if lowlevel_plugin else {}),  # on the continuous envs
         "git": {"commit": commit, "dirty": str(dirty)},
         "machine": machine(),
     }

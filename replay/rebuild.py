@@ -236,10 +236,15 @@ def check_plugin(rec: Recorded) -> None:
 
 
 def check_lowlevel(rec: Recorded) -> None:
-    """The recorded low level's plug-in is installed here, or one line naming what to install."""
+    """The recorded env's and low level's plug-ins are installed here, or one line naming what to install."""
     from ink.config import ConfigError
-    from ink.plugins import PluginError, find_lowlevel, missing_line
+    from ink.plugins import PluginError, find_env, find_lowlevel, missing_line
 
+    try:
+        find_env(str(rec.config.env.name))
+    except PluginError:
+        recorded = rec.trace.metadata.get("env_plugin") or {"env": str(rec.config.env.name)}
+        raise ConfigError(f"{rec.path}: {missing_line(recorded, 'env')}") from None
     name = str(rec.config.lowlevel.name)
     try:
         find_lowlevel(name)

@@ -312,3 +312,49 @@ def test_a_plug_in_low_level_drives_a_run_and_its_trace_names_its_distribution(t
     assert res.returncode == 0 and "identical" in res.stdout, res.stdout + res.stderr
     one_line(cli("replay", "reproduce", str(logs / "run.mcap")), 2,
              "lowlevel=push comes from the distribution ink-push 1.2, which is not installed: pip install ink-push")
+
+
+GHOST_ENV = '''
+from dataclasses import dataclass, field
+from typing import Optional
+from ink.config import ExecutorConf, PointEnvConf, ScriptedGains
+from ink.envs.pointenv import PointEnv
+from ink.plugins import EnvPlugin
+
+@dataclass
+class CalmConf(PointEnvConf):
+    name: str = "calm"
+    layout: str = "four_rooms"
+    resolution: int = 1
+    start: Optional[list[int]] = None
+    goal: Optional[list[int]] = None
+    executor: ExecutorConf = field(default_factory=lambda: ExecutorConf(200, 30, 0.02))
+    scripted: Optional[ScriptedGains] = field(default_factory=lambda: ScriptedGains(1.0, 0.0))
+    resize: int = 3
+    noise: float = 0.0
+    substeps: int = 10
+
+PLUGIN = EnvPlugin("calm", CalmConf, lambda ec, layout: PointEnv(layout, ec.resize, ec.noise, ec.substeps,
+                                                                 resolution=ec.resolution), "a noiseless, larger point env")
+'''
+
+
+def test_a_plug_in_env_runs_reproduces_and_its_trace_names_its_distribution(tmp_path):
+    d = tmp_path / "site"
+    d.mkdir()
+    (d / "calm_env.py").write_text(GHOST_ENV)
+    info = d / "ink_calm-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: ink-calm\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[ink.envs]\ncalm = calm_env:PLUGIN\n")
+    logs = tmp_path / "logs"
+    res = cli("ink.run", "env=calm", "lowlevel=scripted", "env.layout=medium", f"logs_dir={logs}", pythonpath=d)
+    assert res.returncode == 0 and "dstar on calm" in res.stdout, res.stderr
+    from ink.trace import read_trace
+
+    trace = read_trace(logs / "run.mcap")
+    assert trace.metadata["env_plugin"]["distribution"] == "ink-calm" and trace.on("/world")[0].layout_name == "medium"
+    res = cli("replay", "reproduce", str(logs / "run.mcap"), pythonpath=d)
+    assert res.returncode == 0 and "identical" in res.stdout, res.stdout + res.stderr
+    one_line(cli("replay", "reproduce", str(logs / "run.mcap")), 2,
+             "env=calm comes from the distribution ink-calm 0.1, which is not installed: pip install ink-calm")
