@@ -171,28 +171,26 @@ def registered() -> dict[str, Found]:
     return _discover(GROUP, "planner", _as_plugin, "dstar")
 
 
-def _as_lowlevel(obj: Any, name: str, where: str) -> LowLevelPlugin:
-    if not isinstance(obj, LowLevelPlugin) or obj.name != name:
-        raise PluginError(f"{where}: {obj!r} is not an ink.plugins.LowLevelPlugin named {name!r} (docs/extending.md)")
-    return obj
+def _of_type(kind: type) -> Callable[[Any, str, str], Any]:
+    """The check that an entry point's object is a ``kind`` registered under its own name."""
+    def check(obj: Any, name: str, where: str) -> Any:
+        if not isinstance(obj, kind) or obj.name != name:
+            raise PluginError(f"{where}: {obj!r} is not an ink.plugins.{kind.__name__} named {name!r} (docs/extending.md)")
+        return obj
+
+    return check
 
 
 @functools.cache
 def registered_lowlevels() -> dict[str, Found]:
     """Every low level registered under the ``ink.lowlevels`` entry points, by name."""
-    return _discover(LOWLEVEL_GROUP, "low-level", _as_lowlevel, "policy")
-
-
-def _as_env(obj: Any, name: str, where: str) -> EnvPlugin:
-    if not isinstance(obj, EnvPlugin) or obj.name != name:
-        raise PluginError(f"{where}: {obj!r} is not an ink.plugins.EnvPlugin named {name!r} (docs/extending.md)")
-    return obj
+    return _discover(LOWLEVEL_GROUP, "low-level", _of_type(LowLevelPlugin), "policy")
 
 
 @functools.cache
 def registered_envs() -> dict[str, Found]:
     """Every continuous env registered under the ``ink.envs`` entry points, by name."""
-    return _discover(ENV_GROUP, "env", _as_env, "pointenv")
+    return _discover(ENV_GROUP, "env", _of_type(EnvPlugin), "pointenv")
 
 
 def find_env(name: str) -> Found:
@@ -265,6 +263,8 @@ def missing_line(recorded: dict[str, str], kind: str = "planner") -> str:
     (``lowlevel_plugin``) metadata, is not here."""
     dist, version = recorded.get("distribution", ""), recorded.get("version", "")
     name = recorded.get(kind, "?")
+    if "distribution" not in recorded:  # a trace from before plug-ins were recorded
+        return f"{kind}={name} is not registered here, and the trace does not say which distribution registered it"
     if not dist:
         return (f"{kind}={name} was a module:attr path that cannot be imported here; run from the directory that "
                 "has its module (or install it)")

@@ -231,7 +231,7 @@ def check_plugin(rec: Recorded) -> None:
     except PluginError:
         recorded = rec.trace.metadata.get("plugin") or {"planner": rec.planner_name}
         raise ConfigError(f"{rec.path}: {missing_line(recorded)}") from None
-    if rec.world.env != "grid":
+    if str(rec.config.env.name) != "grid":  # the config says which plug-ins ran (a /world record may be damaged)
         check_lowlevel(rec)
 
 

@@ -87,16 +87,22 @@ from ink.core.grid import WALL
 '''
 
 
+def distribution(d: Path, name: str, version: str, module: str, source: str, group: str, entry: str) -> Path:
+    """``d`` made a directory that, on PYTHONPATH, installs the distribution ``name`` ``version``:
+    the module ``module`` (its ``source``) and its entry point ``entry = module:PLUGIN`` in ``group``."""
+    d.mkdir(parents=True, exist_ok=True)
+    (d / f"{module}.py").write_text(source)
+    info = d / f"{name.replace('-', '_')}-{version}.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {name}\nVersion: {version}\n")
+    (info / "entry_points.txt").write_text(f"[{group}]\n{entry} = {module}:PLUGIN\n")
+    return d
+
+
 @pytest.fixture(scope="module")
 def ghost(tmp_path_factory) -> Path:
     """A directory that, on PYTHONPATH, installs the distribution ink-ghost 0.3 with its entry point."""
-    d = tmp_path_factory.mktemp("ghost")
-    (d / "ghost_planner.py").write_text(GHOST)
-    info = d / "ink_ghost-0.3.dist-info"
-    info.mkdir()
-    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: ink-ghost\nVersion: 0.3\n")
-    (info / "entry_points.txt").write_text("[ink.planners]\nghost = ghost_planner:PLUGIN\n")
-    return d
+    return distribution(tmp_path_factory.mktemp("ghost"), "ink-ghost", "0.3", "ghost_planner", GHOST, "ink.planners", "ghost")
 
 
 def cli(*args: str, pythonpath: Path | None = None, cwd: Path = ROOT, timeout: int = 300) -> subprocess.CompletedProcess:
@@ -290,13 +296,7 @@ PLUGIN = LowLevelPlugin("push", PushConf, lambda conf, task: (Push(conf.gain, co
 
 
 def test_a_plug_in_low_level_drives_a_run_and_its_trace_names_its_distribution(tmp_path):
-    d = tmp_path / "site"
-    d.mkdir()
-    (d / "push_lowlevel.py").write_text(GHOST_LOWLEVEL)
-    info = d / "ink_push-1.2.dist-info"
-    info.mkdir()
-    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: ink-push\nVersion: 1.2\n")
-    (info / "entry_points.txt").write_text("[ink.lowlevels]\npush = push_lowlevel:PLUGIN\n")
+    d = distribution(tmp_path / "site", "ink-push", "1.2", "push_lowlevel", GHOST_LOWLEVEL, "ink.lowlevels", "push")
     logs = tmp_path / "logs"
     res = cli("ink.run", "env=pointenv", "lowlevel=push", "lowlevel.gain=1.5", f"logs_dir={logs}", pythonpath=d)
     assert res.returncode == 0 and "dstar on pointenv" in res.stdout, res.stderr
@@ -340,13 +340,7 @@ PLUGIN = EnvPlugin("calm", CalmConf, lambda ec, layout: PointEnv(layout, ec.resi
 
 
 def test_a_plug_in_env_runs_reproduces_and_its_trace_names_its_distribution(tmp_path):
-    d = tmp_path / "site"
-    d.mkdir()
-    (d / "calm_env.py").write_text(GHOST_ENV)
-    info = d / "ink_calm-0.1.dist-info"
-    info.mkdir()
-    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: ink-calm\nVersion: 0.1\n")
-    (info / "entry_points.txt").write_text("[ink.envs]\ncalm = calm_env:PLUGIN\n")
+    d = distribution(tmp_path / "site", "ink-calm", "0.1", "calm_env", GHOST_ENV, "ink.envs", "calm")
     logs = tmp_path / "logs"
     res = cli("ink.run", "env=calm", "lowlevel=scripted", "env.layout=medium", f"logs_dir={logs}", pythonpath=d)
     assert res.returncode == 0 and "dstar on calm" in res.stdout, res.stderr
