@@ -45,7 +45,8 @@ GROUPS: dict[str, tuple[list[str], str, float]] = {
     "core": (["ink/core/grid.py", "ink/core/belief.py", "ink/core/search.py"],
              "tests/test_core_oracles.py tests/test_belief.py tests/test_dstar.py tests/test_properties.py tests/test_evaluate.py", 300),
     "trace": (["ink/trace/messages.py", "ink/trace/mcap_io.py"],
-              "tests/test_trace.py tests/test_properties.py tests/test_trust.py -k 'test_trace or trip or flip or chunk or crc or write or cut or corrupt'", 300),
+              "tests/test_trace.py tests/test_properties.py tests/test_trust.py tests/test_core_oracles.py tests/test_golden.py "
+              "-k 'test_trace or trip or flip or chunk or crc or write or cut or corrupt or subgoal or golden'", 300),
     "planners": (["ink/planners/astar.py", "ink/planners/dstar.py", "ink/planners/bwts.py", "ink/planners/bwts_planners.py",
                   "ink/planners/bamcp.py", "ink/planners/exact.py", "ink/planners/rollouts.py", "ink/planners/subgoals.py",
                   "ink/planners/fullgraph.py"],
