@@ -193,22 +193,21 @@ def registered_envs() -> dict[str, Found]:
     return _discover(ENV_GROUP, "env", _of_type(EnvPlugin), "pointenv")
 
 
+def _find(known: dict[str, Found], group: str, name: str, also: str = "") -> Found:
+    if name not in known:
+        raise PluginError(f"{group}={name}: not registered; choose {also}one of {', '.join(sorted(known))}, or install "
+                          "the package that registers it (docs/extending.md)")
+    return known[name]
+
+
 def find_env(name: str) -> Found:
     """The plug-in of ``env=NAME`` (a continuous maze); an unknown name lists the registered ones."""
-    known = registered_envs()
-    if name not in known:
-        raise PluginError(f"env={name}: no such env; choose grid or one of {', '.join(sorted(known))}, or install the "
-                          "package that registers it (docs/extending.md)")
-    return known[name]
+    return _find(registered_envs(), "env", name, "grid or ")
 
 
 def find_lowlevel(name: str) -> Found:
     """The plug-in of ``lowlevel=NAME``; an unknown name lists the registered ones."""
-    known = registered_lowlevels()
-    if name not in known:
-        raise PluginError(f"lowlevel={name}: no such low level; choose one of {', '.join(sorted(known))} or install "
-                          "the package that registers it (docs/extending.md)")
-    return known[name]
+    return _find(registered_lowlevels(), "lowlevel", name)
 
 
 def is_path(name: str) -> bool:
