@@ -367,29 +367,18 @@ PlannerConf = Union[PathPlannerConf, FullGraphConf, BWTSConf, BAMCPConf, ExactCo
 EnvConf = Union[GridEnvConf, MazeEnvConf, PointEnvConf]
 LowLevelConf = Union[PolicyConf, AntConf, ScriptedConf, SB3Conf]
 
-#: the schemas of the env and low-level options; the planners' come from their plug-ins (ink.plugins:
-#: InK's own are registered there as anyone's are), see :func:`schemas`
-SCHEMAS: dict[str, dict[str, type]] = {
-    "env": {"grid": GridEnvConf, "maze": MazeEnvConf, "pointenv": PointEnvConf},
-    "lowlevel": {"policy": PolicyConf, "ant": AntConf, "scripted": ScriptedConf, "sb3": SB3Conf},
-}
+#: the config groups whose options are plug-ins (ink.plugins: InK's own are registered there as anyone's are)
+GROUPS = ("planner", "env", "lowlevel")
+#: the schemas that are no plug-in's: the grid world (it has no low level) and the maze schema the
+#: MuJoCo envs' YAMLs select
+SCHEMAS: dict[str, dict[str, type]] = {"env": {"grid": GridEnvConf, "maze": MazeEnvConf}}
 
 
 def schemas(group: str) -> dict[str, type]:
-    """Option name -> schema dataclass of a config group (``planner``: every registered plug-in)."""
-    if group == "planner":
-        from ink.plugins import registered
+    """Option name -> schema dataclass of a config group: its registered plug-ins' and :data:`SCHEMAS`'."""
+    from ink.plugins import registry
 
-        return {name: found.plugin.schema for name, found in registered().items()}
-    if group == "lowlevel":
-        from ink.plugins import registered_lowlevels
-
-        return {**SCHEMAS["lowlevel"], **{n: f.plugin.schema for n, f in registered_lowlevels().items()}}
-    if group == "env":
-        from ink.plugins import registered_envs
-
-        return {**SCHEMAS["env"], **{n: f.plugin.schema for n, f in registered_envs().items()}}
-    return SCHEMAS[group]
+    return {**SCHEMAS.get(group, {}), **{name: found.plugin.schema for name, found in registry(group).items()}}
 
 
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"  # config.yaml and its groups
@@ -397,7 +386,7 @@ CONF_DIR = Path(__file__).resolve().parent.parent / "conf"  # config.yaml and it
 
 def schema_named(class_name: str) -> type | None:
     """The schema dataclass of that class name (a built-in's or a plug-in's), or None."""
-    for group in ("planner", *SCHEMAS):
+    for group in GROUPS:
         for schema in schemas(group).values():
             if schema.__name__ == class_name:
                 return schema
@@ -405,16 +394,10 @@ def schema_named(class_name: str) -> type | None:
 
 
 def group_option_names(group: str) -> list[str]:
-    """The options of a config group (``conf/<group>/*.yaml``, and for ``planner`` every registered
-    plug-in), sorted."""
-    names = {p.stem for p in (CONF_DIR / group).glob("*.yaml")}
-    if group in ("planner", "lowlevel"):
-        names |= set(schemas(group))
-    elif group == "env":
-        from ink.plugins import registered_envs
+    """The options of a config group (``conf/<group>/*.yaml`` and every registered plug-in), sorted."""
+    from ink.plugins import registry
 
-        names |= set(registered_envs())
-    return sorted(names)
+    return sorted({p.stem for p in (CONF_DIR / group).glob("*.yaml")} | set(registry(group)))
 
 
 def group_options(group: str) -> str:
@@ -438,28 +421,22 @@ def register() -> None:
         OmegaConf.register_new_resolver("ink.pid", lambda: str(os.getpid()))
     if not OmegaConf.has_resolver("ink.options"):  # --help lists each config group's real options
         OmegaConf.register_new_resolver("ink.options", group_options)
+    from ink.plugins import registry
+
     cs = ConfigStore.instance()
-    for group in ("planner", *SCHEMAS):
+    for group in GROUPS:
         for name, node in schemas(group).items():
             cs.store(group=f"schema/{group}", name=name, node=node)
-    for name, node in schemas("planner").items():
-        if not (CONF_DIR / "planner" / f"{name}.yaml").is_file():  # a plug-in: its schema's defaults are its values
-            store_planner(name, node)
-    for name, node in schemas("lowlevel").items():
-        if not (CONF_DIR / "lowlevel" / f"{name}.yaml").is_file():
-            store_planner(name, node, group="lowlevel")
-    from ink.plugins import registered_envs
-
-    for name, found in registered_envs().items():
-        if not (CONF_DIR / "env" / f"{name}.yaml").is_file():
-            store_planner(name, found.plugin.schema, group="env")
+        for name, found in registry(group).items():
+            if not (CONF_DIR / group / f"{name}.yaml").is_file():  # a plug-in: its schema's defaults are its values
+                store_option(group, name, found.plugin.schema)
     cs.store(group="schema", name="run", node=RunConfig)
     cs.store(group="schema", name="train", node=TrainRunConfig)
 
 
-def store_planner(name: str, schema: type, group: str = "planner") -> None:
-    """``GROUP=NAME`` (a plug-in planner or low level) as Hydra's ConfigStore option ``GROUP/NAME``:
-    the schema with its defaults."""
+def store_option(group: str, name: str, schema: type) -> None:
+    """``GROUP=NAME`` (a plug-in's option) as Hydra's ConfigStore option ``GROUP/NAME``: the schema
+    with its defaults."""
     ConfigStore.instance().store(group=group, name=name,
                                  node=OmegaConf.merge(OmegaConf.structured(schema), {"name": name}))
 
@@ -474,7 +451,7 @@ def register_paths(overrides: Sequence[str]) -> None:
         if key == "planner":
             for name in value.replace("\\", "").split(","):  # a sweep's values come escaped (my_module\:Class)
                 if is_path(name.strip()):
-                    store_planner(name.strip(), find(name.strip()).plugin.schema)
+                    store_option("planner", name.strip(), find(name.strip()).plugin.schema)
 
 
 @dataclass

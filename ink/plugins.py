@@ -36,7 +36,6 @@ if TYPE_CHECKING:  # for types only: the plug-ins' registry is part of the confi
 GROUP = "ink.planners"
 LOWLEVEL_GROUP = "ink.lowlevels"
 ENV_GROUP = "ink.envs"
-BUILTIN = "ink"  # the distribution of the built-in planners and low levels
 
 
 class PluginError(ValueError):
@@ -57,7 +56,7 @@ class PlannerPlugin:
     name: str
     schema: type
     build: "Callable[[Any, Task], Planner] | None"
-    summary: str = ""  # one line for --help and docs
+    summary: str = ""  # one line saying what it is
 
     def __post_init__(self) -> None:
         if not is_dataclass(self.schema) or "name" not in {f.name for f in fields(self.schema)}:
@@ -110,14 +109,10 @@ class EnvPlugin:
 class Found:
     """A registered plug-in and where it comes from (what a trace records)."""
 
-    plugin: Any  # a PlannerPlugin or a LowLevelPlugin
+    plugin: Any  # a PlannerPlugin, LowLevelPlugin or EnvPlugin
     distribution: str  # the installed distribution that registers it ('' for a module:attr path)
     version: str
     source: str  # the entry point's value, e.g. "ink_greedy:PLUGIN", or the module:attr path
-
-    @property
-    def builtin(self) -> bool:
-        return self.distribution == BUILTIN
 
     def record(self, kind: str = "planner") -> dict[str, str]:
         """The trace's ``plugin`` (``lowlevel_plugin``) metadata of a run with this planner (low level)."""
@@ -191,6 +186,11 @@ def registered_lowlevels() -> dict[str, Found]:
 def registered_envs() -> dict[str, Found]:
     """Every continuous env registered under the ``ink.envs`` entry points, by name."""
     return _discover(ENV_GROUP, "env", _of_type(EnvPlugin), "pointenv")
+
+
+def registry(group: str) -> dict[str, Found]:
+    """The registered plug-ins of a config group: ``planner``, ``lowlevel`` or ``env``."""
+    return {"planner": registered, "lowlevel": registered_lowlevels, "env": registered_envs}[group]()
 
 
 def _find(known: dict[str, Found], group: str, name: str, also: str = "") -> Found:
@@ -271,4 +271,4 @@ def missing_line(recorded: dict[str, str], kind: str = "planner") -> str:
 
 
 __all__ = ["ENV_GROUP", "GROUP", "LOWLEVEL_GROUP", "EnvPlugin", "Found", "LowLevelPlugin", "find_env", "registered_envs", "PlannerPlugin", "PluginError", "find", "find_lowlevel",
-           "is_path", "map_planners", "missing_line", "registered", "registered_lowlevels"]
+           "is_path", "map_planners", "missing_line", "registered", "registered_lowlevels", "registry"]
