@@ -252,6 +252,18 @@ def find(name: str) -> Found:
     return known[name]
 
 
+def is_map_planner(name: str) -> bool:
+    """Whether ``planner=NAME`` plans on the knowledge map (so it can re-plan a recorded run): a
+    registered one that does, or a module:attr path, which raises :class:`PluginError` when it
+    does not import."""
+    try:
+        return find(name).plugin.build is not None
+    except PluginError:
+        if is_path(name):
+            raise
+        return False
+
+
 def map_planners() -> list[str]:
     """The registered planners that plan on the knowledge map (every one but SoRB's kind)."""
     return sorted(n for n, f in registered().items() if f.plugin.build is not None)
@@ -271,4 +283,4 @@ def missing_line(recorded: dict[str, str], kind: str = "planner") -> str:
 
 
 __all__ = ["ENV_GROUP", "GROUP", "LOWLEVEL_GROUP", "EnvPlugin", "Found", "LowLevelPlugin", "find_env", "registered_envs", "PlannerPlugin", "PluginError", "find", "find_lowlevel",
-           "is_path", "map_planners", "missing_line", "registered", "registered_lowlevels", "registry"]
+           "is_map_planner", "is_path", "map_planners", "missing_line", "registered", "registered_lowlevels", "registry"]

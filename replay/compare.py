@@ -222,17 +222,12 @@ def candidate_overrides(items: list[str], planners: list[str]) -> dict[str, list
     must never name a setting that did not run). Unknown candidate names are one too."""
     from ink.compose import compose, parse_overrides, planner_names
     from ink.config import ConfigError, validate
-    from ink.plugins import PluginError, find, map_planners
+    from ink.plugins import PluginError, is_map_planner, map_planners
 
-    unknown = []
-    for p in planners:
-        try:
-            if find(p).plugin.build is None:
-                unknown.append(p)
-        except PluginError as exc:
-            if ":" in p:
-                raise ConfigError(f"--planners: {exc}") from None
-            unknown.append(p)
+    try:
+        unknown = [p for p in planners if not is_map_planner(p)]
+    except PluginError as exc:  # a module:Class path that does not import
+        raise ConfigError(f"--planners: {exc}") from None
     if unknown:
         other = sorted(planner_names() - set(map_planners()))
         raise ConfigError(f"--planners {' '.join(unknown)}: not a planner that re-plans on the knowledge map; choose "

@@ -220,37 +220,34 @@ def find_planner(name: str):
         raise ConfigError(str(exc)) from None
 
 
-def check_plugin(rec: Recorded) -> None:
-    """The recorded planner's plug-in is installed here, or a one-line error naming the distribution
-    to install (from the trace's ``plugin`` metadata)."""
+def _require(rec: Recorded, kind: str) -> None:
+    """The plug-in of the recorded ``kind`` (planner, env, lowlevel) is installed here, or a one-line
+    error naming the distribution to install (from the trace's metadata of it)."""
     from ink.config import ConfigError
-    from ink.plugins import PluginError, find, missing_line
+    from ink.plugins import PluginError, find, find_env, find_lowlevel, missing_line
 
+    finder, key = {"planner": (find, "plugin"), "env": (find_env, "env_plugin"),
+                   "lowlevel": (find_lowlevel, "lowlevel_plugin")}[kind]
+    name = str(rec.config[kind].name)
     try:
-        find(rec.planner_name)
+        finder(name)
     except PluginError:
-        recorded = rec.trace.metadata.get("plugin") or {"planner": rec.planner_name}
-        raise ConfigError(f"{rec.path}: {missing_line(recorded)}") from None
+        recorded = rec.trace.metadata.get(key) or {kind: name}
+        raise ConfigError(f"{rec.path}: {missing_line(recorded, kind)}") from None
+
+
+def check_plugin(rec: Recorded) -> None:
+    """The recorded planner's plug-in is installed here, and on a continuous run its env's and low
+    level's, or a one-line error naming the distribution to install."""
+    _require(rec, "planner")
     if str(rec.config.env.name) != "grid":  # the config says which plug-ins ran (a /world record may be damaged)
         check_lowlevel(rec)
 
 
 def check_lowlevel(rec: Recorded) -> None:
     """The recorded env's and low level's plug-ins are installed here, or one line naming what to install."""
-    from ink.config import ConfigError
-    from ink.plugins import PluginError, find_env, find_lowlevel, missing_line
-
-    try:
-        find_env(str(rec.config.env.name))
-    except PluginError:
-        recorded = rec.trace.metadata.get("env_plugin") or {"env": str(rec.config.env.name)}
-        raise ConfigError(f"{rec.path}: {missing_line(recorded, 'env')}") from None
-    name = str(rec.config.lowlevel.name)
-    try:
-        find_lowlevel(name)
-    except PluginError:
-        recorded = rec.trace.metadata.get("lowlevel_plugin") or {"lowlevel": name}
-        raise ConfigError(f"{rec.path}: {missing_line(recorded, 'lowlevel')}") from None
+    _require(rec, "env")
+    _require(rec, "lowlevel")
 
 
 def recorded_reach(rec: Recorded) -> float:

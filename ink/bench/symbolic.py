@@ -143,14 +143,13 @@ def format_table(rows: list[Row]) -> str:
 #: the planners this bench runs: those that plan on the knowledge map (SoRB plans over its replay buffer)
 def map_planner(name: str) -> str:
     """argparse's type of ``--planner``: a registered map planner (a plug-in's too) or a module:Class path."""
-    from ink.plugins import PluginError, find, map_planners
+    from ink.plugins import PluginError, is_map_planner, map_planners
 
     try:
-        if find(name).plugin.build is not None:
+        if is_map_planner(name):
             return name
-    except PluginError as exc:
-        if ":" in name:
-            raise argparse.ArgumentTypeError(str(exc)) from None
+    except PluginError as exc:  # a module:Class path that does not import
+        raise argparse.ArgumentTypeError(str(exc)) from None
     raise argparse.ArgumentTypeError(f"{name!r} is not a map planner; choose from {', '.join(map_planners())} "
                                      "or give a module:Class path")
 
