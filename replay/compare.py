@@ -140,7 +140,7 @@ def open_loop(rec: Recorded, name: str, overrides: list[str], options: dict[str,
             check_decision(name, knowledge, tuple(d.from_cell), choice)  # a broken plug-in fails its row
             cell, cost = list(choice.subgoal), choice.expected_cost
             # the recorded execution is what happened next: where it left the agent, what the monitor saw
-            notify(planner, Executed(tuple(choice.subgoal), tuple(d.end_cell), tuple(str(e.kind) for e in d.events)))
+            notify(planner, Executed.of(choice.subgoal, d.end_cell, d.events))
         except NoPathError:
             cell, cost = None, None
         acc["seconds"] += time.perf_counter() - t0

@@ -136,7 +136,7 @@ class Agent:
                 self.t += max(ex.samples, 1)
                 ep.samples += ex.samples
                 ep.steps += 1
-                notify(planner, Executed(tuple(decision.subgoal), tuple(ex.cell), tuple(str(e.kind) for e in ex.events)))
+                notify(planner, Executed.of(decision.subgoal, ex.cell, ex.events))
                 self._learn(observations(ex))
                 cell = ex.cell
                 path.append(cell)

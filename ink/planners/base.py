@@ -35,7 +35,7 @@ class Task:
     ``belief`` field names (h, v, hv, w3, ..., or a prior file) on this map's grid, built on first
     call and refused with a clear error when its grid differs; planners without priors never call it."""
 
-    env: str  # the env's name (grid, pointenv, pointmaze, antmaze, or a plug-in's): for messages, not for dispatch
+    env: str  # the env's name (grid, pointenv, pointmaze, antmaze, or a plug-in's); BWTS takes a line-wall prior as a restart off the grid
     shape: tuple[int, int]  # the knowledge map's (rows, columns)
     start: Cell
     goal: Cell
@@ -53,6 +53,11 @@ class Executed:
     subgoal: Cell
     cell: Cell  # where the execution left the agent
     events: tuple[str, ...] = ()  # the monitor's event kinds (bump, stall, timeout, failed, ...)
+
+    @classmethod
+    def of(cls, subgoal: Any, cell: Any, events: Any) -> "Executed":
+        """From a subgoal, an end cell and monitor events (MonitorEvents, live or recorded)."""
+        return cls(tuple(subgoal), tuple(cell), tuple(str(e.kind) for e in events))
 
     @property
     def arrived(self) -> bool:
