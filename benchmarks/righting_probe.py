@@ -13,7 +13,11 @@ counts as righted when the torso is upright (up-z >= 0.7, height >= 0.4) for 20 
 Recoveries: ``policy`` (the ant's own policy, on toward its subgoal: what the shipped ant does),
 ``still`` (zero action), ``random`` (uniform actions, 4 seeds), ``push+`` / ``push-`` (every joint
 at one end of its range), ``gait`` (a sine on every joint, 3 frequencies x 2 phases), ``sequence``
-(the gait variants one after another, 100 steps each, for 3 x ``--steps``)."""
+(the gait variants one after another, 100 steps each, for 3 x ``--steps``); with ``--righting
+CHECKPOINT``, ``learned`` (that righting policy, 4 seeds of its action noise).
+
+    python benchmarks/righting_probe.py benchmarks/results/antmaze_gr_shipped_seed{0,7}_rerun.json \\
+        --righting antmaze_right --only-learned"""
 
 from __future__ import annotations
 
@@ -93,6 +97,9 @@ def gait(k: int, i: int, n: int) -> np.ndarray:
     return np.sin(2 * np.pi * f * i + phase + np.arange(n) * np.pi / 2)
 
 
+learned: dict[int, object] = {}  # k -> the --righting policy (ink.lowlevel.righting.Righting), seeded by k
+
+
 def righted(env, run, obs, target, kind: str, k: int, steps: int) -> int | None:
     """Steps until upright for HOLD steps in a row under recovery ``kind`` (variant ``k``), or None."""
     rng = np.random.default_rng(k)
@@ -101,6 +108,8 @@ def righted(env, run, obs, target, kind: str, k: int, steps: int) -> int | None:
     for i in range(steps):
         if kind == "policy":
             a = run.lowlevel.controller.act(env.controller_obs(obs), target)
+        elif kind == "learned":  # the righting policy (--righting), its noise seeded by k
+            a = learned[k].act(env.controller_obs(obs))
         elif kind == "still":
             a = np.zeros(n)
         elif kind == "random":
@@ -127,14 +136,26 @@ def main() -> None:
     ap.add_argument("results", nargs="+", help="bench result JSONs whose failed runs are the falls")
     ap.add_argument("--steps", type=int, default=400)
     ap.add_argument("--out", default=None)
+    ap.add_argument("--righting", help="also a learned righting policy (a train.task=right checkpoint), 4 seeds; "
+                                       "alone with --only-learned")
+    ap.add_argument("--only-learned", action="store_true", help="with --righting: no scripted recovery")
     args = ap.parse_args()
     kinds = [("policy", 0), ("still", 0), ("push+", 0), ("push-", 0)] + [("random", k) for k in range(4)] + \
             [("gait", k) for k in range(6)] + [("sequence", 0)]
+    if args.only_learned:
+        kinds = []
+    if args.righting:
+        kinds += [("learned", k) for k in range(4)]
     table: dict[tuple, list] = {}
     falls = failed_commands(args.results)
     for overrides in falls:
         run, kept, results = fall_states(overrides)
         env = run.env
+        if args.righting:
+            from ink.lowlevel.righting import Righting
+
+            for k in range(4):
+                learned[k] = Righting(args.righting, env.up_z, 0.5, args.steps, seed=k)
         print(" ".join(overrides[2:5]), results[-1].outcome, results[-1].samples, "thresholds reached:", sorted(kept),
               flush=True)
         for t, (qpos, qvel, target, obs) in kept.items():
@@ -142,6 +163,8 @@ def main() -> None:
                 restore(env, qpos, qvel)
                 if kind == "policy":
                     run.lowlevel.controller.start(env.controller_obs(obs), target)
+                if kind == "learned":
+                    learned[k].start(env.controller_obs(obs))
                 got = righted(env, run, obs, target, kind, k, args.steps * (3 if kind == "sequence" else 1))
                 table.setdefault((t, kind), []).append(got)
     print(f"\n{len(falls)} falls; righted within {args.steps} steps (upright: up-z >= {UPRIGHT}, height >= {HEIGHT}, "

@@ -45,6 +45,11 @@ class Seeds:
         """The ant's unsticking (its wander points): the low level's seed + 1."""
         return self.lowlevel + 1
 
+    @property
+    def righting(self) -> int:
+        """The ant's righting policy's action noise: the low level's seed + 2."""
+        return self.lowlevel + 2
+
     @classmethod
     def of(cls, seed: int) -> "Seeds":
         env, lowlevel, planner, goals = (int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(4))

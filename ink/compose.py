@@ -243,6 +243,9 @@ def train_config(cfg: DictConfig) -> C.TrainConfig:
         raise C.ConfigError(f"env={tc.env.name}: low levels are trained for the continuous envs {MAZE_ENVS}")
     if options["maze_eval_seeds"] and tc.env.name != "antmaze":
         raise C.ConfigError("train.maze_eval_seeds: the maze evaluation is the ant's (env=antmaze); use 0 for other envs")
+    if options["task"] == "right" and (tc.env.name != "antmaze" or not options["right_starts"]):
+        raise C.ConfigError("train.task=right trains the ant's righting from tipping states: it needs env=antmaze and "
+                            "train.right_starts=FILE.npz (python -m ink.lowlevel.tipping --out FILE.npz)")
     if options["init_from"]:
         _check_init_from(options["init_from"], options["algo"])
     options["net"] = tuple(options["net"])

@@ -277,14 +277,20 @@ class PolicyConf:
 
 @dataclass
 class AntConf(PolicyConf):
-    """The ant's policy and its unsticking (``ink.lowlevel.ant``)."""
+    """The ant's policy, its unsticking (``ink.lowlevel.ant``) and its righting (``ink.lowlevel.righting``)."""
 
     unstick_after: int = MISSING  # steps without progress toward the aim before ...
     unstick_steps: int = MISSING  # ... this many steps of the walker aimed half a cell off at random (0: never)
     min_progress: float = MISSING  # cells: a step nearer the target than the best by less is no progress
+    righting: Optional[str] = MISSING  # the righting policy (a train.task=right checkpoint), or null: a fall ends the run
+    right_below: float = MISSING  # the righting policy takes the body when its up-z drops below this ...
+    right_for: int = MISSING  # ... and the run fails when it has not stood up after this many steps
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        _check(0.0 < self.right_below < 0.8, "lowlevel.right_below",
+               f"must be in (0, 0.8): the up-z below which the ant is righted (0.8 counts as standing), got {self.right_below}")
+        _check(self.right_for >= 1, "lowlevel.right_for", f"must be >= 1 step, got {self.right_for}")
         _check(self.unstick_steps >= 0 and self.unstick_after >= 1, "lowlevel.unstick_steps",
                f"need unstick_steps >= 0 and unstick_after >= 1, got {self.unstick_steps} / {self.unstick_after}")
         _check(self.min_progress >= 0, "lowlevel.min_progress", f"must be >= 0 cells, got {self.min_progress}")
@@ -509,12 +515,19 @@ class TrainConfig:
     #                                      arena; vectorised env i trains in layout i mod n (corridors, turns, contact)
     init_from: str = ""  # ppo only: start the actor (and observation statistics) from this weights-only
     #                      checkpoint (a name in ink/lowlevel/checkpoints or a path); the critic starts fresh
+    task: str = "reach"  # "reach": goals (the walking policy); "right" (antmaze): get back on its feet from a
+    #                      tipping state of right_starts (the ant's righting policy, lowlevel.righting)
+    right_starts: str = ""  # task=right: the tipping states (python -m ink.lowlevel.tipping --out FILE.npz);
+    #                         one in ten is held out for the success curve
+    right_hold: int = 20  # task=right: steps upright in a row (up-z >= 0.8, height >= 0.4) that count as standing
     maze_eval_seeds: int = 0  # antmaze: at every checkpoint, run `python -m ink.bench antmaze` on the snapshot
     #                           (every U class, both directions, this many seeds each, from seed 500000); the
     #                           result is then the snapshot that reached most goals there (then fewest flips, fewest samples)
 
     def __post_init__(self) -> None:
         _check(self.algo in ("sac", "ppo"), "train.algo", f"use sac or ppo, got {self.algo!r}")
+        _check(self.task in ("reach", "right"), "train.task", f"use reach or right, got {self.task!r}")
+        _check(self.right_hold >= 1, "train.right_hold", f"must be >= 1 step, got {self.right_hold}")
         _check(self.obs_frame in ("world", "heading"), "train.obs_frame", f"use world or heading, got {self.obs_frame!r}")
         _check(self.total_steps >= 1, "train.total_steps", f"must be >= 1, got {self.total_steps}")
         _check(0 < self.min_goal <= self.max_goal_end, "train.min_goal", "need 0 < min_goal <= max_goal_end")

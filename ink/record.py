@@ -165,7 +165,11 @@ def record(cfg: DictConfig, trace_path: Path, also: Emit | None = None,
             raise_pending()  # one that came while the trace opened
             run = build(cfg, layout)
             if run.checkpoint is not None:
-                trace.write_metadata("lowlevel", {"checkpoint": str(run.checkpoint), "sha256": sha256(run.checkpoint)})
+                meta = {"checkpoint": str(run.checkpoint), "sha256": sha256(run.checkpoint)}
+                righting = getattr(getattr(run.lowlevel, "recovery", None), "path", None)
+                if righting is not None:  # the ant's righting policy's weights
+                    meta.update(righting=str(righting), righting_sha256=sha256(righting))
+                trace.write_metadata("lowlevel", meta)
             raise_pending()  # one whose exception a C extension dropped while the run was built
         except USER_ERRORS as exc:
             exc.before_run = True  # type: ignore[attr-defined]  # nothing ran: job() removes the trace

@@ -192,7 +192,7 @@ def rerun(path: str | Path) -> Rerun:
                 raise ExportError(f"{path}: the subgoal at step {msg.step} recorded {n} states, the tap saw "
                                   f"{end - mark[0]} env steps (a low level that steps the env outside its controller)")
             g = goals[-1]
-            g.segments.append(Segment(g.index, len(g.segments), mark[0], end, str(msg.events[0].kind) if msg.events else ""))
+            g.segments.append(Segment(g.index, len(g.segments), mark[0], end, str(msg.events[-1].kind) if msg.events else ""))
             mark[0] = end
 
     execute(run, sink)

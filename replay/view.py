@@ -44,8 +44,9 @@ FREE_C, WALL_C = (246, 248, 242, 255), (215, 50, 50, 255)  # known cells
 MAZE_WALL_C, MAZE_FREE_C = (8, 8, 12, 255), (92, 92, 104, 255)  # the true maze (compare's view)
 EXTENT_C = (200, 200, 210)
 EVENT_COLOURS = {Event.BUMP: (255, 110, 0), Event.STALLED: (0, 225, 255), Event.TIMEOUT: (170, 90, 255),
-                 Event.FAILED: (255, 0, 255)}
-EVENT_NAMES = {Event.BUMP: "bump", Event.STALLED: "stall", Event.TIMEOUT: "timeout", Event.FAILED: "failed"}
+                 Event.FAILED: (255, 0, 255), Event.FELL: (255, 40, 40), Event.RIGHTED: (60, 230, 90)}
+EVENT_NAMES = {Event.BUMP: "bump", Event.STALLED: "stall", Event.TIMEOUT: "timeout", Event.FAILED: "failed",
+               Event.FELL: "fell", Event.RIGHTED: "righted"}
 GOAL_COLOURS = [(60, 140, 255), (0, 190, 170), (250, 150, 40), (200, 90, 220), (150, 150, 255), (240, 90, 120),
                 (100, 100, 240), (180, 160, 60)]
 FADED_C = (150, 150, 165, 90)  # an ended goal's trajectory
@@ -141,10 +142,16 @@ def spread(point: np.ndarray, k: int, size: float) -> np.ndarray:
 
 def event_place(kind: str, cell: Any, last: np.ndarray | None, frame: Frame) -> np.ndarray:
     """Where an event happened: a bump at the wall it hit (its cell); a stall, a timeout or a
-    failure where the body was when the execution ended (its cell is the subgoal's)."""
+    failure where the body was when the execution ended (its cell is the subgoal's); a fall or a
+    righting where the body was then (``last``: the state at the event's ``at``)."""
     if kind == Event.BUMP or last is None:
         return frame.center([cell])[0]
     return last
+
+
+def event_state(at: int, n: int) -> int:
+    """The execution state an event belongs to: its own ``at`` (a fall, a righting), else the last."""
+    return at if 0 <= at < n else n - 1
 
 
 def coordinate_labels(frame: Frame) -> tuple[np.ndarray, list[str]]:
@@ -303,7 +310,10 @@ def log_trace(rec: Recorded, rr_rec: Any, prefix: str = "") -> None:
             for e in m.events:
                 if e.kind == Event.REACHED:
                     continue
-                place = event_place(e.kind, e.cell, pos[-1] if n else None, frame)
+                i = event_state(e.at, n)
+                place = event_place(e.kind, e.cell, pos[i] if n else None, frame)
+                if i != n - 1:  # a fall or a righting: shown from the step it happened
+                    rr_rec.set_time("step", sequence=m.step + 1 + i)
                 key = tuple(np.floor((frame.flip(place) - frame.origin) / frame.size).astype(int))
                 k = at_place.get(key, 0)
                 at_place[key] = k + 1
@@ -311,8 +321,9 @@ def log_trace(rec: Recorded, rr_rec: Any, prefix: str = "") -> None:
                            rr.Points2D([spread(place, k, frame.size)], radii=frame.size * 0.14, colors=[EVENT_COLOURS[e.kind]],
                                        labels=[EVENT_NAMES[e.kind]], show_labels=e.kind != Event.BUMP, draw_order=30.0))
                 events += 1
-                rr_rec.log(f"{prefix}/log", rr.TextLog(f"step {m.step + n}: {e.kind} at {tuple(e.cell)} (subgoal {tuple(m.cell)})",
-                                                       level="WARN" if e.kind == Event.FAILED else "DEBUG"))
+                rr_rec.log(f"{prefix}/log", rr.TextLog(f"step {m.step + 1 + i}: {e.kind} at {tuple(e.cell)} (subgoal {tuple(m.cell)})",
+                                                       level="WARN" if e.kind in (Event.FAILED, Event.FELL) else "DEBUG"))
+                rr_rec.set_time("step", sequence=m.step + n)
     if steps:
         all_xy = np.concatenate(xy)
         rr_rec.send_columns(f"{prefix}/map/agent", indexes=[rr.TimeColumn("step", sequence=steps)],

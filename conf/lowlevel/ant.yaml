@@ -12,3 +12,6 @@ threads: 1           # torch threads for the policy's inference: 1 keeps paralle
 unstick_after: 120   # steps without progress toward the target before ...
 unstick_steps: 20    # ... this many steps unstick it (0 = never): the walker aimed half a cell off at random (stage-5 ant 139/140; uniform random actions gave 136/140: docs/lowlevel.md)
 min_progress: 0.02   # cells: nearer the target than the best so far by less than this is no progress (counts toward unstick_after)
+righting: null       # the righting policy (ink/lowlevel/righting.py; a train.task=right checkpoint); null: a fall past the side ends the run
+right_below: 0.5     # up-z (1 upright, 0 on its side) below which it takes the body: walking never tipped past 0.56 in the 312 reached large-maze runs
+right_for: 400       # steps of righting after which, the ant still down, the run fails

@@ -58,8 +58,9 @@ def _row(label: str, r: dict[str, Any]) -> dict[str, Any]:
     reached = [d["first_goal_samples"] for d in r["run_details"] if d["outcome"] == Outcome.REACHED]
     # a tumble: the ant went past lying on its side (up-z < 0), which ends a run unless it can right itself
     tumbles = sum(d["lowest_up"] is not None and d["lowest_up"] < 0.0 for d in r["run_details"])
+    falls = sum(d.get("falls", 0) for d in r["run_details"])
     return {"class": label, "runs": r["runs"], "reached": r["reached_first"], "flips": r["outcomes_first"].get(Outcome.FAILED, 0),
-            "tumbles": tumbles,
+            "tumbles": tumbles, "falls": falls, "righted": sum(d.get("righted", 0) for d in r["run_details"]),
             "step_cap": r["outcomes_first"].get(Outcome.STEP_CAP, 0), "success": r["reached_first"] / r["runs"],
             "samples_mean": float(np.mean(reached)) if reached else None,
             "samples_std": float(np.std(reached)) if reached else None,
@@ -69,21 +70,23 @@ def _row(label: str, r: dict[str, Any]) -> dict[str, Any]:
 
 
 def format_table(rows: list[dict[str, Any]]) -> str:
-    head = (f"{'class':<20} {'runs':>4} {'reached':>7} {'flips':>5} {'tumbles':>7} {'capped':>6} {'success':>7} "
-            f"{'samples (reached)':>20} {'median':>7} {'s/run':>6}")
+    head = (f"{'class':<20} {'runs':>4} {'reached':>7} {'flips':>5} {'tumbles':>7} {'falls':>5} {'righted':>7} "
+            f"{'capped':>6} {'success':>7} {'samples (reached)':>20} {'median':>7} {'s/run':>6}")
     lines = [head, "-" * len(head)]
     for r in rows:
         samples = f"{r['samples_mean']:.1f} +- {r['samples_std']:.1f}" if r["samples_mean"] is not None else "-"
         median = f"{r['samples_median']:.0f}" if r.get("samples_median") is not None else "-"
         seconds = f"{r['seconds_per_run']:.1f}" if r.get("seconds_per_run") is not None else "-"
         lines.append(f"{r['class']:<20} {r['runs']:>4} {r['reached']:>7} {r['flips']:>5} {r['tumbles']:>7} "
-                     f"{r['step_cap']:>6} {r['success']:>7.2f} {samples:>20} {median:>7} {seconds:>6}")
+                     f"{r.get('falls', 0):>5} {r.get('righted', 0):>7} {r['step_cap']:>6} {r['success']:>7.2f} {samples:>20} {median:>7} {seconds:>6}")
     total = sum(r["runs"] for r in rows)
     lines.append(f"{'all':<20} {total:>4} {sum(r['reached'] for r in rows):>7} {sum(r['flips'] for r in rows):>5} "
-                 f"{sum(r['tumbles'] for r in rows):>7} {sum(r['step_cap'] for r in rows):>6} "
+                 f"{sum(r['tumbles'] for r in rows):>7} {sum(r.get('falls', 0) for r in rows):>5} "
+                 f"{sum(r.get('righted', 0) for r in rows):>7} {sum(r['step_cap'] for r in rows):>6} "
                  f"{sum(r['reached'] for r in rows) / total:>7.2f}")
-    lines.append("flips: runs a fall ended; tumbles: runs whose ant went past lying on its side (up-z < 0), "
-                 "caught or not; s/run: wall-clock seconds a run (planning and simulation)")
+    lines.append("flips: runs a fall ended (the ant down and not righted); tumbles: runs whose ant went past lying "
+                 "on its side (up-z < 0), caught or not; falls / righted: the monitor's fell / righted events (the "
+                 "righting policy took the body / it stood again); s/run: wall-clock seconds a run (planning and simulation)")
     return "\n".join(lines)
 
 

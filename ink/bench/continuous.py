@@ -114,6 +114,8 @@ class RunResult:
     explored: int  # the non-InK protocol's phase 1: samples of decisions marked ``explore``
     lowlevel: str
     lowest_up: float | None = None  # the ant: the lowest z of its torso's up axis (below 0: it was past its side)
+    falls: int = 0  # the monitor's ``fell`` events (the righting policy took the body)
+    righted: int = 0  # ... and its ``righted`` events (the ant stood up again)
 
 
 class _Tally:
@@ -121,12 +123,15 @@ class _Tally:
 
     def __init__(self) -> None:
         self.explored, self.lowest_up = 0, None
+        self.falls = self.righted = 0
 
     def __call__(self, msg: Any) -> None:
-        from ink.trace.messages import Subgoal
+        from ink.trace.messages import Event, Subgoal
 
         if not isinstance(msg, Subgoal):
             return
+        self.falls += sum(e.kind == Event.FELL for e in msg.events)
+        self.righted += sum(e.kind == Event.RIGHTED for e in msg.events)
         if msg.strategy == "explore":
             self.explored += msg.samples
         if msg.orientation:
@@ -143,7 +148,7 @@ def one_run(overrides: list[str], trace: Path | None = None) -> RunResult:
     cfg = compose(overrides)
     tally = _Tally()
     results = record(cfg, trace, tally)[1] if trace is not None else execute(build(cfg), tally)
-    return RunResult(results, tally.explored, str(cfg.lowlevel.name), tally.lowest_up)
+    return RunResult(results, tally.explored, str(cfg.lowlevel.name), tally.lowest_up, tally.falls, tally.righted)
 
 
 def plan_layout(env_name: str, layout: str, planner: str, seeds: int, n_pairs: int, goals: int,
@@ -197,7 +202,7 @@ def assemble_row(env_name: str, layout: str, planner: str, goals: int, prior: st
         runs.append({"command": command(run["overrides"]), "outcome": r.outcome, "first_goal_samples": r.samples,
                      "after_goals_samples": revisit.samples if revisit else None,
                      "training_samples": explored, "goal_samples": [g.samples for g in results],
-                     "lowest_up": res.lowest_up,
+                     "lowest_up": res.lowest_up, "falls": res.falls, "righted": res.righted,
                      "trace": str(trace) if trace is not None else None})
     return {"env": env_name, "layout": layout, "planner": planner, "lowlevel": lowlevel, "runs": len(first),
             "reached_first": len(first_reached), "outcomes_first": outcomes, "first_goal_samples_mean": float(np.mean(first)),
@@ -253,7 +258,7 @@ def results_from_trace(path: Path, overrides: list[str]) -> RunResult:
     for m in trace.on(Subgoal.channel):
         tally(m)
     results = [GoalResult(tuple(m.start), tuple(m.goal), m.outcome, m.steps, m.samples, m.seconds, 0.0) for m in ends]
-    return RunResult(results or crashed, tally.explored, lowlevel, tally.lowest_up)
+    return RunResult(results or crashed, tally.explored, lowlevel, tally.lowest_up, tally.falls, tally.righted)
 
 
 def paired_lines(rows: list[dict[str, Any]]) -> list[str]:

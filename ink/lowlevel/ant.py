@@ -40,6 +40,7 @@ class AntController:
         self.rng = np.random.default_rng(seed)
         self.wander_aim = np.zeros(2)
         self.best, self.since, self.shaking = np.inf, 0, 0
+        self.recovery: Any = None  # the righting policy (lowlevel.righting), handed the body by the monitor
 
     def start(self, obs: np.ndarray, target: np.ndarray) -> None:
         self.best, self.since, self.shaking = np.inf, 0, 0

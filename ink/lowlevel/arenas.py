@@ -142,8 +142,98 @@ class ReachArena(gym.Env):
                 {"is_success": reached})
 
 
+#: the ant stands (the righting policy's success, and its hand-back to the walker) when its up axis's
+#: z is at least UPRIGHT and its torso at least STAND_HEIGHT high, for ``right_hold`` steps in a row
+UPRIGHT, STAND_HEIGHT = 0.8, 0.4
+
+
+def standing(env: Any, raw: np.ndarray) -> bool:
+    """The ant's torso is upright and off the floor (one step of standing)."""
+    return bool(env.up_z(raw) >= UPRIGHT and raw[2] >= STAND_HEIGHT)
+
+
+class RightingArena(ReachArena):
+    """``train.task=right``: the ant starts from a tipping state (``train.right_starts``, written by
+    :mod:`ink.lowlevel.tipping`: the walker kicked over in the maze arenas) and must get back on its
+    feet. Reward: twice the rise of its up axis's z each step (a potential: only the net rise counts,
+    not rocking), 1 on standing for ``right_hold`` steps in a row (the episode ends), -1 on its back
+    (up-z below -0.9, the episode ends), less the control cost. It sees what the walker sees, with
+    its own position as the target, so the same :class:`ink.lowlevel.policy.PolicyController` acts
+    with it. One tipping state in ten is held out (``held_out=True`` starts only from those)."""
+
+    def __init__(self, cfg: TrainConfig, held_out: bool = False) -> None:
+        from ink.lowlevel.tipping import Tips
+
+        tips = Tips.load(cfg.right_starts)
+        layout = int(cfg.seed) % len(tips.layouts)  # env i of the vectorised training rights in layout i mod n
+        super().__init__(TrainConfig(**{**asdict(cfg), "arena_layouts": (tips.layouts[layout],), "seed": layout}))
+        self.cfg = cfg
+        index = np.arange(len(tips))
+        self.starts = index[(tips.layout == layout) & ((index % 10 == 0) == held_out)]
+        if not len(self.starts):
+            raise ValueError(f"{cfg.right_starts} has no {'held-out ' if held_out else ''}tipping state in "
+                             f"{tips.layouts[layout]}: collect more (--tips)")
+        self.tips, self.held, self.next_start = tips, 0, 0
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        gym.Env.reset(self, seed=seed)
+        import mujoco
+
+        self._fresh_body(seed)
+        if options and "start" in options:  # a given tipping state (the held-out evaluation)
+            k = int(options["start"])
+        else:
+            k = int(self.starts[int(self.np_random.integers(len(self.starts)))])
+        self.env.data.qpos[:] = self.tips.qpos[k]
+        self.env.data.qvel[:] = self.tips.qvel[k]
+        mujoco.mj_forward(self.env.model, self.env.data)
+        self.raw = self.env.step(np.zeros(self.action_space.shape))[0]  # the observation of that state
+        self.goal, self.t, self.held = self.raw[:2].copy(), 0, 0
+        return self._obs(), {}
+
+    def step(self, action: np.ndarray):
+        before = self.env.up_z(self.raw)
+        self.raw = self.env.step(self.cfg.action_scale * np.asarray(action))[0]
+        self.goal = self.raw[:2].copy()
+        self.t += 1
+        up = self.env.up_z(self.raw)
+        self.held = self.held + 1 if standing(self.env, self.raw) else 0
+        righted, lost = self.held >= self.cfg.right_hold, up < -0.9
+        reward = float(righted) - float(lost) + 2.0 * (up - before)
+        if self.cfg.ctrl_cost:
+            reward -= self.cfg.ctrl_cost * float(np.sum(np.square(action)))
+        return self._obs(), reward, righted or lost, self.t >= self.cfg.episode_steps, {"is_success": righted}
+
+
+def arena(cfg: TrainConfig) -> ReachArena:
+    """The training env of ``train.task``: reaching goals, or righting the ant."""
+    return RightingArena(cfg) if cfg.task == "right" else ReachArena(cfg)
+
+
+def righting_rate(actor: Any, cfg: TrainConfig, episodes: int) -> float:
+    """Fraction of held-out tipping states (up to ``episodes`` of them, every layout) from which
+    ``actor(obs)`` stands the ant up within ``train.episode_steps``."""
+    from ink.lowlevel.tipping import Tips
+
+    n_layouts = len(Tips.load(cfg.right_starts).layouts)
+    envs = [RightingArena(TrainConfig(**{**asdict(cfg), "seed": i}), held_out=True) for i in range(n_layouts)]
+    starts = sorted((int(k), e) for e in envs for k in e.starts)[:episodes]
+    wins = 0
+    for k, env in starts:
+        obs, _ = env.reset(seed=k, options={"start": k})
+        for _ in range(cfg.episode_steps):
+            obs, _, term, trunc, info = env.step(actor(obs))
+            if term or trunc:
+                wins += int(info["is_success"])
+                break
+    return wins / max(1, len(starts))
+
+
 def success_rate(actor: Any, cfg: TrainConfig, distance: float, episodes: int, seed: int) -> float:
-    """Fraction of goals at exactly ``distance`` cells reached within an episode by ``actor(obs)``."""
+    """Fraction of goals at exactly ``distance`` cells reached within an episode by ``actor(obs)``
+    (``train.task=right``: of held-out tipping states righted, whatever the distance)."""
+    if cfg.task == "right":
+        return righting_rate(actor, cfg, episodes)
     env = ReachArena(cfg)
     env.cfg = TrainConfig(**{**asdict(cfg), "min_goal": distance, "max_goal_start": distance,
                              "goal_switch": 0.0, "wall_goals": 0.0})  # one free goal per episode

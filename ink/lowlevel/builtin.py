@@ -70,11 +70,19 @@ def _ant(lc: C.AntConf, task: LowLevelTask) -> tuple[Any, Path | None]:
         raise C.ConfigError(f"lowlevel=ant is the ant's (env=antmaze); env={task.env_conf.name} takes lowlevel=policy "
                             "or lowlevel=scripted")
     policy, checkpoint = _policy(lc, task)
-    return AntController(policy, task.env.abstraction, lc, task.seeds.recovery), checkpoint
+    controller = AntController(policy, task.env.abstraction, lc, task.seeds.recovery)
+    if lc.righting:
+        from ink.lowlevel.righting import Righting
+
+        try:
+            controller.recovery = Righting(lc.righting, task.env.up_z, lc.right_below, lc.right_for, task.seeds.righting)
+        except (FileNotFoundError, ValueError) as exc:
+            raise C.ConfigError(f"lowlevel.righting: {exc}") from None
+    return controller, checkpoint
 
 
 POLICY = LowLevelPlugin("policy", C.PolicyConf, _policy, "a shipped goal-conditioned policy (weights-only checkpoint)")
-ANT = LowLevelPlugin("ant", C.AntConf, _ant, "the shipped PPO ant with its unsticking")
+ANT = LowLevelPlugin("ant", C.AntConf, _ant, "the shipped PPO ant with its unsticking and righting")
 ANT_STEADY = LowLevelPlugin("ant_steady", C.AntConf, _ant, "the slower ant that falls less on long walks")
 SCRIPTED = LowLevelPlugin("scripted", C.ScriptedConf, _scripted, "a straight-line controller (point envs)")
 SB3 = LowLevelPlugin("sb3", C.SB3Conf, _sb3, "a stable-baselines3 model trained elsewhere (its weights alone)")

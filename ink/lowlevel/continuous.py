@@ -5,6 +5,12 @@ The execution ends when the agent is within ``radius`` (in knowledge-map cells) 
 wall's cell, from the env's ``info["collision"]``: the point env's geometry or MuJoCo contacts), no progress for
 ``stall_steps`` steps (``stalled``), ``budget`` steps (``timeout``), or the agent can no longer
 move (``failed``: the env's ``failed(obs)``, e.g. the ant flipped over), which ends the goal as failed.
+
+A controller with a ``recovery`` (:class:`Recovery`: the ant's righting policy) is not failed when
+its body tips: the monitor records ``fell`` (the cell, and the execution step ``at``), hands the body
+to the recovery, records ``righted`` when it stands again and hands it back to the controller toward
+the same target; the execution fails only when the recovery's ``limit`` steps pass first. Steps of
+recovery are ordinary steps (samples, states, cells passed); contact during them is not a bump.
 """
 
 from __future__ import annotations
@@ -27,6 +33,26 @@ class Controller(Protocol):
 
     def act(self, obs: np.ndarray, target: np.ndarray) -> np.ndarray:
         """An action that moves the agent from ``obs`` toward the world position ``target``."""
+
+
+class Recovery(Protocol):
+    """Gets a fallen body back on its feet (the ant's :class:`ink.lowlevel.righting.Righting`): a
+    controller may carry one as its ``recovery`` attribute, and the monitor hands it the body."""
+
+    limit: int  # steps of recovery after which the execution fails
+    hold: int  # steps of standing in a row that count as righted
+
+    def tipped(self, obs: np.ndarray) -> bool:
+        """The body has tipped past the point where the recovery takes it."""
+
+    def standing(self, obs: np.ndarray) -> bool:
+        """The body stands (this step)."""
+
+    def start(self, obs: np.ndarray) -> None:
+        """A recovery begins."""
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """An action toward standing."""
 
 
 class ScriptedController:
@@ -67,6 +93,9 @@ class MonitoredExecutor:
         self.controller = controller
         self.name = controller.name
         self.radius, self.stall_steps, self.budget, self.min_progress = radius, stall_steps, budget, min_progress
+        self.recovery: Recovery | None = getattr(controller, "recovery", None)
+        self.fallen_for: int | None = None  # steps the recovery has had the body (None: it stands), across executions
+        self.held = 0  # steps the recovering body has stood in a row
 
     def execute(self, env: MazeEnv, obs: np.ndarray, subgoal: Cell,
                 known: GridMap | None = None) -> tuple[np.ndarray, Execution]:
@@ -86,14 +115,28 @@ class MonitoredExecutor:
         best = float(np.linalg.norm(env.position(obs) - target))
         since_progress = 0
         event = MonitorEvent(Event.TIMEOUT, subgoal)
-        for _ in range(self.budget):
-            obs, _, _, _, info = env.step(self.controller.act(env.controller_obs(obs), target))
+        noted: list[MonitorEvent] = []  # a fall and its righting, in the order they happened
+        for i in range(self.budget):
+            cobs = env.controller_obs(obs)
+            righting = self.fallen_for is not None and self.recovery is not None
+            action = self.recovery.act(cobs) if righting else self.controller.act(cobs, target)  # type: ignore[union-attr]
+            obs, _, _, _, info = env.step(action)
             pos = env.position(obs)
             positions.append(pos)
             extras.append(env.state_extras(obs))
             cell = ab.cell_of(pos)
             if not passed or passed[-1] != cell:
                 passed.append(cell)
+            if righting:  # the recovery has the body: no subgoal, bump or stall until it stands again
+                if self._recovered(env.controller_obs(obs)):
+                    noted.append(MonitorEvent(Event.RIGHTED, cell, i))
+                    self.controller.start(env.controller_obs(obs), target)  # the walker goes on from here
+                    best, since_progress = float(np.linalg.norm(pos - target)), 0
+                elif self.fallen_for is not None and self.fallen_for >= self.recovery.limit:  # type: ignore[union-attr]
+                    self.fallen_for = None  # the run ends here: a later one starts from a fresh body
+                    event = MonitorEvent(Event.FAILED, subgoal)  # it did not get up
+                    break
+                continue
             dist = float(np.linalg.norm(pos - target))
             if dist <= radius:
                 event = MonitorEvent(Event.REACHED, subgoal)
@@ -102,6 +145,11 @@ class MonitoredExecutor:
             if hit is not None and (known is None or not known.in_bounds(tuple(hit)) or known[tuple(hit)] != WALL):
                 event = MonitorEvent(Event.BUMP, tuple(hit))
                 break
+            if self.recovery is not None and self.recovery.tipped(env.controller_obs(obs)):
+                noted.append(MonitorEvent(Event.FELL, cell, i))  # the recovery takes the body from the next step
+                self.fallen_for, self.held = 0, 0
+                self.recovery.start(env.controller_obs(obs))
+                continue
             if env.failed(obs):
                 event = MonitorEvent(Event.FAILED, subgoal)  # e.g. the ant is on its back: it cannot go on
                 break
@@ -113,4 +161,14 @@ class MonitoredExecutor:
                     event = MonitorEvent(Event.STALLED, subgoal)
                     break
         end = ab.cell_of(env.position(obs))
-        return obs, Execution(end, [event], positions, len(positions), passed, extras)
+        return obs, Execution(end, [*noted, event], positions, len(positions), passed, extras)
+
+    def _recovered(self, obs: np.ndarray) -> bool:
+        """One more step of recovery; True when the body has stood ``hold`` steps in a row (then it is the walker's)."""
+        assert self.recovery is not None and self.fallen_for is not None
+        self.fallen_for += 1
+        self.held = self.held + 1 if self.recovery.standing(obs) else 0
+        if self.held >= self.recovery.hold:
+            self.fallen_for = None
+            return True
+        return False

@@ -13,7 +13,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ink.config import TrainConfig
-from ink.lowlevel.arenas import ReachArena, success_rate
+from ink.lowlevel.arenas import arena, success_rate
 
 
 RESUMABLE_CHANGES = ("total_steps", "eval_every", "eval_episodes", "checkpoint_every", "maze_eval_seeds")
@@ -57,7 +57,7 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     n_envs = cfg.n_envs if cfg.algo == "ppo" else 1
-    vec = DummyVecEnv([lambda i=i: ReachArena(TrainConfig(**{**asdict(cfg), "seed": cfg.seed + i}))
+    vec = DummyVecEnv([lambda i=i: arena(TrainConfig(**{**asdict(cfg), "seed": cfg.seed + i}))
                        for i in range(n_envs)])
     arenas = list(vec.envs)
     norm = VecNormalize(vec, gamma=cfg.gamma) if cfg.normalize else None
@@ -146,8 +146,11 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
         model.learn(cfg.total_steps - done, callback=Progress(), reset_num_timesteps=False)
     minutes = (time.perf_counter() - t0) / 60
     save_state()
-    final = {d: success_rate(actor, cfg, d, cfg.final_eval_episodes, seed=20_000)
-             for d in (0.5, 1.0, 1.5) if d <= cfg.max_goal_end}  # not past the distance it was trained to
+    if cfg.task == "right":  # every held-out tipping state, up to final_eval_episodes
+        final = {"righted": success_rate(actor, cfg, 0.0, cfg.final_eval_episodes, seed=20_000)}
+    else:
+        final = {d: success_rate(actor, cfg, d, cfg.final_eval_episodes, seed=20_000)
+                 for d in (0.5, 1.0, 1.5) if d <= cfg.max_goal_end}  # not past the distance it was trained to
     meta = {"env": cfg.env, "algo": cfg.algo, "obs_scale": arenas[0].scale, "train": asdict(cfg), "steps": int(model.num_timesteps),
             "minutes_this_run": round(minutes, 2), "success_at_distance_cells": final, "curve": curve}
     weights = actor_weights(model, cfg.algo, norm)
@@ -161,7 +164,8 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
                     f"{best['flips']} flips", maze_curve=maze)
     save_checkpoint(checkpoint_path, weights, meta)
     for path in (out_dir / "success_curve.png", checkpoint_path.with_suffix(".png")):  # the second ships beside it
-        plot_curve(curve, path, f"{cfg.env}: success at 1 cell", maze)
+        plot_curve(curve, path, f"{cfg.env}: " + ("held-out tipping states righted" if cfg.task == "right"
+                                                  else "success at 1 cell"), maze)
     return meta
 
 

@@ -1,4 +1,4 @@
-"""Trace messages (schema v2): one typed record per channel, defined once.
+"""Trace messages (schema v4): one typed record per channel, defined once.
 
 The agent loop, the writer, the reader, replay and the tests share these types; nothing here
 knows MCAP (:mod:`ink.trace.mcap_io` does). Each type is a ``msgspec.Struct`` with a ``channel``;
@@ -20,7 +20,8 @@ from typing import ClassVar, Literal
 import msgspec
 
 #: bumped when a message changes incompatibly; readers refuse newer versions
-SCHEMA_VERSION = 3  # v3 added Subgoal.crossed; v2 traces read as v3 (crossed: none)
+SCHEMA_VERSION = 4  # v4 added MonitorEvent.at and the fell / righted events; v3 added Subgoal.crossed;
+#                    older traces read as v4 (crossed: none, at: -1)
 OLDEST_READABLE = 2
 
 
@@ -48,21 +49,31 @@ class WorldMsg(Message):
 class Event(StrEnum):
     """What the monitor reports of an execution: the subgoal was reached; the agent bumped into a
     wall at the event's cell; no progress for K steps; the step budget ran out; the low level
-    cannot go on (the ant fell)."""
+    cannot go on (the ant is on its back and did not get up). Two more do not end an execution:
+    the body tipped over and its recovery took it (``fell``), and it stands again (``righted``)."""
 
     REACHED = "reached"
     BUMP = "bump"
     STALLED = "stalled"
     TIMEOUT = "timeout"
     FAILED = "failed"
+    FELL = "fell"
+    RIGHTED = "righted"
 
 
-class MonitorEvent(msgspec.Struct, forbid_unknown_fields=True, array_like=True, frozen=True):
+#: the events that end an execution (one, the last of its events); ``fell`` / ``righted`` come before it
+ENDINGS = (Event.REACHED, Event.BUMP, Event.STALLED, Event.TIMEOUT, Event.FAILED)
+
+
+class MonitorEvent(msgspec.Struct, forbid_unknown_fields=True, array_like=True, frozen=True, omit_defaults=True):
     """A monitor report and its cell (the wall's, for a bump): the one event type of the low
-    level, the monitor, the agent and the trace (``["bump", [x, y]]`` in JSON)."""
+    level, the monitor, the agent and the trace (``["bump", [x, y]]`` in JSON). ``at``: the
+    execution state it happened at, for the events that do not end the execution (``fell``,
+    ``righted``: ``["fell", [x, y], 212]``); -1 (not written) for the one that ends it, at its last state."""
 
     kind: Event
     cell: tuple[int, int]
+    at: int = -1
 
 
 class Subgoal(Message):

@@ -1,0 +1,171 @@
+"""The ant's recovery from a fall: the monitor's hand-over (fell / righted events, failure only when
+righting fails), the tipping states and the righting arena, the trace's events."""
+
+import msgspec
+import numpy as np
+import pytest
+
+from ink.core.grid import GridMap
+from ink.envs.layouts import parse_layout
+from ink.envs.pointenv import PointEnv
+from ink.loop.agent import Agent
+from ink.lowlevel.continuous import MonitoredExecutor, ScriptedController
+from ink.planners import make_planner
+from ink.trace.messages import ENDINGS, Event, MonitorEvent
+
+OPEN = """
+.....
+.....
+"""
+
+
+class Tipping(PointEnv):
+    """A point env with a body that tips over at step ``tip_at`` and stands only while a recovery
+    works on it: ``up`` plays the ant's up-z. The point env's own failure (``failed``) is the
+    fallen body, as the ant's is: the monitor must not consult it while the recovery has the body."""
+
+    def __init__(self, *args, tip_at=4, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.tip_at, self.n, self.up = tip_at, 0, 1.0
+
+    def step(self, action):
+        self.n += 1
+        if self.n == self.tip_at:
+            self.up = 0.25
+        return super().step(action)
+
+    def failed(self, obs):
+        return self.up < 0.0
+
+
+class Lift:
+    """A recovery that raises the body's up-z by ``rate`` each step it acts (0: it never gets up)."""
+
+    def __init__(self, env, rate=0.1, limit=50, hold=3):
+        self.env, self.rate, self.limit, self.hold = env, rate, limit, hold
+        self.acted = 0
+
+    def tipped(self, obs):
+        return self.env.up < 0.5
+
+    def standing(self, obs):
+        return self.env.up >= 0.8
+
+    def start(self, obs):
+        pass
+
+    def act(self, obs):
+        self.acted += 1
+        self.env.up = min(1.0, self.env.up + self.rate) if self.rate else -0.5  # no lift: it rolls onto its back
+        return np.zeros(2)
+
+
+class WithRecovery(ScriptedController):
+    def __init__(self, recovery):
+        super().__init__()
+        self.recovery = recovery
+
+
+def run_goal(rate, limit=50, hold=3, tip_at=4):
+    env = Tipping(parse_layout(OPEN), resize=2, noise=0.0, substeps=10, tip_at=tip_at)
+    obs, _ = env.reset(options={"start": (0, 0), "goal": (4, 1)})
+    lift = Lift(env, rate, limit, hold)
+    ex = MonitoredExecutor(WithRecovery(lift), radius=0.25, stall_steps=30, budget=200, min_progress=0.02)
+    events = []
+    agent = Agent(env, make_planner("dstar"), ex, GridMap.unknown(env.grid_shape),
+                  emit=lambda m: events.extend(getattr(m, "events", [])))
+    _, result = agent.run_goal(obs, (4, 1))
+    return result, lift, events
+
+
+def test_a_fall_is_righted_and_the_run_goes_on_to_its_goal():
+    result, lift, events = run_goal(rate=0.125)
+    kinds = [e.kind for e in events]
+    assert result.outcome == "reached"
+    assert kinds.count(Event.FELL) == 1 and kinds.count(Event.RIGHTED) == 1
+    fell, righted = events[kinds.index(Event.FELL)], events[kinds.index(Event.RIGHTED)]
+    # from 0.25 by 0.125 a step the body stands (>= 0.8) after 5 recovery steps and has stood 3
+    # steps in a row after 7: righted 7 states after the fall, in the same execution
+    assert righted.at - fell.at == 7 and lift.acted == 7
+    assert kinds.index(Event.RIGHTED) == kinds.index(Event.FELL) + 1
+    assert kinds[kinds.index(Event.RIGHTED) + 1:].count(Event.REACHED) >= 2, "the walker walked on to the goal"
+    every_execution_ends_once = [e for e in events if e.kind in ENDINGS]
+    assert all(e.at == -1 for e in every_execution_ends_once)
+
+
+def test_a_fall_that_is_not_righted_ends_the_goal_failed_after_the_limit():
+    result, lift, events = run_goal(rate=0.0, limit=25)
+    kinds = [e.kind for e in events]
+    assert result.outcome == "failed"
+    assert Event.FELL in kinds and Event.RIGHTED not in kinds and kinds[-1] == Event.FAILED
+    assert lift.acted == 25, "the recovery had the body for its whole limit, although the body was past failed()"
+
+
+def test_without_a_recovery_a_fall_ends_the_goal_at_once():
+    env = Tipping(parse_layout(OPEN), resize=2, noise=0.0, substeps=10, tip_at=4)
+    env.failed = lambda obs: env.up < 0.5  # type: ignore[method-assign]
+    obs, _ = env.reset(options={"start": (0, 0), "goal": (4, 1)})
+    env.n = 0  # (the reset's own steps do not count)
+    ex = MonitoredExecutor(ScriptedController(), radius=0.25, stall_steps=30, budget=200, min_progress=0.02)
+    _, result = Agent(env, make_planner("dstar"), ex, GridMap.unknown(env.grid_shape)).run_goal(obs, (4, 1))
+    assert result.outcome == "failed" and result.samples == env.n <= 4 + 1  # noticed at the tip or the step after
+
+
+def test_events_keep_their_old_encoding_and_a_fall_its_state():
+    assert msgspec.json.decode(b'["bump", [0, 1]]', type=MonitorEvent) == MonitorEvent(Event.BUMP, (0, 1))
+    fell = MonitorEvent(Event.FELL, (2, 3), 212)
+    assert msgspec.json.decode(msgspec.json.encode(fell), type=MonitorEvent) == fell
+
+
+@pytest.fixture(scope="module")
+def tips(tmp_path_factory):
+    from ink.lowlevel.tipping import collect
+
+    path = tmp_path_factory.mktemp("tips") / "tips.npz"
+    collect(12, seed=0, progress=False).save(path)
+    return path
+
+
+def test_tipping_states_are_tipped_and_the_held_out_ones_are_apart(tips):
+    from ink.config import TrainConfig
+    from ink.envs.mujoco import torso_up_z
+    from ink.lowlevel.arenas import RightingArena
+    from ink.lowlevel.tipping import Tips
+
+    t = Tips.load(tips)
+    assert len(t) >= 12 and set(t.layout.tolist()) == {0, 1}
+    ups = torso_up_z(t.qpos[:, 3:7])
+    assert np.all(ups < t.up), "each state is past the threshold it was kept at"
+    cfg = TrainConfig(env="antmaze", task="right", right_starts=str(tips), obs_frame="heading", max_goal_end=1.0,
+                      min_goal=0.2, max_goal_start=1.0, episode_steps=50)
+    train, held = RightingArena(cfg), RightingArena(cfg, held_out=True)
+    assert set(train.starts).isdisjoint(held.starts) and all(k % 10 == 0 for k in held.starts)
+    obs, _ = train.reset(seed=1)
+    assert train.env.up_z(train.raw) < 0.55  # one step from a tipping state
+
+
+def test_the_righting_reward_counts_only_the_net_rise(tips):
+    """Rocking earns nothing: the shaped part of the return is twice the net rise of up-z."""
+    from ink.config import TrainConfig
+    from ink.lowlevel.arenas import RightingArena
+
+    cfg = TrainConfig(env="antmaze", task="right", right_starts=str(tips), obs_frame="heading", max_goal_end=1.0,
+                      min_goal=0.2, max_goal_start=1.0, episode_steps=60)
+    arena = RightingArena(cfg)
+    arena.reset(seed=3)
+    start, total, rng = arena.env.up_z(arena.raw), 0.0, np.random.default_rng(0)
+    for _ in range(60):
+        _, reward, term, trunc, info = arena.step(rng.uniform(-1, 1, 8))
+        total += reward - (1.0 if info["is_success"] else 0.0) + (1.0 if arena.env.up_z(arena.raw) < -0.9 else 0.0)
+        if term or trunc:
+            break
+    assert total == pytest.approx(2.0 * (arena.env.up_z(arena.raw) - start), abs=1e-9)
+
+
+def test_a_checkpoint_not_trained_to_right_is_refused_in_one_line():
+    from ink.build import build
+    from ink.compose import compose
+    from ink.config import ConfigError
+
+    with pytest.raises(ConfigError, match="lowlevel.righting: .*antmaze.pt was not trained to right the ant"):
+        build(compose(["env=antmaze", "lowlevel.righting=antmaze"]))
