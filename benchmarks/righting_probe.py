@@ -43,7 +43,7 @@ def failed_commands(paths: list[str]) -> list[list[str]]:
     return out
 
 
-def fall_states(overrides: list[str]):
+def fall_states(overrides: list[str], thresholds: tuple[float, ...] = THRESHOLDS):
     """The run of ``overrides`` re-executed with the ant's state kept at every step; the env, the
     run and, per threshold, the (qpos, qvel, target) at the first step below it."""
     from ink.build import build
@@ -66,7 +66,7 @@ def fall_states(overrides: list[str]):
     def step(action):
         obs, *rest = real_step(action)
         up = env.up_z(obs)
-        for t in THRESHOLDS:
+        for t in thresholds:
             if up < t and t not in kept:
                 kept[t] = (env.data.qpos.copy(), env.data.qvel.copy(), target[0].copy(), obs.copy())
         return (obs, *rest)
@@ -108,7 +108,7 @@ def righted(env, run, obs, target, kind: str, k: int, steps: int) -> int | None:
     for i in range(steps):
         if kind == "policy":
             a = run.lowlevel.controller.act(env.controller_obs(obs), target)
-        elif kind == "learned":  # the righting policy (--righting), its noise seeded by k
+        elif kind == "learned":  # the recovery of --righting (a learned one's noise seeded by k)
             a = learned[k].act(env.controller_obs(obs))
         elif kind == "still":
             a = np.zeros(n)
@@ -136,9 +136,11 @@ def main() -> None:
     ap.add_argument("results", nargs="+", help="bench result JSONs whose failed runs are the falls")
     ap.add_argument("--steps", type=int, default=400)
     ap.add_argument("--out", default=None)
-    ap.add_argument("--righting", help="also a learned righting policy (a train.task=right checkpoint), 4 seeds; "
-                                       "alone with --only-learned")
+    ap.add_argument("--righting", help="also this recovery (lowlevel.righting's: a scripted .json or a train.task=right "
+                                       ".pt), 4 seeds; alone with --only-learned")
     ap.add_argument("--only-learned", action="store_true", help="with --righting: no scripted recovery")
+    ap.add_argument("--thresholds", type=float, nargs="+", default=list(THRESHOLDS),
+                    help=f"the up-z below which each recovery starts (default {' '.join(map(str, THRESHOLDS))})")
     args = ap.parse_args()
     kinds = [("policy", 0), ("still", 0), ("push+", 0), ("push-", 0)] + [("random", k) for k in range(4)] + \
             [("gait", k) for k in range(6)] + [("sequence", 0)]
@@ -149,13 +151,13 @@ def main() -> None:
     table: dict[tuple, list] = {}
     falls = failed_commands(args.results)
     for overrides in falls:
-        run, kept, results = fall_states(overrides)
+        run, kept, results = fall_states(overrides, tuple(args.thresholds))
         env = run.env
         if args.righting:
-            from ink.lowlevel.righting import Righting
+            from ink.lowlevel.righting import recovery
 
             for k in range(4):
-                learned[k] = Righting(args.righting, env.up_z, 0.5, args.steps, seed=k)
+                learned[k] = recovery(args.righting, env.up_z, 0.5, args.steps, seed=k)
         print(" ".join(overrides[2:5]), results[-1].outcome, results[-1].samples, "thresholds reached:", sorted(kept),
               flush=True)
         for t, (qpos, qvel, target, obs) in kept.items():
@@ -169,7 +171,7 @@ def main() -> None:
                 table.setdefault((t, kind), []).append(got)
     print(f"\n{len(falls)} falls; righted within {args.steps} steps (upright: up-z >= {UPRIGHT}, height >= {HEIGHT}, "
           f"{HOLD} steps), per tilt where the recovery starts:")
-    for t in THRESHOLDS:
+    for t in args.thresholds:
         cells = []
         for kind in dict.fromkeys(k for k, _ in kinds):
             got = [g for (tt, kk), v in table.items() if tt == t and kk == kind for g in v]

@@ -284,12 +284,14 @@ class AntConf(PolicyConf):
     min_progress: float = MISSING  # cells: a step nearer the target than the best by less is no progress
     righting: Optional[str] = MISSING  # the righting policy (a train.task=right checkpoint), or null: a fall ends the run
     right_below: float = MISSING  # the righting policy takes the body when its up-z drops below this ...
+    right_until: float = MISSING  # ... and hands it back once it stands (up-z at least this, 20 steps) ...
     right_for: int = MISSING  # ... and the run fails when it has not stood up after this many steps
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        _check(0.0 < self.right_below < 0.8, "lowlevel.right_below",
-               f"must be in (0, 0.8): the up-z below which the ant is righted (0.8 counts as standing), got {self.right_below}")
+        _check(0.0 < self.right_below < self.right_until <= 1.0, "lowlevel.right_below",
+               f"need 0 < right_below < right_until <= 1 (up-z: hand-over below, hand back above), got "
+               f"{self.right_below} / {self.right_until}")
         _check(self.right_for >= 1, "lowlevel.right_for", f"must be >= 1 step, got {self.right_for}")
         _check(self.unstick_steps >= 0 and self.unstick_after >= 1, "lowlevel.unstick_steps",
                f"need unstick_steps >= 0 and unstick_after >= 1, got {self.unstick_steps} / {self.unstick_after}")

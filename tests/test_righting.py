@@ -169,3 +169,78 @@ def test_a_checkpoint_not_trained_to_right_is_refused_in_one_line():
 
     with pytest.raises(ConfigError, match="lowlevel.righting: .*antmaze.pt was not trained to right the ant"):
         build(compose(["env=antmaze", "lowlevel.righting=antmaze"]))
+
+
+def test_the_scripted_righting_gives_each_gait_its_steps_in_order():
+    from ink.lowlevel.righting import GAITS, GaitRighting
+
+    order = [GAITS[3], GAITS[0]]
+    r = GaitRighting(order, switch_after=5, up_z=lambda obs: 1.0, below=0.5, limit=100)
+    r.start(None)
+    acts = [r.act(None) for _ in range(12)]
+    assert np.allclose(acts[0], GAITS[3].action(0)) and np.allclose(acts[4], GAITS[3].action(4))
+    assert np.allclose(acts[5], GAITS[0].action(0)) and np.allclose(acts[10], GAITS[3].action(0)), "then round again"
+    assert np.allclose(GAITS[1].action(0), np.sin(-np.arange(8) * np.pi / 2)), "the other joint order"
+    settling = GaitRighting(order, switch_after=5, up_z=lambda obs: 1.0, below=0.5, limit=100, settle=3)
+    settling.start(None)
+    acts = [settling.act(None) for _ in range(4)]
+    assert not np.any(acts[:3]) and np.allclose(acts[3], GAITS[3].action(0)), "no torque while it settles, then the gaits"
+
+
+def test_a_damaged_scripted_righting_is_refused_in_one_line(tmp_path):
+    from ink.lowlevel.righting import recovery
+
+    bad = tmp_path / "r.json"
+    bad.write_text('{"kind": "gait_righting", "order": []}')
+    with pytest.raises(ValueError, match="not a scripted righting"):
+        recovery(str(bad), lambda obs: 1.0, 0.5, 400, 0)
+
+
+def test_fit_orders_the_gaits_greedily_and_measures_the_held_out_states(tmp_path):
+    """Standing starts (a few jostled): some gaits keep the ant up, others throw it over."""
+    from ink.envs.layouts import load_layout
+    from ink.envs.mujoco import AntMaze
+    from ink.lowlevel.righting import GAITS, GaitRighting, fit
+    from ink.lowlevel.tipping import Tips
+
+    env = AntMaze(load_layout("gr_medium"))
+    cell = env.layout.free_cells()[0]
+    env.reset(seed=0, options={"start": cell, "goal": cell})
+    rng = np.random.default_rng(0)
+    qpos = np.repeat(env.data.qpos[None], 11, 0)
+    qvel = rng.normal(0.0, 0.5, (11, len(env.data.qvel)))
+    Tips(qpos, qvel, np.zeros(11, dtype=np.int64), np.full(11, 0.5), ("gr_medium",)).save(tmp_path / "t.npz")
+    spec = fit(str(tmp_path / "t.npz"), tmp_path / "r.json", steps=60, switch_after=30, progress=False)
+    m = spec["measured"]
+    each = m["each_gait_within_switch_after"]
+    assert len(each) == len(GAITS) and (m["train_states"], m["held_out_states"]) == (9, 2)  # states 0 and 10 held out
+    first = GAITS.index(type(GAITS[0])(**spec["order"][0]))
+    assert each[first] == max(each), "the first gait is the one that rights most states alone"
+    loaded = GaitRighting.load(tmp_path / "r.json", env.up_z, 0.5, 400)
+    assert [g.frequency for g in loaded.order] == [g["frequency"] for g in spec["order"]]
+
+
+def test_a_hand_over_above_the_hand_back_is_refused_in_one_line():
+    from ink.compose import compose
+    from ink.config import ConfigError, validate
+
+    with pytest.raises(ConfigError, match="right_below < right_until"):
+        validate(compose(["env=antmaze", "lowlevel.right_below=0.9"]))
+
+
+def test_the_shipped_ant_has_its_recovery_and_the_trace_names_it(tmp_path):
+    from ink.build import build
+    from ink.compose import compose
+    from ink.lowlevel.righting import GaitRighting
+
+    run = build(compose(["env=antmaze"]))
+    assert isinstance(run.lowlevel.recovery, GaitRighting) and run.lowlevel.recovery.below == 0.8
+    assert run.lowlevel.recovery.until == 0.85 and run.lowlevel.recovery.limit == 1600
+    off = build(compose(["env=antmaze", "lowlevel.righting=null"]))
+    assert off.lowlevel.recovery is None
+    from ink.record import record
+    from ink.trace import read_trace
+
+    record(compose(["env=antmaze", "step_cap=1"]), tmp_path / "t.mcap")
+    meta = read_trace(tmp_path / "t.mcap").metadata["lowlevel"]
+    assert meta["righting"].endswith("antmaze_righting.json") and len(meta["righting_sha256"]) == 64

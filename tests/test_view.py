@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import msgspec
 import numpy as np
 import pytest
 
@@ -97,3 +98,26 @@ def test_the_saved_view_has_its_plots_over_the_whole_run_its_name_and_faded_goal
         executions = sum(1 for m in rec.trace.on("/subgoal") if isinstance(m, Subgoal) and m.goal_index == g and m.positions)
         assert rows[f"/map/trajectory/goal_{g}"] == executions + 1
     assert FADED_C[3] < 128
+
+
+def test_a_fall_and_its_righting_are_drawn_at_the_state_they_happened(tmp_path):
+    from ink.trace import TraceWriter, read_trace
+    from ink.trace.messages import Event, MonitorEvent, Subgoal
+    from replay.view import event_state
+
+    assert event_state(5, 40) == 5 and event_state(-1, 40) == 39  # a fall's own state; an ending's last one
+    trace = read_trace(GOLDEN / "antmaze-dstar.mcap")
+    messages = [r.message for r in trace.records]
+    longest = max((m for m in messages if isinstance(m, Subgoal)), key=lambda m: m.samples)
+    cell = tuple(longest.from_cell)
+    fallen = [MonitorEvent(Event.FELL, cell, 5), MonitorEvent(Event.RIGHTED, cell, 30), *longest.events]
+    path = tmp_path / "fell.mcap"
+    with TraceWriter(path, {k: v for k, v in trace.metadata.items() if k != "ink"}) as w:
+        for m in messages:
+            w.emit(msgspec.structs.replace(m, events=fallen) if m is longest else m)
+    rrd = tmp_path / "fell.rrd"
+    view(str(path), save=str(rrd))
+    from tests.test_replay import rows_by_entity
+
+    rows = rows_by_entity(rrd)
+    assert sum(1 for e in rows if e.endswith("_fell")) == 1 and sum(1 for e in rows if e.endswith("_righted")) == 1

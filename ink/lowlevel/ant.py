@@ -11,9 +11,10 @@ nothing of them (:class:`ink.lowlevel.continuous.MonitoredExecutor`). Its option
 Where the ant lives: its body is :class:`ink.envs.mujoco.AntMaze` (one class of the maze env), its
 controller is here, its training arenas are :mod:`ink.lowlevel.arenas` and its recipe (the six
 stages that made ``antmaze.pt``) is in ``python -m ink.train``'s docstring and docs/lowlevel.md.
-The experiments that changed no shipped outcome (a learned righting policy, recentring, random
-unsticking, tilt and smoothness costs, cell goals, a critic warm-up) left the code in December
-2026; docs/lowlevel.md keeps one line on each and git history their code.
+Its recovery from a fall (``lowlevel.righting``, :mod:`ink.lowlevel.righting`) is its ``recovery``
+attribute, which the monitor hands the body when it tips. The experiments that changed no shipped
+outcome (recentring, random unsticking, tilt and smoothness costs, cell goals, a critic warm-up)
+left the code in December 2026; docs/lowlevel.md keeps one line on each and git history their code.
 """
 
 from __future__ import annotations

@@ -72,10 +72,11 @@ def _ant(lc: C.AntConf, task: LowLevelTask) -> tuple[Any, Path | None]:
     policy, checkpoint = _policy(lc, task)
     controller = AntController(policy, task.env.abstraction, lc, task.seeds.recovery)
     if lc.righting:
-        from ink.lowlevel.righting import Righting
+        from ink.lowlevel.righting import recovery
 
         try:
-            controller.recovery = Righting(lc.righting, task.env.up_z, lc.right_below, lc.right_for, task.seeds.righting)
+            controller.recovery = recovery(lc.righting, task.env.up_z, lc.right_below, lc.right_for, task.seeds.righting,
+                                           lc.right_until)
         except (FileNotFoundError, ValueError) as exc:
             raise C.ConfigError(f"lowlevel.righting: {exc}") from None
     return controller, checkpoint
