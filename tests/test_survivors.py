@@ -311,7 +311,8 @@ def test_the_ants_unsticking_starts_afresh_with_each_subgoal():
     from ink.lowlevel.ant import AntController
 
     conf = AntConf(name="ant", checkpoint=None, radius=0.3, carrot=None, stochastic=False, threads=1,
-                   unstick_after=5, unstick_steps=3, min_progress=0.01)
+                   unstick_after=5, unstick_steps=3, min_progress=0.01, righting=None,
+                   right_below=0.8, right_until=0.85, right_for=1600)
     inner = _Inner()
     ant = AntController(inner, Abstraction((3, 3), scale=4.0), conf, seed=0)
     obs, a, b = np.zeros(29), np.array([2.0, 0.0]), np.array([0.0, 2.0])
