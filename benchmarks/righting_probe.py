@@ -50,7 +50,7 @@ def fall_states(overrides: list[str], thresholds: tuple[float, ...] = THRESHOLDS
     from ink.compose import compose
     from ink.record import execute
 
-    run = build(compose(overrides))
+    run = build(compose([*overrides, "lowlevel.righting=null"]))  # the fall as it was, with no recovery
     env = run.env
     kept: dict[float, tuple] = {}
     target = [None]

@@ -1,16 +1,17 @@
 """The ant's recovery from a fall: get it back on its feet and let the walker go on.
 
-When the torso's up axis tips below ``below`` (0.5: about 60 degrees from upright; walking, the
-ant never tipped past 0.56 in the 312 runs that reached their goal on the large mazes), the
-monitor (:class:`ink.lowlevel.continuous.MonitoredExecutor`) records a ``fell`` event and hands the
-body to the recovery; when the ant stands again (up-z >= 0.8, torso >= 0.4 high, ``hold`` steps in
-a row) it records ``righted`` and the walker goes on toward its subgoal from where the body is. The
-execution fails only when the ant has not stood up after ``limit`` steps.
+When the torso's up axis tips below ``lowlevel.right_below`` (0.8 by default: caught that early,
+most falls are stopped by taking the walker's torque away), the monitor
+(:class:`ink.lowlevel.continuous.MonitoredExecutor`) records a ``fell`` event and hands the body to
+the recovery; when the ant stands again (up-z >= ``right_until``, torso >= 0.4 high, ``hold`` steps
+in a row) it records ``righted`` and the walker goes on toward its subgoal from where the body is.
+The execution fails only when the ant has not stood up after ``limit`` (``right_for``) steps.
 
 Two recoveries, chosen by ``lowlevel.righting`` (a file in ``ink/lowlevel/checkpoints/`` or a path):
 
-- ``NAME.json`` (the shipped ``antmaze_righting``): :class:`GaitRighting`, a scripted recovery. A
-  sine on every joint at full torque (:class:`Gait`), tried in the order its file gives; a gait that
+- ``NAME.json`` (the shipped ``antmaze_righting``): :class:`GaitRighting`, a scripted recovery.
+  First ``settle`` steps of no torque, then a sine on every joint at full torque (:class:`Gait`),
+  tried in the order its file gives; a gait that
   has not stood the ant up in ``switch_after`` steps gives way to the next. The order is chosen from
   measurement: ``python -m ink.lowlevel.righting fit`` tries every gait from every tipping state of
   :mod:`ink.lowlevel.tipping` and writes the order that rights most (docs/lowlevel.md).
