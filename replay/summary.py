@@ -41,7 +41,22 @@ def summarize(trace: Trace, path: str = "") -> str:
                      f"steps={m.steps}  samples={m.samples}  seconds={m.seconds:.3f}")
     if len(started) > len(episodes):
         lines.append("    (an episode has no end record: the run was interrupted or crashed)")
+    lines += falls(trace)
     return "\n".join(lines)
+
+
+def falls(trace: Trace) -> list[str]:
+    """A line per fall of the body and its righting (the monitor's ``fell`` / ``righted``), if any."""
+    from ink.trace.messages import Event, Subgoal
+
+    seen = [(m.step + 1 + e.at, e) for m in trace.on("/subgoal") if isinstance(m, Subgoal)
+            for e in m.events if e.kind in (Event.FELL, Event.RIGHTED)]
+    if not seen:
+        return []
+    n = sum(e.kind == Event.FELL for _, e in seen)
+    out = [f"  falls: {n}, righted: {len(seen) - n}"]
+    out += [f"    step {step}: {e.kind} at {tuple(e.cell)}" for step, e in seen]
+    return out
 
 
 # -- over a corpus ------------------------------------------------------------------------------

@@ -121,3 +121,8 @@ def test_a_fall_and_its_righting_are_drawn_at_the_state_they_happened(tmp_path):
 
     rows = rows_by_entity(rrd)
     assert sum(1 for e in rows if e.endswith("_fell")) == 1 and sum(1 for e in rows if e.endswith("_righted")) == 1
+    from replay.summary import summarize
+
+    text = summarize(read_trace(path))  # python -m replay TRACE: when and where
+    assert "falls: 1, righted: 1" in text and f"step {longest.step + 1 + 5}: fell at {cell}" in text
+    assert f"step {longest.step + 1 + 30}: righted" in text
