@@ -244,3 +244,25 @@ def test_the_shipped_ant_has_its_recovery_and_the_trace_names_it(tmp_path):
     record(compose(["env=antmaze", "step_cap=1"]), tmp_path / "t.mcap")
     meta = read_trace(tmp_path / "t.mcap").metadata["lowlevel"]
     assert meta["righting"].endswith("antmaze_righting.json") and len(meta["righting_sha256"]) == 64
+
+
+def test_a_trace_with_falls_and_rightings_reproduces_message_for_message(tmp_path):
+    """A hand-over set just below walking height makes every wobble a 'fall' (on any CPU): the
+    events are in the trace, with their states, and re-executing the trace gives the same stream."""
+    from ink.compose import compose
+    from ink.record import record
+    from ink.trace import read_trace
+    from ink.trace.messages import Subgoal
+    from replay.reproduce import reproduce
+
+    path = tmp_path / "wobbly.mcap"
+    record(compose(["env=antmaze", "lowlevel.right_below=0.98", "lowlevel.right_until=0.985", "lowlevel.right_for=300",
+                    "step_cap=4"]), path)
+    subgoals = [m for m in read_trace(path).on("/subgoal") if isinstance(m, Subgoal)]
+    kinds = [e.kind for m in subgoals for e in m.events]
+    assert Event.FELL in kinds and Event.RIGHTED in kinds
+    for m in subgoals:  # each execution ends once, last; a fall or a righting names a state of its own execution
+        assert [e.kind in ENDINGS for e in m.events] == [False] * (len(m.events) - 1) + [True]
+        assert all(0 <= e.at < m.samples for e in m.events[:-1])
+    report = reproduce(path)
+    assert report.identical, report.text()
