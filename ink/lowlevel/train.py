@@ -237,7 +237,7 @@ def plot_curve(curve: list[tuple[int, float]], path: Path, title: str, maze: lis
     fig, ax = plt.subplots(figsize=(5, 3))
     if curve:
         xs, ys = zip(*curve)
-        ax.plot(xs, ys, marker="o", label="arena, goal at 1 cell")
+        ax.plot(xs, ys, marker="o", label="held-out tipping states" if "righted" in title else "arena, goal at 1 cell")
     if maze:
         ax.plot([m["steps"] for m in maze], [m["reached"] / m["runs"] for m in maze], marker="s",
                 label="AntMaze U, InK-D* (every class)")
