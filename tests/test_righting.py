@@ -266,3 +266,22 @@ def test_a_trace_with_falls_and_rightings_reproduces_message_for_message(tmp_pat
         assert all(0 <= e.at < m.samples for e in m.events[:-1])
     report = reproduce(path)
     assert report.identical, report.text()
+
+
+def test_a_trained_righting_policy_is_saved_weights_only_and_taken_as_a_recovery(tips, tmp_path):
+    from ink.config import TrainConfig
+    from ink.envs.mujoco import AntMaze
+    from ink.lowlevel.righting import Righting, recovery
+    from ink.lowlevel.train import train
+
+    cfg = TrainConfig(env="antmaze", task="right", right_starts=str(tips), algo="ppo", net=(16, 16), n_envs=2,
+                      ppo_steps=64, batch_size=64, total_steps=256, eval_every=128, eval_episodes=2,
+                      final_eval_episodes=2, checkpoint_every=256, obs_frame="heading", normalize=True,
+                      episode_steps=30, min_goal=0.2, max_goal_start=1.0, max_goal_end=1.0)
+    meta = train(cfg, tmp_path / "out", tmp_path / "right")
+    assert set(meta["success_at_distance_cells"]) == {"righted"} and meta["train"]["task"] == "right"
+    r = recovery(str(tmp_path / "right.pt"), AntMaze.up_z, 0.8, 100, seed=0)
+    assert isinstance(r, Righting) and r.hold == cfg.right_hold
+    obs = np.zeros(29)
+    obs[3] = 1.0  # upright
+    assert r.act(obs).shape == (8,) and not r.tipped(obs)
