@@ -58,9 +58,9 @@ def _row(label: str, r: dict[str, Any]) -> dict[str, Any]:
     reached = [d["first_goal_samples"] for d in r["run_details"] if d["outcome"] == Outcome.REACHED]
     # a tumble: the ant went past lying on its side (up-z < 0), which ends a run unless it can right itself
     tumbles = sum(d["lowest_up"] is not None and d["lowest_up"] < 0.0 for d in r["run_details"])
-    falls = sum(d.get("falls", 0) for d in r["run_details"])
+    falls, righted = (sum(d.get(k, 0) for d in r["run_details"]) for k in ("falls", "righted"))
     return {"class": label, "runs": r["runs"], "reached": r["reached_first"], "flips": r["outcomes_first"].get(Outcome.FAILED, 0),
-            "tumbles": tumbles, "falls": falls, "righted": sum(d.get("righted", 0) for d in r["run_details"]),
+            "tumbles": tumbles, "falls": falls, "righted": righted,
             "step_cap": r["outcomes_first"].get(Outcome.STEP_CAP, 0), "success": r["reached_first"] / r["runs"],
             "samples_mean": float(np.mean(reached)) if reached else None,
             "samples_std": float(np.std(reached)) if reached else None,

@@ -21,6 +21,7 @@ from ink.config import TrainConfig
 from ink.envs.layouts import Layout, load_layout
 from ink.envs.pointenv import PointEnv
 from ink.lowlevel.policy import goal_observation, heading_yaw
+from ink.lowlevel.righting import stands
 
 
 class ReachArena(gym.Env):
@@ -142,16 +143,6 @@ class ReachArena(gym.Env):
                 {"is_success": reached})
 
 
-#: the ant stands (the righting policy's success, and its hand-back to the walker) when its up axis's
-#: z is at least UPRIGHT and its torso at least STAND_HEIGHT high, for ``right_hold`` steps in a row
-UPRIGHT, STAND_HEIGHT = 0.8, 0.4
-
-
-def standing(env: Any, raw: np.ndarray) -> bool:
-    """The ant's torso is upright and off the floor (one step of standing)."""
-    return bool(env.up_z(raw) >= UPRIGHT and raw[2] >= STAND_HEIGHT)
-
-
 class RightingArena(ReachArena):
     """``train.task=right``: the ant starts from a tipping state (``train.right_starts``, written by
     :mod:`ink.lowlevel.tipping`: the walker kicked over in the maze arenas) and must get back on its
@@ -161,10 +152,11 @@ class RightingArena(ReachArena):
     its own position as the target, so the same :class:`ink.lowlevel.policy.PolicyController` acts
     with it. One tipping state in ten is held out (``held_out=True`` starts only from those)."""
 
-    def __init__(self, cfg: TrainConfig, held_out: bool = False) -> None:
+    def __init__(self, cfg: TrainConfig, held_out: bool = False, tips: Any = None) -> None:
+        """``tips``: ``train.right_starts`` already loaded (:class:`ink.lowlevel.tipping.Tips`), else read here."""
         from ink.lowlevel.tipping import Tips
 
-        tips = Tips.load(cfg.right_starts)
+        tips = tips if tips is not None else Tips.load(cfg.right_starts)
         layout = int(cfg.seed) % len(tips.layouts)  # env i of the vectorised training rights in layout i mod n
         super().__init__(TrainConfig(**{**asdict(cfg), "arena_layouts": (tips.layouts[layout],), "seed": layout}))
         self.cfg = cfg
@@ -173,21 +165,18 @@ class RightingArena(ReachArena):
         if not len(self.starts):
             raise ValueError(f"{cfg.right_starts} has no {'held-out ' if held_out else ''}tipping state in "
                              f"{tips.layouts[layout]}: collect more (--tips)")
-        self.tips, self.held, self.next_start = tips, 0, 0
+        self.tips, self.held = tips, 0
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         gym.Env.reset(self, seed=seed)
-        import mujoco
+        from ink.lowlevel.tipping import place
 
         self._fresh_body(seed)
         if options and "start" in options:  # a given tipping state (the held-out evaluation)
             k = int(options["start"])
         else:
             k = int(self.starts[int(self.np_random.integers(len(self.starts)))])
-        self.env.data.qpos[:] = self.tips.qpos[k]
-        self.env.data.qvel[:] = self.tips.qvel[k]
-        mujoco.mj_forward(self.env.model, self.env.data)
-        self.raw = self.env.step(np.zeros(self.action_space.shape))[0]  # the observation of that state
+        self.raw = place(self.env, self.tips.qpos[k], self.tips.qvel[k])
         self.goal, self.t, self.held = self.raw[:2].copy(), 0, 0
         return self._obs(), {}
 
@@ -197,7 +186,7 @@ class RightingArena(ReachArena):
         self.goal = self.raw[:2].copy()
         self.t += 1
         up = self.env.up_z(self.raw)
-        self.held = self.held + 1 if standing(self.env, self.raw) else 0
+        self.held = self.held + 1 if stands(up, float(self.raw[2])) else 0
         righted, lost = self.held >= self.cfg.right_hold, up < -0.9
         reward = float(righted) - float(lost) + 2.0 * (up - before)
         if self.cfg.ctrl_cost:
@@ -215,8 +204,9 @@ def righting_rate(actor: Any, cfg: TrainConfig, episodes: int) -> float:
     ``actor(obs)`` stands the ant up within ``train.episode_steps``."""
     from ink.lowlevel.tipping import Tips
 
-    n_layouts = len(Tips.load(cfg.right_starts).layouts)
-    envs = [RightingArena(TrainConfig(**{**asdict(cfg), "seed": i}), held_out=True) for i in range(n_layouts)]
+    tips = Tips.load(cfg.right_starts)
+    envs = [RightingArena(TrainConfig(**{**asdict(cfg), "seed": i}), held_out=True, tips=tips)
+            for i in range(len(tips.layouts))]
     starts = sorted((int(k), e) for e in envs for k in e.starts)[:episodes]
     wins = 0
     for k, env in starts:

@@ -110,17 +110,18 @@ class MonitoredExecutor:
         ab = env.abstraction
         target = np.asarray(target, dtype=np.float64)
         radius = self.radius * ab.cell_size
-        self.controller.start(env.controller_obs(obs), target)
+        cobs = env.controller_obs(obs)
+        self.controller.start(cobs, target)
         positions, extras, passed = [], [], []
         best = float(np.linalg.norm(env.position(obs) - target))
         since_progress = 0
         event = MonitorEvent(Event.TIMEOUT, subgoal)
         noted: list[MonitorEvent] = []  # a fall and its righting, in the order they happened
         for i in range(self.budget):
-            cobs = env.controller_obs(obs)
-            righting = self.fallen_for is not None and self.recovery is not None
+            righting = self.recovery is not None and self.fallen_for is not None
             action = self.recovery.act(cobs) if righting else self.controller.act(cobs, target)  # type: ignore[union-attr]
             obs, _, _, _, info = env.step(action)
+            cobs = env.controller_obs(obs)
             pos = env.position(obs)
             positions.append(pos)
             extras.append(env.state_extras(obs))
@@ -128,11 +129,11 @@ class MonitoredExecutor:
             if not passed or passed[-1] != cell:
                 passed.append(cell)
             if righting:  # the recovery has the body: no subgoal, bump or stall until it stands again
-                if self._recovered(env.controller_obs(obs)):
+                if self._recovered(cobs):
                     noted.append(MonitorEvent(Event.RIGHTED, cell, i))
-                    self.controller.start(env.controller_obs(obs), target)  # the walker goes on from here
+                    self.controller.start(cobs, target)  # the walker goes on from here
                     best, since_progress = float(np.linalg.norm(pos - target)), 0
-                elif self.fallen_for is not None and self.fallen_for >= self.recovery.limit:  # type: ignore[union-attr]
+                elif self.fallen_for >= self.recovery.limit:  # type: ignore[operator,union-attr]  # (still down)
                     self.fallen_for = None  # the run ends here: a later one starts from a fresh body
                     event = MonitorEvent(Event.FAILED, subgoal)  # it did not get up
                     break
@@ -145,10 +146,10 @@ class MonitoredExecutor:
             if hit is not None and (known is None or not known.in_bounds(tuple(hit)) or known[tuple(hit)] != WALL):
                 event = MonitorEvent(Event.BUMP, tuple(hit))
                 break
-            if self.recovery is not None and self.recovery.tipped(env.controller_obs(obs)):
+            if self.recovery is not None and self.recovery.tipped(cobs):
                 noted.append(MonitorEvent(Event.FELL, cell, i))  # the recovery takes the body from the next step
                 self.fallen_for, self.held = 0, 0
-                self.recovery.start(env.controller_obs(obs))
+                self.recovery.start(cobs)
                 continue
             if env.failed(obs):
                 event = MonitorEvent(Event.FAILED, subgoal)  # e.g. the ant is on its back: it cannot go on

@@ -28,13 +28,18 @@ import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ink.lowlevel.arenas import STAND_HEIGHT, UPRIGHT
+from ink.config import TrainConfig
 
-HOLD = 20  # steps of standing in a row that count as righted (train.right_hold's default too)
+if TYPE_CHECKING:
+    from ink.lowlevel.continuous import Recovery
+
+#: the ant stands when its up axis's z is at least UPRIGHT and its torso at least STAND_HEIGHT high;
+#: HOLD such steps in a row count as righted (the righting arena's success and the hand-back to the walker)
+UPRIGHT, STAND_HEIGHT, HOLD = 0.8, 0.4, TrainConfig.right_hold
 
 
 def stands(up_z: float, height: float, upright: float = UPRIGHT) -> bool:
@@ -59,7 +64,23 @@ class Gait:
 GAITS: tuple[Gait, ...] = tuple(Gait(f, q * np.pi / 2, d) for f in (0.05, 0.1) for q in range(4) for d in (1, -1))
 
 
-class GaitRighting:
+class Upright:
+    """What both recoveries share: when the body has tipped (up-z below ``below``), when it stands
+    (up-z at least ``until``, never below :data:`UPRIGHT`, torso off the floor), ``hold`` and ``limit``."""
+
+    def __init__(self, up_z: Any, below: float, limit: int, hold: int, until: float) -> None:
+        """``up_z(obs)``: the env's (the z of the torso's up axis)."""
+        self.up_z, self.below, self.limit, self.hold = up_z, float(below), int(limit), int(hold)
+        self.until = max(float(until), UPRIGHT)
+
+    def tipped(self, obs: np.ndarray) -> bool:
+        return self.up_z(obs) < self.below
+
+    def standing(self, obs: np.ndarray) -> bool:
+        return stands(self.up_z(obs), float(obs[2]), self.until)
+
+
+class GaitRighting(Upright):
     """A :class:`ink.lowlevel.continuous.Recovery`: first ``settle`` steps of no torque (the walker's
     own push stops: caught early, most tipping bodies settle back on their feet), then the gaits of
     ``order`` one after another, ``switch_after`` steps each, until the ant stands (the monitor
@@ -69,9 +90,8 @@ class GaitRighting:
                  path: Path | None = None, settle: int = 0, until: float = UPRIGHT) -> None:
         if not order or switch_after < 1 or settle < 0:
             raise ValueError("a scripted righting needs at least one gait, switch_after >= 1 and settle >= 0")
+        super().__init__(up_z, below, limit, HOLD, until)
         self.order, self.switch_after, self.path, self.settle = list(order), int(switch_after), path, int(settle)
-        self.up_z, self.below, self.limit, self.hold = up_z, float(below), int(limit), HOLD
-        self.until = max(float(until), UPRIGHT)
         self.i = 0
 
     @classmethod
@@ -85,12 +105,6 @@ class GaitRighting:
             raise ValueError(f"{path} is not a scripted righting (written by `python -m ink.lowlevel.righting fit`): "
                              f"{type(exc).__name__}") from None
 
-    def tipped(self, obs: np.ndarray) -> bool:
-        return self.up_z(obs) < self.below
-
-    def standing(self, obs: np.ndarray) -> bool:
-        return stands(self.up_z(obs), float(obs[2]), self.until)
-
     def start(self, obs: np.ndarray) -> None:
         self.i = 0
 
@@ -101,7 +115,7 @@ class GaitRighting:
         return self.order[(i // self.switch_after) % len(self.order)].action(i % self.switch_after)
 
 
-class Righting:
+class Righting(Upright):
     """A :class:`ink.lowlevel.continuous.Recovery`: a learned righting policy (``train.task=right``)."""
 
     def __init__(self, checkpoint: str | Path, up_z: Any, below: float, limit: int, seed: int,
@@ -114,15 +128,7 @@ class Righting:
         if train.get("task") != "right":
             raise ValueError(f"{self.policy.path} was not trained to right the ant (train.task=right)")
         self.path = self.policy.path
-        self.up_z, self.below, self.limit = up_z, float(below), int(limit)
-        self.hold = int(train.get("right_hold", HOLD))
-        self.until = max(float(until), UPRIGHT)
-
-    def tipped(self, obs: np.ndarray) -> bool:
-        return self.up_z(obs) < self.below
-
-    def standing(self, obs: np.ndarray) -> bool:
-        return stands(self.up_z(obs), float(obs[2]), self.until)
+        super().__init__(up_z, below, limit, int(train.get("right_hold", HOLD)), until)
 
     def start(self, obs: np.ndarray) -> None:
         self.policy.start(obs, np.asarray(obs[:2], dtype=np.float64))
@@ -133,14 +139,15 @@ class Righting:
 
 def recovery(name: str, up_z: Any, below: float, limit: int, seed: int, until: float = UPRIGHT) -> GaitRighting | Righting:
     """``lowlevel.righting``'s recovery: a scripted one (``.json``) or a learned one (``.pt``); a bare
-    name is looked up in ``ink/lowlevel/checkpoints/`` (``NAME.json``, else ``NAME.pt``)."""
+    name is looked up in ``ink/lowlevel/checkpoints/`` (``NAME.pt`` where there is one: a policy's
+    ``.json`` beside it is its metadata; else ``NAME.json``)."""
     from ink.lowlevel.policy import CHECKPOINT_DIR
 
     path = Path(name)
     if not path.suffix:
-        path = CHECKPOINT_DIR / f"{name}.json"
-        if not path.is_file() or json.loads(path.read_text()).get("kind") != "gait_righting":
-            path = CHECKPOINT_DIR / f"{name}.pt"
+        path = CHECKPOINT_DIR / f"{name}.pt"
+        if not path.is_file():
+            path = path.with_suffix(".json")
     if path.suffix == ".json":
         if not path.is_file():
             raise FileNotFoundError(f"no scripted righting at {path}: write one with `python -m ink.lowlevel.righting fit`")
@@ -149,23 +156,6 @@ def recovery(name: str, up_z: Any, below: float, limit: int, seed: int, until: f
 
 
 # -- choosing the gaits from measurement (python -m ink.lowlevel.righting fit) ----------------------
-
-
-def try_gait(env: Any, qpos: np.ndarray, qvel: np.ndarray, gait: Gait, steps: int) -> int | None:
-    """Steps until the ant, put in the tipping state (qpos, qvel), stands ``HOLD`` steps in a row under ``gait``."""
-    import mujoco
-
-    env.data.qpos[:] = qpos
-    env.data.qvel[:] = qvel
-    mujoco.mj_forward(env.model, env.data)
-    env.step(np.zeros(8, dtype=np.float32))  # the state's observation, as the arena and the monitor see it
-    held = 0
-    for i in range(steps):
-        obs = env.step(gait.action(i).astype(np.float32))[0]
-        held = held + 1 if stands(env.up_z(obs), float(obs[2])) else 0
-        if held >= HOLD:
-            return i + 1
-    return None
 
 
 def fit(tips_path: str, out: Path, steps: int, switch_after: int, progress: bool = True, jobs: int = 1,
@@ -203,7 +193,7 @@ def fit(tips_path: str, out: Path, steps: int, switch_after: int, progress: bool
         raise ValueError(f"no gait stood the ant up within {switch_after} steps from any of the {len(train)} tipping "
                          f"states of {tips_path}: collect more (python -m ink.lowlevel.tipping) or raise --switch-after")
     righting = GaitRighting([GAITS[g] for g in order], switch_after, AntMaze.up_z, 0.5, steps, settle=settle)
-    held_out = [held_out_try(envs[int(tips.layout[k])], tips.qpos[k], tips.qvel[k], righting) for k in held]
+    held_out = [steps_to_stand(envs[int(tips.layout[k])], tips.qpos[k], tips.qvel[k], righting) for k in held]
     spec = {"kind": "gait_righting", "settle": settle, "switch_after": switch_after, "limit_measured": steps,
             "order": [asdict(GAITS[g]) for g in order],
             "measured": {"tips": tips_path, "train_states": int(len(train)), "held_out_states": int(len(held)),
@@ -231,20 +221,21 @@ def gait_column(tips_path: str, states: np.ndarray, g: int, steps: int) -> np.nd
     """Whether gait ``g`` stands the ant up within ``steps`` from each of ``states`` (one worker's share)."""
     from ink.lowlevel.tipping import Tips
 
+    from ink.envs.mujoco import AntMaze
+
     tips = Tips.load(tips_path)
     envs = ant_envs(tips.layouts)
-    return np.array([try_gait(envs[int(tips.layout[k])], tips.qpos[k], tips.qvel[k], GAITS[g], steps) is not None
+    alone = GaitRighting([GAITS[g]], steps, AntMaze.up_z, 0.5, steps)  # the one gait, for ``steps``
+    return np.array([steps_to_stand(envs[int(tips.layout[k])], tips.qpos[k], tips.qvel[k], alone) is not None
                      for k in states])
 
 
-def held_out_try(env: Any, qpos: np.ndarray, qvel: np.ndarray, righting: GaitRighting) -> int | None:
-    """Steps until ``righting`` stands the ant up from a tipping state, acting as under the monitor."""
-    import mujoco
+def steps_to_stand(env: Any, qpos: np.ndarray, qvel: np.ndarray, righting: Recovery) -> int | None:
+    """Steps until ``righting`` (a recovery) stands the ant up from the tipping state (qpos, qvel),
+    acting as under the monitor; None when ``righting.limit`` steps pass first."""
+    from ink.lowlevel.tipping import place
 
-    env.data.qpos[:] = qpos
-    env.data.qvel[:] = qvel
-    mujoco.mj_forward(env.model, env.data)
-    obs = env.step(np.zeros(8, dtype=np.float32))[0]
+    obs = place(env, qpos, qvel)
     righting.start(obs)
     held = 0
     for i in range(righting.limit):

@@ -64,6 +64,17 @@ class Tips:
                    np.concatenate(index), np.concatenate([p.up for p in parts]), layouts)
 
 
+def place(env, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+    """Put the ant of a MuJoCo maze env in a saved state (qpos, qvel); its observation, after one
+    step of no torque (as the monitor sees a body: through a step)."""
+    import mujoco
+
+    env.data.qpos[:] = qpos
+    env.data.qvel[:] = qvel
+    mujoco.mj_forward(env.model, env.data)
+    return env.step(np.zeros(env.action_space.shape, dtype=np.float32))[0]
+
+
 def collect(tips: int, seed: int = 0, layouts: tuple[str, ...] = LAYOUTS, below: tuple[float, ...] = (0.5, 0.25, 0.0),
             kick: float = 0.0, spin: tuple[float, float] = (10.0, 25.0), overdrive: float = 2.0,
             checkpoint: str = "antmaze", progress: bool = True) -> Tips:
@@ -91,7 +102,7 @@ def collect(tips: int, seed: int = 0, layouts: tuple[str, ...] = LAYOUTS, below:
 
 
 class PolicyArena:
-    """The walker walking a :class:`ink.lowlevel.arenas.ReachArena`, kicked until it tips."""
+    """The walker walking a :class:`ink.lowlevel.arenas.ReachArena`, overdriven or kicked until it tips."""
 
     def __init__(self, arena, walker) -> None:
         self.arena, self.walker = arena, walker
@@ -99,7 +110,7 @@ class PolicyArena:
 
     def tip(self, rng: np.random.Generator, below: tuple[float, ...], kick: float, spin: tuple[float, float],
             layout: int, overdrive: float = 1.0) -> list[tuple[np.ndarray, np.ndarray, int, float]]:
-        """Walk, kicked, until the up-z drops below ``below[0]``; the states at each threshold
+        """Walk (overdriven, kicked) until the up-z drops below ``below[0]``; the states at each threshold
         crossed in the next 60 steps (the walker still acting, as it would); then a fresh body."""
         ar, env = self.arena, self.arena.env
         kept: list[tuple[np.ndarray, np.ndarray, int, float]] = []
@@ -135,8 +146,9 @@ def main() -> None:
     ap.add_argument("--merge", nargs="+", metavar="NPZ", help="instead: merge these tipping-state files into --out")
     args = ap.parse_args()
     if args.merge:
-        Tips.merge([Tips.load(p) for p in args.merge]).save(Path(args.out))
-        print(f"{args.out}: {len(Tips.load(args.out))} states")
+        merged = Tips.merge([Tips.load(p) for p in args.merge])
+        merged.save(Path(args.out))
+        print(f"{args.out}: {len(merged)} states")
         return
     if args.tips < 1 or args.overdrive <= 0 or not 0 <= args.kick < 1:
         ap.error("need --tips >= 1, --overdrive > 0 and 0 <= --kick < 1")

@@ -13,7 +13,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ink.config import TrainConfig
-from ink.lowlevel.arenas import arena, success_rate
+from ink.lowlevel.arenas import arena, righting_rate, success_rate
 
 
 RESUMABLE_CHANGES = ("total_steps", "eval_every", "eval_episodes", "checkpoint_every", "maze_eval_seeds")
@@ -147,7 +147,7 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
     minutes = (time.perf_counter() - t0) / 60
     save_state()
     if cfg.task == "right":  # every held-out tipping state, up to final_eval_episodes
-        final = {"righted": success_rate(actor, cfg, 0.0, cfg.final_eval_episodes, seed=20_000)}
+        final = {"righted": righting_rate(actor, cfg, cfg.final_eval_episodes)}
     else:
         final = {d: success_rate(actor, cfg, d, cfg.final_eval_episodes, seed=20_000)
                  for d in (0.5, 1.0, 1.5) if d <= cfg.max_goal_end}  # not past the distance it was trained to
@@ -164,8 +164,9 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
                     f"{best['flips']} flips", maze_curve=maze)
     save_checkpoint(checkpoint_path, weights, meta)
     for path in (out_dir / "success_curve.png", checkpoint_path.with_suffix(".png")):  # the second ships beside it
-        plot_curve(curve, path, f"{cfg.env}: " + ("held-out tipping states righted" if cfg.task == "right"
-                                                  else "success at 1 cell"), maze)
+        righting = cfg.task == "right"
+        plot_curve(curve, path, f"{cfg.env}: " + ("held-out tipping states righted" if righting else "success at 1 cell"),
+                   maze, "held-out tipping states" if righting else "arena, goal at 1 cell")
     return meta
 
 
@@ -227,8 +228,10 @@ def _load_normalizer(norm: Any, path: Path) -> None:
         norm.ret_rms.mean, norm.ret_rms.var, norm.ret_rms.count = z["ret_mean"], z["ret_var"], float(z["ret_count"])
 
 
-def plot_curve(curve: list[tuple[int, float]], path: Path, title: str, maze: list[dict[str, Any]] = ()) -> None:
-    """Arena success at 1 cell over training and, when evaluated, maze success of each snapshot."""
+def plot_curve(curve: list[tuple[int, float]], path: Path, title: str, maze: list[dict[str, Any]] = (),
+               label: str = "arena, goal at 1 cell") -> None:
+    """The periodic success (``label``: arena success at 1 cell, or held-out tipping states righted)
+    over training and, when evaluated, maze success of each snapshot."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -237,7 +240,7 @@ def plot_curve(curve: list[tuple[int, float]], path: Path, title: str, maze: lis
     fig, ax = plt.subplots(figsize=(5, 3))
     if curve:
         xs, ys = zip(*curve)
-        ax.plot(xs, ys, marker="o", label="held-out tipping states" if "righted" in title else "arena, goal at 1 cell")
+        ax.plot(xs, ys, marker="o", label=label)
     if maze:
         ax.plot([m["steps"] for m in maze], [m["reached"] / m["runs"] for m in maze], marker="s",
                 label="AntMaze U, InK-D* (every class)")

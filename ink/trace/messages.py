@@ -65,11 +65,12 @@ class Event(StrEnum):
 ENDINGS = (Event.REACHED, Event.BUMP, Event.STALLED, Event.TIMEOUT, Event.FAILED)
 
 
-class MonitorEvent(msgspec.Struct, forbid_unknown_fields=True, array_like=True, frozen=True, omit_defaults=True):
+class MonitorEvent(msgspec.Struct, forbid_unknown_fields=True, array_like=True, frozen=True):
     """A monitor report and its cell (the wall's, for a bump): the one event type of the low
-    level, the monitor, the agent and the trace (``["bump", [x, y]]`` in JSON). ``at``: the
+    level, the monitor, the agent and the trace (``["bump", [x, y], -1]`` in JSON). ``at``: the
     execution state it happened at, for the events that do not end the execution (``fell``,
-    ``righted``: ``["fell", [x, y], 212]``); -1 (not written) for the one that ends it, at its last state."""
+    ``righted``: ``["fell", [x, y], 212]``); -1 for the one that ends it, at its last state (traces
+    before v4 wrote ``["bump", [x, y]]``, read with -1)."""
 
     kind: Event
     cell: tuple[int, int]
