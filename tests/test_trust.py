@@ -425,6 +425,7 @@ def test_view_without_a_display_says_to_save(grid_trace):
 
 @pytest.mark.parametrize("args,needle", [
     (["ink.bench", "symbolic", "--planner", "sorb"], "'sorb' is not a map planner"),
+    (["ink.bench", "continuous", "--planner", "nope"], "'nope' is not a planner; choose from"),
     (["ink.bench", "symbolic", "--goal", "3", "3", "--worlds", "h"], "--goal 3 3: a wall in"),
     (["ink.bench", "antmaze", "--classes"], "nothing to run"),
     (["ink.bench", "continuous", "--start", "10", "10"], "--start without --goal"),
@@ -436,6 +437,18 @@ def test_bench_train_and_run_inputs_are_one_line_errors(args, needle):
     res = cli(*args, timeout=120)
     one_line_exit_2(res, needle)
     assert len(res.stderr.strip().splitlines()) <= 2
+
+
+def test_the_continuous_bench_takes_the_planners_with_their_own_loop():
+    """SoRB and fullgraph have their own loop (no map planning), yet are the continuous bench's
+    baselines: its --planner takes them, where the symbolic bench's refuses SoRB."""
+    import argparse
+
+    from ink.bench import continuous
+
+    ap = argparse.ArgumentParser()
+    continuous.add_arguments(ap)
+    assert ap.parse_args(["--planner", "dstar", "sorb", "fullgraph"]).planner == ["dstar", "sorb", "fullgraph"]
 
 
 # -- 14, 15: planners at the minimum of every numeric option; every value checked by its schema -------

@@ -33,7 +33,7 @@ import numpy as np
 
 from ink.bench import at_least_one
 from ink.config import ConfigError, group_option_names
-from ink.bench.symbolic import map_planner, takes_prior
+from ink.bench.symbolic import any_planner, takes_prior
 from ink.build import build
 from ink.compose import command, compose, list_sweep, parse_overrides
 from ink.envs.layouts import load_layout
@@ -291,7 +291,8 @@ def paired_lines(rows: list[dict[str, Any]]) -> list[str]:
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--env", default="pointenv", choices=["pointenv", "pointmaze", "antmaze"])
     ap.add_argument("--layouts", nargs="+", default=["four_rooms", "medium", "hard"])
-    ap.add_argument("--planner", nargs="+", default=["dstar"], type=map_planner, metavar="PLANNER")
+    ap.add_argument("--planner", nargs="+", default=["dstar"], type=any_planner, metavar="PLANNER",
+                    help="registered planners (sorb and fullgraph included) or module:Class paths")
     ap.add_argument("--lowlevel", choices=group_option_names("lowlevel"), help="default: the env's (conf/)")
     ap.add_argument("--seeds", type=at_least_one, default=5, help="runs per pair, seeds 1000 i + pair")
     ap.add_argument("--pairs", type=at_least_one, default=10, help="random start-goal pairs")

@@ -142,16 +142,28 @@ def format_table(rows: list[Row]) -> str:
 
 #: the planners this bench runs: those that plan on the knowledge map (SoRB plans over its replay buffer)
 def map_planner(name: str) -> str:
-    """argparse's type of ``--planner``: a registered map planner (a plug-in's too) or a module:Class path."""
-    from ink.plugins import PluginError, is_map_planner, map_planners
+    """argparse's type of ``--planner`` on the symbolic grids: a registered map planner (a
+    plug-in's too) or a module:Class path."""
+    return _planner_arg(name, maps_only=True)
+
+
+def any_planner(name: str) -> str:
+    """argparse's type of ``--planner`` on the continuous mazes: any registered planner, those with
+    their own loop (SoRB) too, or a module:Class path."""
+    return _planner_arg(name, maps_only=False)
+
+
+def _planner_arg(name: str, maps_only: bool) -> str:
+    from ink.plugins import PluginError, is_map_planner, map_planners, registered
 
     try:
-        if is_map_planner(name):
+        if is_map_planner(name) or (not maps_only and name in registered()):
             return name
     except PluginError as exc:  # a module:Class path that does not import
         raise argparse.ArgumentTypeError(str(exc)) from None
-    raise argparse.ArgumentTypeError(f"{name!r} is not a map planner; choose from {', '.join(map_planners())} "
-                                     "or give a module:Class path")
+    names = map_planners() if maps_only else sorted(registered())
+    raise argparse.ArgumentTypeError(f"{name!r} is not a {'map ' if maps_only else ''}planner; choose from "
+                                     f"{', '.join(names)} or give a module:Class path")
 
 
 
