@@ -176,7 +176,7 @@ def build_lowlevel(lc: Any, ec: C.MazeEnvConf, env: Any, seeds: Seeds) -> tuple[
         raise C.ConfigError(str(exc)) from None
     controller, checkpoint = plugin.build(lc, LowLevelTask(env, ec, seeds))
     ex = ec.executor
-    return MonitoredExecutor(controller, lc.radius, ex.stall_steps, ex.budget, ex.min_progress), checkpoint
+    return MonitoredExecutor(controller, lc.radius, ex.stall_steps, ex.budget, ex.min_progress, ex.handover), checkpoint
 
 
 def build_planner(pc: Any, env_name: str, shape: tuple[int, int], start: Cell, goal: Cell, seed: int,
@@ -188,8 +188,8 @@ def build_planner(pc: Any, env_name: str, shape: tuple[int, int], start: Cell, g
     ``subgoals`` and ``clearance`` fields) the subgoals move along the planner's path within ``reach``
     knowledge cells (the low level's; 1 on the grid, whose low level moves one cell)."""
     rule = getattr(pc, "subgoals", "cell")
-    if rule == "line_of_sight" and env_name == "grid":
-        raise C.ConfigError("planner.subgoals=line_of_sight: the grid's low level moves one cell at a time; use it on "
+    if rule != "cell" and env_name == "grid":
+        raise C.ConfigError(f"planner.subgoals={rule}: the grid's low level moves one cell at a time; use it on "
                             "env=pointenv, pointmaze or antmaze (or planner.subgoals=cell)")
     name = getattr(pc, "belief", None)
 
@@ -198,7 +198,7 @@ def build_planner(pc: Any, env_name: str, shape: tuple[int, int], start: Cell, g
 
     task = Task(env_name, tuple(shape), start, goal, seed, reach, prior=functools.cache(prior), progress=search_progress)
     planner = planner_for(pc, task)
-    return LineOfSight(planner, reach, pc.clearance) if rule == "line_of_sight" else planner
+    return LineOfSight(planner, reach, pc.clearance, rule) if rule != "cell" else planner
 
 
 def prior_belief(name: str, env_name: str, shape: tuple[int, int], start: Cell, goal: Cell) -> Any:

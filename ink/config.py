@@ -55,8 +55,12 @@ def _prior(name: str) -> bool:
     return name in PRIORS or Path(name).is_file()
 
 
+#: planner.subgoals (ink.planners.subgoals)
+SUBGOAL_RULES = ("cell", "line_of_sight", "polyline", "shortest")
+
+
 def _subgoal_rule(subgoals: str, clearance: float) -> None:
-    _check(subgoals in ("cell", "line_of_sight"), "planner.subgoals", f"use cell or line_of_sight, got {subgoals!r}")
+    _check(subgoals in SUBGOAL_RULES, "planner.subgoals", f"use {', '.join(SUBGOAL_RULES)}, got {subgoals!r}")
     _check(0 <= clearance < 1, "planner.clearance", f"must be in [0, 1) cells, got {clearance}")
 
 
@@ -211,8 +215,12 @@ class ExecutorConf:
     budget: int = MISSING
     stall_steps: int = MISSING
     min_progress: float = MISSING  # cells: nearer the subgoal than the best so far by less is no progress
+    handover: float = 0.0  # cells: a subgoal on the way (not the goal) counts as reached this near its centre,
+    #                        and the next is handed over without stopping; 0: at lowlevel.radius, as the goal
 
     def __post_init__(self) -> None:
+        _check(0 <= self.handover < 0.5, "env.executor.handover",
+               f"must be >= 0 and < 0.5 cells (inside the subgoal's cell), got {self.handover}")
         _check(self.budget >= 1, "env.executor.budget", f"must be >= 1 step, got {self.budget}")
         _check(self.stall_steps >= 1, "env.executor.stall_steps", f"must be >= 1 step, got {self.stall_steps}")
         _check(self.min_progress >= 0, "env.executor.min_progress", f"must be >= 0 cells, got {self.min_progress}")

@@ -74,7 +74,15 @@ class Frame:
 
     def center(self, cells: Any) -> np.ndarray:
         c = np.asarray(cells, dtype=float).reshape(-1, 2)
-        return self.flip(self.origin + (c + 0.5) * self.size)
+        return self.point(c + 0.5)
+
+    def point(self, p: Any) -> np.ndarray:
+        """Points in knowledge-cell units (a subgoal's ``target``; cell centres are ``(x + 0.5, y + 0.5)``)."""
+        return self.flip(self.origin + np.asarray(p, dtype=float).reshape(-1, 2) * self.size)
+
+    def aim(self, m: Any) -> np.ndarray:
+        """Where a subgoal's execution drove: its ``target`` point (planner.subgoals=polyline), else its cell's centre."""
+        return self.center([m.cell]) if m.target is None else self.point([m.target])
 
     def positions(self, flat: list[float]) -> np.ndarray:
         p = np.asarray(flat, dtype=float).reshape(-1, 2)
@@ -280,13 +288,14 @@ def log_trace(rec: Recorded, rr_rec: Any, prefix: str = "") -> None:
                 rr_rec.log(f"{prefix}/plots/goal_samples", rr.Scalars(float(m.samples)))
                 trajectory(m.goal_index, faded=True)
         elif isinstance(m, Subgoal):
-            rr_rec.log(f"{prefix}/map/subgoal", rr.Points2D(frame.center([m.cell]), radii=frame.size * 0.15,
+            rr_rec.log(f"{prefix}/map/subgoal", rr.Points2D(frame.aim(m), radii=frame.size * 0.15,
                                                              colors=[(255, 255, 255)]))
             if m.path is not None:
                 rr_rec.log(f"{prefix}/map/plan", rr.LineStrips2D([frame.center(m.path)], colors=[(255, 255, 255, 160)],
                                                                   radii=frame.size * 0.04))
             if m.crossed:  # a straight move past the next cell (planner.subgoals=line_of_sight)
-                rr_rec.log(f"{prefix}/map/straight", rr.LineStrips2D([frame.center([m.from_cell, m.cell])], radii=frame.size * 0.05,
+                rr_rec.log(f"{prefix}/map/straight", rr.LineStrips2D([np.concatenate([frame.center([m.from_cell]), frame.aim(m)])],
+                                                                      radii=frame.size * 0.05,
                                                                       colors=[STRAIGHT_C]))
             for name, value in (("belief_size", m.belief_size), ("expected_cost", m.expected_cost),
                                 ("planning_seconds", m.seconds)):

@@ -56,6 +56,16 @@ def test_a_bump_is_drawn_at_its_wall_a_failure_where_the_body_was():
         assert np.array_equal(event_place(kind, (2, 1), body, frame), body)
 
 
+def test_a_subgoal_is_drawn_where_its_execution_drove():
+    from types import SimpleNamespace
+
+    frame = Frame(load(GOLDEN / "pointenv-dstar.mcap").world)  # 2 world units a cell, y negated
+    centre = SimpleNamespace(cell=[3, 4], target=None)
+    point = SimpleNamespace(cell=[3, 4], target=[3.875, 4.5])  # planner.subgoals=polyline: 3/8 of a leg past the centre
+    assert np.allclose(frame.aim(centre), [[7.0, -9.0]])
+    assert np.allclose(frame.aim(point), [[7.75, -9.0]])
+
+
 def test_the_edges_carry_cell_coordinates():
     frame = Frame(load(GOLDEN / "pointenv-dstar.mcap").world)  # 11 x 11 knowledge cells
     where, labels = coordinate_labels(frame)

@@ -151,6 +151,29 @@ def one_run(overrides: list[str], trace: Path | None = None) -> RunResult:
     return RunResult(results, tally.explored, str(cfg.lowlevel.name), tally.lowest_up, tally.falls, tally.righted)
 
 
+def run_floor(overrides: list[str]) -> int | None:
+    """The physical floor of the point-env run ``python -m ink.run OVERRIDES`` (:func:`floor_of`)."""
+    cfg = compose(overrides)
+    return floor_of(cfg, tuple(cfg.env.start), tuple(cfg.env.goal))
+
+
+def floor_of(cfg: Any, start: tuple[int, int], goal: tuple[int, int]) -> int | None:
+    """The physical floor of a point-env run of config ``cfg`` from ``start`` to ``goal``
+    (knowledge cells; :mod:`ink.envs.floor`): the fewest steps a perfect controller takes from the
+    start's centre to within the executor's radius (``lowlevel.radius``) of the goal's; ``None`` on
+    the other envs (their dynamics have no such bound here)."""
+    from ink.envs.abstraction import Abstraction
+    from ink.envs.floor import chebyshev_length, floor_steps
+
+    if cfg.env.name != "pointenv":
+        return None
+    layout = load_layout(str(cfg.env.layout))
+    ab = Abstraction(layout.shape, float(cfg.env.resize), (0.0, 0.0), int(cfg.env.resolution))
+    length = chebyshev_length(layout.walls, int(cfg.env.resize), tuple(ab.center(start)), tuple(ab.center(goal)),
+                              per_unit=2 * int(cfg.env.resolution))
+    return floor_steps(length, float(cfg.lowlevel.radius) * ab.cell_size)
+
+
 def plan_layout(env_name: str, layout: str, planner: str, seeds: int, n_pairs: int, goals: int,
                 extra: list[str], fixed: tuple[tuple[int, int], tuple[int, int]] | None = None,
                 traces: Path | None = None, prior: str | None = None, seed0: int = 0,
@@ -186,10 +209,14 @@ def assemble_row(env_name: str, layout: str, planner: str, goals: int, prior: st
     first, first_reached, after, seconds, runs, training = [], [], [], [], [], []
     outcomes: dict[str, int] = {}
     lowlevel = ""
+    cfg = compose(planned[0]["overrides"]) if planned else None  # the row's runs differ only in pair and seed
+    floors, first_floors, after_floors = [], [], []  # the physical floor of each run's pair (point env)
     for run, res in zip(planned, done):
         results, explored, lowlevel = res.goals, res.explored, res.lowlevel
         training.append(explored)
         r = results[0]
+        floor = floor_of(cfg, tuple(r.start), tuple(r.goal)) if r.outcome != Outcome.ERROR else None
+        floors.append(floor)
         seconds.append(r.seconds)
         first.append(r.samples)
         if r.reached:
@@ -198,11 +225,14 @@ def assemble_row(env_name: str, layout: str, planner: str, goals: int, prior: st
         revisit = results[-1] if goals and len(results) == goals + 2 else None
         if revisit is not None:
             after.append(revisit.samples)
+            after_floors.append(floor)
+        if r.reached:
+            first_floors.append(floor)
         trace = run["trace"]
         runs.append({"command": command(run["overrides"]), "outcome": r.outcome, "first_goal_samples": r.samples,
                      "after_goals_samples": revisit.samples if revisit else None,
                      "training_samples": explored, "goal_samples": [g.samples for g in results],
-                     "lowest_up": res.lowest_up, "falls": res.falls, "righted": res.righted,
+                     "floor": floor, "lowest_up": res.lowest_up, "falls": res.falls, "righted": res.righted,
                      "trace": str(trace) if trace is not None else None})
     return {"env": env_name, "layout": layout, "planner": planner, "lowlevel": lowlevel, "runs": len(first),
             "reached_first": len(first_reached), "outcomes_first": outcomes, "first_goal_samples_mean": float(np.mean(first)),
@@ -213,6 +243,11 @@ def assemble_row(env_name: str, layout: str, planner: str, goals: int, prior: st
             "after_goals_samples_std": float(np.std(after)) if after else None, "goals": goals,
             "after_goals_runs": len(after),  # runs that reached every goal and so have an "after N goals" figure
             "seconds_per_first_goal": float(np.mean(seconds)),
+            # the physical floor (point env, ink.envs.floor): its mean over the row's runs, and each figure's
+            # ratio of means to it over the runs that figure averages (None off the point env)
+            "floor_mean": _mean_or_none(floors),
+            "reached_floor_ratio": _ratio(first_reached, first_floors),
+            "after_goals_floor_ratio": _ratio(after, after_floors),
             "prior": prior,
             "training_samples_mean": float(np.mean(training)) if planner in NON_INK else None,
             "paper_first": (PAPER_W3.get(planner) if prior is not None
@@ -224,6 +259,16 @@ def assemble_row(env_name: str, layout: str, planner: str, goals: int, prior: st
             "paper_training": ((PAPER_RGL_TRAIN if planner in NON_INK else PAPER_INK_75).get(layout)
                                if env_name == "pointenv" and prior is None else None),
             "overrides": extra, "run_details": runs}
+
+
+def _mean_or_none(values: list[int | None]) -> float | None:
+    return float(np.mean(values)) if values and all(v is not None for v in values) else None
+
+
+def _ratio(samples: list[int], floors: list[int | None]) -> float | None:
+    """Mean samples over the mean floor of the same runs (None without a floor or a run)."""
+    f = _mean_or_none(floors)
+    return float(np.mean(samples)) / f if f else None
 
 
 def sweep_runs(overrides: list[list[str]], launcher: str, launcher_set: list[str],
@@ -411,7 +456,7 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
                 rows.append(run_layout(args.env, lay, p, args.seeds, args.pairs, args.goals, common + per_planner[p],
                                        fixed, args.traces, bar, args.prior, min_distance=args.min_distance))
     head = (f"{'planner':<8} {'layout':<11} {'runs':>4} {'reached':>7} {'first goal':>16} {'(reached only)':>16} "
-            f"{'paper':>7} {'after N goals':>15} {'paper':>6}")
+            f"{'paper':>7} {'after N goals':>15} {'paper':>6} {'floor':>6} {'x floor':>11}")
     print(head)
     print("-" * len(head))
     for r in rows:
@@ -419,17 +464,22 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
                  f"{r['after_goals_samples_mean']:.1f} +- {r['after_goals_samples_std']:.1f}"
                  + (f" ({r['after_goals_runs']}/{r['runs']})" if r["after_goals_runs"] < r["runs"] else ""))
         pf = f"{r['paper_first']}" if r["paper_first"] is not None else "-"
+        fl = f"{r['floor_mean']:.1f}" if r["floor_mean"] is not None else "-"
+        ratios = "/".join(f"{x:.2f}" if x is not None else "-" for x in (r["reached_floor_ratio"], r["after_goals_floor_ratio"]))
+        ratios = "-" if r["floor_mean"] is None else ratios
         pa = f"{r['paper_after']}" if r["paper_after"] is not None else "-"
         only = (f"{r['reached_samples_mean']:.1f} +- {r['reached_samples_std']:.1f}"
                 if r["reached_samples_mean"] is not None else "-")
         print(f"{r['planner']:<8} {r['layout']:<11} {r['runs']:>4} {r['reached_first']:>7} "
               f"{r['first_goal_samples_mean']:>7.1f} +- {r['first_goal_samples_std']:<6.1f} {only:>16} {pf:>7} "
-              f"{after:>15} {pa:>6}")
+              f"{after:>15} {pa:>6} {fl:>6} {ratios:>11}")
     for r in rows:
         if r["training_samples_mean"] is not None:
             print(f"{r['planner']} {r['layout']}: exploration (phase 1) {r['training_samples_mean']:.1f} samples")
     if args.env == "pointenv":
         print("paper, RGL from scratch (samples):", PAPER_RGL, "after training:", PAPER_RGL_AFTER)
+        print("floor: the fewest steps a perfect controller could take for each run's pair (ink/envs/floor.py), mean "
+              "over the runs; x floor: the reached first goals' and the after-N-goals' mean samples over it")
     for line in paired_lines(rows):
         print(line)
     if args.plot:

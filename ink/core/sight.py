@@ -54,9 +54,16 @@ def _swept(a: Cell, b: Cell, clearance: float) -> np.ndarray:
     """The cells ``[n, 2]`` (x, y; off any grid too) that a straight move from the centre of ``a``
     to the centre of ``b`` sweeps, in the order the move passes them (by the projection of their
     centres on it)."""
-    p, q = np.array(a, dtype=np.float64) + 0.5, np.array(b, dtype=np.float64) + 0.5
+    return _swept_between(np.array(a, dtype=np.float64) + 0.5, np.array(b, dtype=np.float64) + 0.5, clearance)
+
+
+def _swept_between(p: np.ndarray, q: np.ndarray, clearance: float) -> np.ndarray:
+    """:func:`_swept` between two points ``p``, ``q`` of the grid (cell units: the centre of cell
+    ``(x, y)`` is ``(x + 0.5, y + 0.5)``)."""
     m = int(np.ceil(clearance)) + 1
-    ys, xs = np.mgrid[min(a[1], b[1]) - m:max(a[1], b[1]) + m + 1, min(a[0], b[0]) - m:max(a[0], b[0]) + m + 1]
+    lo_x, hi_x = int(np.floor(min(p[0], q[0]))), int(np.floor(max(p[0], q[0])))
+    lo_y, hi_y = int(np.floor(min(p[1], q[1]))), int(np.floor(max(p[1], q[1])))
+    ys, xs = np.mgrid[lo_y - m:hi_y + m + 1, lo_x - m:hi_x + m + 1]
     lo = np.stack([xs.ravel(), ys.ravel()], 1)
     near = lo[segment_square_distance(p, q, lo) <= clearance + 1e-9]
     d = q - p
@@ -86,6 +93,100 @@ def in_sight(cells: np.ndarray, a: Cell, b: Cell, clearance: float) -> bool:
     return bool(_on_grid(swept, cells.shape).all() and (cells[swept[:, 1], swept[:, 0]] == FREE).all())
 
 
+def swept_between(a: Cell, q: np.ndarray, shape: tuple[int, int]) -> list[Cell]:
+    """:func:`swept_cells` from the centre of ``a`` to the point ``q`` (cell units), no clearance."""
+    swept = _swept_between(np.array(a, dtype=np.float64) + 0.5, np.asarray(q, dtype=np.float64), 0.0)
+    return [(int(x), int(y)) for x, y in swept[_on_grid(swept, shape)]]
+
+
+def point_in_sight(cells: np.ndarray, a: Cell, q: np.ndarray, clearance: float) -> bool:
+    """:func:`in_sight` from the centre of ``a`` to the point ``q`` (cell units)."""
+    swept = _swept_between(np.array(a, dtype=np.float64) + 0.5, np.asarray(q, dtype=np.float64), clearance)
+    return bool(_on_grid(swept, cells.shape).all() and (cells[swept[:, 1], swept[:, 0]] == FREE).all())
+
+
+def farthest_point_in_sight(cells: np.ndarray, path: Sequence[Cell], reach: float, clearance: float,
+                            steps: int = 8) -> tuple[int, np.ndarray | None]:
+    """The farthest point of the path's polyline (centre to centre) that a straight move from the
+    centre of ``path[0]`` reaches in sight and within ``reach``: the cell index of
+    :func:`farthest_in_sight`, and a point (cell units) on the polyline's next leg beyond that
+    cell, at the largest of ``1 / steps, 2 / steps, ...`` of the leg (short of its middle's cell
+    edge) that is in sight and in reach; ``None`` when no point beyond the cell is (or the cell is
+    the path's end). The point lies in the cell ``cell_at(path, i, point)`` names."""
+    i = farthest_in_sight(cells, path, reach, clearance)
+    if i == 0 or i >= len(path) - 1:
+        return i, None
+    a, b = np.array(path[i], dtype=np.float64) + 0.5, np.array(path[i + 1], dtype=np.float64) + 0.5
+    start = np.array(path[0], dtype=np.float64) + 0.5
+    for k in range(steps - 1, 0, -1):
+        f = k / steps
+        if f == 0.5:  # on the two cells' shared edge: which cell it is in is a matter of rounding
+            continue
+        q = a + f * (b - a)
+        if np.linalg.norm(q - start) <= reach + 1e-9 and point_in_sight(cells, path[0], q, clearance):
+            return i, q
+    return i, None
+
+
+def farthest_on_shortest(cells: np.ndarray, path: Sequence[Cell], reach: float, clearance: float,
+                         steps: int = 8) -> tuple[Cell, np.ndarray | None] | None:
+    """Like :func:`farthest_point_in_sight`, over every shortest path rather than the one planned.
+
+    ``path`` runs from the agent's cell to the goal on the knowledge grid ``cells`` with unknown
+    cells passable (as D* Lite and A* plan). When it is a shortest such path, the cells on *some*
+    shortest path are those whose distances from both ends add up to its length; of those known
+    free, in sight and within ``reach``, the one nearest the goal (the farthest along) is the
+    subgoal, and then, as the polyline rule does, the farthest point in sight of a leg from it to a
+    next cell on a shortest path. Returns ``(cell, point or None)``, or ``None`` when ``path`` is
+    not a shortest path (a planner probing for walls, BWTS) or no cell beyond the next is in sight."""
+    from ink.core.grid import WALL
+    from ink.core.search import distance_field
+
+    start, goal = tuple(path[0]), tuple(path[-1])
+    walls = cells == WALL
+    from_start, to_goal = distance_field(walls, start), distance_field(walls, goal)
+    n = int(to_goal[start[1], start[0]])
+    if n != len(path) - 1 or n < 2:
+        return None
+    on = (from_start + to_goal == n) & (cells == FREE)
+    ys, xs = np.nonzero(on & (from_start >= 2))
+    near = np.hypot(xs - start[0], ys - start[1]) <= reach + 1e-9
+    order = np.lexsort((-np.hypot(xs - start[0], ys - start[1]), to_goal[ys, xs]))  # nearest the goal, then farther
+    best = next(((int(xs[k]), int(ys[k])) for k in order if near[k] and in_sight(cells, start, (int(xs[k]), int(ys[k])),
+                                                                                 clearance)), None)
+    if best is None:
+        return None
+    if best == goal:
+        return best, None
+    start_c = np.array(start, dtype=np.float64) + 0.5
+    a = np.array(best, dtype=np.float64) + 0.5
+    points = []
+    for dx, dy in ((0, 1), (1, 0), (0, -1), (-1, 0)):  # the legs on to a next cell of a shortest path
+        nxt = (best[0] + dx, best[1] + dy)
+        if not (0 <= nxt[0] < cells.shape[1] and 0 <= nxt[1] < cells.shape[0]) or not on[nxt[1], nxt[0]]:
+            continue
+        if to_goal[nxt[1], nxt[0]] != to_goal[best[1], best[0]] - 1:
+            continue
+        for k in range(steps - 1, 0, -1):
+            if 2 * k == steps:  # on the shared edge (see farthest_point_in_sight)
+                continue
+            q = a + (k / steps) * (np.array(nxt, dtype=np.float64) + 0.5 - a)
+            if np.linalg.norm(q - start_c) <= reach + 1e-9 and point_in_sight(cells, start, q, clearance):
+                points.append((k / steps, tuple(nxt), q))
+                break
+    if not points:
+        return best, None
+    f, nxt, q = max(points, key=lambda t: t[0])
+    return (best if f < 0.5 else nxt), q
+
+
+def cell_at(path: Sequence[Cell], i: int, point: np.ndarray) -> Cell:
+    """The cell of ``path[i]`` and ``path[i + 1]`` that a point on the leg between their centres lies in."""
+    a = np.array(path[i], dtype=np.float64) + 0.5
+    b = np.array(path[i + 1], dtype=np.float64) + 0.5
+    return tuple(path[i]) if np.linalg.norm(point - a) < np.linalg.norm(point - b) else tuple(path[i + 1])
+
+
 def farthest_in_sight(cells: np.ndarray, path: Sequence[Cell], reach: float, clearance: float) -> int:
     """The index in ``path`` (``path[0]``: the agent's cell) of the farthest cell that a straight
     move from ``path[0]`` reaches in sight and within ``reach`` cells (centre to centre); 1 (the
@@ -100,4 +201,5 @@ def farthest_in_sight(cells: np.ndarray, path: Sequence[Cell], reach: float, cle
     return 1
 
 
-__all__ = ["farthest_in_sight", "in_sight", "segment_square_distance", "swept_cells"]
+__all__ = ["cell_at", "farthest_in_sight", "farthest_on_shortest", "farthest_point_in_sight", "in_sight", "point_in_sight",
+           "segment_square_distance", "swept_between", "swept_cells"]

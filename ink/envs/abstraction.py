@@ -44,8 +44,11 @@ class Abstraction:
 
     def center(self, cell: Cell) -> np.ndarray:
         """World position of a knowledge-map cell's centre."""
-        return np.array([self.origin[0] + (cell[0] + 0.5) * self.cell_size,
-                         self.origin[1] + (cell[1] + 0.5) * self.cell_size])
+        return self.point((cell[0] + 0.5, cell[1] + 0.5))
+
+    def point(self, p: tuple[float, float]) -> np.ndarray:
+        """World position of a point in knowledge-map cell units (cell ``(x, y)`` spans ``[x, x+1] x [y, y+1]``)."""
+        return np.array([self.origin[0] + p[0] * self.cell_size, self.origin[1] + p[1] * self.cell_size])
 
     def refine(self, walls: np.ndarray) -> np.ndarray:
         """Maze walls at the knowledge map's resolution."""

@@ -41,8 +41,11 @@ def discard(_: Any) -> None:
 class LowLevel(Protocol):
     name: str
 
-    def execute(self, env: Any, obs: np.ndarray, subgoal: Cell,
-                known: GridMap | None = None) -> tuple[np.ndarray, Execution]: ...
+    def execute(self, env: Any, obs: np.ndarray, subgoal: Cell, known: GridMap | None = None,
+                final: bool = True, target: tuple[float, float] | None = None) -> tuple[np.ndarray, Execution]:
+        """Execute one subgoal; ``final``: it is the goal (a subgoal on the way may be handed over
+        early); ``target``: a point in the subgoal's cell (knowledge-cell units) to drive to instead
+        of its centre (``Decision.target``; a low level that moves by cells ignores it)."""
 
 
 @dataclass
@@ -151,7 +154,8 @@ class Agent:
                 check_decision(planner.name, knowledge, cell, decision)  # a plug-in's bug is named, never executed
                 seconds = time.perf_counter() - t0
                 planning += seconds
-                obs, ex = self.lowlevel.execute(env, obs, decision.subgoal, knowledge)
+                obs, ex = self.lowlevel.execute(env, obs, decision.subgoal, knowledge, final=decision.subgoal == goal,
+                                                target=decision.target)
                 emit(subgoal_message(self.t, goal_index, ep.steps, cell, decision, planner.name, seconds,
                                      self._new_path(cell, decision.path), ex))
                 self.t += max(ex.samples, 1)
@@ -193,4 +197,5 @@ def subgoal_message(step: int, goal_index: int, index: int, cell: Cell, decision
                    list(ex.events), flat_rounded(ex.positions),
                    decision.belief_size, decision.expected_cost, decision.work, path, decision.strategy,
                    flat.get("orientation"), flat.get("joints"),
-                   None if decision.crossed is None else [list(c) for c in decision.crossed])
+                   None if decision.crossed is None else [list(c) for c in decision.crossed],
+                   None if decision.target is None else [round(float(v), 6) for v in decision.target])

@@ -89,27 +89,39 @@ class MonitoredExecutor:
     """
 
     def __init__(self, controller: Controller, radius: float, stall_steps: int, budget: int,
-                 min_progress: float) -> None:
+                 min_progress: float, handover: float = 0.0) -> None:
+        """``radius``: cells from the centre at which a subgoal is reached; ``handover`` (cells, 0:
+        off): a subgoal on the way to the goal is reached already this near, so the next one is
+        handed over without the agent slowing down for this one (the goal keeps ``radius``)."""
         self.controller = controller
         self.name = controller.name
         self.radius, self.stall_steps, self.budget, self.min_progress = radius, stall_steps, budget, min_progress
+        self.handover = handover
         self.recovery: Recovery | None = getattr(controller, "recovery", None)
         self.fallen_for: int | None = None  # steps the recovery has had the body (None: it stands), across executions
         self.held = 0  # steps the recovering body has stood in a row
 
-    def execute(self, env: MazeEnv, obs: np.ndarray, subgoal: Cell,
-                known: GridMap | None = None) -> tuple[np.ndarray, Execution]:
-        """Drive toward ``subgoal``; with the knowledge map ``known``, brushing a wall that is already
-        known (the ant's legs along a corridor side) is not news and does not end the execution."""
-        return self.execute_to(env, obs, env.abstraction.center(subgoal), subgoal, known)
+    def execute(self, env: MazeEnv, obs: np.ndarray, subgoal: Cell, known: GridMap | None = None,
+                final: bool = True, target: tuple[float, float] | None = None) -> tuple[np.ndarray, Execution]:
+        """Drive toward ``subgoal`` (its centre, or the point ``target`` in it, knowledge-cell units);
+        with the knowledge map ``known``, brushing a wall that is already known (the ant's legs along
+        a corridor side) is not news and does not end the execution. ``final``: the subgoal is the
+        goal (otherwise ``handover`` applies)."""
+        ab = env.abstraction
+        aim = ab.center(subgoal) if target is None else ab.point(target)
+        early = not final and self.handover > 0
+        return self.execute_to(env, obs, aim, subgoal, known, early, in_cell=early or target is not None)
 
     def execute_to(self, env: MazeEnv, obs: np.ndarray, target: np.ndarray, subgoal: Cell,
-                   known: GridMap | None = None) -> tuple[np.ndarray, Execution]:
+                   known: GridMap | None = None, early: bool = False,
+                   in_cell: bool = False) -> tuple[np.ndarray, Execution]:
         """Drive toward the world position ``target`` (``subgoal``: the cell its events name), e.g. a
-        state waypoint of ``planner=sorb``; the same monitor as :meth:`execute`."""
+        state waypoint of ``planner=sorb``; the same monitor as :meth:`execute`. ``early``: reached
+        within ``handover`` cells rather than ``radius``; ``in_cell``: reached only inside ``subgoal``
+        (a target off the cell's centre, or a hand-over radius, may reach past its edge)."""
         ab = env.abstraction
         target = np.asarray(target, dtype=np.float64)
-        radius = self.radius * ab.cell_size
+        radius = (max(self.radius, self.handover) if early else self.radius) * ab.cell_size
         cobs = env.controller_obs(obs)
         self.controller.start(cobs, target)
         positions, extras, passed = [], [], []
@@ -139,7 +151,7 @@ class MonitoredExecutor:
                     break
                 continue
             dist = float(np.linalg.norm(pos - target))
-            if dist <= radius:
+            if dist <= radius and (not in_cell or cell == subgoal):
                 event = MonitorEvent(Event.REACHED, subgoal)
                 break
             hit = info.get("collision")

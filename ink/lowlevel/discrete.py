@@ -19,8 +19,8 @@ class DiscreteMove:
 
     name = "discrete"
 
-    def execute(self, env: GridEnv, obs: np.ndarray, subgoal: Cell,
-                known: GridMap | None = None) -> tuple[np.ndarray, Execution]:
+    def execute(self, env: GridEnv, obs: np.ndarray, subgoal: Cell, known: GridMap | None = None,
+                final: bool = True, target: tuple[float, float] | None = None) -> tuple[np.ndarray, Execution]:
         cell = env.cell_of(obs)
         route = [subgoal] if manhattan(cell, subgoal) == 1 else straight_route(cell, subgoal, env.walls.shape)
         states, passed = [], []

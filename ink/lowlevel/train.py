@@ -16,6 +16,13 @@ from ink.config import TrainConfig
 from ink.lowlevel.arenas import arena, righting_rate, success_rate
 
 
+def final_distances(reach: float) -> list[float]:
+    """The goal distances (cells) of the final evaluation: 0.5, 1 and 1.5, then every whole cell
+    and the trained reach itself, none past the reach (the distance the curriculum ended at)."""
+    whole = [float(d) for d in range(2, int(np.floor(reach)) + 1)]
+    return sorted({d for d in (0.5, 1.0, 1.5, *whole, float(reach)) if d <= reach})
+
+
 RESUMABLE_CHANGES = ("total_steps", "eval_every", "eval_episodes", "checkpoint_every", "maze_eval_seeds")
 
 
@@ -150,7 +157,7 @@ def train(cfg: TrainConfig, out_dir: Path, checkpoint_path: Path, resume: bool =
         final = {"righted": righting_rate(actor, cfg, cfg.final_eval_episodes)}
     else:
         final = {d: success_rate(actor, cfg, d, cfg.final_eval_episodes, seed=20_000)
-                 for d in (0.5, 1.0, 1.5) if d <= cfg.max_goal_end}  # not past the distance it was trained to
+                 for d in final_distances(cfg.max_goal_end)}
     meta = {"env": cfg.env, "algo": cfg.algo, "obs_scale": arenas[0].scale, "train": asdict(cfg), "steps": int(model.num_timesteps),
             "minutes_this_run": round(minutes, 2), "success_at_distance_cells": final, "curve": curve}
     weights = actor_weights(model, cfg.algo, norm)

@@ -24,6 +24,8 @@ class Decision:
     path: list[Cell] | None = None  # path planners: the planned path from the current cell to the goal
     strategy: str | None = None  # BWTS: the rollout strategy it follows, when it follows one
     crossed: list[Cell] | None = None  # a subgoal beyond the next cell (planner.subgoals): the cells the straight move crosses
+    target: tuple[float, float] | None = None  # a point in the subgoal's cell to drive to instead of its centre
+    #   (knowledge-cell units: cell (x, y) spans [x, x + 1] x [y, y + 1]; planner.subgoals=polyline); continuous envs only
 
 
 @dataclass(frozen=True)

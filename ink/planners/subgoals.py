@@ -4,7 +4,18 @@
 - ``line_of_sight``: the farthest cell along the planned path that a straight move from the
   agent's cell reaches through cells known to be free, keeping ``planner.clearance`` cells from
   every other cell, and no farther than the low level was trained to reach
-  (:func:`ink.core.sight.farthest_in_sight`). Planning itself stays on the 4-connected graph: the
+  (:func:`ink.core.sight.farthest_in_sight`).
+- ``polyline``: as ``line_of_sight``, and then on along the path's polyline (centre to centre): the
+  farthest point of the next leg in sight and in reach, in eighths of the leg
+  (:func:`ink.core.sight.farthest_point_in_sight`); the low level drives to that point
+  (``Decision.target``), and the cell it lies in is the subgoal.
+- ``shortest``: as ``polyline``, over every shortest path rather than the one planned, when the
+  planned path is a shortest one on the map with unknown cells passable (D* Lite's and A*'s are;
+  a path that is not, such as BWTS probing for a wall, keeps the ``polyline`` rule): of the cells
+  on some shortest path, known free, in sight and in reach, the one nearest the goal
+  (:func:`ink.core.sight.farthest_on_shortest`). The cost of the plan from there is the plan's
+  less the cells skipped, so the planner's choice of path is kept, only its tie among equals
+  is taken for the straightest. Planning itself stays on the 4-connected graph: the
   planner is asked at every step as before, so bumps, knowledge updates and D* Lite's incremental
   repair are unchanged; only the subgoal handed to the low level moves along the path.
 
@@ -21,7 +32,8 @@ from __future__ import annotations
 from dataclasses import replace
 
 from ink.core.grid import Cell, GridMap
-from ink.core.sight import farthest_in_sight, swept_cells
+from ink.core.sight import (cell_at, farthest_in_sight, farthest_on_shortest, farthest_point_in_sight, swept_between,
+                            swept_cells)
 from ink.planners.base import Decision, Executed, Planner, notify
 
 
@@ -31,10 +43,13 @@ class LineOfSight:
     decision after a straight move that did not arrive (told by ``observe``, the execution's end
     cell: the next move is one cell, so a low level that cannot make a long move still gets on)."""
 
-    def __init__(self, inner: Planner, reach: float, clearance: float) -> None:
+    def __init__(self, inner: Planner, reach: float, clearance: float, rule: str = "line_of_sight") -> None:
         """``reach``: knowledge cells, centre to centre (the low level's trained reach);
-        ``clearance``: knowledge cells kept from cells not known free."""
+        ``clearance``: knowledge cells kept from cells not known free; ``rule``: ``line_of_sight``,
+        ``polyline`` (the subgoal may be a point of the path's polyline beyond the farthest cell in
+        sight, ``Decision.target``) or ``shortest`` (the same over every shortest path)."""
         self.inner, self.reach, self.clearance = inner, float(reach), float(clearance)
+        self.polyline, self.shortest = rule in ("polyline", "shortest"), rule == "shortest"
         self.name = inner.name
         self.skipped = 0  # decisions whose subgoal skipped cells of the path
         self.fell_back = 0  # decisions after a straight move that did not arrive: the next cell instead
@@ -58,7 +73,24 @@ class LineOfSight:
             return d
         if not d.path or d.path[0] != cell or len(d.path) < 3:
             return d
-        i = farthest_in_sight(knowledge.cells, d.path, self.reach, self.clearance)
+        if self.shortest:
+            found = farthest_on_shortest(knowledge.cells, d.path, self.reach, self.clearance)
+            if found is not None:
+                self.skipped += 1
+                self._straight, point = found
+                target = None if point is None else (float(point[0]), float(point[1]))
+                crossed = (swept_cells(cell, self._straight, 0.0, knowledge.shape) if point is None
+                           else swept_between(cell, point, knowledge.shape))
+                return replace(d, subgoal=self._straight, crossed=crossed, target=target)
+        if self.polyline:
+            i, point = farthest_point_in_sight(knowledge.cells, d.path, self.reach, self.clearance)
+        else:
+            i, point = farthest_in_sight(knowledge.cells, d.path, self.reach, self.clearance), None
+        if point is not None:  # a point of the leg beyond path[i]: the cell it lies in is the subgoal
+            self.skipped += 1
+            self._straight = cell_at(d.path, i, point)
+            crossed = swept_between(cell, point, knowledge.shape)
+            return replace(d, subgoal=self._straight, crossed=crossed, target=(float(point[0]), float(point[1])))
         if i <= 1:
             return d
         self.skipped += 1

@@ -20,8 +20,8 @@ from typing import ClassVar, Literal
 import msgspec
 
 #: bumped when a message changes incompatibly; readers refuse newer versions
-SCHEMA_VERSION = 4  # v4 added MonitorEvent.at and the fell / righted events; v3 added Subgoal.crossed;
-#                    older traces read as v4 (crossed: none, at: -1)
+SCHEMA_VERSION = 5  # v5 added Subgoal.target; v4 added MonitorEvent.at and the fell / righted events; v3 added
+#                    Subgoal.crossed; older traces read as v5 (crossed, target: none, at: -1)
 OLDEST_READABLE = 2
 
 
@@ -105,6 +105,7 @@ class Subgoal(Message):
     orientation: list[float] | None = None
     joints: list[float] | None = None
     crossed: list[list[int]] | None = None  # a subgoal beyond the next cell (planner.subgoals=line_of_sight): the cells crossed
+    target: list[float] | None = None  # the point in the subgoal cell driven to (planner.subgoals=polyline), cell units
 
     @property
     def samples(self) -> int:

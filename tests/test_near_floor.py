@@ -1,0 +1,175 @@
+"""The subgoal levers of issue #36: points of the path's polyline (planner.subgoals=polyline), any
+shortest path (shortest), the hand-over of a subgoal on the way (env.executor.handover), and the
+checkpoint's final evaluation out to its reach."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ink.core.grid import FREE, UNKNOWN, WALL, GridMap
+from ink.core.search import distance_field
+from ink.core.sight import (cell_at, farthest_in_sight, farthest_on_shortest, farthest_point_in_sight, in_sight,
+                            point_in_sight)
+
+
+def test_the_polyline_point_is_the_farthest_of_the_next_leg_in_reach_and_sight():
+    cells = np.full((3, 8), FREE, dtype=np.int8)
+    path = [(x, 1) for x in range(8)]
+    i, q = farthest_point_in_sight(cells, path, reach=2.5, clearance=0.1)
+    # cell 2 is 2 cells away; on the leg to cell 3 the reach allows half of it, short of the edge: 3/8
+    assert i == 2 and np.allclose(q, (2.875, 1.5)) and cell_at(path, i, q) == (2, 1)
+    assert farthest_point_in_sight(cells, path, reach=100, clearance=0.1) == (7, None), "the path's end: no leg beyond"
+    # an L-shaped path with a wall inside its corner: the leg up from the corner cell is seen only part way
+    cells = np.full((4, 4), FREE, dtype=np.int8)
+    cells[1, 1] = WALL
+    path = [(0, 0), (1, 0), (2, 0), (2, 1), (2, 2)]
+    i, q = farthest_point_in_sight(cells, path, reach=3, clearance=0.1)
+    assert i == 2 and np.allclose(q, (2.5, 0.875)), q
+    assert point_in_sight(cells, (0, 0), q, 0.1) and not point_in_sight(cells, (0, 0), (2.5, 1.125), 0.1)
+    assert cell_at(path, i, q) == (2, 0)
+
+
+def _dstar_path(cells, start, goal):
+    from ink.planners import make_planner
+
+    known = GridMap(cells.copy())
+    p = make_planner("dstar")
+    p.reset(known, start, goal)
+    return p.decide(known, start).path
+
+
+def test_the_shortest_rule_on_random_maps_keeps_to_a_shortest_path_in_sight_and_reach():
+    """Oracle: BFS from both ends. The subgoal lies on some shortest path of the optimistic map
+    (unknown passable), known free, in sight and in reach, and is never less far along than the
+    planned path's farthest cell in sight."""
+    rng = np.random.default_rng(5)
+    checked = 0
+    for _ in range(150):
+        cells = rng.choice([FREE, UNKNOWN, WALL], size=(7, 7), p=[0.75, 0.1, 0.15]).astype(np.int8)
+        free = [(int(x), int(y)) for y, x in zip(*np.nonzero(cells == FREE))]
+        s, g = (free[k] for k in rng.choice(len(free), 2, replace=False))
+        walls = cells == WALL
+        if distance_field(walls, g)[s[1], s[0]] >= 10**6:
+            continue
+        path = _dstar_path(cells, s, g)
+        found = farthest_on_shortest(cells, path, reach=2.5, clearance=0.1)
+        if found is None:
+            continue
+        cell, point = found
+        ds, dg = distance_field(walls, s), distance_field(walls, g)
+        assert ds[cell[1], cell[0]] + dg[cell[1], cell[0]] == len(path) - 1, "on a shortest path"
+        assert cells[cell[1], cell[0]] == FREE
+        if point is None:
+            assert in_sight(cells, s, cell, 0.1) and np.hypot(cell[0] - s[0], cell[1] - s[1]) <= 2.5 + 1e-9
+        else:
+            assert point_in_sight(cells, s, point, 0.1) and np.hypot(*(point - np.array(s) - 0.5)) <= 2.5 + 1e-9
+            assert cell[0] <= point[0] <= cell[0] + 1 and cell[1] <= point[1] <= cell[1] + 1, "the point is in its cell"
+        i = farthest_in_sight(cells, path, 2.5, 0.1)
+        assert dg[cell[1], cell[0]] <= dg[path[i][1], path[i][0]], "at least as far along as the planned path allows"
+        checked += 1
+    assert checked > 30
+
+
+def test_the_shortest_rule_takes_the_straightest_of_equal_paths_and_leaves_other_paths_alone():
+    cells = np.full((5, 5), FREE, dtype=np.int8)
+    path = [(0, 0), (0, 1), (0, 2), (0, 3), (1, 3), (2, 3), (3, 3)]  # up first, then right: an L
+    assert farthest_in_sight(cells, path, 2.5, 0.1) == 2  # along the L: two cells up
+    cell, point = farthest_on_shortest(cells, path, reach=2.5, clearance=0.1)
+    # cells 3 steps from the goal within 2.5: (2, 1) and (1, 2); then 3/8 of the leg on toward (2, 2)
+    assert cell == (2, 1) and np.allclose(point, (2.5, 1.875))
+    # reach 3: (3, 0) is the farthest in a straight line but (2, 2) the farthest along (4 of 6 steps)
+    cell, point = farthest_on_shortest(cells, path, reach=3.0, clearance=0.1)
+    assert cell == (2, 2) and tuple(point) in {(2.625, 2.5), (2.5, 2.625)}  # 1/8 of either leg on
+    detour = [(0, 0), (1, 0), (1, 1), (0, 1), (0, 2), (0, 3), (1, 3), (2, 3), (3, 3)]  # not a shortest path
+    assert farthest_on_shortest(cells, detour, 2.5, 0.1) is None
+
+
+def test_a_polyline_target_is_driven_to_recorded_and_replayed(tmp_path):
+    from ink.compose import compose
+    from ink.record import record
+    from ink.trace import Subgoal, read_trace
+    from replay import compare as C
+    from replay.rebuild import load
+
+    path = tmp_path / "t.mcap"
+    record(compose(["env=pointenv", "env.layout=four_rooms", "lowlevel=scripted", "env.noise=0.0", "goals=12",
+                    "revisit=true", "planner.subgoals=polyline"]), path)
+    subgoals = [r.message for r in read_trace(path).records if isinstance(r.message, Subgoal)]
+    aimed = [m for m in subgoals if m.target is not None]
+    assert aimed, "some subgoal is a point of a leg"
+    for m in aimed:
+        x, y = m.target
+        assert m.cell[0] <= x <= m.cell[0] + 1 and m.cell[1] <= y <= m.cell[1] + 1, "the point lies in its cell"
+        if m.events[-1].kind == "reached":  # ends in its cell, within lowlevel.radius (0.25 cells = 0.5) of the point
+            end = np.array(m.positions[-2:])
+            assert np.linalg.norm(end - 2 * np.array(m.target)) <= 0.5 + 1e-6 and m.end_cell == m.cell
+    rows = C.closed_loop(load(path), "dstar", [])  # replay re-plans with the recorded rule
+    assert all(r.outcome == "reached" for r in rows)
+
+
+def _executor(handover, gain=1.0):
+    from ink.lowlevel.continuous import MonitoredExecutor, ScriptedController
+
+    return MonitoredExecutor(ScriptedController(gain), 0.25, 30, 200, 0.02, handover)
+
+
+def test_a_subgoal_on_the_way_is_handed_over_early_and_the_goal_is_not():
+    from ink.envs.layouts import parse_layout
+    from ink.envs.pointenv import PointEnv
+
+    env = PointEnv(parse_layout("........\n"), resize=2, noise=0.0, substeps=10)
+    samples = {}
+    for handover, final in ((0.0, False), (0.45, False), (0.45, True)):
+        obs, _ = env.reset(seed=0, options={"start": (0, 0), "goal": (7, 0)})
+        # gain 0.5: 1 a step until 2 units short, then half the distance: 2 -> 1 -> 0.5 -> 0.25
+        obs, ex = _executor(handover, gain=0.5).execute(env, obs, (5, 0), None, final=final)
+        assert ex.events[-1].kind == "reached" and ex.cell == (5, 0), "reached, inside the subgoal's cell"
+        samples[(handover, final)] = (ex.samples, round(abs(obs[0] - 11.0), 6))
+    assert samples[(0.0, False)] == (11, 0.25), "within lowlevel.radius (0.25 cells: 0.5 units, 0.5 itself missed by rounding)"
+    assert samples[(0.45, False)] == (10, 0.5), "on the way: within the hand-over (0.45 cells: 0.9 units), a step sooner"
+    assert samples[(0.45, True)] == (11, 0.25), "the goal is not handed over"
+
+
+def test_a_point_target_is_reached_only_inside_its_cell():
+    """A point near its cell's edge: the radius around it reaches into the next cell, where the
+    agent coming from that side would stop without the in-cell rule."""
+    from ink.envs.layouts import parse_layout
+    from ink.envs.pointenv import PointEnv
+
+    env = PointEnv(parse_layout("........\n"), resize=2, noise=0.0, substeps=10)
+    obs, _ = env.reset(seed=0, options={"start": (7, 0), "goal": (0, 0)})
+    obs, ex = _executor(0.0).execute(env, obs, (5, 0), None, target=(5.875, 0.5))  # world (11.75, 1), from x = 15
+    assert ex.events[-1].kind == "reached" and ex.cell == (5, 0)
+    assert obs[0] < 12.0 and abs(obs[0] - 11.75) <= 0.5, "not at x = 12 (cell 6), 0.25 from the point"
+
+
+def test_a_hand_over_past_the_cells_edge_is_a_one_line_error():
+    import subprocess
+    import sys
+
+    res = subprocess.run([sys.executable, "-m", "ink.run", "env=pointenv", "env.executor.handover=0.5"],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert res.stderr.startswith("error: env.executor.handover: must be >= 0 and < 0.5 cells")
+
+
+def test_the_final_evaluation_goes_out_to_the_trained_reach():
+    from ink.lowlevel.train import final_distances
+
+    assert final_distances(2.5) == [0.5, 1.0, 1.5, 2.0, 2.5]
+    assert final_distances(6) == [0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0]
+    assert final_distances(1.0) == [0.5, 1.0]
+
+
+def test_the_shipped_reach_6_checkpoint_records_its_reach_and_is_line_of_sights_reach():
+    import json
+    from pathlib import Path
+
+    from ink.build import build
+    from ink.compose import compose
+
+    meta = json.loads((Path(__file__).parents[1] / "ink/lowlevel/checkpoints/pointenv_reach6.json").read_text())
+    assert meta["train"]["max_goal_end"] == 6.0 and meta["success_at_distance_cells"]["6.0"] >= 0.95
+    run = build(compose(["env=pointenv", "lowlevel.checkpoint=pointenv_reach6", "planner.subgoals=polyline"]))
+    assert run.planner.reach == 6.0
