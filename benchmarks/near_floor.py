@@ -61,8 +61,10 @@ def run(args: argparse.Namespace) -> None:
         out.with_suffix(".part").rename(out)  # only a finished bench counts as done
 
 
-def _after(row: dict) -> list[float | None]:
-    return [d["after_goals_samples"] for d in row["run_details"]]
+def write(path: str | None, rows: list[dict]) -> None:
+    if path:
+        Path(path).write_text(json.dumps(rows, indent=1))
+        print(f"wrote {path}")
 
 
 def paired(cand: dict, base: dict, key: str = "after_goals_samples") -> dict | None:
@@ -79,8 +81,9 @@ def table(args: argparse.Namespace) -> None:
         raise SystemExit(f"{args.dir}/today.json is missing: run `python benchmarks/near_floor.py run {args.dir}` first")
     sorb = {r["layout"]: r for r in json.load(open(args.sorb))} if args.sorb else {}
     out = []
-    print(f"{'layout':<11} {'configuration':<18} {'runs':>4} {'first goal':>10} {'after 75':>8} {'floor':>6} "
-          f"{'x floor':>7} {'vs today (paired, 95%)':>26} {'vs SoRB + cleanup (paired, 95%)':>34}")
+    print(f"{'layout':<11} {'configuration':<18} {'runs':>4} {'first goal':>10} {'after N':>8} {'floor':>6} "
+          f"{'x floor':>7} {'after N vs today (paired, 95%)':>32} {'first goal vs today':>26} "
+          f"{'after N vs SoRB + cleanup':>32}")
     for layout in dict.fromkeys(r["layout"] for r in rows["today"]):
         base = next(r for r in rows["today"] if r["layout"] == layout)
         for name in (n for n in CONFIGS if n in rows):
@@ -95,10 +98,11 @@ def table(args: argparse.Namespace) -> None:
                                               f"{1 + p['relative_ci'][1]:.3f}] ({p['pairs']})")
 
             ratio = r.get("after_goals_floor_ratio")
+            through = "" if r["after_goals_runs"] == r["runs"] else f" ({r['after_goals_runs']} through)"
             print(f"{layout:<11} {name:<18} {r['runs']:>4} {r['first_goal_samples_mean']:>10.1f} "
-                  f"{after if after is None else round(after, 1)!s:>8} "
+                  f"{'-' if after is None else f'{after:.1f}{through}':>8} "
                   f"{r['floor_mean'] if r['floor_mean'] is None else round(r['floor_mean'], 1)!s:>6} "
-                  f"{'-' if ratio is None else f'{ratio:.3f}':>7} {fmt(vs):>26} {fmt(vs_sorb):>34}")
+                  f"{'-' if ratio is None else f'{ratio:.3f}':>7} {fmt(vs):>32} {fmt(first_vs):>26} {fmt(vs_sorb):>32}")
             out.append({"layout": layout, "configuration": name, "overrides": CONFIGS[name], "runs": r["runs"],
                         "first_goal_samples_mean": r["first_goal_samples_mean"], "after_goals_samples_mean": after,
                         "after_goals_runs": r["after_goals_runs"], "floor_mean": r["floor_mean"],
@@ -109,9 +113,7 @@ def table(args: argparse.Namespace) -> None:
             print(f"{layout:<11} {'SoRB + cleanup':<18} {s['runs']:>4} {s['first_goal_samples_mean']:>10.1f} "
                   f"{s['after_goals_samples_mean'] if s['after_goals_samples_mean'] is None else round(s['after_goals_samples_mean'], 1)!s:>8}"
                   f" ({s['after_goals_runs']} of {s['runs']} runs through the 75 goals)")
-    if args.out:
-        Path(args.out).write_text(json.dumps(out, indent=1))
-        print(f"wrote {args.out}")
+    write(args.out, out)
     if args.plot:
         plot(out, args.plot)
         print(f"wrote {args.plot}")
@@ -165,9 +167,7 @@ def where(args: argparse.Namespace) -> None:
             print(f"{r['layout']:<11} {line['runs']} runs: floor {line['floor']:.1f}, samples {line['samples']:.1f} = floor "
                   f"+ {line['route_over_floor']:.1f} (the subgoals' route is longer than the geodesic) + "
                   f"{line['samples_over_route']:.1f} (execution over that route); {line['subgoals']:.1f} subgoals")
-    if args.out:
-        Path(args.out).write_text(json.dumps(out, indent=1))
-        print(f"wrote {args.out}")
+    write(args.out, out)
 
 
 def plot(out: list[dict], path: str) -> None:

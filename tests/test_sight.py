@@ -204,3 +204,26 @@ def test_swept_cells_come_in_the_order_the_move_passes_them(clearance):
             off = abs(float(d[0] * (c - p)[1] - d[1] * (c - p)[0])) / n  # its distance from the move's line
             keys.append((round(t, 6), round(off, 6)))
         assert keys == sorted(keys), (a, b, cells)
+
+
+def test_a_straight_move_that_did_not_arrive_is_not_tried_again_from_the_same_cell():
+    """A stall teaches the map nothing, so without memory the same straight move would be chosen
+    again each time the agent is back in that cell (PointMaze gr_medium: 360 subgoals, a step cap)."""
+    from ink.planners import make_planner
+    from ink.planners.base import Executed
+    from ink.planners.subgoals import LineOfSight
+
+    known = GridMap.unknown((1, 6))
+    for x in range(6):
+        known.set((x, 0), FREE)
+    planner = LineOfSight(make_planner("dstar"), reach=3.0, clearance=0.1)
+    planner.reset(known, (0, 0), (5, 0))
+    assert planner.decide(known, (0, 0)).subgoal == (3, 0)
+    planner.observe(Executed((3, 0), (0, 0), ("stall",)))  # stalled where it started
+    assert planner.decide(known, (0, 0)).subgoal == (1, 0)  # the next cell after a miss ...
+    planner.observe(Executed((1, 0), (0, 0), ("stall",)))  # ... and pushed back again
+    assert planner.decide(known, (0, 0)).subgoal == (1, 0), "not the straight move that failed from here"
+    planner.observe(Executed((1, 0), (1, 0), ("reached",)))
+    assert planner.decide(known, (1, 0)).subgoal == (4, 0), "from another cell straight moves go on"
+    planner.reset(known, (0, 0), (5, 0))  # a new goal forgets
+    assert planner.decide(known, (0, 0)).subgoal == (3, 0)

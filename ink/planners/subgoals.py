@@ -41,7 +41,9 @@ class LineOfSight:
     """A planner whose subgoal moves to the farthest cell of its planned path in sight; a decision
     without a path (BAMCP, exact, BWTS away from a strategy) is passed on as it is, and so is the
     decision after a straight move that did not arrive (told by ``observe``, the execution's end
-    cell: the next move is one cell, so a low level that cannot make a long move still gets on)."""
+    cell: the next move is one cell, so a low level that cannot make a long move still gets on),
+    and the decision that would repeat, from the same cell, a straight move that did not arrive
+    earlier in the goal (a stall teaches the map nothing, so it would be chosen again and again)."""
 
     def __init__(self, inner: Planner, reach: float, clearance: float, rule: str = "line_of_sight") -> None:
         """``reach``: knowledge cells, centre to centre (the low level's trained reach);
@@ -55,14 +57,19 @@ class LineOfSight:
         self.fell_back = 0  # decisions after a straight move that did not arrive: the next cell instead
         self._straight: Cell | None = None  # the subgoal of the last straight move
         self._missed = False  # the last straight move did not arrive (observe)
+        self._move: tuple | None = None  # (from cell, subgoal, target) of the last straight move
+        self._failed: set[tuple] = set()  # straight moves of this goal that did not arrive
 
     def reset(self, knowledge: GridMap, start: Cell, goal: Cell) -> None:
         self.inner.reset(knowledge, start, goal)
-        self._straight, self._missed = None, False
+        self._straight, self._missed, self._move = None, False, None
+        self._failed = set()
 
     def observe(self, executed: Executed) -> None:
         self._missed = self._straight is not None and not executed.arrived
-        self._straight = None
+        if self._missed and self._move is not None:
+            self._failed.add(self._move)
+        self._straight, self._move = None, None
         notify(self.inner, executed)
 
     def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
@@ -71,32 +78,40 @@ class LineOfSight:
         if missed:  # the low level stopped short of the last straight move (a stall, a timeout): one cell now
             self.fell_back += 1
             return d
-        if not d.path or d.path[0] != cell or len(d.path) < 3:
+        straight = self._straight_move(knowledge, cell, d)
+        if straight is None:
             return d
+        move = (cell, straight.subgoal, straight.target)
+        if move in self._failed:  # it did not arrive from here before in this goal (a stall leaves the map
+            self.fell_back += 1  # as it was, so the same move would be chosen again and again): one cell
+            return d
+        self.skipped += 1
+        self._straight, self._move = straight.subgoal, move
+        return straight
+
+    def _straight_move(self, knowledge: GridMap, cell: Cell, d: Decision) -> Decision | None:
+        """The decision with its subgoal moved along the path (or any shortest path), or None when
+        no cell beyond the next is in sight."""
+        if not d.path or d.path[0] != cell or len(d.path) < 3:
+            return None
         if self.shortest:
             found = farthest_on_shortest(knowledge.cells, d.path, self.reach, self.clearance)
             if found is not None:
-                self.skipped += 1
-                self._straight, point = found
-                target = None if point is None else (float(point[0]), float(point[1]))
-                crossed = (swept_cells(cell, self._straight, 0.0, knowledge.shape) if point is None
-                           else swept_between(cell, point, knowledge.shape))
-                return replace(d, subgoal=self._straight, crossed=crossed, target=target)
+                sub, point = found
+                if point is None:
+                    return replace(d, subgoal=sub, crossed=swept_cells(cell, sub, 0.0, knowledge.shape))
+                return replace(d, subgoal=sub, crossed=swept_between(cell, point, knowledge.shape),
+                               target=(float(point[0]), float(point[1])))
         if self.polyline:
             i, point = farthest_point_in_sight(knowledge.cells, d.path, self.reach, self.clearance)
         else:
             i, point = farthest_in_sight(knowledge.cells, d.path, self.reach, self.clearance), None
         if point is not None:  # a point of the leg beyond path[i]: the cell it lies in is the subgoal
-            self.skipped += 1
-            self._straight = cell_at(d.path, i, point)
-            crossed = swept_between(cell, point, knowledge.shape)
-            return replace(d, subgoal=self._straight, crossed=crossed, target=(float(point[0]), float(point[1])))
+            return replace(d, subgoal=cell_at(d.path, i, point), crossed=swept_between(cell, point, knowledge.shape),
+                           target=(float(point[0]), float(point[1])))
         if i <= 1:
-            return d
-        self.skipped += 1
-        self._straight = tuple(d.path[i])
-        crossed = swept_cells(cell, d.path[i], 0.0, knowledge.shape)
-        return replace(d, subgoal=self._straight, crossed=crossed)
+            return None
+        return replace(d, subgoal=tuple(d.path[i]), crossed=swept_cells(cell, d.path[i], 0.0, knowledge.shape))
 
 
 def reach_in_cells(reach: float, resolution: int) -> float:
