@@ -114,6 +114,8 @@ def table(args: argparse.Namespace) -> None:
                   f"{s['after_goals_samples_mean'] if s['after_goals_samples_mean'] is None else round(s['after_goals_samples_mean'], 1)!s:>8}"
                   f" ({s['after_goals_runs']} of {s['runs']} runs through the 75 goals)")
     write(args.out, out)
+    if args.markdown:
+        print(markdown(out, sorb))
     if args.plot:
         plot(out, args.plot)
         print(f"wrote {args.plot}")
@@ -170,6 +172,28 @@ def where(args: argparse.Namespace) -> None:
     write(args.out, out)
 
 
+def markdown(out: list[dict], sorb: dict) -> str:
+    """The table as docs/results.md shows it."""
+    def fmt(p: dict | None) -> str:
+        return "-" if p is None else f"{1 + p['relative']:.3f} [{1 + p['relative_ci'][0]:.3f}, {1 + p['relative_ci'][1]:.3f}]"
+
+    lines = ["| maze | configuration | first goal | vs today | after N goals | vs today | x floor | vs SoRB + cleanup |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for o in out:
+        after = "-" if o["after_goals_samples_mean"] is None else f"{o['after_goals_samples_mean']:.1f}"
+        if o["after_goals_runs"] != o["runs"]:
+            after += f" ({o['after_goals_runs']} of {o['runs']} through)"
+        ratio = "-" if o["after_goals_floor_ratio"] is None else f"{o['after_goals_floor_ratio']:.3f}"
+        lines.append(f"| {o['layout']} | {o['configuration']} | {o['first_goal_samples_mean']:.1f} | "
+                     f"{fmt(o['first_goal_vs_today'])} | {after} | {fmt(o['vs_today'])} | {ratio} | "
+                     f"{fmt(o['vs_sorb_cleanup'])} |")
+    for layout, s in sorb.items():
+        after = "-" if s["after_goals_samples_mean"] is None else f"{s['after_goals_samples_mean']:.1f}"
+        lines.append(f"| {layout} | SoRB + cleanup, after its training | {s['first_goal_samples_mean']:.1f} | - | {after} "
+                     f"({s['after_goals_runs']} of {s['runs']} through) | - | - | - |")
+    return "\n".join(lines)
+
+
 def plot(out: list[dict], path: str) -> None:
     """After-75-goals samples over the floor, per maze and configuration (bars; 1 = the floor)."""
     import matplotlib
@@ -211,6 +235,7 @@ def main() -> None:
     t.add_argument("--sorb", help="SoRB + cleanup rows (the same seeds and pairs)")
     t.add_argument("--out")
     t.add_argument("--plot")
+    t.add_argument("--markdown", action="store_true", help="also print the table as docs/results.md shows it")
     w = sub.add_parser("where", help="where the samples above the floor go, from traces of one configuration's runs")
     w.add_argument("rows", help="a configuration's rows (DIR/NAME.json)")
     w.add_argument("--runs", type=int, default=50, help="runs per maze to trace again")
