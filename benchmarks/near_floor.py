@@ -28,6 +28,7 @@ import numpy as np
 
 from ink.bench.paired import paired_difference
 
+TARGETS = {"four_rooms": 1.15, "medium": 1.15, "hard": 1.25}  # samples after 75 goals over the floor (#36)
 HANDOVER = ["--set", "env.executor.handover=0.45"]
 REACH6 = ["--checkpoint", "pointenv_reach6"]  # the SAC low level trained on goals up to 6 cells
 #: the levers (docs/results.md, "Near the physical floor"); "today" is the shipped rule since #24
@@ -195,7 +196,8 @@ def markdown(out: list[dict], sorb: dict) -> str:
 
 
 def plot(out: list[dict], path: str) -> None:
-    """After-75-goals samples over the floor, per maze and configuration (bars; 1 = the floor)."""
+    """After-75-goals samples over the floor, per maze and configuration (bars; 1 = the floor,
+    dashed: the issue's target)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -203,13 +205,17 @@ def plot(out: list[dict], path: str) -> None:
 
     layouts = list(dict.fromkeys(o["layout"] for o in out))
     names = list(dict.fromkeys(o["configuration"] for o in out))
-    fig, ax = plt.subplots(figsize=(1.2 * len(names) * len(layouts) / 2 + 3, 3.6))
+    fig, ax = plt.subplots(figsize=(9, 3.8))
     width = 0.8 / len(names)
     for i, name in enumerate(names):
         vals = [next((o["after_goals_floor_ratio"] or 0 for o in out if o["layout"] == lay and o["configuration"] == name), 0)
                 for lay in layouts]
         ax.bar(np.arange(len(layouts)) + i * width, vals, width, label=name)
     ax.axhline(1.0, color="k", lw=0.8)
+    for j, lay in enumerate(layouts):  # the issue's targets: 1.15x on Four Rooms and Medium, 1.25x on Hard
+        target = TARGETS.get(lay)
+        if target:
+            ax.hlines(target, j - 0.1, j + 0.9, colors="k", linestyles="dashed", lw=0.8)
     ax.set_xticks(np.arange(len(layouts)) + width * (len(names) - 1) / 2, layouts)
     ax.set_ylim(0.9, None)
     ax.set_ylabel("samples after 75 goals / floor")
