@@ -163,17 +163,23 @@ def test_the_rule_through_the_factory_the_trace_and_replay(tmp_path):
     assert paired[0]["relative"] > 0, "the cell rule takes more high-level steps than the recorded straight moves"
 
 
-def test_a_straight_move_that_does_not_arrive_is_followed_by_one_cell():
+def _corridor():
+    """A known-free 6-cell corridor and line of sight over D* Lite (reach 3) from (0, 0) to (5, 0)."""
     from ink.planners import make_planner
     from ink.planners.subgoals import LineOfSight
 
     known = GridMap.unknown((1, 6))
     for x in range(6):
         known.set((x, 0), FREE)
-    from ink.planners.base import Executed
-
     planner = LineOfSight(make_planner("dstar"), reach=3.0, clearance=0.1)
     planner.reset(known, (0, 0), (5, 0))
+    return known, planner
+
+
+def test_a_straight_move_that_does_not_arrive_is_followed_by_one_cell():
+    from ink.planners.base import Executed
+
+    known, planner = _corridor()
     assert planner.decide(known, (0, 0)).subgoal == (3, 0)
     planner.observe(Executed((3, 0), (1, 0), ("stall",)))  # the low level stalled at (1, 0) ...
     assert planner.decide(known, (1, 0)).subgoal == (2, 0) and planner.fell_back == 1  # ... so the next cell
@@ -209,15 +215,9 @@ def test_swept_cells_come_in_the_order_the_move_passes_them(clearance):
 def test_a_straight_move_that_did_not_arrive_is_not_tried_again_from_the_same_cell():
     """A stall teaches the map nothing, so without memory the same straight move would be chosen
     again each time the agent is back in that cell (PointMaze gr_medium: 360 subgoals, a step cap)."""
-    from ink.planners import make_planner
     from ink.planners.base import Executed
-    from ink.planners.subgoals import LineOfSight
 
-    known = GridMap.unknown((1, 6))
-    for x in range(6):
-        known.set((x, 0), FREE)
-    planner = LineOfSight(make_planner("dstar"), reach=3.0, clearance=0.1)
-    planner.reset(known, (0, 0), (5, 0))
+    known, planner = _corridor()
     assert planner.decide(known, (0, 0)).subgoal == (3, 0)
     planner.observe(Executed((3, 0), (0, 0), ("stall",)))  # stalled where it started
     assert planner.decide(known, (0, 0)).subgoal == (1, 0)  # the next cell after a miss ...
