@@ -18,7 +18,8 @@ from typing import Sequence
 
 import numpy as np
 
-from ink.core.grid import FREE, Cell
+from ink.core.grid import FREE, WALL, Cell
+from ink.core.search import distance_field
 
 
 def segment_square_distance(p: np.ndarray, q: np.ndarray, lo: np.ndarray) -> np.ndarray:
@@ -50,16 +51,10 @@ def segment_square_distance(p: np.ndarray, q: np.ndarray, lo: np.ndarray) -> np.
     return np.where(meets, 0.0, best)
 
 
-def _swept(a: Cell, b: Cell, clearance: float) -> np.ndarray:
-    """The cells ``[n, 2]`` (x, y; off any grid too) that a straight move from the centre of ``a``
-    to the centre of ``b`` sweeps, in the order the move passes them (by the projection of their
-    centres on it)."""
-    return _swept_between(np.array(a, dtype=np.float64) + 0.5, np.array(b, dtype=np.float64) + 0.5, clearance)
-
-
 def _swept_between(p: np.ndarray, q: np.ndarray, clearance: float) -> np.ndarray:
-    """:func:`_swept` between two points ``p``, ``q`` of the grid (cell units: the centre of cell
-    ``(x, y)`` is ``(x + 0.5, y + 0.5)``)."""
+    """The cells ``[n, 2]`` (x, y; off any grid too) that a straight move between the points ``p``
+    and ``q`` (cell units: the centre of cell ``(x, y)`` is ``(x + 0.5, y + 0.5)``) sweeps, in the
+    order the move passes them (by the projection of their centres on it)."""
     m = int(np.ceil(clearance)) + 1
     lo_x, hi_x = int(np.floor(min(p[0], q[0]))), int(np.floor(max(p[0], q[0])))
     lo_y, hi_y = int(np.floor(min(p[1], q[1]))), int(np.floor(max(p[1], q[1])))
@@ -77,32 +72,50 @@ def _on_grid(cells: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     return (cells[:, 0] >= 0) & (cells[:, 0] < w) & (cells[:, 1] >= 0) & (cells[:, 1] < h)
 
 
+def _centre(cell: Cell) -> np.ndarray:
+    return np.array(cell, dtype=np.float64) + 0.5
+
+
 def swept_cells(a: Cell, b: Cell, clearance: float, shape: tuple[int, int]) -> list[Cell]:
     """The cells ``(x, y)`` of a ``shape`` = (rows, columns) grid that a straight move from the
     centre of ``a`` to the centre of ``b`` sweeps, in the order the move passes them (cells off the
     grid are left out)."""
-    swept = _swept(a, b, clearance)
-    return [(int(x), int(y)) for x, y in swept[_on_grid(swept, shape)]]
+    return swept_between(a, _centre(b), shape, clearance)
 
 
 def in_sight(cells: np.ndarray, a: Cell, b: Cell, clearance: float) -> bool:
     """Whether a straight move from ``a`` to ``b`` sweeps only known-free cells of the knowledge
     grid ``cells`` (``[y, x]``), none off the grid (a clearance that reaches past the grid's edge is
     not in sight)."""
-    swept = _swept(a, b, clearance)
-    return bool(_on_grid(swept, cells.shape).all() and (cells[swept[:, 1], swept[:, 0]] == FREE).all())
+    return point_in_sight(cells, a, _centre(b), clearance)
 
 
-def swept_between(a: Cell, q: np.ndarray, shape: tuple[int, int]) -> list[Cell]:
-    """:func:`swept_cells` from the centre of ``a`` to the point ``q`` (cell units), no clearance."""
-    swept = _swept_between(np.array(a, dtype=np.float64) + 0.5, np.asarray(q, dtype=np.float64), 0.0)
+def swept_between(a: Cell, q: np.ndarray, shape: tuple[int, int], clearance: float = 0.0) -> list[Cell]:
+    """:func:`swept_cells` from the centre of ``a`` to the point ``q`` (cell units)."""
+    swept = _swept_between(_centre(a), np.asarray(q, dtype=np.float64), clearance)
     return [(int(x), int(y)) for x, y in swept[_on_grid(swept, shape)]]
 
 
 def point_in_sight(cells: np.ndarray, a: Cell, q: np.ndarray, clearance: float) -> bool:
     """:func:`in_sight` from the centre of ``a`` to the point ``q`` (cell units)."""
-    swept = _swept_between(np.array(a, dtype=np.float64) + 0.5, np.asarray(q, dtype=np.float64), clearance)
+    swept = _swept_between(_centre(a), np.asarray(q, dtype=np.float64), clearance)
     return bool(_on_grid(swept, cells.shape).all() and (cells[swept[:, 1], swept[:, 0]] == FREE).all())
+
+
+def _farthest_on_leg(cells: np.ndarray, start: Cell, a: Cell, b: Cell, reach: float, clearance: float,
+                     steps: int) -> tuple[float, np.ndarray] | None:
+    """The largest fraction ``k / steps`` of the leg from the centre of ``a`` to that of ``b`` (not
+    its middle, on the two cells' shared edge, where which cell the point is in is a matter of
+    rounding) whose point a straight move from the centre of ``start`` reaches in sight and within
+    ``reach``, with the point; None when no fraction is."""
+    p, q, origin = _centre(a), _centre(b), _centre(start)
+    for k in range(steps - 1, 0, -1):
+        if 2 * k == steps:
+            continue
+        point = p + (k / steps) * (q - p)
+        if np.linalg.norm(point - origin) <= reach + 1e-9 and point_in_sight(cells, start, point, clearance):
+            return k / steps, point
+    return None
 
 
 def farthest_point_in_sight(cells: np.ndarray, path: Sequence[Cell], reach: float, clearance: float,
@@ -116,16 +129,8 @@ def farthest_point_in_sight(cells: np.ndarray, path: Sequence[Cell], reach: floa
     i = farthest_in_sight(cells, path, reach, clearance)
     if i == 0 or i >= len(path) - 1:
         return i, None
-    a, b = np.array(path[i], dtype=np.float64) + 0.5, np.array(path[i + 1], dtype=np.float64) + 0.5
-    start = np.array(path[0], dtype=np.float64) + 0.5
-    for k in range(steps - 1, 0, -1):
-        f = k / steps
-        if f == 0.5:  # on the two cells' shared edge: which cell it is in is a matter of rounding
-            continue
-        q = a + f * (b - a)
-        if np.linalg.norm(q - start) <= reach + 1e-9 and point_in_sight(cells, path[0], q, clearance):
-            return i, q
-    return i, None
+    found = _farthest_on_leg(cells, path[0], path[i], path[i + 1], reach, clearance, steps)
+    return i, None if found is None else found[1]
 
 
 def farthest_on_shortest(cells: np.ndarray, path: Sequence[Cell], reach: float, clearance: float,
@@ -139,9 +144,6 @@ def farthest_on_shortest(cells: np.ndarray, path: Sequence[Cell], reach: float, 
     subgoal, and then, as the polyline rule does, the farthest point in sight of a leg from it to a
     next cell on a shortest path. Returns ``(cell, point or None)``, or ``None`` when ``path`` is
     not a shortest path (a planner probing for walls, BWTS) or no cell beyond the next is in sight."""
-    from ink.core.grid import WALL
-    from ink.core.search import distance_field
-
     start, goal = tuple(path[0]), tuple(path[-1])
     walls = cells == WALL
     from_start, to_goal = distance_field(walls, start), distance_field(walls, goal)
@@ -158,8 +160,6 @@ def farthest_on_shortest(cells: np.ndarray, path: Sequence[Cell], reach: float, 
         return None
     if best == goal:
         return best, None
-    start_c = np.array(start, dtype=np.float64) + 0.5
-    a = np.array(best, dtype=np.float64) + 0.5
     points = []
     for dx, dy in ((0, 1), (1, 0), (0, -1), (-1, 0)):  # the legs on to a next cell of a shortest path
         nxt = (best[0] + dx, best[1] + dy)
@@ -167,13 +167,9 @@ def farthest_on_shortest(cells: np.ndarray, path: Sequence[Cell], reach: float, 
             continue
         if to_goal[nxt[1], nxt[0]] != to_goal[best[1], best[0]] - 1:
             continue
-        for k in range(steps - 1, 0, -1):
-            if 2 * k == steps:  # on the shared edge (see farthest_point_in_sight)
-                continue
-            q = a + (k / steps) * (np.array(nxt, dtype=np.float64) + 0.5 - a)
-            if np.linalg.norm(q - start_c) <= reach + 1e-9 and point_in_sight(cells, start, q, clearance):
-                points.append((k / steps, tuple(nxt), q))
-                break
+        found = _farthest_on_leg(cells, start, best, nxt, reach, clearance, steps)
+        if found is not None:
+            points.append((found[0], nxt, found[1]))
     if not points:
         return best, None
     f, nxt, q = max(points, key=lambda t: t[0])
@@ -182,8 +178,7 @@ def farthest_on_shortest(cells: np.ndarray, path: Sequence[Cell], reach: float, 
 
 def cell_at(path: Sequence[Cell], i: int, point: np.ndarray) -> Cell:
     """The cell of ``path[i]`` and ``path[i + 1]`` that a point on the leg between their centres lies in."""
-    a = np.array(path[i], dtype=np.float64) + 0.5
-    b = np.array(path[i + 1], dtype=np.float64) + 0.5
+    a, b = _centre(path[i]), _centre(path[i + 1])
     return tuple(path[i]) if np.linalg.norm(point - a) < np.linalg.norm(point - b) else tuple(path[i + 1])
 
 

@@ -31,6 +31,15 @@ from ink.core.search import UNREACHABLE
 MOVES = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)]
 
 
+def _shifted(dx: int, dy: int, shape: tuple[int, int]) -> tuple[tuple[slice, slice], tuple[slice, slice]]:
+    """Index pairs ``(here, there)`` of a ``shape`` array such that ``there`` is ``here`` moved by
+    ``(dx, dy)`` (x along columns), both cut to the array."""
+    h, w = shape
+    here = (slice(max(0, -dy), h - max(0, dy)), slice(max(0, -dx), w - max(0, dx)))
+    there = (slice(max(0, dy), h - max(0, -dy)), slice(max(0, dx), w - max(0, -dx)))
+    return here, there
+
+
 def lattice_squares(walls: np.ndarray, resize: int, per_unit: int) -> np.ndarray:
     """Free lattice squares ``bool[rows, cols]`` of a maze ``walls[y, x]`` at ``resize`` world
     units a cell and ``per_unit`` lattice points a world unit, padded by one wall square all round."""
@@ -48,13 +57,11 @@ def allowed_moves(free: np.ndarray) -> dict[tuple[int, int], np.ndarray]:
     bl, br, al, ar = free[:-1, :-1], free[:-1, 1:], free[1:, :-1], free[1:, 1:]
     pinch = (bl & ar & ~br & ~al) | (br & al & ~bl & ~ar)  # two walls meeting only at their corners
     ok = (bl | br | al | ar) & ~pinch  # a point the point may stand on
-    h, w = ok.shape
     out = {}
     for dx, dy in MOVES:
         dest = np.zeros_like(ok)  # the move's end point is on the lattice and may be stood on
-        ys, xs = slice(max(0, -dy), h - max(0, dy)), slice(max(0, -dx), w - max(0, dx))
-        yd, xd = slice(max(0, dy), h - max(0, -dy)), slice(max(0, dx), w - max(0, -dx))
-        dest[ys, xs] = ok[yd, xd]
+        here, there = _shifted(dx, dy, ok.shape)
+        dest[here] = ok[there]
         if dx and dy:  # crosses the square between the two points
             crossed = {(1, 1): ar, (1, -1): br, (-1, 1): al, (-1, -1): bl}[(dx, dy)]
         elif dx:  # runs along a horizontal edge: the square above or below it on that side
@@ -84,9 +91,8 @@ def chebyshev_field(walls: np.ndarray, resize: int, goal: tuple[float, float], p
         dist[frontier] = level
         grown = np.zeros_like(frontier)
         for (dx, dy), ok in moves.items():  # a point whose move (dx, dy) lands on the frontier joins it
-            ys, xs = slice(max(0, -dy), h - max(0, dy)), slice(max(0, -dx), w - max(0, dx))
-            yd, xd = slice(max(0, dy), h - max(0, -dy)), slice(max(0, dx), w - max(0, -dx))
-            grown[ys, xs] |= ok[ys, xs] & frontier[yd, xd]
+            here, there = _shifted(dx, dy, (h, w))
+            grown[here] |= ok[here] & frontier[there]
         frontier = grown & ~seen
         seen |= frontier
         level += 1

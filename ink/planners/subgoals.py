@@ -94,24 +94,21 @@ class LineOfSight:
         no cell beyond the next is in sight."""
         if not d.path or d.path[0] != cell or len(d.path) < 3:
             return None
-        if self.shortest:
-            found = farthest_on_shortest(knowledge.cells, d.path, self.reach, self.clearance)
-            if found is not None:
-                sub, point = found
-                if point is None:
-                    return replace(d, subgoal=sub, crossed=swept_cells(cell, sub, 0.0, knowledge.shape))
-                return replace(d, subgoal=sub, crossed=swept_between(cell, point, knowledge.shape),
-                               target=(float(point[0]), float(point[1])))
-        if self.polyline:
-            i, point = farthest_point_in_sight(knowledge.cells, d.path, self.reach, self.clearance)
-        else:
-            i, point = farthest_in_sight(knowledge.cells, d.path, self.reach, self.clearance), None
-        if point is not None:  # a point of the leg beyond path[i]: the cell it lies in is the subgoal
-            return replace(d, subgoal=cell_at(d.path, i, point), crossed=swept_between(cell, point, knowledge.shape),
-                           target=(float(point[0]), float(point[1])))
-        if i <= 1:
-            return None
-        return replace(d, subgoal=tuple(d.path[i]), crossed=swept_cells(cell, d.path[i], 0.0, knowledge.shape))
+        found = farthest_on_shortest(knowledge.cells, d.path, self.reach, self.clearance) if self.shortest else None
+        if found is None:
+            if self.polyline:
+                i, point = farthest_point_in_sight(knowledge.cells, d.path, self.reach, self.clearance)
+            else:
+                i, point = farthest_in_sight(knowledge.cells, d.path, self.reach, self.clearance), None
+            if point is None and i <= 1:
+                return None
+            # a point of the leg beyond path[i]: the cell it lies in is the subgoal
+            found = (tuple(d.path[i]) if point is None else cell_at(d.path, i, point)), point
+        sub, point = found
+        if point is None:
+            return replace(d, subgoal=sub, crossed=swept_cells(cell, sub, 0.0, knowledge.shape))
+        return replace(d, subgoal=sub, crossed=swept_between(cell, point, knowledge.shape),
+                       target=(float(point[0]), float(point[1])))
 
 
 def reach_in_cells(reach: float, resolution: int) -> float:
