@@ -2,8 +2,12 @@
 SoRB with cleanup after its training, on the point env's three mazes; the paper's protocol
 (5 seeds x 10 pairs, first goal from scratch and the first pair again after 75 goals).
 
-    python -m ink.bench continuous --seeds 5 --pairs 10 --goals 75 --out cell.json
-    python -m ink.bench continuous --seeds 5 --pairs 10 --goals 75 --set planner.subgoals=line_of_sight --out los.json
+    python -m ink.bench continuous --seeds 5 --pairs 10 --goals 75 --set planner.subgoals=cell \\
+        --set env.executor.handover=0 --out cell.json
+    python -m ink.bench continuous --seeds 5 --pairs 10 --goals 75 --set planner.subgoals=line_of_sight \\
+        --set env.executor.handover=0 --out los.json
+    (both rules as they were before #36 made polyline subgoals handed over at 0.45 cells the
+    point envs' default: each setting given)
     python -m ink.bench continuous --planner sorb --seeds 1 --pairs 10 --goals 75 \\
         --set lowlevel.checkpoint=pointenv_critic --set sorb.prune_failed=true --out sorb.json
     (SoRB: 1 seed, the 10 runs in benchmarks/results/ink_vs_sorb_after75_cleanup_pointenv.json; its

@@ -30,14 +30,16 @@ from ink.bench.paired import paired_difference
 
 TARGETS = {"four_rooms": 1.15, "medium": 1.15, "hard": 1.25}  # samples after 75 goals over the floor (#36)
 HANDOVER = ["--set", "env.executor.handover=0.45"]
+STOP = ["--set", "env.executor.handover=0"]  # no hand-over: every subgoal reached at lowlevel.radius
 REACH6 = ["--checkpoint", "pointenv_reach6"]  # the SAC low level trained on goals up to 6 cells
-#: the levers (docs/results.md, "Near the physical floor"); "today" is the shipped rule since #24
+#: the levers (docs/results.md, "Near the physical floor"), each setting given (the point envs'
+#: default since #36 is polyline+handover); "today" is line of sight, the best rule before #36
 CONFIGS: dict[str, list[str]] = {
-    "today": ["--set", "planner.subgoals=line_of_sight"],
+    "today": ["--set", "planner.subgoals=line_of_sight", *STOP],
     "handover": ["--set", "planner.subgoals=line_of_sight", *HANDOVER],
-    "polyline": ["--set", "planner.subgoals=polyline"],
-    "shortest": ["--set", "planner.subgoals=shortest"],
-    "reach6": ["--set", "planner.subgoals=line_of_sight", *REACH6],
+    "polyline": ["--set", "planner.subgoals=polyline", *STOP],
+    "shortest": ["--set", "planner.subgoals=shortest", *STOP],
+    "reach6": ["--set", "planner.subgoals=line_of_sight", *STOP, *REACH6],
     "polyline+handover": ["--set", "planner.subgoals=polyline", *HANDOVER],
     "shortest+handover": ["--set", "planner.subgoals=shortest", *HANDOVER],
     "all": ["--set", "planner.subgoals=shortest", *HANDOVER, *REACH6],

@@ -13,7 +13,7 @@ import functools
 import shlex
 from dataclasses import asdict
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
 
 from hydra.errors import HydraException
 from omegaconf import DictConfig, OmegaConf
@@ -310,9 +310,32 @@ def known_config(cfg: DictConfig) -> tuple[DictConfig, list[str]]:
     return (OmegaConf.create(recorded) if dropped else cfg), dropped
 
 
+#: Options added after runs were first recorded whose default now is not how a run went before
+#: they existed: a recorded config without one ran as this value (issue #36 made the point envs'
+#: defaults polyline subgoals handed over at 0.45 cells; a trace from before reproduces as it ran).
+ABSENT_MEANS: dict[str, Any] = {"env.executor.handover": 0.0, "env.subgoals": "cell"}
+_NONE = object()  # OmegaConf.select's default: tells an absent option from a null one
+
+
+def as_recorded(cfg: DictConfig, base: DictConfig) -> DictConfig:
+    """``cfg`` (a recorded config) with each option of :data:`ABSENT_MEANS` that ``base`` (its
+    groups' defaults) has and ``cfg`` lacks set to the value it ran with; ``cfg`` itself when none."""
+    absent = [k for k in ABSENT_MEANS if OmegaConf.select(base, k, default=_NONE) is not _NONE
+              and OmegaConf.select(cfg, k, default=_NONE) is _NONE]
+    if not absent:
+        return cfg
+    out = copy.deepcopy(cfg)
+    for k in absent:
+        OmegaConf.update(out, k, ABSENT_MEANS[k], force_add=True)
+    return out
+
+
+
 def typed_config(cfg: DictConfig) -> C.RunConfig:
-    """A resolved config (e.g. the one a trace carries) checked against the schemas of its groups."""
+    """A resolved config (e.g. the one a trace carries) checked against the schemas of its groups;
+    an option it predates reads as it ran (:data:`ABSENT_MEANS`)."""
     try:
-        return C.validate(OmegaConf.merge(group_defaults(cfg), cfg))
+        base = group_defaults(cfg)
+        return C.validate(OmegaConf.merge(base, as_recorded(cfg, base)))
     except (HydraException, OmegaConfBaseException) as exc:
         raise C.ConfigError(f"the recorded config does not fit this InK's schemas: {user_error(exc)}") from None

@@ -60,7 +60,8 @@ SUBGOAL_RULES = ("cell", "line_of_sight", "polyline", "shortest")
 
 
 def _subgoal_rule(subgoals: str, clearance: float) -> None:
-    _check(subgoals in SUBGOAL_RULES, "planner.subgoals", f"use {', '.join(SUBGOAL_RULES)}, got {subgoals!r}")
+    _check(subgoals in SUBGOAL_RULES, "planner.subgoals",
+           f"use {', '.join(SUBGOAL_RULES)}, got {subgoals!r} (its default is the env's env.subgoals)")
     _check(0 <= clearance < 1, "planner.clearance", f"must be in [0, 1) cells, got {clearance}")
 
 
@@ -243,8 +244,10 @@ class MazeEnvConf:
     goal: Optional[list[int]] = MISSING
     executor: ExecutorConf = MISSING
     scripted: Optional[ScriptedGains] = None  # point envs: what a straight-line controller needs
+    subgoals: str = "cell"  # the path planners' default planner.subgoals on this env (their configs read it)
 
     def __post_init__(self) -> None:
+        _check(self.subgoals in SUBGOAL_RULES, "env.subgoals", f"use {', '.join(SUBGOAL_RULES)}, got {self.subgoals!r}")
         _check(self.resolution >= 1, "env.resolution", f"knowledge cells per maze cell must be >= 1, got {self.resolution}")
         _cell(self.start, "env.start", optional=True)
         _cell(self.goal, "env.goal", optional=True)

@@ -163,6 +163,10 @@ def test_the_behaviour_cloning_example_runs_end_to_end(datasets, tmp_path):
                          cwd=tmp_path, capture_output=True, text=True, timeout=600,
                          env={**__import__("os").environ, "MINARI_DATASETS_PATH": str(datasets)})
     assert res.returncode == 0, res.stderr[-3000:]
-    assert "ink/pointmaze-u-sub-v0: 202 steps" in res.stdout and out.is_file()
+    from ink.trace import EpisodeMsg, read_trace
+
+    samples = sum(r.message.samples for r in read_trace(GOLDEN / "pointmaze-dstar.mcap").records
+                  if isinstance(r.message, EpisodeMsg) and r.message.outcome != "running")  # a step a sample
+    assert f"ink/pointmaze-u-sub-v0: {samples} steps" in res.stdout and out.is_file()
     lines = re.findall(r"(cloned|shipped SAC) low level: (\d+) of 1 goals reached", res.stdout)
     assert [name for name, _ in lines] == ["cloned", "shipped SAC"] and lines[1][1] == "1", res.stdout

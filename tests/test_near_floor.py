@@ -4,6 +4,8 @@ checkpoint's final evaluation out to its reach."""
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pytest
 
@@ -94,7 +96,7 @@ def test_a_polyline_target_is_driven_to_recorded_and_replayed(tmp_path):
 
     path = tmp_path / "t.mcap"
     record(compose(["env=pointenv", "env.layout=four_rooms", "lowlevel=scripted", "env.noise=0.0", "goals=12",
-                    "revisit=true", "planner.subgoals=polyline"]), path)
+                    "revisit=true", "planner.subgoals=polyline", "env.executor.handover=0"]), path)
     subgoals = [r.message for r in read_trace(path).records if isinstance(r.message, Subgoal)]
     aimed = [m for m in subgoals if m.target is not None]
     assert aimed, "some subgoal is a point of a leg"
@@ -173,3 +175,53 @@ def test_the_shipped_reach_6_checkpoint_records_its_reach_and_is_line_of_sights_
     assert meta["train"]["max_goal_end"] == 6.0 and meta["success_at_distance_cells"]["6.0"] >= 0.95
     run = build(compose(["env=pointenv", "lowlevel.checkpoint=pointenv_reach6", "planner.subgoals=polyline"]))
     assert run.planner.reach == 6.0
+
+
+@pytest.mark.parametrize("planner", ["dstar", "astar", "fullgraph", "bwts"])
+def test_the_point_envs_default_to_polyline_subgoals_handed_over_and_the_grid_and_ant_to_cells(planner):
+    """The default since #36 (better than line of sight on every maze measured): on the point env and
+    PointMaze, polyline subgoals handed over at 0.45 cells; the grid and the ant keep the cell rule
+    and stop at each subgoal; planner.subgoals on the command line still wins."""
+    from ink.build import build
+    from ink.compose import compose
+    from ink.planners.subgoals import LineOfSight
+
+    for env, rule, handover in (("pointenv", "polyline", 0.45), ("pointmaze", "polyline", 0.45), ("antmaze", "cell", 0.0)):
+        cfg = compose([f"planner={planner}", f"env={env}"])
+        assert (cfg.planner.subgoals, cfg.env.executor.handover) == (rule, handover), env
+    assert compose([f"planner={planner}"]).planner.subgoals == "cell", "the grid"
+    assert compose([f"planner={planner}", "env=pointenv", "planner.subgoals=cell"]).planner.subgoals == "cell"
+    run = build(compose([f"planner={planner}", "env=pointenv"]))
+    assert isinstance(run.planner, LineOfSight) and run.planner.polyline and not run.planner.shortest
+    assert run.lowlevel.handover == 0.45
+
+
+def test_a_bad_env_subgoals_is_a_one_line_error():
+    import subprocess
+    import sys
+
+    res = subprocess.run([sys.executable, "-m", "ink.run", "env=pointenv", "env.subgoals=diagonal"],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    first = res.stderr.splitlines()[0]  # the planner's option, read from env.subgoals, is checked first
+    assert first == ("error: planner.subgoals: use cell, line_of_sight, polyline, shortest, got 'diagonal' "
+                     "(its default is the env's env.subgoals)")
+
+
+def test_a_config_recorded_before_the_point_env_defaults_changed_reads_as_it_ran():
+    """A trace recorded before #36 has no env.executor.handover (nor env.subgoals): it ran with no
+    hand-over and must replay so, not with today's 0.45; a config that has them keeps them."""
+    from omegaconf import OmegaConf
+
+    from ink.compose import compose, typed_config
+
+    now = OmegaConf.create(OmegaConf.to_yaml(compose(["env=pointenv"]), resolve=True))  # as a trace records it
+    assert typed_config(now).env.executor.handover == 0.45 and typed_config(now).env.subgoals == "polyline"
+    old = copy.deepcopy(now)
+    del old.env.executor["handover"]
+    del old.env["subgoals"]
+    old.planner.subgoals = "cell"
+    rc = typed_config(old)
+    assert (rc.env.executor.handover, rc.env.subgoals, rc.planner.subgoals) == (0.0, "cell", "cell")
+    grid = OmegaConf.create(OmegaConf.to_yaml(compose([]), resolve=True))
+    assert "subgoals" not in typed_config(grid).env.__dataclass_fields__, "the grid's schema has no such option"

@@ -14,6 +14,6 @@ offsets: [2, 3, 4, 5, 6, 7, 8]  # InK-BWTS: wall offsets from the agent (reduced
 sparse_beyond: 5        # InK-BWTS: walls farther than this keep every other opening
 margin: 1               # InK-BWTS: cells added around the A* path's bounding box where belief sets are generated
 reuse: false           # InK-BWTS: keep the belief set, its tree and rollout tables when a learned wall is one of its worlds' (only an unforeseen wall regenerates)
-subgoals: cell          # line_of_sight: where BWTS follows a path (a rollout strategy), the farthest path cell in sight
+subgoals: ${oc.select:env.subgoals,cell}   # the env's default (env.subgoals); line_of_sight / polyline / shortest: where BWTS follows a path (a rollout strategy), the farthest path cell (point) in sight
 clearance: 0.1          # line_of_sight: cells kept from every cell not known free
 backend: auto           # the tree search: auto (compiled where the install built it), c, or python (the reference)

@@ -60,6 +60,13 @@ class LineOfSight:
         self._move: tuple | None = None  # (from cell, subgoal, target) of the last straight move
         self._failed: set[tuple] = set()  # straight moves of this goal that did not arrive
 
+    def __getattr__(self, name: str) -> object:
+        """What the wrapper does not have is the inner planner's (BWTS's ``belief``, its counters)."""
+        inner = self.__dict__.get("inner")
+        if inner is None:  # not yet set (a copy or an unpickling in progress)
+            raise AttributeError(name)
+        return getattr(inner, name)
+
     def reset(self, knowledge: GridMap, start: Cell, goal: Cell) -> None:
         self.inner.reset(knowledge, start, goal)
         self._straight, self._missed, self._move = None, False, None
