@@ -214,3 +214,16 @@ def test_ink_bwts_reuse_keeps_the_belief_set_for_foreseen_walls(world):
     assert runs[False][1] == runs[True][1] == "reached"
     # the true wall is one of the generated worlds' lines: with reuse its bumps need no new set
     assert runs[True][2] < runs[False][2]
+
+
+def test_a_strategy_never_bumps_a_wall_the_map_already_knows():
+    """A rollout strategy starts knowing nothing, so its recorded actions may bump a wall the map
+    learned goals ago; the planner skips such a bump (the strategy stays put and learns it, as the
+    agent knows it) instead of proposing the known wall. This run on Hard proposed one at its 7th goal (of 77)."""
+    from ink.build import build
+    from ink.compose import compose
+    from ink.record import execute
+
+    results = execute(build(compose(["env=pointenv", "env.layout=hard", "planner=bwts", "env.start=[10,2]",
+                                     "env.goal=[5,2]", "seed=1", "goals=76", "revisit=true"])), lambda m: None)
+    assert [r.outcome for r in results] == ["reached"] * 77

@@ -105,13 +105,23 @@ class BWTSPlanner:
         ok = self.belief.consistent_with(knowledge)[run.node.idx]
         if flat_cell not in run.expect or not ok.any() or run.t >= run.actions.shape[1]:
             return None
-        a = int(run.actions[run.node.idx[int(np.flatnonzero(ok)[0])], run.t])
-        if a < 0:
-            return None
+        world = run.node.idx[int(np.flatnonzero(ok)[0])]
+        known = knowledge.cells.reshape(-1) == WALL
+        while True:
+            a = int(run.actions[world, run.t])
+            if a < 0:
+                return None
+            nxt = self.bwts.succ[flat_cell][a]
+            if nxt >= 0 and not known[nxt]:
+                break
+            # the strategy, which starts knowing nothing, bumps a wall the map knows (or the box's
+            # edge, a wall to it): it stays put and learns what the agent knows, so skip the bump
+            run.t += 1
+            if run.t >= run.actions.shape[1]:
+                return None
         # the strategy's cost from its node, averaged over the worlds still possible, less the steps taken
         expected = float(self.bwts.rollouts.costs(run.node.cell)[run.strategy, run.node.idx[ok]].mean()) - run.t
         run.t += 1
-        nxt = self.bwts.succ[flat_cell][a]
         run.expect = (flat_cell, nxt)
         return Decision((nxt % self.bwts.w, nxt // self.bwts.w), int(ok.sum()), expected, self.work,
                         strategy=strategy_names(*self.rollout_set)[run.strategy])
