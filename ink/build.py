@@ -24,6 +24,7 @@ from omegaconf import DictConfig
 from ink import config as C
 from ink.compose import typed_config
 from ink.core.belief import world_from_spec
+from ink.core.weighting import WeightingError, weighting
 from ink.envs.priors import named_belief
 from ink.core.grid import Cell, GridMap
 from ink.envs.layouts import Layout, load_layout
@@ -191,26 +192,30 @@ def build_planner(pc: Any, env_name: str, shape: tuple[int, int], start: Cell, g
     if rule != "cell" and env_name == "grid":
         raise C.ConfigError(f"planner.subgoals={rule}: the grid's low level moves one cell at a time; use it on "
                             "env=pointenv, pointmaze or antmaze (or planner.subgoals=cell)")
-    name = getattr(pc, "belief", None)
+    name, weights = getattr(pc, "belief", None), getattr(pc, "weights", None)
 
     def prior() -> Any:
-        return None if name is None else prior_belief(str(name), env_name, shape, start, goal)
+        return None if name is None else prior_belief(str(name), env_name, shape, start, goal, weights)
 
     task = Task(env_name, tuple(shape), start, goal, seed, reach, prior=functools.cache(prior), progress=search_progress)
     planner = planner_for(pc, task)
     return LineOfSight(planner, reach, pc.clearance, rule) if rule != "cell" else planner
 
 
-def prior_belief(name: str, env_name: str, shape: tuple[int, int], start: Cell, goal: Cell) -> Any:
+def prior_belief(name: str, env_name: str, shape: tuple[int, int], start: Cell, goal: Cell,
+                 weights: str | None = None) -> Any:
     """The named prior belief set on the knowledge grid (``planner.belief``), refused clearly when
-    its grid differs from the map's. Worlds that wall the start or the goal or cut them apart are
-    not worlds this task can be in: they are dropped, with one line on stderr (a family such as
-    ``gr_mazes`` holds mazes whose walls cover a random pair's cells), and a prior with no world
-    left is refused."""
+    its grid differs from the map's, weighted by ``weights`` (``planner.weights``: a rule of
+    :mod:`ink.core.weighting`; None keeps the prior's own, a prior file's weight lines). Worlds
+    that wall the start or the goal or cut them apart are not worlds this task can be in: they are
+    dropped, with one line on stderr (a family such as ``gr_mazes`` holds mazes whose walls cover a
+    random pair's cells), and so are worlds of weight 0; a prior with no world left is refused."""
     try:
         belief = named_belief(name, shape, start, goal)
+        if weights is not None:
+            belief = belief.with_weights(weighting(str(weights), belief.labels))
     except ValueError as exc:
-        raise C.ConfigError(f"planner.belief: {exc}") from None
+        raise C.ConfigError(f"planner.{'weights' if isinstance(exc, WeightingError) else 'belief'}: {exc}") from None
     if belief.shape != tuple(shape):
         hint = (" (e.g. env.layout=four_rooms@12 with planner.belief=w3, or planner.belief=gr_mazes, made on any "
                 "maze's grid)" if env_name != "grid" else "")
@@ -223,11 +228,18 @@ def prior_belief(name: str, env_name: str, shape: tuple[int, int], start: Cell, 
             belief.check_solvable(start, goal)
         except ValueError as exc:
             raise C.ConfigError(f"planner.belief={name}: no world fits the task: {exc}") from None
+    if belief.weighted and not belief.weights[fits].any():
+        raise C.ConfigError(f"planner.weights: every world of planner.belief={name} that fits the task (start {start}, "
+                            f"goal {goal}) weighs 0; give some of them a weight > 0")
     if not fits.all():
         _note_once(f"planner.belief={name}: {int((~fits).sum())} of {len(belief)} worlds wall the start {start} or the "
                    f"goal {goal} or cut them apart; BWTS reasons over the other {int(fits.sum())}")
         belief = belief.subset(np.flatnonzero(fits))
-    return belief
+    possible = belief.possible()
+    if len(possible) < len(belief):
+        _note_once(f"planner.belief={name}: {len(belief) - len(possible)} of {len(belief)} worlds weigh 0; the planner "
+                   f"reasons over the other {len(possible)}")
+    return possible
 
 
 @functools.cache

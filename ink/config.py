@@ -98,10 +98,23 @@ class FullGraphConf(PathPlannerConf):
                f"must be >= 0 decisions or null (explore until the graph is complete), got {self.explore_budget}")
 
 
+def _weights(spec: Optional[str]) -> None:
+    """planner.weights: a weighting rule of :mod:`ink.core.weighting`, or null."""
+    if spec is None:
+        return
+    from ink.core.weighting import WeightingError, parse
+
+    try:
+        parse(str(spec))
+    except WeightingError as exc:
+        raise ConfigError(f"planner.weights: {exc}") from None
+
+
 @dataclass
 class BWTSConf:
     name: str = MISSING
     belief: Optional[str] = MISSING
+    weights: Optional[str] = None  # the worlds' prior weights (ink.core.weighting): null = the prior's own (a prior file's weight lines), else uniform
     subgoals: str = MISSING  # cell, or line_of_sight where BWTS follows a path (a rollout strategy)
     clearance: float = MISSING
     iterations: int = MISSING
@@ -118,6 +131,7 @@ class BWTSConf:
 
     def __post_init__(self) -> None:
         _subgoal_rule(self.subgoals, self.clearance)
+        _weights(self.weights)
         _check(self.backend in ("auto", "c", "python"), "planner.backend",
                f"use auto (compiled where built), c or python, got {self.backend!r}")
         _check(self.iterations >= 1, "planner.iterations", f"must be >= 1, got {self.iterations}")
@@ -141,6 +155,8 @@ class BWTSConf:
 @dataclass
 class BAMCPConf:
     name: str = MISSING
+    belief: Optional[str] = None  # transitions=worlds: the belief set whose worlds it samples (h, v, hv, w3, a prior file)
+    weights: Optional[str] = None  # transitions=worlds: their prior weights (as planner=bwts's)
     prior: float = MISSING
     simulations: int = MISSING
     exploration: float = MISSING
@@ -150,7 +166,12 @@ class BAMCPConf:
     keep_tree: bool = MISSING
 
     def __post_init__(self) -> None:
-        _check(self.transitions in ("cell", "attempt"), "planner.transitions", f"use cell or attempt, got {self.transitions!r}")
+        _check(self.transitions in ("cell", "attempt", "worlds"), "planner.transitions",
+               f"use cell, attempt or worlds, got {self.transitions!r}")
+        _check((self.transitions == "worlds") == (self.belief is not None), "planner.belief",
+               "transitions=worlds samples the worlds of a belief set: give both (planner.transitions=worlds "
+               f"planner.belief=h), or neither; got transitions={self.transitions}, belief={self.belief}")
+        _weights(self.weights)
         _check(self.rollout in ("random", "shortest"), "planner.rollout", f"use random or shortest, got {self.rollout!r}")
         _check(0.0 <= self.prior <= 1.0, "planner.prior", f"p(free) of an unknown cell must be in [0, 1], got {self.prior}")
         _check(self.simulations >= 1, "planner.simulations", f"must be >= 1, got {self.simulations}")
@@ -182,11 +203,13 @@ class SorbConf:
 class ExactConf:
     name: str = MISSING
     belief: str = MISSING
+    weights: Optional[str] = None  # the worlds' prior weights (as planner=bwts's): the optimum C*_w under them
     node_budget: int = MISSING
     seconds_budget: float = MISSING
 
     def __post_init__(self) -> None:
         _check(_prior(self.belief), "planner.belief", f"the exact solver needs a prior (h, v, hv, w3 or a prior file); got {self.belief!r}")
+        _weights(self.weights)
         _check(self.node_budget >= 1, "planner.node_budget", f"must be >= 1, got {self.node_budget}")
         _check(self.seconds_budget > 0, "planner.seconds_budget", f"must be > 0 seconds, got {self.seconds_budget}")
 

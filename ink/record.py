@@ -66,6 +66,27 @@ def run_metadata(cfg: DictConfig) -> dict[str, dict[str, str]]:
     }
 
 
+def prior_metadata(run: Run) -> dict[str, str] | None:
+    """The ``prior`` metadata of a run whose planner reasons over a fixed belief set (BWTS, the
+    exact solver or BAMCP with ``planner.belief``): its worlds' labels and prior probabilities
+    (``uniform`` when they are) and a SHA-256 of its walls and weights, so a trace says which
+    weights it ran with even when they came from a prior file that later changed."""
+    import hashlib
+    import json
+
+    from ink.core.belief import BeliefSet
+
+    belief = getattr(run.planner, "belief", None)
+    if not isinstance(belief, BeliefSet):
+        return None
+    digest = hashlib.sha256(belief.walls.tobytes())
+    if belief.weights is not None:
+        digest.update(belief.weights.tobytes())
+    return {"worlds": str(len(belief)), "labels": json.dumps(list(belief.labels)),
+            "probabilities": "uniform" if belief.weights is None else json.dumps([round(float(p), 12) for p in belief.probabilities]),
+            "sha256": digest.hexdigest()}
+
+
 def world_message(run: Run) -> WorldMsg:
     """The ``/world`` record: the true maze, its abstraction, start and goal."""
     env, ec = run.env, run.config.env
@@ -170,6 +191,9 @@ def record(cfg: DictConfig, trace_path: Path, also: Emit | None = None,
                 if righting is not None:  # the ant's righting policy's weights
                     meta.update(righting=str(righting), righting_sha256=sha256(righting))
                 trace.write_metadata("lowlevel", meta)
+            prior = prior_metadata(run)
+            if prior is not None:
+                trace.write_metadata("prior", prior)
             raise_pending()  # one whose exception a C extension dropped while the run was built
         except USER_ERRORS as exc:
             exc.before_run = True  # type: ignore[attr-defined]  # nothing ran: job() removes the trace

@@ -15,7 +15,11 @@ def half_cut_trace(tmp_path: Path) -> Path:
     from ink.record import record
 
     trace = tmp_path / "t.mcap"
-    record(compose(["env=pointenv", "env.layout=hard", "goals=20", "lowlevel=scripted"]), trace)
+    # the cell rule: its symbolic re-run repeats the recorded steps exactly (under the point envs'
+    # default polyline subgoals a straight move in the env may end in a bump near a wall that the
+    # abstraction's crossing of known-free cells never makes)
+    record(compose(["env=pointenv", "env.layout=hard", "goals=20", "lowlevel=scripted", "planner.subgoals=cell",
+                    "env.executor.handover=0"]), trace)
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(trace.read_bytes()[:trace.stat().st_size // 2])
     return cut

@@ -216,14 +216,19 @@ def test_ink_bwts_reuse_keeps_the_belief_set_for_foreseen_walls(world):
     assert runs[True][2] < runs[False][2]
 
 
-def test_a_strategy_never_bumps_a_wall_the_map_already_knows():
-    """A rollout strategy starts knowing nothing, so its recorded actions may bump a wall the map
-    learned goals ago; the planner skips such a bump (the strategy stays put and learns it, as the
-    agent knows it) instead of proposing the known wall. This run on Hard proposed one at its 7th goal (of 77)."""
+@pytest.mark.parametrize("pair", [("[10,2]", "[5,2]", 1), ("[2,0]", "[8,8]", 9)])
+def test_inkbwts_on_hard_gets_through_76_goals_where_its_strategies_failed(pair):
+    """Two runs on Hard that failed: a rollout strategy starts knowing nothing, so its recorded
+    actions may bump a wall the map learned goals ago (the planner now skips such a bump: the
+    strategy stays put and learns it, as the agent knows it; the first run proposed a known wall
+    at its 7th goal); and in a pocket no sweep rule leaves, every strategy is charged the step cap
+    in every world, the tree never beats them, and the second run followed one to and fro until
+    its 3rd goal's step cap (now a step of the optimistic shortest path, as D* would take)."""
     from ink.build import build
     from ink.compose import compose
     from ink.record import execute
 
-    results = execute(build(compose(["env=pointenv", "env.layout=hard", "planner=bwts", "env.start=[10,2]",
-                                     "env.goal=[5,2]", "seed=1", "goals=76", "revisit=true"])), lambda m: None)
+    start, goal, seed = pair
+    results = execute(build(compose(["env=pointenv", "env.layout=hard", "planner=bwts", f"env.start={start}",
+                                     f"env.goal={goal}", f"seed={seed}", "goals=76", "revisit=true"])), lambda m: None)
     assert [r.outcome for r in results] == ["reached"] * 77

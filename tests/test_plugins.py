@@ -32,6 +32,8 @@ from ink.plugins import PlannerPlugin
 class GhostConf:
     name: str = "ghost"
     tie: str = "LDRU"
+    subgoals: str = "${oc.select:env.subgoals,cell}"  # InK's subgoal rules, the env's default (docs/extending.md)
+    clearance: float = 0.1
     def __post_init__(self):
         if sorted(self.tie) != sorted("URDL"):
             raise ConfigError(f"planner.tie: {self.tie!r} is not an order of U, R, D, L")
@@ -146,7 +148,7 @@ def test_a_plug_in_planner_runs_validates_shows_in_help_and_its_trace_names_its_
     one_line(cli("ink.run", "planner=ghost", "planner.tie=UUDL", f"logs_dir={tmp_path}", pythonpath=ghost), 2,
              "planner.tie: 'UUDL' is not an order")
     one_line(cli("ink.run", "planner=ghost", "planner.depth=3", f"logs_dir={tmp_path}", pythonpath=ghost), 2,
-             "planner.depth: not an option of GhostConf (its options: name, tie)")
+             "planner.depth: not an option of GhostConf (its options: name, tie, subgoals, clearance)")
     helped = cli("ink.run", "planner=ghost", "--help", pythonpath=ghost).stdout
     assert "ghost" in next(ln for ln in helped.splitlines() if ln.startswith("planner:")) and "tie: LDRU" in helped
 
@@ -172,7 +174,9 @@ def test_a_plug_in_is_compared_on_traces_other_planners_recorded_with_its_settin
     rows = [r for r in json.loads(out.read_text()) if r["planner"] == "ghost"]
     assert {r["mode"] for r in rows} == {"open_loop", "closed_loop"} and all(r["error"] is None for r in rows)
     assert all(r["candidate_options"] == ["planner.tie=URDL"] for r in rows)
-    # with D* Lite's own tie order, A* on the same map agrees with every recorded D* decision
+    # with D* Lite's own tie order, A* on the same map agrees with every recorded D* decision; on
+    # the point env those are polyline subgoals, which the plug-in makes too: its schema declares
+    # subgoals and clearance, so it takes the recording's
     assert all(r["agreement"] == 1.0 for r in rows if r["mode"] == "open_loop")
     assert "ghost[tie=URDL] vs dstar re-run (closed loop in the grid world" in res.stdout
     assert "ghost[tie=URDL] vs dstar re-run (closed loop in the maze's symbolic abstraction" in res.stdout

@@ -103,7 +103,7 @@ def with_prior(layout: str, planner: str, extra: list[str], prior: str | None) -
     grid for every planner (``LAYOUT@12``), the prior itself for the planners that take one."""
     if prior is None:
         return layout, extra
-    return f"{layout}@12", [*extra, f"planner.belief={prior}"] if takes_prior(planner) else extra
+    return f"{layout}@12", [*extra, f"planner.belief={prior}"] if takes_prior(planner, extra) else extra
 
 
 @dataclass

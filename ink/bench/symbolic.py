@@ -16,7 +16,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -37,14 +37,18 @@ PAPER: dict[tuple[str, str], float] = {
     ("bamcp(0.9)", "h"): 45.85, ("bamcp(0.9)", "v"): 50.55, ("bamcp(0.9)", "hv"): 50.70,
 }
 DETERMINISTIC = {"astar", "dstar", "exact"}
-def takes_prior(planner: str) -> bool:
+def takes_prior(planner: str, extra: Sequence[str] = ()) -> bool:
     """Whether a planner plans over the world set itself: its schema has a ``belief`` field
-    (BWTS, the exact solver, a plug-in that declares one)."""
+    (BWTS, the exact solver, a plug-in that declares one), and, for BAMCP, whose belief is
+    optional, when ``extra`` (its overrides) sets ``planner.transitions=worlds``."""
     from ink.config import field_names, schemas
     from ink.plugins import find
 
     schema = schemas("planner").get(planner) or find(planner).plugin.schema
-    return "belief" in (field_names(schema) or [])
+    fields = field_names(schema) or []
+    if "belief" not in fields:
+        return False
+    return "transitions" not in fields or "planner.transitions=worlds" in extra
 
 
 @dataclass
@@ -72,7 +76,7 @@ def run_overrides(planner: str, worlds: str, start: tuple[int, int], goal: tuple
     """The ``python -m ink.run`` overrides of this bench's runs, less ``seed`` and ``env.world``: a
     planner that takes a prior gets the world set as its ``planner.belief``."""
     out = [f"planner={planner}", "env=grid", f"env.start=[{start[0]},{start[1]}]", f"env.goal=[{goal[0]},{goal[1]}]"]
-    if takes_prior(planner):
+    if takes_prior(planner, extra):
         out.append(f"planner.belief={worlds}")
     return out + list(extra)
 

@@ -48,17 +48,41 @@ class Box:
         return grid[..., self.y0 : self.y1 + 1, self.x0 : self.x1 + 1]
 
 
+def world_weights(weights: Sequence[float] | np.ndarray, n: int) -> np.ndarray | None:
+    """Prior weights of ``n`` worlds as the belief set keeps them: scaled to a mean of 1 (so a
+    set's mass is its number of worlds and a uniform set's weights are exactly 1), or None when
+    they are all equal (uniform: every planner then runs its unweighted code, as before weights
+    existed). Raises ValueError, in one line, for a wrong count, a negative or non-finite weight,
+    or all zero."""
+    w = np.asarray(weights, dtype=np.float64).reshape(-1)
+    if w.shape[0] != n:
+        raise ValueError(f"{w.shape[0]} weights for {n} worlds: give one weight per world")
+    bad = np.flatnonzero(~np.isfinite(w) | (w < 0))
+    if bad.size:
+        raise ValueError(f"world weights must be finite numbers >= 0, got {float(w[bad[0]])} (world {int(bad[0])})")
+    total = float(w.sum())
+    if total <= 0:
+        raise ValueError("world weights are all zero: give at least one world a weight > 0")
+    if np.all(w == w[0]):
+        return None
+    return w * (n / total)
+
+
 @dataclass(frozen=True)
 class BeliefSet:
     """An indexed family of possible worlds, ``walls[i, y, x]``, with one label per world.
 
     ``origin`` places the worlds in a larger map (non-zero for belief sets generated inside a
     bounding box); cells given to the methods are in the worlds' own (local) coordinates.
+    ``weights``: the worlds' prior weights (:func:`world_weights`: normalised to a mean of 1;
+    None = uniform, every world alike). A subset keeps its worlds' weights, renormalised, so
+    the worlds consistent with a map weigh as the prior conditioned on it.
     """
 
     walls: np.ndarray
     labels: tuple[str, ...]
     origin: Cell = (0, 0)
+    weights: np.ndarray | None = None
     _flat: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -69,6 +93,41 @@ class BeliefSet:
             raise ValueError(f"{len(self.labels)} labels for {walls.shape[0]} worlds")
         object.__setattr__(self, "walls", walls)
         object.__setattr__(self, "_flat", walls.reshape(walls.shape[0], -1))
+        if self.weights is not None:
+            object.__setattr__(self, "weights", world_weights(self.weights, walls.shape[0]))
+
+    @property
+    def weighted(self) -> bool:
+        return self.weights is not None
+
+    @property
+    def masses(self) -> np.ndarray:
+        """``float[n]``: each world's weight, mean 1 (all 1 when uniform)."""
+        return np.ones(len(self)) if self.weights is None else self.weights
+
+    @property
+    def probabilities(self) -> np.ndarray:
+        """``float[n]``: each world's prior probability (summing to 1)."""
+        return self.masses / len(self)
+
+    def mean(self, values: np.ndarray, idx: np.ndarray | None = None) -> np.ndarray:
+        """The prior-weighted mean over the worlds ``idx`` (default: all) of ``values[..., world]``
+        (the last axis indexes ``idx``'s worlds); numpy's plain mean when uniform."""
+        if self.weights is None:
+            return values.mean(-1)
+        w = self.weights if idx is None else self.weights[idx]
+        return (values * w).sum(-1) / w.sum()
+
+    def possible(self) -> "BeliefSet":
+        """The worlds of weight > 0 (``self`` when none weighs 0): a world of prior probability 0
+        cannot be the true one, and the planners reason only over the others."""
+        if self.weights is None or self.weights.all():
+            return self
+        return self.subset(np.flatnonzero(self.weights > 0))
+
+    def with_weights(self, weights: Sequence[float] | np.ndarray | None) -> "BeliefSet":
+        """The same worlds with these prior weights (None: uniform)."""
+        return BeliefSet(self.walls, self.labels, self.origin, None if weights is None else np.asarray(weights))
 
     def __len__(self) -> int:
         return int(self.walls.shape[0])
@@ -90,7 +149,8 @@ class BeliefSet:
 
     def subset(self, idx: np.ndarray | Sequence[int]) -> "BeliefSet":
         idx = np.asarray(idx, dtype=np.int64)
-        return BeliefSet(self.walls[idx], tuple(self.labels[i] for i in idx), self.origin)
+        weights = None if self.weights is None or idx.size == 0 or not self.weights[idx].any() else self.weights[idx]
+        return BeliefSet(self.walls[idx], tuple(self.labels[i] for i in idx), self.origin, weights)
 
     def consistent_with(self, knowledge: GridMap) -> np.ndarray:
         """``bool[n]``: worlds that agree with every known cell of ``knowledge`` (same frame)."""
@@ -104,7 +164,9 @@ class BeliefSet:
     def union(self, other: "BeliefSet") -> "BeliefSet":
         if other.shape != self.shape or other.origin != self.origin:
             raise ValueError("can only unite belief sets on the same grid")
-        return BeliefSet(np.concatenate([self.walls, other.walls]), self.labels + other.labels, self.origin)
+        weights = (None if self.weights is None and other.weights is None
+                   else np.concatenate([self.masses, other.masses]))  # each part's weights as they are, mean 1
+        return BeliefSet(np.concatenate([self.walls, other.walls]), self.labels + other.labels, self.origin, weights)
 
     def goal_distances(self, goal: Cell) -> np.ndarray:
         """``int32[n, H, W]``: shortest distance to ``goal`` in each world (cached per goal)."""

@@ -41,23 +41,46 @@ def named_belief(name: str, shape: tuple[int, int] = (10, 10), start: Cell = (0,
 def prior_file(path: Path) -> BeliefSet:
     """A prior belief set file: its possible worlds as layouts (the maze format: '#'/'1' wall,
     '.'/'0' free, top row first), separated by lines of ``---``; a ``# name: LABEL`` comment names
-    a world. Every world must have the same shape."""
+    a world and a ``# weight: W`` comment gives its prior weight (a number >= 0; a world without
+    one weighs 1; the weights are normalised). Every world must have the same shape."""
     try:
         text = path.read_text(encoding="utf-8")
     except (UnicodeDecodeError, OSError) as exc:
         raise LayoutError(f"prior file {path}: {exc}") from None
-    worlds, labels = [], []
+    worlds, labels, weights = [], [], []
     for i, section in enumerate(s for s in text.split("\n---") if s.strip()):
         names = [ln.split(":", 1)[1].strip() for ln in section.splitlines() if ln.startswith("# name:")]
         layout = parse_layout(section, names[0] if names else f"{path.stem}:{i}")
         worlds.append(layout.walls)
         labels.append(layout.name)
+        weights.append(_weight_line(path, i, layout.name, section))
     if not worlds:
         raise LayoutError(f"prior file {path} holds no world: give layouts separated by lines of ---")
     shapes = {w.shape for w in worlds}
     if len(shapes) > 1:
         raise LayoutError(f"prior file {path}: its worlds have different shapes {sorted(shapes)}; give one grid size")
-    return BeliefSet(np.stack(worlds), labels)
+    try:
+        return BeliefSet(np.stack(worlds), labels, weights=np.array(weights))
+    except ValueError as exc:
+        raise LayoutError(f"prior file {path}: {exc}") from None
+
+
+def _weight_line(path: Path, i: int, name: str, section: str) -> float:
+    """A world's ``# weight: W`` (1 without one); a second one or a W that is not a number >= 0
+    is an error naming the world."""
+    given = [ln.split(":", 1)[1].strip() for ln in section.splitlines() if ln.startswith("# weight:")]
+    if len(given) > 1:
+        raise LayoutError(f"prior file {path}: world {i} ({name!r}) has {len(given)} weight lines; give one")
+    if not given:
+        return 1.0
+    try:
+        w = float(given[0])
+    except ValueError:
+        w = float("nan")
+    if not np.isfinite(w) or w < 0:
+        raise LayoutError(f"prior file {path}: world {i} ({name!r}) has weight {given[0]!r}; give a number >= 0 "
+                          "(# weight: 2.5)")
+    return w
 
 
 

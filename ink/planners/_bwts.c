@@ -15,6 +15,7 @@
 typedef struct {
     int32_t cell, size, visits, open, n_children, n_untried;
     int8_t untried[4], complete;
+    double mass;         /* the worlds' prior weight (their number when uniform) */
     double rollout, q;
     int32_t children[4]; /* chance node ids */
     int64_t mask;        /* offset of its bitset in Tree.masks (shared by clones: never mutated) */
@@ -32,6 +33,7 @@ typedef struct {
     double c_e;
     uint64_t *wall_bits; /* [ncells][nwords]: the worlds with a wall at each cell */
     double *dist;        /* [n][ncells]: goal distance in each world */
+    double *weight;      /* [n]: the worlds' prior weights (mean 1), or NULL: uniform */
     int32_t *succ;       /* [ncells][4]: successor per action, -1 off the grid */
     PyObject *costs_fn;  /* costs_fn(cell) -> float64[n_strat, n] (RolloutTable.costs) */
     Py_buffer *costs;    /* [ncells], filled on first use */
@@ -93,6 +95,12 @@ static int64_t new_dnode(Tree *t, int cell, int64_t m) {
     DNode u;
     memset(&u, 0, sizeof u);
     u.cell = cell; u.mask = m; u.size = popcount_words(mask, t->nwords);
+    u.mass = u.size;
+    if (t->weight) {
+        u.mass = 0.0;
+        for (int i = 0; i < t->nwords; i++)
+            for (uint64_t b = mask[i]; b; b &= b - 1) u.mass += t->weight[i * 64 + __builtin_ctzll(b)];
+    }
     if (cell == t->goal) {
         u.rollout = 0.0; u.complete = 1;
     } else if (u.size == 1) {
@@ -107,9 +115,17 @@ static int64_t new_dnode(Tree *t, int cell, int64_t m) {
         for (int s = 0; s < t->n_strat; s++) {
             const double *row = cost + (int64_t)s * t->n;
             double sum = 0.0;
-            for (int i = 0; i < t->nwords; i++)
-                for (uint64_t b = mask[i]; b; b &= b - 1) sum += row[i * 64 + __builtin_ctzll(b)];
-            const double mean = sum / u.size;
+            if (t->weight) { /* the prior-weighted mean */
+                for (int i = 0; i < t->nwords; i++)
+                    for (uint64_t b = mask[i]; b; b &= b - 1) {
+                        const int w = i * 64 + __builtin_ctzll(b);
+                        sum += row[w] * t->weight[w];
+                    }
+            } else {
+                for (int i = 0; i < t->nwords; i++)
+                    for (uint64_t b = mask[i]; b; b &= b - 1) sum += row[i * 64 + __builtin_ctzll(b)];
+            }
+            const double mean = sum / u.mass;
             if (mean < best) best = mean;
         }
         u.rollout = best;
@@ -129,13 +145,13 @@ static int64_t new_cnode(Tree *t, int action, int64_t minus, int64_t plus, doubl
     return t->nc++;
 }
 
-/* chance Q = size-weighted mean of its children's Q; complete when they all are */
-static void update_chance(Tree *t, CNode *ch, int size) {
+/* chance Q = mass-weighted mean of its children's Q; complete when they all are */
+static void update_chance(Tree *t, CNode *ch, double mass) {
     double q = 0.0;
     int complete = 1;
-    if (ch->minus >= 0) { q += t->d[ch->minus].size * t->d[ch->minus].q; complete &= t->d[ch->minus].complete; }
-    if (ch->plus >= 0) { q += t->d[ch->plus].size * t->d[ch->plus].q; complete &= t->d[ch->plus].complete; }
-    ch->q = q / size;
+    if (ch->minus >= 0) { q += t->d[ch->minus].mass * t->d[ch->minus].q; complete &= t->d[ch->minus].complete; }
+    if (ch->plus >= 0) { q += t->d[ch->plus].mass * t->d[ch->plus].q; complete &= t->d[ch->plus].complete; }
+    ch->q = q / mass;
     ch->complete = (int8_t)complete;
 }
 
@@ -173,7 +189,7 @@ static int64_t expand(Tree *t, int64_t ui, int a, int64_t depth) {
     if (any_free && (plus = new_dnode(t, target, any_wall ? fm : wm)) < 0) return -1;
     const int64_t ci = new_cnode(t, a, minus, plus, 0.0, 0);
     if (ci < 0) return -1;
-    update_chance(t, &t->c[ci], t->d[ui].size);
+    update_chance(t, &t->c[ci], t->d[ui].mass);
     return ci;
 }
 
@@ -184,7 +200,7 @@ static void backpropagate(Tree *t, int64_t depth) {
             CNode *ch = &t->c[t->path_c[k]];
             if (ch->q != INFINITY) {
                 const int was = ch->complete;
-                update_chance(t, ch, u->size);
+                update_chance(t, ch, u->mass);
                 if (ch->complete && !was) u->open--;
             }
         }
@@ -244,10 +260,10 @@ static int iterate(Tree *t, int64_t root) {
         if (m < 0 || t->d[m].complete) ui = p;
         else if (p < 0 || t->d[p].complete) ui = m;
         else if (t->sample) {
-            const int ms = t->d[m].size, ps = t->d[p].size;
+            const double ms = t->d[m].mass, ps = t->d[p].mass;
             ui = next_double(t) * (ms + ps) < ms ? m : p;
-        } else { /* deterministic: argmin N(child) |W \ child| */
-            ui = (int64_t)t->d[m].visits * t->d[p].size <= (int64_t)t->d[p].visits * t->d[m].size ? m : p;
+        } else { /* deterministic: argmin N(child) |W \ child| (masses: exact integers when uniform) */
+            ui = (double)t->d[m].visits * t->d[p].mass <= (double)t->d[p].visits * t->d[m].mass ? m : p;
         }
     }
     /* expansion of one random untried action */
@@ -307,13 +323,13 @@ static int copy_buffer(PyObject *obj, void **dst, Py_ssize_t len, const char *wh
 }
 
 /* Tree(n, ncells, goal, c_e, sample, n_strategies, wall_bits: uint64[ncells, nwords],
- *      dist: float64[n, ncells], succ: int32[ncells, 4], costs_fn) */
+ *      dist: float64[n, ncells], succ: int32[ncells, 4], costs_fn[, weights: float64[n] or None]) */
 static int Tree_init(Tree *t, PyObject *args, PyObject *kw) {
-    PyObject *wb, *dist, *succ, *fn;
+    PyObject *wb, *dist, *succ, *fn, *weights = Py_None;
     int sample;
     if (t->costs_fn) { PyErr_SetString(PyExc_RuntimeError, "Tree is already initialised"); return -1; }
-    if (!PyArg_ParseTuple(args, "iiidpiOOOO", &t->n, &t->ncells, &t->goal, &t->c_e, &sample, &t->n_strat,
-                          &wb, &dist, &succ, &fn))
+    if (!PyArg_ParseTuple(args, "iiidpiOOOO|O", &t->n, &t->ncells, &t->goal, &t->c_e, &sample, &t->n_strat,
+                          &wb, &dist, &succ, &fn, &weights))
         return -1;
     if (t->n < 1 || t->ncells < 1 || t->n_strat < 1) { PyErr_SetString(PyExc_ValueError, "empty tree"); return -1; }
     t->sample = sample;
@@ -321,6 +337,7 @@ static int Tree_init(Tree *t, PyObject *args, PyObject *kw) {
     if (copy_buffer(wb, (void **)&t->wall_bits, (Py_ssize_t)t->ncells * t->nwords * 8, "wall_bits") < 0) return -1;
     if (copy_buffer(dist, (void **)&t->dist, (Py_ssize_t)t->n * t->ncells * 8, "dist") < 0) return -1;
     if (copy_buffer(succ, (void **)&t->succ, (Py_ssize_t)t->ncells * 4 * 4, "succ") < 0) return -1;
+    if (weights != Py_None && copy_buffer(weights, (void **)&t->weight, (Py_ssize_t)t->n * 8, "weights") < 0) return -1;
     t->costs = calloc((size_t)t->ncells, sizeof(Py_buffer));
     t->have_costs = calloc((size_t)t->ncells, 1);
     if (!t->costs || !t->have_costs) { PyErr_NoMemory(); return -1; }
@@ -335,7 +352,7 @@ static void Tree_dealloc(Tree *t) {
             if (t->have_costs[i]) PyBuffer_Release(&t->costs[i]);
     free(t->costs); free(t->have_costs);
     Py_XDECREF(t->costs_fn);
-    free(t->wall_bits); free(t->dist); free(t->succ);
+    free(t->wall_bits); free(t->dist); free(t->succ); free(t->weight);
     free(t->d); free(t->c); free(t->masks); free(t->path_u); free(t->path_c);
     Py_TYPE(t)->tp_free((PyObject *)t);
 }

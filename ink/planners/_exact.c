@@ -55,6 +55,7 @@ typedef struct {
     int16_t *gworlds;       /* gworlds[g * gmax + i]: the i-th world of group g */
     int *gsize, gmax;       /* worlds per group, their maximum */
     double *gvalue;         /* gvalue[(g * ncell + v) << gmax | local mask]: C* of that group's sub-belief, or NAN */
+    double *weight;         /* [n]: the worlds' prior weights (all > 0), or NULL: uniform (the counts) */
 } Solver;
 
 /* -- sets ---------------------------------------------------------------------------------- */
@@ -63,6 +64,20 @@ static inline int set_count(const Solver *s, const set_t *a) {
     int k = 0;
     for (int i = 0; i < s->nwords; i++) k += __builtin_popcountll(a->b[i]);
     return k;
+}
+
+/* a set's prior mass: its number of worlds when uniform, else the sum of their weights */
+static inline double set_mass(const Solver *s, const set_t *a) {
+    if (!s->weight) return (double)set_count(s, a);
+    double m = 0.0;
+    for (int i = 0; i < s->nwords; i++)
+        for (uint64_t bits = a->b[i]; bits; bits &= bits - 1) m += s->weight[i * 64 + __builtin_ctzll(bits)];
+    return m;
+}
+
+static int cmp_desc(const void *pa, const void *pb) {
+    const double a = *(const double *)pa, b = *(const double *)pb;
+    return a < b ? 1 : a > b ? -1 : 0;
 }
 
 static inline void set_and(const Solver *s, set_t *out, const set_t *a, const set_t *b) {
@@ -145,14 +160,17 @@ static entry_t *lookup(Solver *s, int v, const set_t *a, int insert) {
 /* -- the bound ----------------------------------------------------------------------------- */
 
 /* h(v, S): mean shortest distance over the worlds plus, per line group the agent must cross,
- * the k (k - 1) / 2 bumps its k remaining candidate openings cost at least (exact.py's docstring). */
-static double closed_bound(const Solver *s, int v, const set_t *a, int k) {
+ * the k (k - 1) / 2 bumps its k remaining candidate openings cost at least (exact.py's docstring);
+ * weighted, the means are the prior's and the j-th opening probed (from 0) costs j bumps in its
+ * world, least in expectation when the heaviest are probed first. k: the set's mass. */
+static double closed_bound(const Solver *s, int v, const set_t *a, double k) {
     const int32_t *d = s->dist + (size_t)v * s->n;
     double sum = 0.0;
     for (int i = 0; i < s->nwords; i++) {
         uint64_t bits = a->b[i];
         while (bits) {
-            sum += d[i * 64 + __builtin_ctzll(bits)];
+            const int w = i * 64 + __builtin_ctzll(bits);
+            sum += s->weight ? s->weight[w] * d[w] : d[w];
             bits &= bits - 1;
         }
     }
@@ -161,7 +179,14 @@ static double closed_bound(const Solver *s, int v, const set_t *a, int k) {
         set_t m;
         set_and(s, &m, a, &s->groupmask[g]);
         int kg = set_count(s, &m);
-        sum += 0.5 * kg * (kg - 1);
+        if (!s->weight) { sum += 0.5 * kg * (kg - 1); continue; }
+        if (kg < 2) continue;
+        double ws[64 * MAXW];
+        int j = 0;
+        for (int i = 0; i < s->nwords; i++)
+            for (uint64_t bits = m.b[i]; bits; bits &= bits - 1) ws[j++] = s->weight[i * 64 + __builtin_ctzll(bits)];
+        qsort(ws, (size_t)kg, sizeof(double), cmp_desc);
+        for (j = 1; j < kg; j++) sum += j * ws[j];
     }
     return sum / k;
 }
@@ -171,7 +196,7 @@ static double solve(Solver *s, int v, const set_t *a, double cap);
 /* With worlds from several groups, a tighter bound: being told the group can only help, so
  * C*(v, S) >= sum_g |S_g| / |S| C*(v, S_g), each group's own optimum solved exactly (once, cached);
  * it charges the walking back and forth along a line that the closed form leaves out. */
-static double bound(Solver *s, int v, const set_t *a, int k) {
+static double bound(Solver *s, int v, const set_t *a, double k) {
     if (!s->gvalue) return closed_bound(s, v, a, k);
     double sum = 0.0;
     int groups = 0;
@@ -187,7 +212,8 @@ static double bound(Solver *s, int v, const set_t *a, int k) {
         int kg = set_count(s, &m);
         if (!kg) continue;
         if (kg == 1) {
-            sum += s->dist[(size_t)v * s->n + first_world(s, &m)];
+            const int w = first_world(s, &m);
+            sum += (s->weight ? s->weight[w] : 1.0) * s->dist[(size_t)v * s->n + w];
             continue;
         }
         unsigned local = 0;
@@ -201,7 +227,7 @@ static double bound(Solver *s, int v, const set_t *a, int k) {
             if (s->failed) return 0.0;  /* the caller stops on failed */
             *slot = value;
         }
-        sum += kg * *slot;
+        sum += (s->weight ? set_mass(s, &m) : kg) * *slot;
     }
     return sum / k;
 }
@@ -236,6 +262,7 @@ static int cmp_probe(const void *pa, const void *pb) {
 /* Search (v, a) below cap; fills its memo entry (exact value and choice, or a lower bound >= cap). */
 static double search(Solver *s, int v, const set_t *a, double cap) {
     int n = set_count(s, a), ncell = s->ncell;
+    const double mass = set_mass(s, a);
     uint8_t freec[MAXC], unc[MAXC];
     int32_t d[MAXC];
     int16_t queue[MAXC];
@@ -273,8 +300,8 @@ static double search(Solver *s, int v, const set_t *a, double cap) {
             set_t minus, plus;
             set_and(s, &minus, a, &s->wallmask[c]);
             set_andnot(s, &plus, a, &s->wallmask[c]);
-            int km = set_count(s, &minus), kp = n - km;
-            double lb = d[u] + 1 + (km * bound(s, u, &minus, km) + kp * bound(s, c, &plus, kp)) / n;
+            const double km = set_mass(s, &minus), kp = s->weight ? set_mass(s, &plus) : mass - km;
+            double lb = d[u] + 1 + (km * bound(s, u, &minus, km) + kp * bound(s, c, &plus, kp)) / mass;
             probes[np].lb = lb;
             probes[np].u = (int16_t)u;
             probes[np].c = (int16_t)c;
@@ -292,8 +319,8 @@ static double search(Solver *s, int v, const set_t *a, double cap) {
         set_t minus, plus;
         set_and(s, &minus, a, &s->wallmask[c]);
         set_andnot(s, &plus, a, &s->wallmask[c]);
-        int km = set_count(s, &minus), kp = n - km;
-        double pm = (double)km / n, pp = (double)kp / n, base = d[u] + 1;
+        const double km = set_mass(s, &minus), kp = s->weight ? set_mass(s, &plus) : mass - km;
+        double pm = km / mass, pp = kp / mass, base = d[u] + 1;
         double hm = bound(s, u, &minus, km), hp = bound(s, c, &plus, kp);
         /* the outcome with the larger share first (f), then the other (o): the first decides more
          * of the probe's value, and each is searched only below what would still beat `limit` */
@@ -379,13 +406,14 @@ static int read_buffer(PyObject *obj, Py_buffer *view, Py_ssize_t itemsize, Py_s
 
 /* Solver(walls: uint8[n, H*W], dist: int32[H*W, n], group_of: int16[n], cross: uint8[G, H*W],
  *        shape: (H, W), goal: int, perm: int16[n] | None, budget: int, progress: callable | None,
- *        plain: int, tight: int (group-value bound, where groups are small enough)) */
+ *        plain: int, tight: int (group-value bound, where groups are small enough),
+ *        weights: float64[n] (all > 0) | None (uniform)) */
 static int Solver_init(Solver *s, PyObject *args, PyObject *kw) {
-    PyObject *walls, *dist, *group_of, *cross, *perm, *progress;
+    PyObject *walls, *dist, *group_of, *cross, *perm, *progress, *weights = Py_None;
     int h, w, goal, ngroups, plain = 0, tight = 1;
     long long budget;
-    if (!PyArg_ParseTuple(args, "OOOOi(ii)iOLO|ii", &walls, &dist, &group_of, &cross, &ngroups, &h, &w, &goal,
-                          &perm, &budget, &progress, &plain, &tight))
+    if (!PyArg_ParseTuple(args, "OOOOi(ii)iOLO|iiO", &walls, &dist, &group_of, &cross, &ngroups, &h, &w, &goal,
+                          &perm, &budget, &progress, &plain, &tight, &weights))
         return -1;
     Py_buffer bw, bd, bg, bc;
     if (PyObject_GetBuffer(walls, &bw, PyBUF_C_CONTIGUOUS) < 0) return -1;
@@ -436,6 +464,14 @@ static int Solver_init(Solver *s, PyObject *args, PyObject *kw) {
         free(fill);
     }
     PyBuffer_Release(&bw); PyBuffer_Release(&bd); PyBuffer_Release(&bg); PyBuffer_Release(&bc);
+    s->weight = NULL;
+    if (weights != Py_None) {
+        Py_buffer bq;
+        if (read_buffer(weights, &bq, 8, n, "weights") < 0) return -1;
+        s->weight = (double *)malloc(sizeof(double) * n);
+        memcpy(s->weight, bq.buf, sizeof(double) * n);
+        PyBuffer_Release(&bq);
+    }
     s->perm = NULL;
     if (perm != Py_None) {
         Py_buffer bp;
@@ -462,7 +498,7 @@ static int Solver_init(Solver *s, PyObject *args, PyObject *kw) {
 
 static void Solver_dealloc(Solver *s) {
     free(s->dist); free(s->groupmask); free(s->cross); free(s->perm); free(s->table);
-    free(s->gsize); free(s->gworlds); free(s->gvalue);
+    free(s->gsize); free(s->gworlds); free(s->gvalue); free(s->weight);
     Py_XDECREF(s->progress);
     Py_TYPE(s)->tp_free((PyObject *)s);
 }

@@ -8,7 +8,12 @@ and finishes with a rollout up to the horizon. Two transition models (``transiti
 - ``"cell"``: each simulation samples one world from the posterior lazily (a cell is drawn the
   first time the simulation touches it) and keeps it: a sampled wall stays a wall;
 - ``"attempt"``: the paper's p_move / p_stay reading of BAMCP's per-(state, action) model: every
-  attempt to enter an unknown cell succeeds with probability ``prior``, independently.
+  attempt to enter an unknown cell succeeds with probability ``prior``, independently;
+- ``"worlds"``: BAMCP over a belief set (``planner.belief``, weighted by ``planner.weights``):
+  each simulation samples one whole world among those consistent with the map, by weight (root
+  sampling from the posterior over the set), and keeps it. This is the Bayes-adaptive search with
+  the same structural and probabilistic prior BWTS gets, for contrast with BWTS's tree over world
+  sets: BAMCP estimates values from sampled worlds and UCT, BWTS computes them over all worlds.
 
 Two rollout policies (``rollout``): ``"random"`` (uniform actions, the paper's) and
 ``"shortest"`` (the standard informed rollout: follow a shortest path to the goal in the sampled
@@ -24,7 +29,13 @@ import math
 import random
 from collections import deque
 
+from bisect import bisect_right
+from itertools import accumulate
+
+import numpy as np
+
 from ink.config import BAMCPConf
+from ink.core.belief import BeliefSet
 from ink.core.grid import WALL, Cell, GridMap, flat_successors
 from ink.planners.base import Decision, NoPathError
 
@@ -44,8 +55,10 @@ class BAMCPPlanner:
 
     name = "bamcp"
 
-    def __init__(self, conf: BAMCPConf, seed: int) -> None:
-        """``conf``: planner=bamcp's settings (checked there once); ``seed``: the run's planner seed."""
+    def __init__(self, conf: BAMCPConf, seed: int, belief: BeliefSet | None) -> None:
+        """``conf``: planner=bamcp's settings (checked there once); ``seed``: the run's planner seed;
+        ``belief``: the (weighted) belief set ``transitions="worlds"`` samples (None otherwise)."""
+        self.belief = belief
         self.transitions, self.rollout, self.keep_tree = conf.transitions, conf.rollout, conf.keep_tree
         self.prior, self.simulations, self.c, self.horizon = (float(conf.prior), int(conf.simulations),
                                                               float(conf.exploration), int(conf.horizon))
@@ -58,6 +71,14 @@ class BAMCPPlanner:
         self.succ = flat_successors(knowledge.shape)
         # every episode draws from the same stream: a world's run does not depend on the episodes before it
         self.rng = random.Random(self.seed)
+        if self.belief is not None:
+            if self.belief.shape != knowledge.shape:
+                raise ValueError(f"map shape {knowledge.shape} differs from the belief set's {self.belief.shape}")
+            n = len(self.belief)
+            self.flat = self.belief.walls.reshape(n, -1)
+            self.dist = self.belief.goal_distances(goal).reshape(n, -1).tolist()
+            self._lists: dict[int, list[int]] = {}
+        self._world = -1  # the world index of the simulation under way (transitions=worlds)
         self._next: tuple[_Node, int] | None = None  # (last root, action taken), for keep_tree
 
     def decide(self, knowledge: GridMap, cell: Cell) -> Decision:
@@ -72,19 +93,39 @@ class BAMCPPlanner:
             raise NoPathError(f"every move from {cell} is blocked")
         if self.rollout == "shortest" and self.transitions == "attempt":
             self._togo = self._expected_distances(base)  # the same for every simulation of this decision
+        draw = self._sampler(knowledge) if self.transitions == "worlds" else (lambda: base[:])
         for _ in range(self.simulations):
-            world = base[:]
-            self._simulate(root, v0, world, 0)
+            self._simulate(root, v0, draw(), 0)
         # act greedily on the mean cost among tried moves that are not known to bump (a known wall or the
         # map's edge is no move: ink.planners.base.check_decision); simulate on until one of them is tried
         moves = [a for a in range(4) if self.succ[v0][a] >= 0 and base[self.succ[v0][a]] != 1]
         while not any(root.n[a] for a in moves):
-            self._simulate(root, v0, base[:], 0)
+            self._simulate(root, v0, draw(), 0)
         choices = [a for a in moves if root.n[a] > 0]
         a = min(choices, key=lambda i: root.q[i])
         self._next = (root, a)
         nxt = self.succ[v0][a]
         return Decision((nxt % self.w, nxt // self.w), None, float(root.q[a]), self.simulations)
+
+    def _sampler(self, knowledge: GridMap):
+        """A draw of one world consistent with the map, by prior weight (root sampling): its cells
+        as 0 / 1, and its index kept for the shortest-path rollout."""
+        assert self.belief is not None
+        idx = np.flatnonzero(self.belief.consistent_with(knowledge))
+        if not len(idx):
+            raise NoPathError("no world of the belief set is consistent with the knowledge map: the prior does not "
+                              "hold this maze (a wall or an opening it never has)")
+        cum = list(accumulate(self.belief.masses[idx].tolist()))
+        rand, worlds = self.rng.random, idx.tolist()
+
+        def draw() -> list[int]:
+            w = worlds[min(bisect_right(cum, rand() * cum[-1]), len(worlds) - 1)]
+            self._world = w
+            if w not in self._lists:
+                self._lists[w] = self.flat[w].astype(int).tolist()
+            return self._lists[w][:]
+
+        return draw
 
     # -- one simulation -----------------------------------------------------------------------
     def _wall(self, world: list[int], c: int) -> bool:
@@ -134,6 +175,8 @@ class BAMCPPlanner:
         if self.rollout == "shortest":
             if self.transitions == "attempt":
                 return min(float(self.horizon), self._togo[v])
+            if self.transitions == "worlds":
+                return min(float(self.horizon), float(self.dist[self._world][v]))
             return min(float(self.horizon), self._sampled_distance(v, world))
         rand = self.rng.random
         succ, goal = self.succ, self.goal

@@ -49,7 +49,7 @@ def _exact(conf: C.ExactConf, task: Task) -> Planner:
 def _bamcp(conf: C.BAMCPConf, task: Task) -> Planner:
     from ink.planners.bamcp import BAMCPPlanner
 
-    return BAMCPPlanner(conf, task.seed)
+    return BAMCPPlanner(conf, task.seed, task.prior())
 
 
 def _fullgraph(conf: C.FullGraphConf, task: Task) -> Planner:

@@ -9,7 +9,9 @@ belief are not created; a child that repeats an ancestor's (v, W) makes the acti
 One iteration = selection (LCB at decision nodes, size-proportional sampling at chance nodes, or
 the paper's deterministic ``argmin N(child) |W \\ child|``) -> expansion of one random untried
 action -> strategic rollouts of the two new children (:mod:`ink.planners.rollouts`) ->
-backpropagation (chance Q = size-weighted mean, decision Q = min_a 1 + Q(a)). A decision node
+backpropagation (chance Q = mass-weighted mean, decision Q = min_a 1 + Q(a); a world's mass is
+its prior weight, 1 each when the belief set is uniform, so a weighted set's Q is the expected cost
+under its weights: the worlds consistent with a node weigh as the prior conditioned on them). A decision node
 keeps its own rollout value as an option, so every Q is the cost of a policy that exists
 (tree moves, then a strategy). Search stops after ``iterations`` or when the tree is complete
 (every branch solved exactly).
@@ -44,10 +46,14 @@ INF = float("inf")
 class DNode:
     """Decision node (v, W)."""
 
-    __slots__ = ("cell", "mask", "idx", "size", "visits", "rollout", "q", "children", "untried", "complete", "open")
+    __slots__ = ("cell", "mask", "idx", "size", "mass", "visits", "rollout", "q", "children", "untried", "complete",
+                 "open")
 
-    def __init__(self, cell: int, mask: int, idx: np.ndarray, rollout: float, complete: bool) -> None:
+    def __init__(self, cell: int, mask: int, idx: np.ndarray, rollout: float, complete: bool,
+                 mass: float | None = None) -> None:
+        """``mass``: the worlds' prior weight (default: their number, the uniform prior)."""
         self.cell, self.mask, self.idx, self.size = cell, mask, idx, len(idx)
+        self.mass = float(len(idx)) if mass is None else mass
         self.visits = 0
         self.rollout = rollout
         self.q = rollout
@@ -190,15 +196,18 @@ class BWTS:
         costs = lambda c: np.ascontiguousarray(table.costs(c), dtype=np.float64)  # noqa: E731
         return lib.Tree(n, ncells, self.goal_index, float(self.c_e), self.chance_rule == "sample",  # type: ignore[attr-defined]
                         n_strat, wall_bits, np.ascontiguousarray(self.dist, dtype=np.float64),
-                        np.ascontiguousarray(self.succ, dtype=np.int32), costs)
+                        np.ascontiguousarray(self.succ, dtype=np.int32), costs,
+                        None if self.belief.weights is None else np.ascontiguousarray(self.belief.weights, dtype=np.float64))
 
     # -- nodes --------------------------------------------------------------------------------
     def node(self, cell: int, mask: int, idx: np.ndarray) -> DNode:
+        w = self.belief.weights
+        mass = None if w is None else float(w[idx].sum())
         if cell == self.goal_index:
-            return DNode(cell, mask, idx, 0.0, True)
+            return DNode(cell, mask, idx, 0.0, True, mass)
         if len(idx) == 1:
-            return DNode(cell, mask, idx, float(self.dist[idx[0], cell]), True)
-        return DNode(cell, mask, idx, self.rollouts.value(cell, idx), False)
+            return DNode(cell, mask, idx, float(self.dist[idx[0], cell]), True, mass)
+        return DNode(cell, mask, idx, self.rollouts.value(cell, idx), False, mass)
 
     def root(self, cell: Cell, idx: np.ndarray | None = None) -> DNode | TreeNode:
         idx = np.arange(len(self.belief)) if idx is None else np.sort(np.asarray(idx, dtype=np.int64))
@@ -272,9 +281,9 @@ class BWTS:
             elif p is None or p.complete:
                 u = m
             elif sample:
-                u = m if self.rng.random() * (m.size + p.size) < m.size else p
+                u = m if self.rng.random() * (m.mass + p.mass) < m.mass else p
             else:  # deterministic: argmin N(child) * |W \ child|
-                u = m if m.visits * p.size <= p.visits * m.size else p
+                u = m if m.visits * p.mass <= p.visits * m.mass else p  # in mass
         # 2. expansion
         a = u.untried.pop(int(self.rng.integers(len(u.untried))))
         on_path = {(n.cell, n.mask) for n, _ in path}
@@ -305,24 +314,24 @@ class BWTS:
             fidx = u.idx if not wall else u.idx[~self.flat[u.idx, target]]
             plus = self.node(target, free, fidx)
         ch = CNode(a, minus, plus, 0.0, False)
-        self._update_chance(ch, u.size)
+        self._update_chance(ch, u.mass)
         return ch
 
     @staticmethod
-    def _update_chance(ch: CNode, size: int) -> None:
+    def _update_chance(ch: CNode, mass: float) -> None:
         q, complete = 0.0, True
         for child in (ch.minus, ch.plus):
             if child is not None:
-                q += child.size * child.q
+                q += child.mass * child.q
                 complete &= child.complete
-        ch.q = q / size
+        ch.q = q / mass
         ch.complete = complete
 
     def _backpropagate(self, path: list[tuple[DNode, CNode | None]]) -> None:
         for u, ch in reversed(path):
             if ch is not None and ch.q != INF:
                 was = ch.complete
-                self._update_chance(ch, u.size)
+                self._update_chance(ch, u.mass)
                 if ch.complete and not was:
                     u.open -= 1
             done = not u.untried and not u.open

@@ -10,11 +10,19 @@ import numpy as np
 
 from ink.config import BWTSConf
 from ink.core.belief import BeliefSet, Box, generate
+from ink.core.weighting import weighting
 from ink.core.grid import WALL, Cell, GridMap
 from ink.core.search import astar
 from ink.planners.base import Decision, NoPathError
 from ink.planners.bwts import BWTS, CNode, DNode
 from ink.planners.rollouts import RolloutTable, strategy_names
+
+def weighted(belief: BeliefSet, spec: str | None) -> BeliefSet:
+    """A generated belief set weighted by ``planner.weights`` (its labels are the line-wall
+    families', ``h:LINE:OPENING`` in the box's coordinates, and the known map's world); as it is
+    when ``spec`` is None. The rules give every world a weight > 0."""
+    return belief if spec is None else belief.with_weights(weighting(spec, belief.labels))
+
 
 @dataclass
 class _StrategyRun:
@@ -47,6 +55,7 @@ class BWTSPlanner:
         self.trees: dict[tuple[int, int], DNode] = {}
         self.total_iterations = 0
         self.rebuilds = 0
+        self.optimistic = 0  # decisions where no strategy could reach the goal: a D*-like step instead
 
     def reset(self, knowledge: GridMap, start: Cell, goal: Cell) -> None:
         if knowledge.shape != self.belief.shape:
@@ -90,6 +99,10 @@ class BWTSPlanner:
         if ch is None:  # still no tree action beats the best strategy: follow that strategy
             self.node = self.pending = None
             best = bw.rollouts.best(node.cell, node.idx)
+            if bw.rollouts.value(node.cell, node.idx) >= bw.rollouts.max_steps:
+                # no strategy reaches the goal from here in any of these worlds (a pocket the sweep
+                # rules cannot leave): a step of the shortest path with unknown cells free, as D*
+                return self._optimistic_step(knowledge, cell)
             self.strategy = _StrategyRun(node, best, bw.rollouts.actions(node.cell, best), expect=(flat_cell,))
             step = self._strategy_step(knowledge, flat_cell)
             assert step is not None
@@ -120,11 +133,19 @@ class BWTSPlanner:
             if run.t >= run.actions.shape[1]:
                 return None
         # the strategy's cost from its node, averaged over the worlds still possible, less the steps taken
-        expected = float(self.bwts.rollouts.costs(run.node.cell)[run.strategy, run.node.idx[ok]].mean()) - run.t
+        possible = run.node.idx[ok]
+        expected = float(self.belief.mean(self.bwts.rollouts.costs(run.node.cell)[run.strategy, possible], possible)) - run.t
         run.t += 1
         run.expect = (flat_cell, nxt)
         return Decision((nxt % self.bwts.w, nxt // self.bwts.w), int(ok.sum()), expected, self.work,
                         strategy=strategy_names(*self.rollout_set)[run.strategy])
+
+    def _optimistic_step(self, knowledge: GridMap, cell: Cell) -> Decision:
+        path = astar(knowledge.cells != WALL, cell, self.goal).path
+        if not path or len(path) < 2:
+            raise NoPathError(f"no path from {cell} to the goal {self.goal} on the current map")
+        self.optimistic += 1
+        return Decision(tuple(path[1]), None, float(len(path) - 1), self.work, path=[tuple(c) for c in path])
 
     def _shortest_step(self, flat_cell: int, world: int) -> Cell:
         bw = self.bwts
@@ -206,7 +227,8 @@ class InkBWTSPlanner:
         h, w = knowledge.shape
         m = self.margin
         self.box = Box(max(b.x0 - m, 0), max(b.y0 - m, 0), min(b.x1 + m, w - 1), min(b.y1 + m, h - 1))
-        belief = generate(knowledge, self.box, cell, self.goal, self.offsets, self.sparse_beyond)
+        belief = weighted(generate(knowledge, self.box, cell, self.goal, self.offsets, self.sparse_beyond),
+                          self.conf.weights)
         self.inner = BWTSPlanner(self.conf, belief, self.seed)
         local = GridMap(self.box.crop(knowledge.cells).copy())
         self.inner.reset(local, self.box.to_local(cell), self.box.to_local(self.goal))
@@ -261,7 +283,7 @@ class RestartingBWTSPlanner:
                         continue
                     worlds.append(w)
                     labels.append(f"{o}:{line}:{opening}")
-        belief = BeliefSet(np.stack(worlds), tuple(labels))
+        belief = weighted(BeliefSet(np.stack(worlds), tuple(labels)), self.conf.weights)
         self.inner = BWTSPlanner(self.conf, belief, self.seed)
         self.inner.reset(knowledge, cell, self.goal)
         self.restarts += 1

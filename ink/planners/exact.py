@@ -17,6 +17,12 @@ fixed order; if the agent must cross the line, the k remaining candidates cost a
 
 On W_h from (0, 0) to (9, 9) this bound is 18 + 4.5 = 22.5 = C*, which the search then confirms.
 
+With prior weights (``BeliefSet.weights``) the solver computes C*_w, the optimal expected cost under
+them: each outcome of a probe weighs its worlds' mass, and the bound takes the weighted mean
+distance and, per group, the fewest expected bumps of any probing order (the j-th candidate probed,
+from 0, costs j bumps in its world: least when the heaviest go first). Uniform weights are the
+unweighted search, unchanged. Worlds of weight 0 cannot be the true one and are left out.
+
 Two searches give the same values: the compiled one (``_exact.c``, built by the install; the
 default wherever it is built, for up to 256 worlds on up to 256 cells), which adds a threshold
 search, bitsets, the transpose symmetry and a tighter bound for beliefs that mix line groups
@@ -119,6 +125,8 @@ class ExactSolver:
                  progress=None, symmetry: bool = True, thresholds: bool = True, group_values: bool = True,
                  seconds_budget: float | None = None) -> None:
         # backend is checked once, by planner=exact's schema (ink.config.ExactConf)
+        if belief.weights is not None and not belief.weights.all():
+            raise ValueError("the exact solver takes worlds of weight > 0: drop the others first (BeliefSet.possible)")
         self.belief, self.goal, self.node_budget, self.seconds_budget = belief, goal, node_budget, seconds_budget
         self.progress = progress
         self._deadline: float | None = None  # of the Python search under way (seconds_budget)
@@ -146,9 +154,22 @@ class ExactSolver:
                              np.ascontiguousarray(self.group_of, dtype=np.int16),
                              np.ascontiguousarray(self.must_cross, dtype=np.uint8),
                              self.n_groups, (self.h, self.w), goal[1] * self.w + goal[0],
-                             transpose_permutation(belief, goal) if symmetry else None, node_budget,
+                             self._symmetry(goal) if symmetry else None, node_budget,
                              self._tick if progress is not None or seconds_budget is not None else None,
-                             int(not thresholds), int(group_values))
+                             int(not thresholds), int(group_values),
+                             None if belief.weights is None else np.ascontiguousarray(belief.weights, dtype=np.float64))
+
+    def _symmetry(self, goal: Cell) -> np.ndarray | None:
+        """The transpose permutation where it maps every world to one of the same weight."""
+        perm = transpose_permutation(self.belief, goal)
+        w = self.belief.weights
+        if perm is None or w is None or np.array_equal(w, w[perm]):
+            return perm
+        return None
+
+    def _mass(self, idx: np.ndarray) -> float:
+        w = self.belief.weights
+        return float(len(idx)) if w is None else float(w[idx].sum())
 
     @property
     def nodes(self) -> int:
@@ -167,10 +188,20 @@ class ExactSolver:
 
     def bound(self, cell: int, idx: np.ndarray) -> float:
         """The admissible lower bound h(v, W) described in the module docstring."""
-        base = self.dist[idx, cell].mean()
-        counts = np.bincount(self.group_of[idx], minlength=self.n_groups)
-        bumps = (counts * (counts - 1) / 2.0 * self.must_cross[:, cell]).sum()
-        return float(base + bumps / len(idx))
+        w = self.belief.weights
+        if w is None:
+            base = self.dist[idx, cell].mean()
+            counts = np.bincount(self.group_of[idx], minlength=self.n_groups)
+            bumps = (counts * (counts - 1) / 2.0 * self.must_cross[:, cell]).sum()
+            return float(base + bumps / len(idx))
+        mass = w[idx].sum()
+        base = (w[idx] * self.dist[idx, cell]).sum() / mass
+        bumps = 0.0
+        for g in np.unique(self.group_of[idx]):
+            if self.must_cross[g, cell]:
+                ws = np.sort(w[idx[self.group_of[idx] == g]])[::-1]  # the heaviest probed first
+                bumps += float((np.arange(len(ws)) * ws).sum())
+        return float(base + bumps / mass)
 
     def _tick(self, nodes: int, entries: int) -> None:
         """Every so many nodes (2^10 in Python, 2^20 compiled): progress, and the time budget."""
@@ -224,7 +255,7 @@ class ExactSolver:
         uncertain = any_wall & ~all_wall
         d = self._bfs(v, free)
         best = _Choice(float(d[goal]) if d[goal] < UNREACHABLE else float("inf"), None, None)
-        n = len(idx)
+        n = self._mass(idx)
         probes = []
         for u in np.flatnonzero(d < UNREACHABLE):
             for c in self.succ[u]:
@@ -232,13 +263,14 @@ class ExactSolver:
                     continue
                 wall = walls[:, c]
                 minus, plus = idx[wall], idx[~wall]
-                lb = d[u] + 1 + (len(minus) * self.bound(int(u), minus) + len(plus) * self.bound(c, plus)) / n
+                lb = d[u] + 1 + (self._mass(minus) * self.bound(int(u), minus) + self._mass(plus) * self.bound(c, plus)) / n
                 probes.append((lb, int(u), c, minus, plus))
         probes.sort(key=lambda p: p[0])
         for lb, u, c, minus, plus in probes:
             if lb >= best.value - 1e-9:
                 break
-            value = d[u] + 1 + (len(minus) * self._solve(u, minus).value + len(plus) * self._solve(c, plus).value) / n
+            value = d[u] + 1 + (self._mass(minus) * self._solve(u, minus).value
+                                + self._mass(plus) * self._solve(c, plus).value) / n
             if value < best.value - 1e-12:
                 best = _Choice(float(value), (u % self.w, u // self.w), (c % self.w, c // self.w))
         return best

@@ -208,6 +208,7 @@ class RolloutTable:
         self.belief, self.goal = belief, goal
         self.targets, self.sweeps = tuple(targets), tuple(sweeps)
         self.h, self.w = belief.shape
+        self.max_steps = 2 * self.h * self.w  # simulate's charge for a strategy that does not get there
         self.table: dict[int, np.ndarray] = {}
         self._actions: dict[int, np.ndarray] = {}
         self.simulated = 0
@@ -223,12 +224,13 @@ class RolloutTable:
         return got
 
     def value(self, cell: int, idx: np.ndarray) -> float:
-        """Eq. 4: min over strategies of the mean cost over the worlds ``idx``."""
-        return float(self.costs(cell)[:, idx].mean(1).min())
+        """Eq. 4: min over strategies of the mean cost over the worlds ``idx`` (weighted by the
+        belief set's prior weights when it has them)."""
+        return float(self.belief.mean(self.costs(cell)[:, idx], idx).min())
 
     def best(self, cell: int, idx: np.ndarray) -> int:
         """The strategy attaining :meth:`value`."""
-        return int(self.costs(cell)[:, idx].mean(1).argmin())
+        return int(self.belief.mean(self.costs(cell)[:, idx], idx).argmin())
 
     def actions(self, cell: int, strategy: int) -> np.ndarray:
         """``int8[n, T]``: the actions of one strategy from ``cell`` in every world."""
