@@ -21,6 +21,7 @@ intervals, ``ink.bench.paired``).
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import time
 from pathlib import Path
@@ -56,8 +57,14 @@ def planners(skew: str) -> dict[str, list[str]]:
 DETERMINISTIC = ("D*", "exact C* policy", "exact C*_w policy")
 
 
+@functools.cache
+def _steps(overrides: tuple[str, ...], family: str, seed: int) -> np.ndarray:
+    return steps_per_world(list(overrides), family, seed)
+
+
 def steps_per_world(overrides: list[str], family: str, seed: int) -> np.ndarray:
-    """Steps in every world of the family, the planner built from ``overrides`` as ink.run builds it."""
+    """Steps in every world of the family, the planner built from ``overrides`` as ink.run builds it
+    (a planner that does not take the skew runs once per family and seed: :func:`_steps`)."""
     belief = named_belief(family, start=START, goal=GOAL)
     ov = [o.format(family=family) for o in overrides]
     rc = validate(compose([*ov, "env.start=[0,0]", "env.goal=[9,9]", f"seed={seed}"]))
@@ -65,8 +72,10 @@ def steps_per_world(overrides: list[str], family: str, seed: int) -> np.ndarray:
 
     planner = build_planner(rc.planner, "grid", belief.shape, START, GOAL, Seeds.of(seed).planner)
     ev = evaluate(planner, belief, START, GOAL, step_cap=rc.step_cap)
-    if not ev.all_reached:
-        raise SystemExit(f"{' '.join(ov)} seed={seed}: not every world reached: {[w.outcome for w in ev.worlds][:5]}")
+    failed = [w.label for w in ev.worlds if w.outcome != "reached"]
+    if failed:  # counted where it stopped (the step cap), as the symbolic bench counts them
+        print(f"{' '.join(ov)} seed={seed}: {len(failed)} of {len(belief)} worlds not reached "
+              f"(e.g. {failed[0]}): their steps count to where they stopped", flush=True)
     return ev.steps
 
 
@@ -85,7 +94,7 @@ def run(args: argparse.Namespace) -> list[dict]:
             for label, ov in planners(skew).items():
                 t0 = time.perf_counter()
                 n_seeds = 1 if label in DETERMINISTIC else args.seeds
-                table = np.stack([steps_per_world(ov, family, s) for s in range(n_seeds)])  # [seed, world]
+                table = np.stack([_steps(tuple(ov), family, s) for s in range(n_seeds)])  # [seed, world]
                 per[label] = table[seeds_of_draw % n_seeds, draws]
                 expected = float(table.mean(0) @ probs)
                 print(f"{family} {skew}: {label}: expected {expected:.3f}, draws {per[label].mean():.3f} "

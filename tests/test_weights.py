@@ -244,3 +244,26 @@ def test_a_nodes_rollout_value_is_the_weighted_mean_of_the_best_strategy():
     assert RolloutTable(weighted, (9, 9)).value(0, np.arange(3)) == pytest.approx(float((costs @ p).min()))
     assert RolloutTable(belief, (9, 9)).value(0, np.arange(3)) == pytest.approx(float(costs.mean(1).min()))
     assert float((costs @ p).min()) != pytest.approx(float(costs.mean(1).min())), "the weights change the value here"
+
+
+def test_replay_compare_re_evaluates_a_recorded_run_with_other_weights(tmp_path):
+    """`replay compare --set bwts.weights=...` on a uniform BWTS run re-runs it with those weights:
+    the same steps as recording that run with them directly."""
+    import json
+
+    from ink.compose import compose
+    from ink.record import record, execute
+    from ink.build import build
+
+    trace = tmp_path / "t.mcap"
+    record(compose(["planner=bwts", "planner.belief=hv", "env.world=v:4:2"]), trace)
+    out = tmp_path / "rows.json"
+    res = subprocess.run([sys.executable, "-m", "replay", "compare", str(trace), "--planners", "bwts", "--set",
+                          "bwts.weights=doors_low:4", "--out", str(out)], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    rows = {(r["mode"], tuple(r["candidate_options"])): r for r in json.loads(out.read_text())}
+    option = ("planner.weights=doors_low:4",)
+    direct = execute(build(compose(["planner=bwts", "planner.belief=hv", "planner.weights=doors_low:4",
+                                    "env.world=v:4:2"])), lambda m: None)
+    assert rows[("closed_loop", option)]["steps"] == direct[0].steps != rows[("closed_loop", ())]["steps"]
+    assert rows[("open_loop", option)]["agreement"] < 1.0, "the weights change its decisions here"
