@@ -1,7 +1,7 @@
 """Weighted worlds (issue #37): when a skewed prior over the worlds matters, on the symbolic families.
 
-    python benchmarks/weighted_worlds.py --families h v hv --skews doors_low:4 doors_high:4 --draws 1000 --seeds 3 \\
-        --out benchmarks/results/weighted_worlds.json
+    python benchmarks/weighted_worlds.py --families h v hv --skews doors_low:4 doors_high:4 doors_high:16 \\
+        --draws 10000 --seeds 2 --out benchmarks/results/weighted_worlds.json
 
 For each family (W_h, W_v, W_hv on 10 x 10, (0, 0) -> (9, 9)) and skew (a ``planner.weights``
 rule, :mod:`ink.core.weighting`): the true world is drawn ``--draws`` times from the skewed
@@ -101,7 +101,8 @@ def run(args: argparse.Namespace) -> list[dict]:
                       f"({time.perf_counter() - t0:.1f} s)", flush=True)
                 rows.append({"family": family, "skew": skew, "planner": label, "expected": expected,
                              "draws_mean": float(per[label].mean()), "n_draws": args.draws, "seeds": n_seeds,
-                             "c_star_w": c_w, "c_star": c_u, "command": " ".join(o.format(family=family) for o in ov)})
+                             "c_star_w": c_w, "c_star": c_u, "command": " ".join(o.format(family=family) for o in ov),
+                             "steps": table.tolist(), "worlds": list(belief.labels), "probabilities": probs.tolist()})
             for row in rows[-len(per):]:
                 if row["planner"] != "BWTS weighted":
                     row["paired_weighted_bwts_minus_this"] = paired_difference(per["BWTS weighted"], per[row["planner"]])
@@ -122,9 +123,9 @@ def table(rows: list[dict]) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--families", nargs="+", default=["h", "v", "hv"])
-    ap.add_argument("--skews", nargs="+", default=["doors_low:4", "doors_high:4"])
-    ap.add_argument("--draws", type=int, default=1000)
-    ap.add_argument("--seeds", type=int, default=3, help="seeds of the stochastic planners (draw d takes seed d mod this)")
+    ap.add_argument("--skews", nargs="+", default=["doors_low:4", "doors_high:4", "doors_high:16"])
+    ap.add_argument("--draws", type=int, default=10000)
+    ap.add_argument("--seeds", type=int, default=2, help="seeds of the stochastic planners (draw d takes seed d mod this)")
     ap.add_argument("--seed", type=int, default=0, help="seed of the draws")
     ap.add_argument("--out", type=Path)
     args = ap.parse_args()
