@@ -267,3 +267,20 @@ def test_replay_compare_re_evaluates_a_recorded_run_with_other_weights(tmp_path)
                                     "env.world=v:4:2"])), lambda m: None)
     assert rows[("closed_loop", option)]["steps"] == direct[0].steps != rows[("closed_loop", ())]["steps"]
     assert rows[("open_loop", option)]["agreement"] < 1.0, "the weights change its decisions here"
+
+
+def test_inkbwts_weighs_the_sets_it_generates():
+    """InK-BWTS (no prior) applies planner.weights to every belief set it generates from the map:
+    its line worlds (labels h:LINE:OPENING in the box) weigh as the rule says."""
+    from ink.build import build
+    from ink.compose import compose
+    from ink.record import execute
+
+    run = build(compose(["planner=bwts", "planner.weights=doors_high:4", "env.world=h:5:8"]))
+    (result,) = execute(run, lambda m: None)
+    belief = run.planner.inner.belief
+    assert result.outcome == "reached" and belief.weighted
+    assert np.allclose(belief.probabilities, weighting("doors_high:4", belief.labels) / weighting("doors_high:4", belief.labels).sum())
+    plain = build(compose(["planner=bwts", "env.world=h:5:8"]))
+    execute(plain, lambda m: None)
+    assert not plain.planner.inner.belief.weighted
