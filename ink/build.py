@@ -24,7 +24,7 @@ from omegaconf import DictConfig
 from ink import config as C
 from ink.compose import typed_config
 from ink.core.belief import world_from_spec
-from ink.core.weighting import WeightingError, weighting
+from ink.core.weighting import WeightingError, weigh
 from ink.envs.priors import named_belief
 from ink.core.grid import Cell, GridMap
 from ink.envs.layouts import Layout, load_layout
@@ -211,9 +211,7 @@ def prior_belief(name: str, env_name: str, shape: tuple[int, int], start: Cell, 
     dropped, with one line on stderr (a family such as ``gr_mazes`` holds mazes whose walls cover a
     random pair's cells), and so are worlds of weight 0; a prior with no world left is refused."""
     try:
-        belief = named_belief(name, shape, start, goal)
-        if weights is not None:
-            belief = belief.with_weights(weighting(str(weights), belief.labels))
+        belief = weigh(named_belief(name, shape, start, goal), None if weights is None else str(weights))
     except ValueError as exc:
         raise C.ConfigError(f"planner.{'weights' if isinstance(exc, WeightingError) else 'belief'}: {exc}") from None
     if belief.shape != tuple(shape):

@@ -19,9 +19,12 @@ made of mazes); the belief set normalises them (:func:`ink.core.belief.world_wei
 
 from __future__ import annotations
 
-from typing import Callable, Sequence
+from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from ink.core.belief import BeliefSet
 
 #: the rule names and their argument forms, for errors and --help
 RULES = ("uniform", "doors_low:F", "doors_high:F", "prefer:PREFIX:F", "standard:F")
@@ -89,6 +92,12 @@ def weighting(spec: str, labels: Sequence[str]) -> np.ndarray:
     return parse(spec)(labels)
 
 
+def weigh(belief: "BeliefSet", spec: str | None) -> "BeliefSet":
+    """``belief`` weighted by ``spec`` (``planner.weights``); as it is when ``spec`` is None (a
+    prior file's own weight lines stay). The rules give every world a weight > 0."""
+    return belief if spec is None else belief.with_weights(weighting(spec, belief.labels))
+
+
 def _prefer(labels: Sequence[str], prefix: str, f: float, spec: str) -> np.ndarray:
     hits = np.array([lab.startswith(prefix) for lab in labels], dtype=bool)
     if not hits.any():
@@ -97,4 +106,4 @@ def _prefer(labels: Sequence[str], prefix: str, f: float, spec: str) -> np.ndarr
     return np.where(hits, f, 1.0)
 
 
-__all__ = ["RULES", "WeightingError", "parse", "weighting"]
+__all__ = ["RULES", "WeightingError", "parse", "weigh", "weighting"]

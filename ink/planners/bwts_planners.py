@@ -10,19 +10,12 @@ import numpy as np
 
 from ink.config import BWTSConf
 from ink.core.belief import BeliefSet, Box, generate
-from ink.core.weighting import weighting
+from ink.core.weighting import weigh
 from ink.core.grid import WALL, Cell, GridMap
 from ink.core.search import astar
 from ink.planners.base import Decision, NoPathError
 from ink.planners.bwts import BWTS, CNode, DNode
 from ink.planners.rollouts import RolloutTable, strategy_names
-
-def weighted(belief: BeliefSet, spec: str | None) -> BeliefSet:
-    """A generated belief set weighted by ``planner.weights`` (its labels are the line-wall
-    families', ``h:LINE:OPENING`` in the box's coordinates, and the known map's world); as it is
-    when ``spec`` is None. The rules give every world a weight > 0."""
-    return belief if spec is None else belief.with_weights(weighting(spec, belief.labels))
-
 
 @dataclass
 class _StrategyRun:
@@ -227,8 +220,8 @@ class InkBWTSPlanner:
         h, w = knowledge.shape
         m = self.margin
         self.box = Box(max(b.x0 - m, 0), max(b.y0 - m, 0), min(b.x1 + m, w - 1), min(b.y1 + m, h - 1))
-        belief = weighted(generate(knowledge, self.box, cell, self.goal, self.offsets, self.sparse_beyond),
-                          self.conf.weights)
+        belief = weigh(generate(knowledge, self.box, cell, self.goal, self.offsets, self.sparse_beyond),
+                       self.conf.weights)
         self.inner = BWTSPlanner(self.conf, belief, self.seed)
         local = GridMap(self.box.crop(knowledge.cells).copy())
         self.inner.reset(local, self.box.to_local(cell), self.box.to_local(self.goal))
@@ -283,7 +276,7 @@ class RestartingBWTSPlanner:
                         continue
                     worlds.append(w)
                     labels.append(f"{o}:{line}:{opening}")
-        belief = weighted(BeliefSet(np.stack(worlds), tuple(labels)), self.conf.weights)
+        belief = weigh(BeliefSet(np.stack(worlds), tuple(labels)), self.conf.weights)
         self.inner = BWTSPlanner(self.conf, belief, self.seed)
         self.inner.reset(knowledge, cell, self.goal)
         self.restarts += 1
