@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from ink.bench.paired import paired_difference
-from ink.build import build_planner
+from ink.build import Seeds, build_planner
 from ink.compose import compose
 from ink.config import validate
 from ink.core.weighting import weighting
@@ -68,8 +68,6 @@ def steps_per_world(overrides: list[str], family: str, seed: int) -> np.ndarray:
     belief = named_belief(family, start=START, goal=GOAL)
     ov = [o.format(family=family) for o in overrides]
     rc = validate(compose([*ov, "env.start=[0,0]", "env.goal=[9,9]", f"seed={seed}"]))
-    from ink.build import Seeds
-
     planner = build_planner(rc.planner, "grid", belief.shape, START, GOAL, Seeds.of(seed).planner)
     ev = evaluate(planner, belief, START, GOAL, step_cap=rc.step_cap)
     failed = [w.label for w in ev.worlds if w.outcome != "reached"]

@@ -211,7 +211,7 @@ def prior_belief(name: str, env_name: str, shape: tuple[int, int], start: Cell, 
     dropped, with one line on stderr (a family such as ``gr_mazes`` holds mazes whose walls cover a
     random pair's cells), and so are worlds of weight 0; a prior with no world left is refused."""
     try:
-        belief = weigh(named_belief(name, shape, start, goal), None if weights is None else str(weights))
+        belief = weigh(named_belief(name, shape, start, goal), weights)
     except ValueError as exc:
         raise C.ConfigError(f"planner.{'weights' if isinstance(exc, WeightingError) else 'belief'}: {exc}") from None
     if belief.shape != tuple(shape):

@@ -330,7 +330,6 @@ def as_recorded(cfg: DictConfig, base: DictConfig) -> DictConfig:
     return out
 
 
-
 def typed_config(cfg: DictConfig) -> C.RunConfig:
     """A resolved config (e.g. the one a trace carries) checked against the schemas of its groups;
     an option it predates reads as it ran (:data:`ABSENT_MEANS`)."""

@@ -110,6 +110,10 @@ class BeliefSet:
         """``float[n]``: each world's prior probability (summing to 1)."""
         return self.masses / len(self)
 
+    def mass(self, idx: np.ndarray) -> float:
+        """The prior mass of the worlds ``idx``: their number when uniform, else their summed weight."""
+        return float(len(idx)) if self.weights is None else float(self.weights[idx].sum())
+
     def mean(self, values: np.ndarray, idx: np.ndarray | None = None) -> np.ndarray:
         """The prior-weighted mean over the worlds ``idx`` (default: all) of ``values[..., world]``
         (the last axis indexes ``idx``'s worlds); numpy's plain mean when uniform."""

@@ -201,8 +201,7 @@ class BWTS:
 
     # -- nodes --------------------------------------------------------------------------------
     def node(self, cell: int, mask: int, idx: np.ndarray) -> DNode:
-        w = self.belief.weights
-        mass = None if w is None else float(w[idx].sum())
+        mass = self.belief.mass(idx)
         if cell == self.goal_index:
             return DNode(cell, mask, idx, 0.0, True, mass)
         if len(idx) == 1:

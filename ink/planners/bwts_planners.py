@@ -17,6 +17,14 @@ from ink.planners.base import Decision, NoPathError
 from ink.planners.bwts import BWTS, CNode, DNode
 from ink.planners.rollouts import RolloutTable, strategy_names
 
+def optimistic_path(knowledge: GridMap, cell: Cell, goal: Cell) -> list[Cell]:
+    """A* on the map with unknown cells passable (the path InK-BWTS boxes and D* would walk)."""
+    path = astar(knowledge.cells != WALL, cell, goal).path
+    if not path:
+        raise NoPathError(f"no path from {cell} to the goal {goal} on the current map")
+    return path
+
+
 @dataclass
 class _StrategyRun:
     """A rollout strategy being executed from ``node`` (see :func:`ink.planners.rollouts.simulate`)."""
@@ -91,11 +99,11 @@ class BWTSPlanner:
             ch = bw.best_action(node)
         if ch is None:  # still no tree action beats the best strategy: follow that strategy
             self.node = self.pending = None
-            best = bw.rollouts.best(node.cell, node.idx)
             if bw.rollouts.value(node.cell, node.idx) >= bw.rollouts.max_steps:
                 # no strategy reaches the goal from here in any of these worlds (a pocket the sweep
                 # rules cannot leave): a step of the shortest path with unknown cells free, as D*
                 return self._optimistic_step(knowledge, cell)
+            best = bw.rollouts.best(node.cell, node.idx)
             self.strategy = _StrategyRun(node, best, bw.rollouts.actions(node.cell, best), expect=(flat_cell,))
             step = self._strategy_step(knowledge, flat_cell)
             assert step is not None
@@ -134,8 +142,8 @@ class BWTSPlanner:
                         strategy=strategy_names(*self.rollout_set)[run.strategy])
 
     def _optimistic_step(self, knowledge: GridMap, cell: Cell) -> Decision:
-        path = astar(knowledge.cells != WALL, cell, self.goal).path
-        if not path or len(path) < 2:
+        path = optimistic_path(knowledge, cell, self.goal)
+        if len(path) < 2:
             raise NoPathError(f"no path from {cell} to the goal {self.goal} on the current map")
         self.optimistic += 1
         return Decision(tuple(path[1]), None, float(len(path) - 1), self.work, path=[tuple(c) for c in path])
@@ -213,10 +221,7 @@ class InkBWTSPlanner:
         return d
 
     def _generate(self, knowledge: GridMap, cell: Cell) -> None:
-        path = astar(knowledge.cells != WALL, cell, self.goal).path
-        if not path:
-            raise NoPathError(f"no path from {cell} to the goal {self.goal} on the current map")
-        b = Box.around(path)
+        b = Box.around(optimistic_path(knowledge, cell, self.goal))
         h, w = knowledge.shape
         m = self.margin
         self.box = Box(max(b.x0 - m, 0), max(b.y0 - m, 0), min(b.x1 + m, w - 1), min(b.y1 + m, h - 1))

@@ -167,10 +167,6 @@ class ExactSolver:
             return perm
         return None
 
-    def _mass(self, idx: np.ndarray) -> float:
-        w = self.belief.weights
-        return float(len(idx)) if w is None else float(w[idx].sum())
-
     @property
     def nodes(self) -> int:
         """Belief states expanded so far."""
@@ -255,7 +251,7 @@ class ExactSolver:
         uncertain = any_wall & ~all_wall
         d = self._bfs(v, free)
         best = _Choice(float(d[goal]) if d[goal] < UNREACHABLE else float("inf"), None, None)
-        n = self._mass(idx)
+        n = self.belief.mass(idx)
         probes = []
         for u in np.flatnonzero(d < UNREACHABLE):
             for c in self.succ[u]:
@@ -263,14 +259,14 @@ class ExactSolver:
                     continue
                 wall = walls[:, c]
                 minus, plus = idx[wall], idx[~wall]
-                lb = d[u] + 1 + (self._mass(minus) * self.bound(int(u), minus) + self._mass(plus) * self.bound(c, plus)) / n
+                lb = d[u] + 1 + (self.belief.mass(minus) * self.bound(int(u), minus) + self.belief.mass(plus) * self.bound(c, plus)) / n
                 probes.append((lb, int(u), c, minus, plus))
         probes.sort(key=lambda p: p[0])
         for lb, u, c, minus, plus in probes:
             if lb >= best.value - 1e-9:
                 break
-            value = d[u] + 1 + (self._mass(minus) * self._solve(u, minus).value
-                                + self._mass(plus) * self._solve(c, plus).value) / n
+            value = d[u] + 1 + (self.belief.mass(minus) * self._solve(u, minus).value
+                                + self.belief.mass(plus) * self._solve(c, plus).value) / n
             if value < best.value - 1e-12:
                 best = _Choice(float(value), (u % self.w, u // self.w), (c % self.w, c // self.w))
         return best

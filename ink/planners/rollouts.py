@@ -45,6 +45,11 @@ def _targets(shape: tuple[int, int], goal: Cell, names: Sequence[str]) -> np.nda
     return np.array([where[n] for n in names], dtype=np.int64)
 
 
+def step_cap(shape: tuple[int, int]) -> int:
+    """The steps a strategy may take before it is charged them as failed: 2 x cells."""
+    return 2 * shape[0] * shape[1]
+
+
 def simulate(walls: np.ndarray, start: Cell, goal: Cell, max_steps: int | None = None,
              record: bool = False, targets: Sequence[str] = TARGETS,
              sweeps: Sequence[str] = SWEEPS, backend: str = "auto") -> np.ndarray | tuple[np.ndarray, np.ndarray]:
@@ -81,7 +86,7 @@ def _check_rules(targets: Sequence[str], sweeps: Sequence[str]) -> None:
 def _simulate_c(module, walls: np.ndarray, start: Cell, goal: Cell, max_steps: int | None, record: bool,
                 targets: Sequence[str], sweeps: Sequence[str]):
     n, h, w = walls.shape
-    max_steps = max_steps or 2 * h * w
+    max_steps = max_steps or step_cap((h, w))
     _check_rules(targets, sweeps)
     padded = np.ascontiguousarray(np.pad(walls, ((0, 0), (1, 1), (1, 1)), constant_values=True), dtype=np.uint8)
     where = np.ascontiguousarray(_targets((h, w), goal, targets), dtype=np.int64)
@@ -101,7 +106,7 @@ def _simulate_numpy(walls: np.ndarray, start: Cell, goal: Cell, max_steps: int |
     """The reference the compiled rollouts are tested against, kept as one piece that mirrors
     ``_rollouts.c`` step for step (``tests/test_compiled.py``, ``tests/test_bwts.py``)."""
     n, h, w = walls.shape
-    max_steps = max_steps or 2 * h * w
+    max_steps = max_steps or step_cap((h, w))
     _check_rules(targets, sweeps)
     n_sw = len(sweeps)
     n_s = len(targets) * n_sw
@@ -208,7 +213,7 @@ class RolloutTable:
         self.belief, self.goal = belief, goal
         self.targets, self.sweeps = tuple(targets), tuple(sweeps)
         self.h, self.w = belief.shape
-        self.max_steps = 2 * self.h * self.w  # simulate's charge for a strategy that does not get there
+        self.max_steps = step_cap(belief.shape)  # simulate's charge for a strategy that does not get there
         self.table: dict[int, np.ndarray] = {}
         self._actions: dict[int, np.ndarray] = {}
         self.simulated = 0
