@@ -404,6 +404,19 @@ static int read_buffer(PyObject *obj, Py_buffer *view, Py_ssize_t itemsize, Py_s
     return 0;
 }
 
+/* A copy of the optional array obj (count items of itemsize bytes), or NULL for None; -1 on error. */
+static int copy_optional(PyObject *obj, Py_ssize_t itemsize, Py_ssize_t count, const char *what, void **dst) {
+    *dst = NULL;
+    if (obj == Py_None) return 0;
+    Py_buffer view;
+    if (read_buffer(obj, &view, itemsize, count, what) < 0) return -1;
+    *dst = malloc((size_t)(itemsize * count));
+    if (!*dst) { PyBuffer_Release(&view); PyErr_NoMemory(); return -1; }
+    memcpy(*dst, view.buf, (size_t)(itemsize * count));
+    PyBuffer_Release(&view);
+    return 0;
+}
+
 /* Solver(walls: uint8[n, H*W], dist: int32[H*W, n], group_of: int16[n], cross: uint8[G, H*W],
  *        shape: (H, W), goal: int, perm: int16[n] | None, budget: int, progress: callable | None,
  *        plain: int, tight: int (group-value bound, where groups are small enough),
@@ -464,22 +477,8 @@ static int Solver_init(Solver *s, PyObject *args, PyObject *kw) {
         free(fill);
     }
     PyBuffer_Release(&bw); PyBuffer_Release(&bd); PyBuffer_Release(&bg); PyBuffer_Release(&bc);
-    s->weight = NULL;
-    if (weights != Py_None) {
-        Py_buffer bq;
-        if (read_buffer(weights, &bq, 8, n, "weights") < 0) return -1;
-        s->weight = (double *)malloc(sizeof(double) * n);
-        memcpy(s->weight, bq.buf, sizeof(double) * n);
-        PyBuffer_Release(&bq);
-    }
-    s->perm = NULL;
-    if (perm != Py_None) {
-        Py_buffer bp;
-        if (read_buffer(perm, &bp, 2, n, "perm") < 0) return -1;
-        s->perm = (int16_t *)malloc(sizeof(int16_t) * n);
-        memcpy(s->perm, bp.buf, sizeof(int16_t) * n);
-        PyBuffer_Release(&bp);
-    }
+    if (copy_optional(weights, 8, n, "weights", (void **)&s->weight) < 0) return -1;
+    if (copy_optional(perm, 2, n, "perm", (void **)&s->perm) < 0) return -1;
     for (int c = 0; c < ncell; c++) {
         int x = c % w, y = c / w;
         s->tcell[c] = (int16_t)(h == w ? x * w + y : c);
