@@ -133,6 +133,17 @@ def _worker_start(parent: int) -> None:
     threading.Thread(target=watch, daemon=True, name="parent-watch").start()
 
 
+def _quiet_broken_pipes() -> None:
+    """The pool is being stopped: its queue's feeder thread may still write to the pipe of workers
+    that are gone. Under ``SIGPIPE``'s default (the CLIs' setting, for ``| head``) that write kills
+    the parent before it reports; ignored, it is an ``EPIPE`` the stopping pool swallows."""
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGPIPE, signal.SIG_IGN)
+
+
 def _on_processes(task: str, items: list[dict], common: dict[str, Any], jobs: int) -> Iterator[dict]:
     """The results in the items' order, with at most ``4 * jobs`` items in flight: the parent holds
     those, and the results that came back before an earlier item's."""
@@ -164,6 +175,7 @@ def _on_processes(task: str, items: list[dict], common: dict[str, Any], jobs: in
                 for i, item in itertools.islice(queued, 1):
                     pending[pool.submit(_call, task, item, common)] = i
     except BaseException:  # Ctrl-C, SIGTERM, a task's error: stop now, not after the items in flight
+        _quiet_broken_pipes()
         stop = getattr(pool, "terminate_workers", None)  # Python 3.14 (it shuts the pool down too)
         if stop is not None:
             stop()

@@ -220,6 +220,7 @@ def test_a_compare_on_workers_stopped_by_a_signal_leaves_no_process_behind(corpu
     assert p.returncode == code, err[-2000:]
     if sig == "SIGTERM":
         assert "interrupted by SIGTERM: the traces are unchanged" in err and "Traceback" not in err
+        assert "leaked" not in err, err[-2000:]  # the parent ended cleanly, not killed on the way out
     deadline = time.monotonic() + 60
     while _tagged(tag) and time.monotonic() < deadline:
         time.sleep(0.5)
