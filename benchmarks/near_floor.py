@@ -43,6 +43,8 @@ CONFIGS: dict[str, list[str]] = {
     "polyline+handover": ["--set", "planner.subgoals=polyline", *HANDOVER],
     "shortest+handover": ["--set", "planner.subgoals=shortest", *HANDOVER],
     "all": ["--set", "planner.subgoals=shortest", *HANDOVER, *REACH6],
+    "geodesic": ["--set", "planner.subgoals=geodesic", *STOP],
+    "geodesic+handover": ["--set", "planner.subgoals=geodesic", *HANDOVER],
 }
 
 

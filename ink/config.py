@@ -56,7 +56,7 @@ def _prior(name: str) -> bool:
 
 
 #: planner.subgoals (ink.planners.subgoals)
-SUBGOAL_RULES = ("cell", "line_of_sight", "polyline", "shortest")
+SUBGOAL_RULES = ("cell", "line_of_sight", "polyline", "shortest", "geodesic")
 
 
 def _subgoal_rule(subgoals: str, clearance: float) -> None:

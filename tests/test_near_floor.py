@@ -1,5 +1,5 @@
 """The subgoal levers of issue #36: points of the path's polyline (planner.subgoals=polyline), any
-shortest path (shortest), the hand-over of a subgoal on the way (env.executor.handover), and the
+shortest path (shortest), the straight move planned in the floor's metric (geodesic), the hand-over of a subgoal on the way (env.executor.handover), and the
 checkpoint's final evaluation out to its reach."""
 
 from __future__ import annotations
@@ -11,8 +11,9 @@ import pytest
 
 from ink.core.grid import FREE, UNKNOWN, WALL, GridMap
 from ink.core.search import distance_field
-from ink.core.sight import (cell_at, farthest_in_sight, farthest_on_shortest, farthest_point_in_sight, in_sight,
-                            point_in_sight)
+from ink.core.chebyshev import chebyshev_field
+from ink.core.sight import (cell_at, farthest_in_sight, farthest_on_geodesic, farthest_on_shortest,
+                            farthest_point_in_sight, in_sight, point_in_sight)
 
 
 def test_the_polyline_point_is_the_farthest_of_the_next_leg_in_reach_and_sight():
@@ -85,6 +86,89 @@ def test_the_shortest_rule_takes_the_straightest_of_equal_paths_and_leaves_other
     assert cell == (2, 2) and tuple(point) in {(2.625, 2.5), (2.5, 2.625)}  # 1/8 of either leg on
     detour = [(0, 0), (1, 0), (1, 1), (0, 1), (0, 2), (0, 3), (1, 3), (2, 3), (3, 3)]  # not a shortest path
     assert farthest_on_shortest(cells, detour, 2.5, 0.1) is None
+
+
+def _linf(a, b) -> float:
+    return float(np.abs(np.asarray(a, dtype=float) - np.asarray(b, dtype=float)).max())
+
+
+def test_the_geodesic_move_in_an_empty_room_lies_on_a_geodesic_and_goes_as_far_as_the_reach_allows():
+    """Known answer: in an empty room the Chebyshev geodesic is the straight L-infinity distance, so
+    the point is on one when the move plus the rest is that distance; and the longest move of a
+    point off the cells' edges within 2.5 cells is 2.25 (2.5 is on an edge)."""
+    cells = np.full((4, 6), FREE, dtype=np.int8)
+    path = [(0, 0), (1, 0), (2, 0), (3, 0), (4, 0), (5, 0), (5, 1), (5, 2), (5, 3)]  # D*'s kind: an L
+    cell, point = farthest_on_geodesic(cells, path, reach=2.5, clearance=0.1)
+    origin, goal = np.array([0.5, 0.5]), np.array([5.5, 3.5])
+    assert _linf(origin, point) + _linf(point, goal) == pytest.approx(_linf(origin, goal)), "on a geodesic"
+    assert _linf(origin, point) == pytest.approx(2.25) and np.hypot(*(point - origin)) <= 2.5
+    assert cell == (int(point[0]), int(point[1])) and point_in_sight(cells, (0, 0), point, 0.1)
+    # the polyline rule cuts the L: its point, on the bottom row, leaves more of the way to go
+    i, q = farthest_point_in_sight(cells, path, 2.5, 0.1)
+    poly = path[i] if q is None else q
+    assert _linf(origin, poly) + _linf(poly, goal) >= _linf(origin, point) + _linf(point, goal)
+    assert _linf(point, goal) < _linf(poly, goal)
+
+
+def test_the_geodesic_rule_goes_round_a_wall_in_sight_and_never_wastes_a_move_on_random_known_maps():
+    """On random fully known maps: the point is in sight, in reach, in a cell nearer the goal on the
+    4-connected map, and its move plus the geodesic on (the floor's lattice, tested in test_floor)
+    is never more than that of the cell line of sight picks on the planned path, nor than the
+    geodesic from the agent plus the quarter cell by which the lattice may miss it."""
+    rng = np.random.default_rng(7)
+    checked = 0
+    for _ in range(200):
+        cells = rng.choice([FREE, WALL], size=(7, 7), p=[0.8, 0.2]).astype(np.int8)
+        free = [(int(x), int(y)) for y, x in zip(*np.nonzero(cells == FREE))]
+        s, g = (free[k] for k in rng.choice(len(free), 2, replace=False))
+        walls = cells == WALL
+        dg = distance_field(walls, g)
+        if dg[s[1], s[0]] >= 10**6:
+            continue
+        path = _dstar_path(cells, s, g)
+        found = farthest_on_geodesic(cells, path, reach=2.5, clearance=0.1)
+        if found is None:
+            continue
+        cell, point = found
+        field = chebyshev_field(walls, 1, (g[0] + 0.5, g[1] + 0.5), 4)
+        rest = lambda q: field[int(round(q[1] * 4)), int(round(q[0] * 4))]  # noqa: E731
+        origin = np.array(s) + 0.5
+        assert point_in_sight(cells, s, point, 0.1) and np.hypot(*(point - origin)) <= 2.5 + 1e-9
+        assert cell == (int(point[0]), int(point[1])) and dg[cell[1], cell[0]] < dg[s[1], s[0]]
+        cost = _linf(origin, point) + rest(point)
+        assert cost >= rest(origin) - 1e-9, "no move beats the geodesic"
+        c = path[farthest_in_sight(cells, path, 2.5, 0.1)]
+        centre = np.array(c) + 0.5
+        if rest(centre) <= rest(origin) - 1.0:  # line of sight's cell is one of the rule's candidates
+            assert cost <= _linf(origin, centre) + rest(centre) + 1e-9
+        checked += 1
+    assert checked > 40
+
+
+def test_the_geodesic_rule_leaves_a_way_unknown_cells_might_shorten_and_a_path_that_is_not_shortest():
+    cells = np.full((4, 6), FREE, dtype=np.int8)
+    path = [(0, 0), (1, 0), (2, 0), (3, 0), (4, 0), (5, 0), (5, 1), (5, 2), (5, 3)]
+    assert farthest_on_geodesic(cells, path, 2.5, 0.1) is not None
+    cells[1:3, 1:5] = UNKNOWN  # the diagonal runs through unknown cells, maybe free: go by the plan
+    assert farthest_on_geodesic(cells, path, 2.5, 0.1) is None
+    cells[1:3, 1:5] = WALL  # known walls: the geodesic round them is the known one
+    assert farthest_on_geodesic(cells, path, 2.5, 0.1) is not None
+    detour = [(0, 0), (0, 1), (1, 1), (1, 0), *path[1:]]  # not a shortest path (BWTS probing for a wall)
+    assert farthest_on_geodesic(np.full((4, 6), FREE, dtype=np.int8), detour, 2.5, 0.1) is None
+
+
+def test_the_geodesic_rule_cannot_send_the_agent_to_and_fro():
+    """A run on Hard that failed: from one cell the geodesic went down round a wall, from the cell
+    it led to the planned path went back up, and so on until the step cap (its 4th goal). Every
+    straight move now lands in a cell nearer the goal on the planner's map."""
+    from ink.build import build
+    from ink.compose import compose
+    from ink.record import execute
+
+    results = execute(build(compose(["env=pointenv", "env.layout=hard", "planner=dstar", "env.start=[10,2]",
+                                     "env.goal=[5,2]", "seed=1", "goals=76", "revisit=true",
+                                     "planner.subgoals=geodesic"])), lambda m: None)
+    assert [r.outcome for r in results] == ["reached"] * 77
 
 
 def test_a_polyline_target_is_driven_to_recorded_and_replayed(tmp_path):

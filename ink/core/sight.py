@@ -14,10 +14,12 @@ the search but as a subgoal rule on the path the 4-connected planner returned
 
 from __future__ import annotations
 
+import functools
 from typing import Sequence
 
 import numpy as np
 
+from ink.core.chebyshev import chebyshev_field
 from ink.core.grid import FREE, WALL, Cell
 from ink.core.search import distance_field
 
@@ -176,6 +178,67 @@ def farthest_on_shortest(cells: np.ndarray, path: Sequence[Cell], reach: float, 
     return (best if f < 0.5 else nxt), q
 
 
+@functools.lru_cache(maxsize=32)
+def _geodesic_field(walls: bytes, shape: tuple[int, int], goal: Cell, per_cell: int) -> np.ndarray:
+    """The Chebyshev geodesic distance (cells) from every lattice point to the goal's centre on a
+    grid whose ``walls`` (``bool[y, x]`` as bytes) block; kept while the map stays the same."""
+    grid = np.frombuffer(walls, dtype=bool).reshape(shape)
+    field = chebyshev_field(grid, 1, (goal[0] + 0.5, goal[1] + 0.5), per_cell)
+    field.flags.writeable = False
+    return field
+
+
+def farthest_on_geodesic(cells: np.ndarray, path: Sequence[Cell], reach: float, clearance: float,
+                         per_cell: int = 4) -> tuple[Cell, np.ndarray] | None:
+    """The subgoal of the ``geodesic`` rule: the straight move planned in the floor's metric.
+
+    A point moving at most a fixed step per axis covers the Chebyshev (L-infinity) length of its
+    route, so of the points a straight move from the centre of ``path[0]`` reaches in sight and
+    within ``reach``, this takes the one whose move's Chebyshev length plus the Chebyshev geodesic
+    on from it to the goal's centre (:mod:`ink.core.chebyshev`, through cells known free) is least;
+    of equals, the one nearest the goal. Points lying on a geodesic cost the geodesic itself, so
+    moves between them waste nothing, where a cut of the 4-connected path may. The candidates are
+    the points of a lattice of ``per_cell`` a cell, off the cells' edges (which cell such a point
+    is in is a matter of rounding).
+
+    It applies only where a geodesic through known-free cells is as short as one with unknown
+    cells passable (as D* Lite and A* plan), so that no unknown cell could shorten the way, and
+    only to points in cells nearer the goal than the agent's on the 4-connected map the planner
+    plans on: every straight move, of this rule or of the planned path's, then brings the agent
+    nearer by that measure, so the two cannot send it to and fro (the rule and the planner may
+    prefer different ways round a wall). Returns ``(cell, point)``, the cell the point lies in; ``None`` when it does not
+    apply, when ``path`` (the agent's cell to the goal) is not a shortest 4-connected path with
+    unknown cells passable (a planner probing for walls, BWTS, goes where its plan says), or when
+    no point brings the agent a cell nearer the goal."""
+    start, goal = tuple(path[0]), tuple(path[-1])
+    walls = cells == WALL
+    to_goal = distance_field(walls, goal)
+    if len(path) < 3 or int(to_goal[start[1], start[0]]) != len(path) - 1:
+        return None
+    origin, k = _centre(start), per_cell
+    at = (int(round(origin[1] * k)), int(round(origin[0] * k)))
+    field = _geodesic_field((cells != FREE).tobytes(), cells.shape, goal, per_cell)
+    here = field[at]
+    if not np.isfinite(here) or here > _geodesic_field(walls.tobytes(), cells.shape, goal, per_cell)[at] + 1e-9:
+        return None
+    lo = np.maximum(np.floor((origin - reach) * k).astype(int), 0)
+    hi = np.minimum(np.ceil((origin + reach) * k).astype(int), [field.shape[1] - 1, field.shape[0] - 1])
+    jj, ii = np.mgrid[lo[1]:hi[1] + 1, lo[0]:hi[0] + 1]
+    jj, ii = jj.ravel(), ii.ravel()
+    points = np.stack([ii, jj], 1) / k
+    rest = field[jj, ii]
+    move = np.abs(points - origin).max(axis=1)
+    ok = ((ii % k != 0) & (jj % k != 0) & np.isfinite(rest) & (rest <= here - 1.0)
+          & (np.hypot(*(points - origin).T) <= reach + 1e-9)
+          & (to_goal[np.minimum(jj // k, cells.shape[0] - 1), np.minimum(ii // k, cells.shape[1] - 1)]
+             < to_goal[start[1], start[0]]))  # (the grid's far edge: points on an edge are left out anyway)
+    idx = np.flatnonzero(ok)
+    for n in idx[np.lexsort((rest[idx], np.round(move[idx] + rest[idx], 9)))]:
+        if point_in_sight(cells, start, points[n], clearance):
+            return (int(points[n][0]), int(points[n][1])), points[n]
+    return None
+
+
 def cell_at(path: Sequence[Cell], i: int, point: np.ndarray) -> Cell:
     """The cell of ``path[i]`` and ``path[i + 1]`` that a point on the leg between their centres lies in."""
     a, b = _centre(path[i]), _centre(path[i + 1])
@@ -196,5 +259,5 @@ def farthest_in_sight(cells: np.ndarray, path: Sequence[Cell], reach: float, cle
     return 1
 
 
-__all__ = ["cell_at", "farthest_in_sight", "farthest_on_shortest", "farthest_point_in_sight", "in_sight", "point_in_sight",
+__all__ = ["cell_at", "farthest_in_sight", "farthest_on_geodesic", "farthest_on_shortest", "farthest_point_in_sight", "in_sight", "point_in_sight",
            "segment_square_distance", "swept_between", "swept_cells"]

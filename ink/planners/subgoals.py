@@ -18,6 +18,13 @@
   is taken for the straightest. Planning itself stays on the 4-connected graph: the
   planner is asked at every step as before, so bumps, knowledge updates and D* Lite's incremental
   repair are unchanged; only the subgoal handed to the low level moves along the path.
+- ``geodesic``: the straight move planned in the metric the point env's actions are bounded in
+  (at most a step per axis: Chebyshev): where the map knows a way as short as any with unknown
+  cells passable, the point in sight and in reach whose move plus the Chebyshev geodesic on to
+  the goal is least (:func:`ink.core.sight.farthest_on_geodesic`), in a cell nearer the goal on
+  the planner's 4-connected map; elsewhere (most of a first goal) ``polyline``. A path shortest
+  in cells is not the fastest in steps when a diagonal move costs what a straight one does, and
+  the geodesic may pass a wall on the other side from the planned path.
 
 Theta* (Nash et al. 2007) links a node to its parent's parent when in sight, during the search;
 incremental Phi* (Nash, Koenig, Likhachev 2009) does so incrementally in unknown terrain; Field
@@ -32,8 +39,8 @@ from __future__ import annotations
 from dataclasses import replace
 
 from ink.core.grid import Cell, GridMap
-from ink.core.sight import (cell_at, farthest_in_sight, farthest_on_shortest, farthest_point_in_sight, swept_between,
-                            swept_cells)
+from ink.core.sight import (cell_at, farthest_in_sight, farthest_on_geodesic, farthest_on_shortest,
+                            farthest_point_in_sight, swept_between, swept_cells)
 from ink.planners.base import Decision, Executed, Planner, notify
 
 
@@ -49,9 +56,11 @@ class LineOfSight:
         """``reach``: knowledge cells, centre to centre (the low level's trained reach);
         ``clearance``: knowledge cells kept from cells not known free; ``rule``: ``line_of_sight``,
         ``polyline`` (the subgoal may be a point of the path's polyline beyond the farthest cell in
-        sight, ``Decision.target``) or ``shortest`` (the same over every shortest path)."""
+        sight, ``Decision.target``), ``shortest`` (the same over every shortest path) or
+        ``geodesic`` (a point on a Chebyshev geodesic of the known map, else ``polyline``)."""
         self.inner, self.reach, self.clearance = inner, float(reach), float(clearance)
-        self.polyline, self.shortest = rule in ("polyline", "shortest"), rule == "shortest"
+        self.polyline, self.shortest = rule in ("polyline", "shortest", "geodesic"), rule == "shortest"
+        self.geodesic = rule == "geodesic"
         self.name = inner.name
         self.skipped = 0  # decisions whose subgoal skipped cells of the path
         self.fell_back = 0  # decisions after a straight move that did not arrive: the next cell instead
@@ -101,7 +110,11 @@ class LineOfSight:
         no cell beyond the next is in sight."""
         if not d.path or d.path[0] != cell or len(d.path) < 3:
             return None
-        found = farthest_on_shortest(knowledge.cells, d.path, self.reach, self.clearance) if self.shortest else None
+        found = None
+        if self.geodesic:
+            found = farthest_on_geodesic(knowledge.cells, d.path, self.reach, self.clearance)
+        elif self.shortest:
+            found = farthest_on_shortest(knowledge.cells, d.path, self.reach, self.clearance)
         if found is None:
             if self.polyline:
                 i, point = farthest_point_in_sight(knowledge.cells, d.path, self.reach, self.clearance)
