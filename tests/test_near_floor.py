@@ -288,7 +288,7 @@ def test_a_bad_env_subgoals_is_a_one_line_error():
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == 2 and "Traceback" not in res.stderr
     first = res.stderr.splitlines()[0]  # the planner's option, read from env.subgoals, is checked first
-    assert first == ("error: planner.subgoals: use cell, line_of_sight, polyline, shortest, got 'diagonal' "
+    assert first == ("error: planner.subgoals: use cell, line_of_sight, polyline, shortest, geodesic, got 'diagonal' "
                      "(its default is the env's env.subgoals)")
 
 
