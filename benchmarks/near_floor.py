@@ -31,6 +31,7 @@ from ink.bench.paired import paired_difference
 TARGETS = {"four_rooms": 1.15, "medium": 1.15, "hard": 1.25}  # samples after 75 goals over the floor (#36)
 HANDOVER = ["--set", "env.executor.handover=0.45"]
 STOP = ["--set", "env.executor.handover=0"]  # no hand-over: every subgoal reached at lowlevel.radius
+NEAR = ["--set", "planner.clearance=0.05"]  # straight moves pass half as near walls as by default (0.1 cells)
 REACH6 = ["--checkpoint", "pointenv_reach6"]  # the SAC low level trained on goals up to 6 cells
 #: the levers (docs/results.md, "Near the physical floor"), each setting given (the point envs'
 #: default since #36 is polyline+handover); "today" is line of sight, the best rule before #36
@@ -45,6 +46,8 @@ CONFIGS: dict[str, list[str]] = {
     "all": ["--set", "planner.subgoals=shortest", *HANDOVER, *REACH6],
     "geodesic": ["--set", "planner.subgoals=geodesic", *STOP],
     "geodesic+handover": ["--set", "planner.subgoals=geodesic", *HANDOVER],
+    "polyline+handover+clearance0.05": ["--set", "planner.subgoals=polyline", *HANDOVER, *NEAR],
+    "geodesic+handover+clearance0.05": ["--set", "planner.subgoals=geodesic", *HANDOVER, *NEAR],
 }
 
 
@@ -209,12 +212,12 @@ def plot(out: list[dict], path: str) -> None:
 
     layouts = list(dict.fromkeys(o["layout"] for o in out))
     names = list(dict.fromkeys(o["configuration"] for o in out))
-    fig, ax = plt.subplots(figsize=(9, 3.8))
+    fig, ax = plt.subplots(figsize=(10, 4.2))
     width = 0.8 / len(names)
     for i, name in enumerate(names):
         vals = [next((o["after_goals_floor_ratio"] or 0 for o in out if o["layout"] == lay and o["configuration"] == name), 0)
                 for lay in layouts]
-        ax.bar(np.arange(len(layouts)) + i * width, vals, width, label=name)
+        ax.bar(np.arange(len(layouts)) + i * width, vals, width, label=name, color=plt.cm.tab20(i % 20))  # one colour each
     ax.axhline(1.0, color="k", lw=0.8)
     for j, lay in enumerate(layouts):  # the issue's targets: 1.15x on Four Rooms and Medium, 1.25x on Hard
         target = TARGETS.get(lay)
