@@ -42,6 +42,17 @@ def _dstar_path(cells, start, goal):
     return p.decide(known, start).path
 
 
+def _random_task(rng, p):
+    """A random 7 x 7 map (free, unknown, wall with probabilities ``p``), two free cells joined on
+    it with unknown cells passable, and D* Lite's path between them; None when they are not joined."""
+    cells = rng.choice([FREE, UNKNOWN, WALL], size=(7, 7), p=p).astype(np.int8)
+    free = [(int(x), int(y)) for y, x in zip(*np.nonzero(cells == FREE))]
+    s, g = (free[k] for k in rng.choice(len(free), 2, replace=False))
+    if distance_field(cells == WALL, g)[s[1], s[0]] >= 10**6:
+        return None
+    return cells, s, g, _dstar_path(cells, s, g)
+
+
 def test_the_shortest_rule_on_random_maps_keeps_to_a_shortest_path_in_sight_and_reach():
     """Oracle: BFS from both ends. The subgoal lies on some shortest path of the optimistic map
     (unknown passable), known free, in sight and in reach, and is never less far along than the
@@ -49,13 +60,11 @@ def test_the_shortest_rule_on_random_maps_keeps_to_a_shortest_path_in_sight_and_
     rng = np.random.default_rng(5)
     checked = 0
     for _ in range(150):
-        cells = rng.choice([FREE, UNKNOWN, WALL], size=(7, 7), p=[0.75, 0.1, 0.15]).astype(np.int8)
-        free = [(int(x), int(y)) for y, x in zip(*np.nonzero(cells == FREE))]
-        s, g = (free[k] for k in rng.choice(len(free), 2, replace=False))
-        walls = cells == WALL
-        if distance_field(walls, g)[s[1], s[0]] >= 10**6:
+        task = _random_task(rng, [0.75, 0.1, 0.15])
+        if task is None:
             continue
-        path = _dstar_path(cells, s, g)
+        cells, s, g, path = task
+        walls = cells == WALL
         found = farthest_on_shortest(cells, path, reach=2.5, clearance=0.1)
         if found is None:
             continue
@@ -118,14 +127,12 @@ def test_the_geodesic_rule_goes_round_a_wall_in_sight_and_never_wastes_a_move_on
     rng = np.random.default_rng(7)
     checked = 0
     for _ in range(200):
-        cells = rng.choice([FREE, WALL], size=(7, 7), p=[0.8, 0.2]).astype(np.int8)
-        free = [(int(x), int(y)) for y, x in zip(*np.nonzero(cells == FREE))]
-        s, g = (free[k] for k in rng.choice(len(free), 2, replace=False))
+        task = _random_task(rng, [0.8, 0.0, 0.2])
+        if task is None:
+            continue
+        cells, s, g, path = task
         walls = cells == WALL
         dg = distance_field(walls, g)
-        if dg[s[1], s[0]] >= 10**6:
-            continue
-        path = _dstar_path(cells, s, g)
         found = farthest_on_geodesic(cells, path, reach=2.5, clearance=0.1)
         if found is None:
             continue
