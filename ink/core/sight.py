@@ -228,10 +228,10 @@ def farthest_on_geodesic(cells: np.ndarray, path: Sequence[Cell], reach: float, 
     points = np.stack([ii, jj], 1) / k
     rest = field[jj, ii]
     move = np.abs(points - origin).max(axis=1)
+    cy, cx = np.minimum(jj // k, cells.shape[0] - 1), np.minimum(ii // k, cells.shape[1] - 1)  # edge points: left out below
     ok = ((ii % k != 0) & (jj % k != 0) & np.isfinite(rest) & (rest <= here - 1.0)
           & (np.hypot(*(points - origin).T) <= reach + 1e-9)
-          & (to_goal[np.minimum(jj // k, cells.shape[0] - 1), np.minimum(ii // k, cells.shape[1] - 1)]
-             < to_goal[start[1], start[0]]))  # (the grid's far edge: points on an edge are left out anyway)
+          & (to_goal[cy, cx] < to_goal[start[1], start[0]]) & (cells[cy, cx] == FREE))  # (a point's own cell is swept)
     idx = np.flatnonzero(ok)
     for n in idx[np.lexsort((rest[idx], np.round(move[idx] + rest[idx], 9)))]:
         if point_in_sight(cells, start, points[n], clearance):
