@@ -206,10 +206,10 @@ def farthest_on_geodesic(cells: np.ndarray, path: Sequence[Cell], reach: float, 
     only to points in cells nearer the goal than the agent's on the 4-connected map the planner
     plans on: every straight move, of this rule or of the planned path's, then brings the agent
     nearer by that measure, so the two cannot send it to and fro (the rule and the planner may
-    prefer different ways round a wall). Returns ``(cell, point)``, the cell the point lies in; ``None`` when it does not
-    apply, when ``path`` (the agent's cell to the goal) is not a shortest 4-connected path with
-    unknown cells passable (a planner probing for walls, BWTS, goes where its plan says), or when
-    no point brings the agent a cell nearer the goal."""
+    prefer different ways round a wall). Returns ``(cell, point)``, the cell the point lies in;
+    ``None`` when it does not apply, when ``path`` (the agent's cell to the goal) is not a
+    shortest 4-connected path with unknown cells passable (a planner probing for walls, BWTS,
+    goes where its plan says), or when no point brings the agent a cell nearer the goal."""
     start, goal = tuple(path[0]), tuple(path[-1])
     walls = cells == WALL
     to_goal = distance_field(walls, goal)
@@ -228,10 +228,12 @@ def farthest_on_geodesic(cells: np.ndarray, path: Sequence[Cell], reach: float, 
     points = np.stack([ii, jj], 1) / k
     rest = field[jj, ii]
     move = np.abs(points - origin).max(axis=1)
-    cy, cx = np.minimum(jj // k, cells.shape[0] - 1), np.minimum(ii // k, cells.shape[1] - 1)  # edge points: left out below
+    # each point's cell (the grid's far edge clipped: points on an edge are left out anyway)
+    cy, cx = np.minimum(jj // k, cells.shape[0] - 1), np.minimum(ii // k, cells.shape[1] - 1)
     ok = ((ii % k != 0) & (jj % k != 0) & np.isfinite(rest) & (rest <= here - 1.0)
           & (np.hypot(*(points - origin).T) <= reach + 1e-9)
-          & (to_goal[cy, cx] < to_goal[start[1], start[0]]) & (cells[cy, cx] == FREE))  # (a point's own cell is swept)
+          & (to_goal[cy, cx] < to_goal[start[1], start[0]])
+          & (cells[cy, cx] == FREE))  # a point's own cell is swept: not known free, never in sight
     idx = np.flatnonzero(ok)
     for n in idx[np.lexsort((rest[idx], np.round(move[idx] + rest[idx], 9)))]:
         if point_in_sight(cells, start, points[n], clearance):

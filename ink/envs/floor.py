@@ -11,9 +11,9 @@ the fewest steps from a start to a goal are therefore at least the Chebyshev *ge
 ``L`` is computed by :mod:`ink.core.chebyshev` on a lattice of ``per_unit`` points per world
 unit laid over the maze (a maze cell is ``resize`` world units; cell centres and wall edges are
 lattice points), 8-connected, along the walls' faces but never through them or between two walls
-that meet at a corner. Because the walls' edges lie on the lattice, the answer does not change with a finer lattice (a
-test checks ``per_unit`` 1, 2 and 4 on the shipped mazes). Action noise is left out: the floor is
-that of a noiseless, perfect controller.
+that meet at a corner. Because the walls' edges lie on the lattice, the answer does not change
+with a finer lattice (a test checks ``per_unit`` 1, 2 and 4 on the shipped mazes). Action noise
+is left out: the floor is that of a noiseless, perfect controller.
 """
 
 from __future__ import annotations
