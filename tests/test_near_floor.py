@@ -283,7 +283,7 @@ def test_the_point_envs_default_to_polyline_subgoals_handed_over_and_the_grid_an
     assert compose([f"planner={planner}"]).planner.subgoals == "cell", "the grid"
     assert compose([f"planner={planner}", "env=pointenv", "planner.subgoals=cell"]).planner.subgoals == "cell"
     run = build(compose([f"planner={planner}", "env=pointenv"]))
-    assert isinstance(run.planner, LineOfSight) and run.planner.polyline and not run.planner.shortest
+    assert isinstance(run.planner, LineOfSight) and run.planner.rule == "polyline"
     assert run.lowlevel.handover == 0.45
 
 

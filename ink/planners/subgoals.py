@@ -44,6 +44,10 @@ from ink.core.sight import (cell_at, farthest_in_sight, farthest_on_geodesic, fa
 from ink.planners.base import Decision, Executed, Planner, notify
 
 
+#: rules that look beyond the planned path first: ``(cell, point or None)`` or None, then ``polyline``
+FINDERS = {"shortest": farthest_on_shortest, "geodesic": farthest_on_geodesic}
+
+
 class LineOfSight:
     """A planner whose subgoal moves to the farthest cell of its planned path in sight; a decision
     without a path (BAMCP, exact, BWTS away from a strategy) is passed on as it is, and so is the
@@ -59,8 +63,8 @@ class LineOfSight:
         sight, ``Decision.target``), ``shortest`` (the same over every shortest path) or
         ``geodesic`` (a point on a Chebyshev geodesic of the known map, else ``polyline``)."""
         self.inner, self.reach, self.clearance = inner, float(reach), float(clearance)
-        self.polyline, self.shortest = rule in ("polyline", "shortest", "geodesic"), rule == "shortest"
-        self.geodesic = rule == "geodesic"
+        self.rule, self.polyline = rule, rule in ("polyline", *FINDERS)
+        self._finder = FINDERS.get(rule)  # the rule's own search for a subgoal, before the polyline rule
         self.name = inner.name
         self.skipped = 0  # decisions whose subgoal skipped cells of the path
         self.fell_back = 0  # decisions after a straight move that did not arrive: the next cell instead
@@ -110,11 +114,7 @@ class LineOfSight:
         no cell beyond the next is in sight."""
         if not d.path or d.path[0] != cell or len(d.path) < 3:
             return None
-        found = None
-        if self.geodesic:
-            found = farthest_on_geodesic(knowledge.cells, d.path, self.reach, self.clearance)
-        elif self.shortest:
-            found = farthest_on_shortest(knowledge.cells, d.path, self.reach, self.clearance)
+        found = None if self._finder is None else self._finder(knowledge.cells, d.path, self.reach, self.clearance)
         if found is None:
             if self.polyline:
                 i, point = farthest_point_in_sight(knowledge.cells, d.path, self.reach, self.clearance)
