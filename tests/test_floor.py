@@ -1,11 +1,12 @@
-"""The point env's physical floor (ink.envs.floor): known answers, lattice invariance, and no run below it."""
+"""The point env's physical floor (ink.envs.floor, on ink.core.chebyshev's geodesics): known answers, lattice invariance, and no run below it."""
 
 import math
 
 import numpy as np
 import pytest
 
-from ink.envs.floor import chebyshev_length, floor_steps
+from ink.core.chebyshev import chebyshev_length
+from ink.envs.floor import floor_steps
 from ink.envs.layouts import load_layout
 
 

@@ -42,28 +42,25 @@ def _dstar_path(cells, start, goal):
     return p.decide(known, start).path
 
 
-def _random_task(rng, p):
-    """A random 7 x 7 map (free, unknown, wall with probabilities ``p``), two free cells joined on
-    it with unknown cells passable, and D* Lite's path between them; None when they are not joined."""
-    cells = rng.choice([FREE, UNKNOWN, WALL], size=(7, 7), p=p).astype(np.int8)
-    free = [(int(x), int(y)) for y, x in zip(*np.nonzero(cells == FREE))]
-    s, g = (free[k] for k in rng.choice(len(free), 2, replace=False))
-    if distance_field(cells == WALL, g)[s[1], s[0]] >= 10**6:
-        return None
-    return cells, s, g, _dstar_path(cells, s, g)
+def _random_tasks(seed, n, p):
+    """Of ``n`` random 7 x 7 maps (free, unknown, wall with probabilities ``p``), each with two free
+    cells, those whose cells are joined with unknown cells passable: ``(cells, start, goal, D* Lite's
+    path)``."""
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        cells = rng.choice([FREE, UNKNOWN, WALL], size=(7, 7), p=p).astype(np.int8)
+        free = [(int(x), int(y)) for y, x in zip(*np.nonzero(cells == FREE))]
+        s, g = (free[k] for k in rng.choice(len(free), 2, replace=False))
+        if distance_field(cells == WALL, g)[s[1], s[0]] < 10**6:
+            yield cells, s, g, _dstar_path(cells, s, g)
 
 
 def test_the_shortest_rule_on_random_maps_keeps_to_a_shortest_path_in_sight_and_reach():
     """Oracle: BFS from both ends. The subgoal lies on some shortest path of the optimistic map
     (unknown passable), known free, in sight and in reach, and is never less far along than the
     planned path's farthest cell in sight."""
-    rng = np.random.default_rng(5)
     checked = 0
-    for _ in range(150):
-        task = _random_task(rng, [0.75, 0.1, 0.15])
-        if task is None:
-            continue
-        cells, s, g, path = task
+    for cells, s, g, path in _random_tasks(5, 150, [0.75, 0.1, 0.15]):
         walls = cells == WALL
         found = farthest_on_shortest(cells, path, reach=2.5, clearance=0.1)
         if found is None:
@@ -122,15 +119,10 @@ def test_the_geodesic_move_in_an_empty_room_lies_on_a_geodesic_and_goes_as_far_a
 def test_the_geodesic_rule_goes_round_a_wall_in_sight_and_never_wastes_a_move_on_random_known_maps():
     """On random fully known maps: the point is in sight, in reach, in a cell nearer the goal on the
     4-connected map, and its move plus the geodesic on (the floor's lattice, tested in test_floor)
-    is never more than that of the cell line of sight picks on the planned path, nor than the
-    geodesic from the agent plus the quarter cell by which the lattice may miss it."""
-    rng = np.random.default_rng(7)
+    is never less than the geodesic from the agent, nor more than that of the cell line of sight
+    picks on the planned path (when that cell is one of the rule's candidates)."""
     checked = 0
-    for _ in range(200):
-        task = _random_task(rng, [0.8, 0.0, 0.2])
-        if task is None:
-            continue
-        cells, s, g, path = task
+    for cells, s, g, path in _random_tasks(7, 200, [0.8, 0.0, 0.2]):
         walls = cells == WALL
         dg = distance_field(walls, g)
         found = farthest_on_geodesic(cells, path, reach=2.5, clearance=0.1)

@@ -163,7 +163,8 @@ def floor_of(cfg: Any, start: tuple[int, int], goal: tuple[int, int]) -> int | N
     start's centre to within the executor's radius (``lowlevel.radius``) of the goal's; ``None`` on
     the other envs (their dynamics have no such bound here)."""
     from ink.envs.abstraction import Abstraction
-    from ink.envs.floor import chebyshev_length, floor_steps
+    from ink.core.chebyshev import chebyshev_length
+    from ink.envs.floor import floor_steps
 
     if cfg.env.name != "pointenv":
         return None

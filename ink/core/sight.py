@@ -210,10 +210,12 @@ def farthest_on_geodesic(cells: np.ndarray, path: Sequence[Cell], reach: float, 
     ``None`` when it does not apply, when ``path`` (the agent's cell to the goal) is not a
     shortest 4-connected path with unknown cells passable (a planner probing for walls, BWTS,
     goes where its plan says), or when no point brings the agent a cell nearer the goal."""
+    if len(path) < 3:
+        return None
     start, goal = tuple(path[0]), tuple(path[-1])
     walls = cells == WALL
     to_goal = distance_field(walls, goal)
-    if len(path) < 3 or int(to_goal[start[1], start[0]]) != len(path) - 1:
+    if int(to_goal[start[1], start[0]]) != len(path) - 1:
         return None
     origin, k = _centre(start), per_cell
     at = (int(round(origin[1] * k)), int(round(origin[0] * k)))

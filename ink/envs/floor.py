@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import math
 
-from ink.core.chebyshev import allowed_moves, chebyshev_field, chebyshev_length, lattice_squares
-
 
 def floor_steps(length: float, radius: float, step: float = 1.0) -> int:
     """The fewest steps that can end within ``radius`` of a goal ``length`` (Chebyshev, world
@@ -31,4 +29,4 @@ def floor_steps(length: float, radius: float, step: float = 1.0) -> int:
     return max(0, math.ceil((length - radius) / step - 1e-9))
 
 
-__all__ = ["allowed_moves", "chebyshev_field", "chebyshev_length", "floor_steps", "lattice_squares"]
+__all__ = ["floor_steps"]

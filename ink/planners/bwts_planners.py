@@ -17,6 +17,7 @@ from ink.planners.base import Decision, NoPathError
 from ink.planners.bwts import BWTS, CNode, DNode
 from ink.planners.rollouts import RolloutTable, strategy_names
 
+
 def optimistic_path(knowledge: GridMap, cell: Cell, goal: Cell) -> list[Cell]:
     """A* on the map with unknown cells passable (the path InK-BWTS boxes and D* would walk)."""
     path = astar(knowledge.cells != WALL, cell, goal).path
