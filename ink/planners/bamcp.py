@@ -27,9 +27,8 @@ from __future__ import annotations
 import heapq
 import math
 import random
-from collections import deque
-
 from bisect import bisect_right
+from collections import deque
 from itertools import accumulate
 
 import numpy as np
