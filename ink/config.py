@@ -488,10 +488,13 @@ def store_option(group: str, name: str, schema: type) -> None:
 def register_paths(overrides: Sequence[str]) -> None:
     """Make each ``planner=module:Class`` of ``overrides`` (a sweep's values too) a ConfigStore option,
     so Hydra composes it like a registered plug-in (:mod:`ink.plugins`'s quick path)."""
-    from ink.plugins import find, is_path
+    from ink.plugins import claimed, find, is_path
 
     for o in overrides:
         key, _, value = o.lstrip("+").partition("=")
+        if key in ("planner", "env", "lowlevel"):
+            for name in value.split(","):
+                claimed(key, name.strip())  # a name two distributions register: refused, naming both
         if key == "planner":
             for name in value.replace("\\", "").split(","):  # a sweep's values come escaped (my_module\:Class)
                 if is_path(name.strip()):

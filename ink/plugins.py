@@ -16,19 +16,29 @@ distribution and version a trace records. The schema goes into Hydra's ConfigSto
 ``planner=NAME planner.KEY=VALUE`` composes, validates and shows in ``--help`` like a built-in.
 
 A script being tried out needs no packaging: ``planner=my_module:MyPlanner`` (and ``replay compare
---planners my_module:MyPlanner``) imports ``MyPlanner`` from ``my_module`` (on ``sys.path``; the
-working directory is) and uses it as the plug-in: a :class:`PlannerPlugin`, or a planner class
-with a ``Schema`` dataclass attribute (built as ``MyPlanner(conf, task)``).
+--planners my_module:MyPlanner``) imports ``MyPlanner`` from ``my_module`` (on ``sys.path``, as
+``python -m`` has it: the working directory is) and uses it as the plug-in: a :class:`PlannerPlugin`,
+or a planner class with a ``Schema`` dataclass attribute (built as ``MyPlanner(conf, task)``).
+
+What may run code (docs/security.md): only installed distributions' entry points, and module paths
+the user typed. Replay reads traces, which are data: it calls :func:`guard`, after which a
+``module:attr`` name is imported only when the user named it (``--planners``, ``--allow-module``, or
+the ``INK_ALLOW_MODULES`` environment variable); a name a trace records is refused. A name that
+two distributions register is refused too, naming both; each plug-in's code is identified by a
+SHA-256 of its top-level package (:func:`code_sha256`), which a trace records and replay checks.
 """
 
 from __future__ import annotations
 
 import functools
+import hashlib
 import importlib
+import os
+import re
 import sys
 from dataclasses import dataclass, fields, is_dataclass
 from importlib import metadata
-from typing import TYPE_CHECKING, Any, Callable
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 if TYPE_CHECKING:  # for types only: the plug-ins' registry is part of the config layer, below the planners
     from ink.planners.base import Planner, Task
@@ -114,10 +124,47 @@ class Found:
     version: str
     source: str  # the entry point's value, e.g. "ink_greedy:PLUGIN", or the module:attr path
 
+    @property
+    def sha256(self) -> str:
+        """The SHA-256 of the code it comes from (:func:`code_sha256` of its module)."""
+        return code_sha256(self.source.partition(":")[0])
+
     def record(self, kind: str = "planner") -> dict[str, str]:
         """The trace's ``plugin`` (``lowlevel_plugin``) metadata of a run with this planner (low level)."""
         return {kind: self.plugin.name, "distribution": self.distribution, "version": self.version,
-                "source": self.source}
+                "source": self.source, "sha256": self.sha256}
+
+
+#: the most bytes of source one plug-in's hash reads (a package larger than this is hashed up to it)
+HASH_LIMIT = 64 << 20
+
+
+@functools.cache
+def code_sha256(module: str) -> str:
+    """A SHA-256 of the code of ``module``'s top-level package: every ``.py`` file under it, in
+    sorted order, each hashed with its path relative to the package (a lone module: its file). Found
+    without importing anything (``importlib.util.find_spec`` of the top level only); "" when it
+    cannot be found. A plug-in whose code changed without a version bump hashes differently."""
+    import importlib.util
+    from pathlib import Path
+
+    top = module.split(".")[0]
+    try:
+        spec = importlib.util.find_spec(top)
+    except (ImportError, ValueError):
+        return ""
+    if spec is None or not spec.origin or not os.path.isfile(spec.origin):
+        return ""
+    origin = Path(spec.origin)
+    root = origin.parent if origin.name == "__init__.py" else None
+    files = sorted(root.rglob("*.py")) if root is not None else [origin]
+    h, read = hashlib.sha256(), 0
+    for f in files:
+        data = f.read_bytes()[:max(0, HASH_LIMIT - read)]
+        read += len(data)
+        h.update(str(f.relative_to(root) if root is not None else f.name).encode() + b"\0")
+        h.update(hashlib.sha256(data).digest())
+    return h.hexdigest()
 
 
 def _as_plugin(obj: Any, name: str, where: str) -> PlannerPlugin:
@@ -137,11 +184,27 @@ def _warn(line: str) -> None:
     print(f"warning: {line}", file=sys.stderr)
 
 
+#: (group, name) -> "DIST VERSION (SOURCE)" of each distribution registering that name, where two or
+#: more do: such a name is refused (which one would run is the order of sys.path, not the user's choice)
+CLAIMED: dict[tuple[str, str], list[str]] = {}
+
+
 def _discover(group: str, what: str, check: Callable[[Any, str, str], Any], needed: str) -> dict[str, Found]:
     """Every plug-in registered under the entry-point ``group``, by name; one that fails to load is
-    skipped with one line on stderr (InK's own still work)."""
+    skipped with one line on stderr (InK's own still work); a name two distributions register is
+    left out and noted in :data:`CLAIMED` (using it is a one-line error naming both)."""
     out: dict[str, Found] = {}
+    by_name: dict[str, list[Any]] = {}
     for ep in metadata.entry_points(group=group):
+        dists = by_name.setdefault(ep.name, [])
+        if all((d.dist.name if d.dist else "") != (ep.dist.name if ep.dist else "") for d in dists):
+            dists.append(ep)
+    for name, eps in by_name.items():
+        if len(eps) > 1:
+            CLAIMED[(group, name)] = [f"{e.dist.name if e.dist else '?'} {e.dist.version if e.dist else ''} ({e.value})"
+                                      for e in eps]
+            continue
+        ep = eps[0]
         dist = ep.dist.name if ep.dist is not None else ""
         version = ep.dist.version if ep.dist is not None else ""
         where = f"{what} plug-in {ep.name!r} ({ep.value}, from {dist or 'an unknown distribution'})"
@@ -149,9 +212,6 @@ def _discover(group: str, what: str, check: Callable[[Any, str, str], Any], need
             plugin = check(ep.load(), ep.name, where)
         except Exception as exc:  # a user's broken package must not take InK down
             _warn(f"{where} did not load and is skipped: {type(exc).__name__}: {exc}")
-            continue
-        if ep.name in out and out[ep.name].distribution != dist:
-            _warn(f"{where}: the name is taken by {out[ep.name].distribution}'s; kept that one")
             continue
         out[ep.name] = Found(plugin, dist, version, ep.value)
     if needed not in out:
@@ -193,7 +253,23 @@ def registry(group: str) -> dict[str, Found]:
     return {"planner": registered, "lowlevel": registered_lowlevels, "env": registered_envs}[group]()
 
 
+def claimed(group: str, name: str) -> None:
+    """A one-line :class:`PluginError` when two distributions register ``group=name`` (``group``:
+    planner, env or lowlevel)."""
+    registry(group)  # discovered: CLAIMED is filled
+    _claimed({"env": ENV_GROUP, "lowlevel": LOWLEVEL_GROUP}.get(group, GROUP), group, name)
+
+
+def _claimed(entry_group: str, group: str, name: str) -> None:
+    """A one-line :class:`PluginError` when two distributions register ``name``."""
+    both = CLAIMED.get((entry_group, name))
+    if both:
+        raise PluginError(f"{group}={name} is registered by {len(both)} distributions: {'; '.join(both)}; InK will "
+                          "not choose between them: uninstall all but one (pip uninstall NAME)")
+
+
 def _find(known: dict[str, Found], group: str, name: str, also: str = "") -> Found:
+    _claimed({"env": ENV_GROUP, "lowlevel": LOWLEVEL_GROUP}.get(group, GROUP), group, name)
     if name not in known:
         raise PluginError(f"{group}={name}: not registered; choose {also}one of {', '.join(sorted(known))}, or install "
                           "the package that registers it (docs/extending.md)")
@@ -215,11 +291,42 @@ def is_path(name: str) -> bool:
     return ":" in name
 
 
-@functools.cache
+GUARD_ENV = "INK_GUARD_MODULES"  # "1": this process (and its workers) reads untrusted data: see guard()
+ALLOW_ENV = "INK_ALLOW_MODULES"  # the module:attr paths the user allows, comma-separated
+_PATH = re.compile(r"[A-Za-z_]\w*(\.[A-Za-z_]\w*)*:[A-Za-z_]\w*")
+
+
+def guard(typed: Sequence[str] = ()) -> None:
+    """From now on, in this process and the processes it starts, import a ``module:attr`` path only
+    when it is one of ``typed`` (the names its user typed), or of ``INK_ALLOW_MODULES``: replay's
+    commands call this first, so that no name a trace records is imported."""
+    allowed = {a for a in os.environ.get(ALLOW_ENV, "").split(",") if a} | {t for t in typed if is_path(t)}
+    os.environ[ALLOW_ENV] = ",".join(sorted(allowed))
+    os.environ[GUARD_ENV] = "1"
+
+
+def allowed(name: str) -> bool:
+    """Whether the path ``name`` may be imported here (:func:`guard`)."""
+    return os.environ.get(GUARD_ENV) != "1" or name in os.environ.get(ALLOW_ENV, "").split(",")
+
+
+def refused_line(name: str, what: str = "planner") -> str:
+    """Why a ``module:attr`` name that the user did not type is not imported, and how to run it."""
+    return (f"{what}={name} is a module path, and replay imports nothing that a trace names: to run that module's "
+            f"code, name it yourself: --allow-module {name} (compare: --planners {name}) or INK_ALLOW_MODULES={name}")
+
+
 def _from_path(name: str) -> Found:
+    if not _PATH.fullmatch(name):
+        raise PluginError(f"planner={name}: not a module path; write module.sub:Attr (Python names, one ':')")
+    if not allowed(name):
+        raise PluginError(refused_line(name))
+    return _import_path(name)
+
+
+@functools.cache
+def _import_path(name: str) -> Found:
     module, _, attr = name.partition(":")
-    if "" not in sys.path and "." not in sys.path:
-        sys.path.insert(0, "")  # the working directory, as `python -m` has it
     try:
         obj = getattr(importlib.import_module(module), attr)
     except (ImportError, AttributeError) as exc:
@@ -246,6 +353,7 @@ def find(name: str) -> Found:
     if is_path(name):
         return _from_path(name)
     known = registered()
+    _claimed(GROUP, "planner", name)
     if name not in known:
         raise PluginError(f"planner={name}: no such planner; choose one of {', '.join(sorted(known))}, install the "
                           "package that registers it, or give a module:Class path (docs/extending.md)")
@@ -272,15 +380,21 @@ def map_planners() -> list[str]:
 def missing_line(recorded: dict[str, str], kind: str = "planner") -> str:
     """What to install to replay a trace whose planner (low-level) plug-in, its recorded ``plugin``
     (``lowlevel_plugin``) metadata, is not here."""
-    dist, version = recorded.get("distribution", ""), recorded.get("version", "")
+    dist, version = str(recorded.get("distribution", "")), str(recorded.get("version", ""))
     name = recorded.get(kind, "?")
     if "distribution" not in recorded:  # a trace from before plug-ins were recorded
         return f"{kind}={name} is not registered here, and the trace does not say which distribution registered it"
     if not dist:
         return (f"{kind}={name} was a module:attr path that cannot be imported here; run from the directory that "
                 "has its module (or install it)")
-    return f"{kind}={name} comes from the distribution {dist} {version}, which is not installed: pip install {dist}"
+    try:
+        here = metadata.version(dist)
+    except (metadata.PackageNotFoundError, ValueError):
+        return f"{kind}={name} comes from the distribution {dist} {version}, which is not installed: pip install {dist}"
+    return (f"{kind}={name}: the trace says it comes from the distribution {dist} {version}; {dist} {here} is "
+            f"installed here and registers no {kind} of that name (its plug-in did not load, or the trace's record "
+            "is wrong)")
 
 
-__all__ = ["ENV_GROUP", "GROUP", "LOWLEVEL_GROUP", "EnvPlugin", "Found", "LowLevelPlugin", "find_env", "registered_envs", "PlannerPlugin", "PluginError", "find", "find_lowlevel",
+__all__ = ["ALLOW_ENV", "CLAIMED", "claimed", "GUARD_ENV", "allowed", "code_sha256", "guard", "refused_line", "ENV_GROUP", "GROUP", "LOWLEVEL_GROUP", "EnvPlugin", "Found", "LowLevelPlugin", "find_env", "registered_envs", "PlannerPlugin", "PluginError", "find", "find_lowlevel",
            "is_map_planner", "is_path", "map_planners", "missing_line", "registered", "registered_lowlevels", "registry"]

@@ -24,6 +24,7 @@ import argparse
 import sys
 
 from ink.compose import USER_ERRORS, user_error
+from ink.plugins import guard
 from ink.trace import TraceError
 
 COMMANDS = ("summary", "compare", "report", "view", "reproduce", "repair", "export")
@@ -54,6 +55,7 @@ def _metadata(paths: list) -> list[dict]:
 
 def _summary(args: argparse.Namespace) -> int:
     from ink.trace import read_trace
+    from ink.trace.checks import check_trace
     from replay.rebuild import trace_names, trace_paths
     from replay.shards import each
     from replay.summary import corpus_summary, summarize
@@ -62,6 +64,7 @@ def _summary(args: argparse.Namespace) -> int:
     paths = trace_paths(args.traces)
     if len(paths) == 1:
         trace = read_trace(paths[0])
+        check_trace(trace)
         if trace.warning:
             print(trace.warning, file=sys.stderr)
         print(summarize(trace, str(paths[0])))
@@ -202,7 +205,7 @@ def _export(args: argparse.Namespace) -> int:
     try:
         check_new(args.minari)  # before any work
         _metadata(paths)  # a file that is not an InK trace: exit 2, before any work
-        done = export(paths, args.minari, args.level)
+        done = export(paths, args.minari, args.level, allow_damaged=args.allow_damaged)
     except Diverged as exc:  # not bad input: the recording and this install disagree (exit 1, as reproduce)
         print(f"error: {exc}", file=sys.stderr)
         return 1
@@ -210,6 +213,12 @@ def _export(args: argparse.Namespace) -> int:
         raise ConfigError(str(exc)) from None
     print(done.text())
     return 0
+
+
+def _add_allow(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--allow-module", action="append", default=[], metavar="MODULE:ATTR",
+                   help="import this planner module path where a trace records it (planner=MODULE:ATTR of a quick-path "
+                        "run); without it replay imports nothing a trace names (docs/security.md)")
 
 
 def _add_spread(p: argparse.ArgumentParser) -> None:
@@ -248,6 +257,7 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--view", action="store_true", help="show the candidates' closed-loop paths in rerun")
     c.add_argument("--save", help="write the --view to this .rrd instead of opening the viewer (implies --view)")
     _add_spread(c)
+    _add_allow(c)
     rp = sub.add_parser("report", help="the report (table, paired lines, plot) of saved --out rows, several shards merged")
     rp.add_argument("rows", nargs="+", help="--out files of `python -m replay compare`")
     rp.add_argument("--out", help="all the rows as one JSON file")
@@ -258,9 +268,11 @@ def parser() -> argparse.ArgumentParser:
     v.add_argument("--connect", action="store_true", help="send to a running viewer instead of spawning one")
     v.add_argument("--play-seconds", type=float, default=5.0,
                    help="how long the step timeline takes to play the whole run (default 5)")
+    _add_allow(v)
     r = sub.add_parser("reproduce", help="re-execute a run from its trace and compare the message streams")
     r.add_argument("traces", nargs="+", help="trace files, globs, or directories (a Hydra multirun directory)")
     r.add_argument("--trace-out", help="also write the new run's trace here (one trace only)")
+    _add_allow(r)
     _add_spread(r)
     rep = sub.add_parser("repair", help="write a complete, indexed copy of a killed or corrupt trace (what every reader opens)")
     rep.add_argument("traces", nargs="+", help="trace files, globs, or directories")
@@ -271,6 +283,10 @@ def parser() -> argparse.ArgumentParser:
                     "(written under MINARI_DATASETS_PATH, default ~/.minari/datasets)")
     ex.add_argument("--level", choices=["goal", "subgoal"], default="goal",
                     help="an episode is one InK goal (default), or one subgoal's execution")
+    ex.add_argument("--allow-damaged", action="store_true",
+                    help="export a cut or corrupt trace's finished goals too (said in the dataset's provenance); "
+                         "without it a damaged trace is refused")
+    _add_allow(ex)
     return ap
 
 
@@ -279,6 +295,8 @@ def main(argv: list[str] | None = None) -> int:
     if argv and argv[0] not in COMMANDS and not argv[0].startswith("-"):
         argv = ["summary", *argv]  # `python -m replay TRACE` is the summary
     args = parser().parse_args(argv)
+    # a trace is data: no module path it names is imported, only those typed here (docs/security.md)
+    guard([*(getattr(args, "planners", None) or []), *(getattr(args, "allow_module", None) or [])])
     handlers = {"summary": _summary, "compare": _compare, "report": _report, "view": _view, "reproduce": _reproduce,
                 "repair": _repair, "export": _export}
     try:

@@ -148,26 +148,38 @@ class Rerun:
     env: Any
     config: Any
     metadata: dict[str, dict[str, str]]
+    damaged: str = ""  # why the trace is not whole and sound (exported with --allow-damaged), or ""
 
 
-def rerun(path: str | Path) -> Rerun:
+def damage(rec: Any) -> str:
+    """Why a trace is not whole and sound (cut, a CRC failing, a repaired copy), or ""."""
+    from replay.reproduce import cut_reason
+
+    return "; ".join([c for c in (cut_reason(rec), *rec.trace.corrupt) if c])
+
+
+def rerun(path: str | Path, allow_damaged: bool = False) -> Rerun:
     """Re-execute the run of the trace at ``path`` with the tap; :class:`ExportError` (one line)
-    for a grid trace, a cut trace, or a re-run that diverges from the recording."""
+    for a grid trace, a damaged trace (unless ``allow_damaged``: then its goals that finished are
+    exported, checked against the recording), or a re-run that diverges from the recording."""
     from ink.build import build
     from ink.record import execute
     from ink.trace import EpisodeMsg, Subgoal
     from replay.rebuild import check_plugin, load
-    from replay.reproduce import first_divergence
+    from replay.reproduce import first_divergence, held_goals
 
     rec = load(path)
     if rec.world.env == "grid":
         raise ExportError(f"{path}: a grid trace moves a cell a step with no low level: nothing for a dataset of env "
                           f"steps (export point-env, PointMaze or AntMaze traces)")
-    if rec.trace.truncated:
-        raise ExportError(f"{path} is cut ({rec.trace.error}): export needs a whole trace (the re-run of the goal "
-                          f"the cut went through cannot be checked against it)")
+    damaged = damage(rec)
+    if damaged and not allow_damaged:
+        raise ExportError(f"{path} is damaged ({damaged}): export needs a whole, sound trace; --allow-damaged exports "
+                          "the goals it holds that finished, and says so in the dataset's provenance")
+    if not rec.finished:
+        raise ExportError(f"{path}: no goal in it finished: nothing to export")
     check_plugin(rec)
-    run = build(rec.config, rec.layout)
+    run = build(held_goals(rec), rec.layout)
     if not hasattr(run.lowlevel, "controller"):
         raise ExportError(f"{path}: the low level {type(run.lowlevel).__name__} has no controller to tap")
     tapped = Tapped()
@@ -198,12 +210,15 @@ def rerun(path: str | Path) -> Rerun:
     execute(run, sink)
     old = [r.message for r in rec.trace.records]
     first = first_divergence(old, new)
-    if first is not None or len(old) != len(new):
+    if damaged:  # compared over what it holds; only the goals that finished in the recording are kept
+        finished = {ep.goal_index for ep in rec.finished}
+        goals = [g for g in goals if g.index in finished]
+    if first is not None or (len(old) != len(new) if not damaged else len(new) < len(old)):
         where = (f"message {first['index']} (step {first['step']}, {first['channel']}), field {first['field']}"
                  if first else f"{len(old)} messages recorded, {len(new)} re-executed")
         raise Diverged(f"{path}: the re-run diverged from the recording at {where}: its steps would not be the "
                           f"recorded run's (python -m replay reproduce {path} says why); not exported")
-    return Rerun(str(path), tapped, goals, run.env._env, rec.config, rec.trace.metadata)
+    return Rerun(str(path), tapped, goals, run.env._env, rec.config, rec.trace.metadata, damaged)
 
 
 # -- episodes ------------------------------------------------------------------------------------
@@ -293,7 +308,8 @@ def provenance(reruns: list[Rerun], level: str) -> dict[str, Any]:
                     "planner": str(OmegaConf.select(r.config, "planner.name")),
                     "lowlevel": str(OmegaConf.select(r.config, "lowlevel.name")),
                     "lowlevel_sha256": r.metadata.get("lowlevel", {}).get("sha256", ""),
-                    "seed": OmegaConf.select(r.config, "seed"), "goals": len(r.goals)} for r in reruns]}
+                    "seed": OmegaConf.select(r.config, "seed"), "goals": len(r.goals),
+                    **({"damaged": r.damaged} if r.damaged else {})} for r in reruns]}
 
 
 @dataclass
@@ -327,7 +343,8 @@ def check_new(dataset_id: str) -> Path:
     return path
 
 
-def export(paths: list[str | Path], dataset_id: str, level: str = "goal", progress: bool = True) -> Exported:
+def export(paths: list[str | Path], dataset_id: str, level: str = "goal", progress: bool = True,
+           allow_damaged: bool = False) -> Exported:
     """Re-execute every trace and write one Minari dataset of their episodes (arrow format), a trace
     at a time (the dataset is made with the first trace's episodes, the others are added to it): a
     sweep holds one run's steps at a time. Any failure (a trace refused, Ctrl-C) removes the partial
@@ -346,7 +363,7 @@ def export(paths: list[str | Path], dataset_id: str, level: str = "goal", progre
     episodes_n = steps = 0
     try:
         for p in tqdm(paths, desc="re-executing the runs", unit="trace", disable=not progress or len(paths) < 2):
-            r = rerun(p)
+            r = rerun(p, allow_damaged)
             eps = episodes(r, level)
             if not eps:
                 raise ExportError(f"{p}: no goal took an env step: nothing to export")

@@ -80,19 +80,22 @@ def main(argv: list[str] | None = None) -> int:
 def import_trace(path: Path, args: argparse.Namespace) -> int:
     """The view of the trace at ``path``, as a recording on stdout; a trace that cannot be read is
     one line on stderr and exit 1 (rerun shows the line)."""
+    from ink.compose import USER_ERRORS, user_error
+    from ink.plugins import guard
     from ink.trace import TraceError
     from replay.rebuild import load
     from replay.view import log_trace, run_blueprint, stream
 
+    guard()  # a trace is data: no module it names is imported (INK_ALLOW_MODULES names any to allow)
     prefix = "/" + args.entity_path_prefix.strip("/") if args.entity_path_prefix.strip("/") else ""
     try:
         rec = load(path)
-    except TraceError as exc:
-        print(f"rerun-importer-ink: {exc}", file=sys.stderr)
+        for line in rec.warnings():
+            print(line, file=sys.stderr)
+        title, layout = run_blueprint(rec, args.play_seconds, prefix)
+    except (TraceError, *USER_ERRORS) as exc:
+        print(f"rerun-importer-ink: {exc if isinstance(exc, TraceError) else user_error(exc)}", file=sys.stderr)
         return 1
-    for line in rec.warnings():
-        print(line, file=sys.stderr)
-    title, layout = run_blueprint(rec, args.play_seconds, prefix)
     out = stream(args.application_id or "ink_replay", recording_id=args.recording_id)
     out.send_recording_name(title)
     out.stdout(default_blueprint=layout)

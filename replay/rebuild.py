@@ -18,13 +18,14 @@ from omegaconf import DictConfig, OmegaConf
 from ink.build import Seeds, build_planner
 from ink.compose import defaults, known_config
 from ink.config import validate
-from ink.plugins import map_planners
+from ink.plugins import allowed, is_path, map_planners, refused_line
 from ink.core.grid import FREE, WALL, Cell, GridMap
 from ink.envs.layouts import Layout, parse_layout
 from ink.loop.outcome import Outcome
 from ink.planners.base import Planner
 from ink.record import INTERRUPTED_META
 from ink.trace import EpisodeMsg, KnowledgeUpdate, Subgoal, Trace, TraceError, WorldMsg, read_trace
+from ink.trace.checks import check_trace, literal_config
 from ink.trace.messages import walls_of
 
 VALUES = {"free": FREE, "wall": WALL}
@@ -126,13 +127,22 @@ class Recorded:
 
 
 def load(path: str | Path) -> Recorded:
+    """A trace read, checked (:func:`ink.trace.checks.check_trace`) and rebuilt; :class:`TraceError`
+    (one line, the reader's own cause) for one that is damaged where it matters, malformed, or whose
+    config names code the user did not (:func:`recorded_config`)."""
     trace = read_trace(path)
+    damaged = trace.metadata_damaged or dict(trace.metadata.get("repaired") or {}).get("metadata_damaged", "")
+    if damaged:
+        raise TraceError(f"{path} is corrupt: {damaged}")
+    check_trace(trace)
     worlds = trace.on("/world")
     if not worlds:
         stopped = trace.metadata.get(INTERRUPTED_META)
         if stopped:
             raise TraceError(f"{path} has no /world record: the run was interrupted by {stopped.get('signal')} "
                              f"{stopped.get('when', 'before it began')}")
+        if trace.truncated:
+            raise TraceError(f"{path} has no /world record: {trace.error}")
         raise TraceError(f"{path} has no /world record: the run was killed or cut before it began")
     config, dropped = recorded_config(path, trace.metadata)
     episodes: list[Episode] = []
@@ -159,9 +169,16 @@ def load(path: str | Path) -> Recorded:
 def recorded_config(path: str | Path, metadata: dict[str, dict[str, str]]) -> tuple[DictConfig, list[str]]:
     """The run's config from a trace's metadata (:func:`ink.trace.read_metadata` gives it without the
     messages), less the options this InK no longer has, and those options."""
-    if "config" not in metadata:
+    if "config" not in metadata or "yaml" not in metadata["config"]:
         raise TraceError(f"{path} has no config metadata: it was not written by `python -m ink.run`")
-    return known_config(OmegaConf.create(metadata["config"]["yaml"]))
+    data = literal_config(metadata["config"]["yaml"], str(path))
+    for group in ("planner", "env", "lowlevel"):
+        name = data.get(group, {}).get("name") if isinstance(data.get(group), dict) else None
+        if group == "planner" and not isinstance(name, str) or name is not None and not isinstance(name, str):
+            raise TraceError(f"{path}: its recorded config's {group}.name is {name!r}, not a name")
+        if name and is_path(name) and not allowed(name):
+            raise TraceError(f"{path} records {refused_line(name, group)}")
+    return known_config(OmegaConf.create(data))
 
 
 def trace_names(paths: list[str]) -> list[str]:
@@ -239,20 +256,51 @@ def find_planner(name: str):
         raise ConfigError(str(exc)) from None
 
 
+PLUGIN_META = {"planner": "plugin", "env": "env_plugin", "lowlevel": "lowlevel_plugin"}  # the trace's metadata of each
+
+
 def _require(rec: Recorded, kind: str) -> None:
-    """The plug-in of the recorded ``kind`` (planner, env, lowlevel) is installed here, or a one-line
-    error naming the distribution to install (from the trace's metadata of it)."""
+    """The plug-in of the recorded ``kind`` (planner, env, lowlevel) is installed here, from the
+    distribution the trace recorded, or a one-line error: the distribution to install (from the
+    trace's metadata of it), or the other distribution that now serves the name."""
     from ink.config import ConfigError
     from ink.plugins import PluginError, find, find_env, find_lowlevel, missing_line
 
-    finder, key = {"planner": (find, "plugin"), "env": (find_env, "env_plugin"),
-                   "lowlevel": (find_lowlevel, "lowlevel_plugin")}[kind]
+    finder = {"planner": find, "env": find_env, "lowlevel": find_lowlevel}[kind]
     name = str(rec.config[kind].name)
+    recorded = rec.trace.metadata.get(PLUGIN_META[kind]) or {kind: name}
     try:
-        finder(name)
-    except PluginError:
-        recorded = rec.trace.metadata.get(key) or {kind: name}
+        found = finder(name)
+    except PluginError as exc:
+        if "distributions" in str(exc) or "module path" in str(exc):
+            raise ConfigError(f"{rec.path}: {exc}") from None
         raise ConfigError(f"{rec.path}: {missing_line(recorded, kind)}") from None
+    was = recorded.get("distribution")
+    if was is not None and recorded.get(kind) == name and was != found.distribution:
+        raise ConfigError(f"{rec.path}: {kind}={name} was recorded from the distribution {was or '(a module path)'} "
+                          f"{recorded.get('version', '')}, and here the name is served by "
+                          f"{found.distribution or 'a module path'} {found.version}: another package's code; refused "
+                          f"(install {was or 'that module'}, or uninstall {found.distribution})")
+
+
+def code_changes(meta: dict[str, dict[str, str]]) -> list[str]:
+    """A line per recorded plug-in whose code here hashes otherwise than the trace's record of it
+    (:func:`ink.plugins.code_sha256`), once per distribution: a code change without a version bump."""
+    from ink.plugins import code_sha256
+
+    out, seen = [], set()
+    for kind, key in PLUGIN_META.items():
+        p = meta.get(key) or {}
+        old, source = p.get("sha256"), p.get("source", "")
+        if not old or not source:
+            continue
+        now = code_sha256(source.partition(":")[0])
+        what = p.get("distribution") or source
+        if now != old and what not in seen:
+            seen.add(what)
+            out.append(f"the code of {what} {p.get('version', '')} ({kind}={p.get(kind, '?')}) differs from the "
+                       f"recording's: sha256 {old[:12]}... recorded, {now[:12] or 'none'}... now")
+    return out
 
 
 def check_plugin(rec: Recorded) -> None:

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ink.trace import Trace, TraceWriter, read_trace
+from ink.trace.checks import check_trace
 
 REPAIRED_META = "repaired"
 
@@ -47,6 +48,8 @@ def write_copy(trace: Trace, out: Path, reason: str) -> None:
     """Every recovered message of ``trace``, in order, to a new trace file at ``out``."""
     metadata = {name: data for name, data in trace.metadata.items() if name != "ink"}  # the writer writes its own
     metadata[REPAIRED_META] = {"from": trace.path, "messages": str(len(trace.records)), "reason": reason}
+    if trace.metadata_damaged:  # the copy's own CRCs pass: it says so, and readers still do not use its config
+        metadata[REPAIRED_META]["metadata_damaged"] = trace.metadata_damaged
     with TraceWriter(out, metadata=metadata) as writer:
         for r in trace.records:
             writer.emit(r.message)
@@ -56,6 +59,7 @@ def repair(path: str | Path, out: str | Path | None = None) -> Repaired:
     """Repair one trace; refuses (``ValueError``, one line) to write over the trace it reads."""
     source = Path(path)
     trace = read_trace(source)
+    check_trace(trace)  # a copy of a malformed trace would be a malformed trace, indexed
     if is_whole(trace):
         return Repaired(str(source), None, len(trace.records), "")
     target = Path(out) if out else default_out(source)

@@ -17,7 +17,8 @@ from typing import Any
 import msgspec
 
 from ink.build import build
-from replay.rebuild import check_plugin, load
+from ink.trace import TraceError
+from replay.rebuild import check_plugin, code_changes, load
 
 WALL_CLOCK = ("seconds",)  # fields that measure time, not behaviour
 
@@ -120,7 +121,11 @@ def reproduce(path: str | Path, trace_out: str | Path | None = None) -> Report:
     check_plugin(rec)  # the planner that made it, or which distribution to install
     old = [r.message for r in rec.trace.records]
     new: list[Any] = []
-    cut = rec.trace.error if rec.trace.truncated else ""
+    cut = cut_reason(rec)
+    if cut and not rec.episodes:
+        what = "is corrupt" if rec.trace.bad_chunk else "is truncated" if rec.trace.truncated else "is"
+        raise TraceError(f"{path} {what} ({cut}) before its first goal: it holds nothing to reproduce")
+    config = held_goals(rec)
 
     def sink(msg: Any) -> None:
         new.append(msg)
@@ -130,18 +135,54 @@ def reproduce(path: str | Path, trace_out: str | Path | None = None) -> Report:
     run = None
     try:
         if trace_out is not None:
-            run, _ = record(rec.config, Path(trace_out), sink, rec.layout)
+            run, _ = record(config, Path(trace_out), sink, rec.layout)
         else:
-            run = build(rec.config, rec.layout)
+            run = build(config, rec.layout)
             execute(run, sink)
     except _PrefixCovered:
         pass
     if run is None:  # stopped inside record(): the factory gives the same run again, for its checkpoint
-        run = build(rec.config, rec.layout)
+        run = build(config, rec.layout)
     first = first_divergence(old, new)
     dropped = [f"options no longer in this InK, replayed without: {', '.join(rec.dropped)}"] if rec.dropped else []
     return Report(str(path), len(old), len(new), first, dropped + _differences(rec.trace.metadata, rec.config, run),
-                  cut, rec.warnings())
+                  cut, rec.warnings() + goals_warning(rec))
+
+
+def cut_reason(rec: Any) -> str:
+    """Why the trace holds only a prefix of its run: the reader's cause for a cut or corrupt file,
+    or a ``replay repair`` copy's recorded reason (the copy of a cut trace is compared as the cut
+    original is); "" for a whole trace."""
+    from replay.repair import REPAIRED_META
+
+    if rec.trace.truncated:
+        return rec.trace.error
+    repaired = rec.trace.metadata.get(REPAIRED_META)
+    if repaired:
+        return f"a repaired copy of a damaged trace: {repaired.get('reason') or 'its original was cut'}"
+    return ""
+
+
+def held_goals(rec: Any) -> Any:
+    """The recorded config with ``goals`` no more than the goals the trace holds (the one a cut went
+    through included): a re-run re-executes what the trace holds, never a recorded count beyond it."""
+    import copy
+
+    held = max(1, len(rec.episodes))
+    if int(rec.config.get("goals", held)) <= held:
+        return rec.config
+    out = copy.deepcopy(rec.config)
+    out.goals = held
+    return out
+
+
+def goals_warning(rec: Any) -> list[str]:
+    """A line when a whole trace holds fewer goals than its config says it ran."""
+    said = int(rec.config.get("goals", len(rec.episodes)))
+    if rec.trace.truncated or said == len(rec.episodes) or cut_reason(rec):
+        return []
+    return [f"warning: {rec.path}: its config says goals={said}, and it holds {len(rec.episodes)}: re-executed "
+            f"those {len(rec.episodes)}"]
 
 
 def _differences(meta: dict[str, dict[str, str]], config: Any, run: Any) -> list[str]:
@@ -149,7 +190,7 @@ def _differences(meta: dict[str, dict[str, str]], config: Any, run: Any) -> list
     from ink.record import run_metadata, sha256
     from ink.versions import changes, machine_change
 
-    out = [c.line() for c in changes(meta.get("versions", {}))]
+    out = [c.line() for c in changes(meta.get("versions", {}))] + code_changes(meta)
     cpu = machine_change(meta.get("machine", {}))
     if cpu:
         out.append(cpu)
@@ -195,6 +236,7 @@ def corpus_lines(results: list[dict[str, Any]]) -> tuple[list[str], bool]:
             seen[d] = seen.get(d, 0) + 1
     lines += [f"{d} ({n} of {len(reports)} traces)" if len(reports) > 1 else d for d, n in seen.items()]
     diverged = [rep for rep in reports if not rep.identical]
+    cut = [rep for rep in reports if rep.identical and rep.cut]
     for rep in diverged:
         f = rep.first
         if f is None:
@@ -204,11 +246,13 @@ def corpus_lines(results: list[dict[str, Any]]) -> tuple[list[str], bool]:
                     f"recorded {_short(f['recorded_value'], 60)}, new {_short(f['new_value'], 60)}")
         lines.append(f"diverged: {rep.trace}: {what}")
     lines += [f"not re-run: {e}" for e in failed]
-    count = f"{len(reports) - len(diverged)} identical, {len(diverged)} diverged"
+    count = f"{len(reports) - len(diverged) - len(cut)} identical, {len(diverged)} diverged"
     if diverged:
         names = ", ".join(rep.trace for rep in diverged[:5]) + (" ..." if len(diverged) > 5 else "")
         count += f": {names}"
+    if cut:
+        count += f"; {len(cut)} cut (identical over what they hold)"
     if failed:
-        count += f"; {len(failed)} could not be re-run"
+        count += f"; {len(failed)} unreadable or not re-run"
     lines.append(f"reproduce: {len(results)} traces: {count}")
     return lines, not diverged and not failed

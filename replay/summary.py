@@ -68,11 +68,15 @@ def summary_task(item: dict[str, Any]) -> dict[str, Any]:
 
     from ink.trace import TraceError, read_trace
 
+    from ink.trace.checks import check_trace, literal_config
+
     try:
         trace = read_trace(item["path"])
+        check_trace(trace)
+        conf = OmegaConf.create(literal_config(trace.metadata.get("config", {}).get("yaml", "{}"), item["path"])
+                                if not trace.metadata_damaged else {})
     except TraceError as exc:
         return {"path": item["path"], "error": str(exc)}
-    conf = OmegaConf.create(trace.metadata.get("config", {}).get("yaml", "{}"))
     world = trace.on("/world")
     ends = [m for m in trace.on("/episode") if m.outcome != Outcome.RUNNING]
     return {"path": item["path"], "env": world[0].env if world else str(OmegaConf.select(conf, "env.name", default="?")),

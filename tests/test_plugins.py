@@ -142,6 +142,7 @@ def test_a_plug_in_planner_runs_validates_shows_in_help_and_its_trace_names_its_
     from ink.trace import read_trace
 
     meta = read_trace(tmp_path / "run.mcap").metadata
+    assert len(meta["plugin"].pop("sha256")) == 64  # its code's hash (test_security checks what replay does with it)
     assert meta["plugin"] == {"planner": "ghost", "distribution": "ink-ghost", "version": "0.3",
                               "source": "ghost_planner:PLUGIN"}
     assert meta["versions"]["ink-ghost"] == "0.3"
@@ -307,6 +308,7 @@ def test_a_plug_in_low_level_drives_a_run_and_its_trace_names_its_distribution(t
     from ink.trace import read_trace
 
     meta = read_trace(logs / "run.mcap").metadata
+    assert len(meta["lowlevel_plugin"].pop("sha256")) == 64
     assert meta["lowlevel_plugin"] == {"lowlevel": "push", "distribution": "ink-push", "version": "1.2",
                                        "source": "push_lowlevel:PLUGIN"}
     one_line(cli("ink.run", "env=pointenv", "lowlevel=push", "lowlevel.gain=0", f"logs_dir={logs}", pythonpath=d), 2,

@@ -292,8 +292,8 @@ def test_compare_and_reproduce_on_a_trace_cut_before_its_first_goal_say_so(point
     assert [r.channel for r in read_trace(cut).records] == ["/world"]
     res = cli("replay", "compare", str(cut), "--planners", "astar")
     assert "is truncated" in res.stderr and "holds no goal" in res.stderr, res.stderr  # before: an empty table, no word
-    rep = cli("replay", "reproduce", str(cut))
-    assert "the trace is cut" in rep.stdout and rep.returncode == 0, rep.stdout + rep.stderr
+    rep = cli("replay", "reproduce", str(cut))  # nothing comparable is not "identical" (issue 45)
+    one_line_exit_2(rep, "is truncated", "before its first goal: it holds nothing to reproduce")
 
 
 # -- 9: trace_name ---------------------------------------------------------------------------------

@@ -32,17 +32,43 @@ def _layers(state: dict[str, torch.Tensor], prefix: str) -> list[tuple[torch.Ten
     return [(state[f"{prefix}{i}.weight"], state[f"{prefix}{i}.bias"]) for i in idx]
 
 
+#: the largest ``policy.pth`` read from a model's zip (an SB3 MLP's weights are a few MB): checked
+#: from the zip's directory before any byte is inflated, and again while reading
+MAX_POLICY_BYTES = 256 << 20
+
+
+def read_policy(path: Path) -> dict[str, Any]:
+    """The tensors of an SB3 model zip's ``policy.pth`` (nothing else in the zip is read), loaded
+    with ``weights_only=True``; ``ValueError`` (one line) for a file that is not such a zip, a
+    member over :data:`MAX_POLICY_BYTES`, or one holding more than tensors (a pickled object)."""
+    import pickle
+
+    try:
+        with zipfile.ZipFile(path) as z:
+            info = z.getinfo("policy.pth")
+            if info.file_size > MAX_POLICY_BYTES:
+                raise ValueError(f"{path}: its policy.pth inflates to {info.file_size} bytes, over the "
+                                 f"{MAX_POLICY_BYTES} InK reads (ink.lowlevel.sb3.MAX_POLICY_BYTES): refused")
+            with z.open(info) as f:
+                data = f.read(MAX_POLICY_BYTES + 1)
+            if len(data) > MAX_POLICY_BYTES:
+                raise ValueError(f"{path}: its policy.pth inflates past the {MAX_POLICY_BYTES} bytes InK reads "
+                                 "(its zip directory says less): refused")
+        return torch.load(io.BytesIO(data), map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError:
+        raise ValueError(f"{path}: its policy.pth holds more than tensors (a pickled object, refused by "
+                         "weights-only loading): InK reads a model's weights alone and runs nothing from the file") from None
+    except (OSError, KeyError, zipfile.BadZipFile, RuntimeError, EOFError, NotImplementedError) as exc:
+        raise ValueError(f"{path} is not a stable-baselines3 model .zip with a policy.pth "
+                         f"({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})") from None
+
+
 class SB3Actor:
     """The deterministic actor of an SB3 model's weights (the kind read from the weights' names)."""
 
     def __init__(self, path: str | Path, activation: str | None = None) -> None:
         self.path = Path(path)
-        try:
-            with zipfile.ZipFile(self.path) as z:
-                state = torch.load(io.BytesIO(z.read("policy.pth")), map_location="cpu", weights_only=True)
-        except (OSError, KeyError, zipfile.BadZipFile, RuntimeError, EOFError) as exc:
-            raise ValueError(f"{self.path} is not a stable-baselines3 model .zip with a policy.pth "
-                             f"({type(exc).__name__}: {exc})") from None
+        state = read_policy(self.path)
         if "actor.latent_pi.0.weight" in state:
             self.kind, hidden, self.out = "sac", _layers(state, "actor.latent_pi."), (state["actor.mu.weight"], state["actor.mu.bias"])
         elif "actor.mu.0.weight" in state:

@@ -33,6 +33,7 @@ from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, DataEnd, Footer, Header, Message, Metadata, Schema
 from mcap.stream_reader import CRCValidationError, StreamReader, get_chunk_data_stream
 
+from ink.trace.checks import MAX_BYTES, MAX_MESSAGES, TraceError
 from ink.trace.messages import BY_CHANNEL, MESSAGE_TYPES, OLDEST_READABLE, SCHEMA_VERSION, WorldMsg, json_schema
 
 STEP_NS = 1_000_000  # one step = 1 ms of log time
@@ -214,10 +215,6 @@ class TraceWriter:
 # ----------------------------------------------------------------------------------------------
 
 
-class TraceError(ValueError):
-    """The file is not an InK trace, or cannot be read; the message says which and why."""
-
-
 @dataclass
 class TraceRecord:
     channel: str
@@ -237,6 +234,8 @@ class Trace:
     #: the summary section), one line each; a chunk that fails its CRC ends the records instead
     corrupt: list[str] = field(default_factory=list)
     bad_chunk: bool = False  # the records end where a chunk failed its CRC (or its decompression), not at a cut
+    #: why the metadata (the recorded config) is not to be used: the data section fails its CRC; "" if sound
+    metadata_damaged: str = ""
     _by_channel: dict[str, list] = field(default_factory=dict, repr=False)
 
     def on(self, channel: str) -> list[Any]:
@@ -261,6 +260,10 @@ class Trace:
                          f"messages before the break{cut}")
         lines += [f"warning: {self.path} is corrupt: {c}" for c in self.corrupt]
         return "\n".join(lines)
+
+
+#: the largest record (a chunk, compressed or not) a reader takes
+CHUNK_LIMIT = 1 << 28
 
 
 def _explain(exc: Exception) -> str:
@@ -342,6 +345,9 @@ class _Collector:
             if rec.name == "ink":
                 _check_version(path, self.metadata["ink"])
         elif isinstance(rec, Message):
+            if len(records) >= MAX_MESSAGES:
+                raise TraceError(f"{path} holds over {MAX_MESSAGES} messages, the most a reader takes "
+                                 "(ink.trace.checks.MAX_MESSAGES)")
             dec = self.decoders.get(rec.channel_id)
             if dec is None:
                 ch = self.channels.get(rec.channel_id)
@@ -371,13 +377,21 @@ def read_trace(path: str | os.PathLike) -> Trace:
         corrupt: list[str] = []
         bad_chunk = False
         good = 0  # where the last whole record ended
-        chunks = 0
+        chunks = inflated = 0
+        metadata_damaged = ""
         try:
-            for rec in StreamReader(f, emit_chunks=True, record_size_limit=1 << 28).records:
+            for rec in StreamReader(f, emit_chunks=True, record_size_limit=CHUNK_LIMIT).records:
                 if isinstance(rec, Header):
                     header = rec
                 elif isinstance(rec, Chunk):
                     chunks += 1
+                    inflated += rec.uncompressed_size
+                    if rec.uncompressed_size > CHUNK_LIMIT or inflated > MAX_BYTES:  # damaged, or a bomb
+                        truncated, bad_chunk = True, True
+                        error = (f"chunk {chunks} at byte {good} declares {rec.uncompressed_size} bytes decompressed, "
+                                 f"over the {CHUNK_LIMIT} a chunk (or {MAX_BYTES} a trace) may hold: it and the "
+                                 "messages after it are not used")
+                        break
                     data = _chunk_data(rec, chunks, good)
                     if isinstance(data, str):  # a corrupt chunk: it and what follows are not used
                         truncated, error, bad_chunk = True, data, True
@@ -388,7 +402,9 @@ def read_trace(path: str | os.PathLike) -> Trace:
                     for r in inside:
                         take(r)
                 elif isinstance(rec, DataEnd):
-                    corrupt += _data_section_check(f, good, rec)
+                    damaged = _data_section_check(f, good, rec)
+                    corrupt += damaged
+                    metadata_damaged = damaged[0] if damaged else ""
                 elif isinstance(rec, Footer):
                     corrupt += _summary_check(f, rec)
                     break
@@ -407,7 +423,7 @@ def read_trace(path: str | os.PathLike) -> Trace:
                 take(r)
             cut = len(records) - before
         _check_ink(path, header, metadata, truncated)
-    return Trace(records, metadata, truncated, error, str(path), cut, corrupt, bad_chunk)
+    return Trace(records, metadata, truncated, error, str(path), cut, corrupt, bad_chunk, metadata_damaged)
 
 
 def read_metadata(path: str | os.PathLike) -> dict[str, dict[str, str]]:
@@ -422,7 +438,7 @@ def read_metadata(path: str | os.PathLike) -> dict[str, dict[str, str]]:
     truncated = False
     with _open_mcap(path) as f:
         try:
-            for rec in StreamReader(f, emit_chunks=True, record_size_limit=1 << 28).records:
+            for rec in StreamReader(f, emit_chunks=True, record_size_limit=CHUNK_LIMIT).records:
                 if isinstance(rec, Header):
                     header = rec
                 elif isinstance(rec, Metadata):
@@ -437,8 +453,37 @@ def read_metadata(path: str | os.PathLike) -> dict[str, dict[str, str]]:
             if header is None:
                 raise TraceError(f"{path} is not a valid MCAP file: {_explain(exc)}") from None
             truncated = True
+        if not truncated:
+            _check_data_section(path, f)
     _check_ink(path, header, metadata, truncated)
     return metadata
+
+
+def _check_data_section(path: Path, f: Any) -> None:
+    """:class:`TraceError` when a whole file's data section fails its CRC: the metadata records
+    (the recorded config) carry no CRC of their own, so a reader does not use them then. The
+    DataEnd record is found from the footer (before the summary, or before the footer)."""
+    size = f.seek(0, os.SEEK_END)
+    tail = 1 + 8 + 20 + len(MAGIC)
+    if size < len(MAGIC) + tail + 13:
+        return
+    f.seek(size - tail)
+    footer = f.read(tail)
+    if footer[0] != Opcode.FOOTER or footer[-len(MAGIC):] != MAGIC:
+        return  # no footer: a cut file, which read_trace names
+    summary_start = struct.unpack_from("<Q", footer, 9)[0]
+    data_end_at = (summary_start or size - tail) - 13
+    if not len(MAGIC) <= data_end_at < size:
+        return
+    f.seek(data_end_at)
+    rec = f.read(13)
+    if rec[0] != Opcode.DATA_END:
+        return
+    (crc,) = struct.unpack_from("<I", rec, 9)
+    if crc and _crc(f, 0, data_end_at) != crc:
+        damaged = read_trace(path).metadata_damaged  # set where every chunk passes its own CRC: a chunk's flip is its own
+        if damaged:
+            raise TraceError(f"{path} is corrupt: {damaged}")
 
 
 def _trace_file(path: str | os.PathLike) -> Path:
@@ -487,7 +532,7 @@ def _data_section_check(f: Any, data_end_at: int, rec: DataEnd) -> list[str]:
     if not rec.data_section_crc or _crc(f, 0, data_end_at) == rec.data_section_crc:
         return []
     return ["its data section fails its CRC, though every chunk passes its own: a record outside the chunks "
-            "(the header or the metadata: config, versions, checkpoint) is damaged"]
+            "(the header or the metadata: config, versions, checkpoint) is damaged, so its config is not used"]
 
 
 def _crc(f: Any, start: int, length: int, block: int = 1 << 20) -> int:
