@@ -359,6 +359,9 @@ def compare_task(item: dict[str, Any], planners: list[str], overrides: dict[str,
         rec = load(item["path"])
     except (TraceError, ConfigError) as exc:
         return {"path": item["path"], "error": str(exc)}
+    if not rec.episodes:  # nothing comparable: not a trace whose rows agree
+        return {"path": item["path"], "error": "; ".join(w.removeprefix("warning: ") for w in rec.warnings())
+                or f"{item['path']}: the trace holds no goal: nothing to compare"}
     paths: dict | None = {} if view else None
     rows = trace_rows(rec, planners, overrides, modes, lowlevel, paths, seconds, item["options"])
     return {"path": item["path"], "rows": rows_json(rows), "warnings": rec.warnings(),

@@ -144,6 +144,8 @@ def load(path: str | Path) -> Recorded:
         if trace.truncated:
             raise TraceError(f"{path} has no /world record: {trace.error}")
         raise TraceError(f"{path} has no /world record: the run was killed or cut before it began")
+    if "config" not in trace.metadata and trace.truncated:
+        raise TraceError(f"{path} has no config metadata: {trace.error}")
     config, dropped = recorded_config(path, trace.metadata)
     episodes: list[Episode] = []
     knowledge = GridMap.unknown((len(worlds[0].walls), len(worlds[0].walls[0])))

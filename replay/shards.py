@@ -203,7 +203,11 @@ def _on_launcher(task: str, items: list[dict], common: dict[str, Any], spread: S
     size = spread.shard_size or shard_size(len(items))
     shards = [items[i:i + size] for i in range(0, len(items), size)]
     spec = where / "spec.json"
-    spec.write_text(json.dumps({"task": task, "common": common, "shards": shards}))
+    from ink.plugins import ALLOW_ENV
+
+    # the module paths this command's user allowed, for jobs on machines that do not get its environment
+    spec.write_text(json.dumps({"task": task, "common": common, "shards": shards,
+                                "allow": [a for a in os.environ.get(ALLOW_ENV, "").split(",") if a]}))
     for k in range(len(shards)):
         (where / f"shard-{k}.json").unlink(missing_ok=True)
     cmd = list_sweep("replay.shards", [[f"shard={k}"] for k in range(len(shards))], where / "jobs.json", spread.launcher,
@@ -236,6 +240,9 @@ class ShardJob:
 def _job(cfg: Any) -> None:
     spec_path = Path(cfg.spec)
     spec = json.loads(spec_path.read_text())
+    from ink.plugins import guard
+
+    guard(spec.get("allow", []))  # a replay job reads traces: only the module paths its user allowed
     fn = task_function(spec["task"])
     results = [fn(item, **spec["common"]) for item in spec["shards"][int(cfg.shard)]]
     done = spec_path.with_name(f"shard-{int(cfg.shard)}.json")

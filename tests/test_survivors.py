@@ -16,7 +16,7 @@ import pytest
 from ink.core.grid import FREE, UNKNOWN, WALL, GridMap
 from ink.envs.layouts import LayoutError
 from ink.core.sight import farthest_in_sight, in_sight
-from ink.trace import EpisodeMsg, KnowledgeUpdate, Subgoal, TraceWriter, WorldMsg, read_trace
+from ink.trace import EpisodeMsg, KnowledgeUpdate, Subgoal, TraceError, TraceWriter, WorldMsg, read_trace
 from ink.trace.messages import Event, MonitorEvent
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -105,6 +105,12 @@ def test_reproduce_finds_a_tampered_value_in_every_field_and_names_it(name, tmp_
             report = reproduce(path)
         except LayoutError:  # a tampered maze the recorded pair no longer fits: refused, not passed
             assert isinstance(records[i], WorldMsg) and f in REBUILT_FROM
+            continue
+        except TraceError as exc:  # a value that makes no sense (ink.trace.checks): refused, naming the message
+            named = [f"message {i} on {records[i].channel}"]
+            if f == "step":  # a step moved on is out of order at the message after it
+                named.append(f"message {i + 1} on")
+            assert any(n in str(exc) for n in named), (f, str(exc))
             continue
         if isinstance(records[i], WorldMsg) and f in NAME_ONLY:
             continue
