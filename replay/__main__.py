@@ -55,7 +55,7 @@ def _metadata(paths: list) -> list[dict]:
 
 def _summary(args: argparse.Namespace) -> int:
     from ink.trace import read_trace
-    from ink.trace.checks import check_trace
+    from ink.trace.checks import check_trace, literal_config
     from replay.rebuild import trace_names, trace_paths
     from replay.shards import each
     from replay.summary import corpus_summary, summarize
@@ -67,6 +67,11 @@ def _summary(args: argparse.Namespace) -> int:
         check_trace(trace)
         if trace.warning:
             print(trace.warning, file=sys.stderr)
+        try:  # the summary does not use the config; the commands that do refuse it: say so here too
+            if not trace.metadata_damaged and "config" in trace.metadata:
+                literal_config(trace.metadata["config"].get("yaml", ""), str(paths[0]))
+        except TraceError as exc:
+            print(f"warning: {exc}", file=sys.stderr)
         print(summarize(trace, str(paths[0])))
         return 0
     rows = list(each("replay.summary:summary_task", [{"path": str(p)} for p in paths], {}, spread, "replay summary"))
@@ -96,6 +101,8 @@ def _compare(args: argparse.Namespace) -> int:
     modes = [m for m in C.MODES if m in args.modes]
     got = C.compare_paths([str(p) for p in paths], planners, overrides, flats, modes, args.lowlevel, args.time_limit,
                           args.view, spread)
+    if len(paths) == 1 and got.unreadable:  # the one trace could not be compared: its line, as the other commands say it
+        raise TraceError(got.unreadable[0])
     for line in got.warnings:
         print(line, file=sys.stderr)
     for line in got.unreadable:

@@ -42,6 +42,7 @@ def read_policy(path: Path) -> dict[str, Any]:
     with ``weights_only=True``; ``ValueError`` (one line) for a file that is not such a zip, a
     member over :data:`MAX_POLICY_BYTES`, or one holding more than tensors (a pickled object)."""
     import pickle
+    import warnings
 
     try:
         with zipfile.ZipFile(path) as z:
@@ -54,7 +55,9 @@ def read_policy(path: Path) -> dict[str, Any]:
             if len(data) > MAX_POLICY_BYTES:
                 raise ValueError(f"{path}: its policy.pth inflates past the {MAX_POLICY_BYTES} bytes InK reads "
                                  "(its zip directory says less): refused")
-        return torch.load(io.BytesIO(data), map_location="cpu", weights_only=True)
+        with warnings.catch_warnings():  # torch's advice on a pickle protocol: the refusal below says what matters
+            warnings.simplefilter("ignore", UserWarning)
+            return torch.load(io.BytesIO(data), map_location="cpu", weights_only=True)
     except pickle.UnpicklingError:
         raise ValueError(f"{path}: its policy.pth holds more than tensors (a pickled object, refused by "
                          "weights-only loading): InK reads a model's weights alone and runs nothing from the file") from None
