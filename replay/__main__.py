@@ -15,7 +15,7 @@ KEY=VALUE: the launcher's options) for a corpus: the same results, on more cores
 compare and reproduce first print one line per package whose installed version differs from the
 one the trace recorded. Exit status: 0; 1 when reproduce diverged or a compare candidate failed (its
 rows say FAILED, the other candidates' rows, table and --out stand) or a trace of a corpus could not
-be read or re-run; 2 bad input (a file, a flag).
+be read or re-run; 2 bad input (a file, a flag); 6 an output could not be written (a full disk: the file is absent, not partial).
 """
 
 from __future__ import annotations
@@ -24,6 +24,8 @@ import argparse
 import sys
 
 from ink.compose import USER_ERRORS, user_error
+from ink.loop.outcome import EXIT_TRACE
+from ink.output import OutputError
 from ink.plugins import guard
 from ink.trace import TraceError
 
@@ -308,6 +310,9 @@ def main(argv: list[str] | None = None) -> int:
                 "repair": _repair, "export": _export}
     try:
         return handlers[args.command](args)
+    except OutputError as exc:  # a full disk, an I/O error: the file is absent, not partial
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_TRACE
     except (TraceError, *USER_ERRORS) as exc:
         print(f"error: {user_error(exc) if not isinstance(exc, TraceError) else exc}", file=sys.stderr)
         return 2

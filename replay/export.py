@@ -385,8 +385,12 @@ def export(paths: list[str | Path], dataset_id: str, level: str = "goal", progre
             else:
                 dataset.storage.update_episodes(buffers)
         dataset.storage.update_metadata({"ink": provenance(reruns, level)})
-    except BaseException:
+    except BaseException as exc:
         shutil.rmtree(path, ignore_errors=True)
+        if isinstance(exc, OSError) and not isinstance(exc, ExportError):  # a full disk: one line, nothing left
+            from ink.output import OutputError
+
+            raise OutputError.of(path, exc) from None
         raise
     return Exported(dataset_id, str(path), len(reruns), episodes_n, steps)
 

@@ -68,5 +68,22 @@ def repair(path: str | Path, out: str | Path | None = None) -> Repaired:
     reasons = [trace.error] if trace.truncated else []
     reasons += trace.corrupt
     reason = "; ".join(reasons)
-    write_copy(trace, target, reason)
+    from ink.output import atomic
+
+    with atomic(target) as tmp:
+        write_copy(trace, tmp, reason)
+        read_back(tmp, target, len(trace.records))
     return Repaired(str(source), str(target), len(trace.records), reason)
+
+
+def read_back(written: Path, target: Path, messages: int) -> None:
+    """The trace just written at ``written`` (to become ``target``) read back whole, sound and with
+    its ``messages`` messages, or :class:`ink.output.OutputError`: a full disk can cut a trace
+    without its writer saying so, and nothing is called written before it is seen to be."""
+    from ink.output import OutputError
+
+    back = read_trace(written)
+    if back.truncated or back.corrupt or len(back.records) != messages:
+        raise OutputError(f"writing {target}: the file read back holds {len(back.records)} of the {messages} messages "
+                          f"({back.error or '; '.join(back.corrupt) or 'short'}): is the disk full? nothing was "
+                          "written there")

@@ -7,6 +7,7 @@ against the recorded planner with 95% bootstrap intervals, every first divergenc
 from __future__ import annotations
 
 import json
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -223,7 +224,9 @@ def write_rows(rows: list[Row], path: str) -> None:
     once, would double the memory they take)."""
     from dataclasses import asdict
 
-    with open(path, "w") as f:
+    from ink.output import atomic
+
+    with atomic(path) as tmp, open(tmp, "w") as f:
         f.write("[")
         for i, r in enumerate(rows):
             f.write(",\n " if i else "\n ")
@@ -328,8 +331,13 @@ def plot(rows: list[Row], path: str) -> None:
     fig.suptitle("replay compare: grey recorded, orange closed loop, blue open loop; bars: 95% intervals; dashed: C*",
                  fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    from ink.output import atomic
+
+    try:
+        with atomic(path) as tmp:
+            fig.savefig(tmp, dpi=110, format=Path(path).suffix.lstrip(".") or "png")
+    finally:
+        plt.close(fig)
 
 
 __all__ = ["aggregate", "grouped", "candidate", "divergence_lines", "format_paired", "is_baseline", "open_loop_gaps",

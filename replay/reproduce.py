@@ -132,15 +132,24 @@ def reproduce(path: str | Path, trace_out: str | Path | None = None) -> Report:
         if cut and len(new) >= len(old) and isinstance(msg, EpisodeMsg) and msg.outcome != "running":
             raise _PrefixCovered
 
+    import contextlib
+
+    from ink.output import atomic
+
     run = None
-    try:
-        if trace_out is not None:
-            run, _ = record(config, Path(trace_out), sink, rec.layout)
-        else:
-            run = build(config, rec.layout)
-            execute(run, sink)
-    except _PrefixCovered:
-        pass
+    with atomic(trace_out) if trace_out is not None else contextlib.nullcontext() as tmp:  # the new trace: whole or absent
+        try:
+            if tmp is not None:
+                run, _ = record(config, tmp, sink, rec.layout)
+            else:
+                run = build(config, rec.layout)
+                execute(run, sink)
+        except _PrefixCovered:
+            pass
+        if tmp is not None:
+            from replay.repair import read_back
+
+            read_back(tmp, Path(trace_out), len(new))
     if run is None:  # stopped inside record(): the factory gives the same run again, for its checkpoint
         run = build(config, rec.layout)
     first = first_divergence(old, new)

@@ -361,8 +361,9 @@ def recording(save: str | None, connect: bool = False, name: str = "ink", layout
     if title:
         rec.send_recording_name(title)  # what the viewer's recording list and selector show
     layout = layout if layout is not None else blueprint()
-    if save:
-        rec.save(save, default_blueprint=layout)
+    if save:  # in memory, written by finish(): rerun's own file sink hangs on a full disk (rerun 0.46)
+        rec.memory = rec.memory_recording()
+        rec.send_blueprint(layout, make_active=True, make_default=True)
     elif connect:
         rec.connect_grpc(default_blueprint=layout)
     else:
@@ -382,11 +383,29 @@ def view(path: str, save: str | None = None, connect: bool = False, play_seconds
     for line in rec.warnings():
         print(line, file=sys.stderr)
     title, layout = run_blueprint(rec, play_seconds)
-    rr_rec = recording(save, connect, "ink_replay", layout, title)
-    log_trace(rec, rr_rec)
-    rr_rec.flush() if hasattr(rr_rec, "flush") else None
+    with saved(save) as tmp:
+        rr_rec = recording(tmp and str(tmp), connect, "ink_replay", layout, title)
+        log_trace(rec, rr_rec)
+        finish(rr_rec, tmp)
     if save:
         print(f"wrote {save} (open it with: rerun {save})")
+
+
+def saved(save: str | None) -> Any:
+    """Where a ``--save`` recording is written while it is made (:func:`ink.output.atomic`: the .rrd
+    is renamed into place whole), or a context giving None when the view goes to a viewer."""
+    import contextlib
+
+    from ink.output import atomic
+
+    return atomic(save) if save else contextlib.nullcontext()
+
+
+def finish(rr_rec: Any, save: Any) -> None:
+    """Everything logged is sent; a saved recording (held in memory) is written to ``save``."""
+    rr_rec.flush()
+    if save:
+        Path(save).write_bytes(rr_rec.memory.drain_as_bytes())
 
 
 CANDIDATE_COLOURS = [(60, 140, 255), (250, 150, 40), (0, 190, 170), (200, 90, 220), (240, 220, 70)]
@@ -405,10 +424,18 @@ def compare_view(records: list[Recorded], paths: dict, save: str | None = None) 
     """Each trace's maze with its start and goal, the recorded path (grey) and each candidate's
     closed-loop path with its bumps (dots in its colour), side by side; ``paths[trace][(planner, goal)]`` is
     ``(cells, bump cells)`` from :func:`replay.compare.closed_loop`."""
+    stems = trace_names([r.path for r in records])
+    with saved(save) as tmp:
+        rr_rec = recording(tmp and str(tmp), name="ink_replay_compare", layout=compare_blueprint(stems))
+        _log_compare(rr_rec, records, paths, stems)
+        finish(rr_rec, tmp)
+    if save:
+        print(f"wrote {save} (open it with: rerun {save})")
+
+
+def _log_compare(rr_rec: Any, records: list[Recorded], paths: dict, stems: list[str]) -> None:
     import rerun as rr
 
-    stems = trace_names([r.path for r in records])
-    rr_rec = recording(save, name="ink_replay_compare", layout=compare_blueprint(stems))
     planners = sorted({p for rec in records for (p, _g) in paths.get(rec.path, {})})
     legend = ["**Paths** (one per candidate, side by side): grey = recorded; "
               + ", ".join(f"{p} = {CANDIDATE_NAMES[i % len(CANDIDATE_NAMES)]}" for i, p in enumerate(planners)),
@@ -437,5 +464,3 @@ def compare_view(records: list[Recorded], paths: dict, save: str | None = None) 
             if bumped:
                 rr_rec.log(f"{base}/goal_{goal}/{planner}/bumps",
                            rr.Points2D(frame.center(bumped) + jitter, radii=frame.size * 0.15, colors=[colour]), static=True)
-    if save:
-        print(f"wrote {save} (open it with: rerun {save})")

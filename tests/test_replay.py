@@ -452,7 +452,11 @@ def test_the_plot_has_one_panel_per_metric_the_rows_have(tmp_path, monkeypatch):
     from matplotlib.figure import Figure
 
     panels = []
-    monkeypatch.setattr(Figure, "savefig", lambda self, *a, **k: panels.append([ax.get_title() for ax in self.axes]))
+    def savefig(self, path, *a, **k):  # the panels; an empty file where the plot goes (renamed into place)
+        panels.append([ax.get_title() for ax in self.axes])
+        Path(path).write_bytes(b"")
+
+    monkeypatch.setattr(Figure, "savefig", savefig)
     limits = []
     monkeypatch.setattr(Figure, "tight_layout", lambda self, *a, **k: limits.append(self.axes[0].get_ylim()))
     ol = [_row(f"t{i}", "grid", "h", "bwts", "open_loop", decisions=10, agreed=7 + i, agreement=(7 + i) / 10) for i in range(3)]

@@ -10,7 +10,6 @@ what the trace holds, a repaired copy), one diagnosis for a damaged trace, and t
 
 from __future__ import annotations
 
-import io
 import json
 import os
 import pickle

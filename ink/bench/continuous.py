@@ -399,8 +399,13 @@ def plot(rows: list[dict[str, Any]], path: str) -> None:
     bar.set_ylabel("samples to the first goal, from scratch")
     bar.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    from ink.output import atomic
+
+    try:
+        with atomic(path) as tmp:
+            fig.savefig(tmp, dpi=110, format=Path(path).suffix.lstrip(".") or "png")
+    finally:
+        plt.close(fig)
 
 
 def main(args: argparse.Namespace) -> list[dict[str, Any]]:
