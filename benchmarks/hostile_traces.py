@@ -3,6 +3,7 @@
     python benchmarks/hostile_traces.py                  every case (3 golden traces x 78 mutations x 7 readers)
     python benchmarks/hostile_traces.py --random 20      more seeded bit flips and cuts per trace
     python benchmarks/hostile_traces.py --bombs          also the SB3 zip bomb and the goals=10^12 trace, timed
+    python benchmarks/hostile_traces.py --bases grid-dstar.mcap pointmaze-dstar.mcap antmaze-dstar.mcap
 
 The cases and the checks are tests/hostile.py's (tests/test_security.py runs a sample of them):
 each reader runs in this process with a canary module importable (on sys.path and in the working
@@ -25,7 +26,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from tests.hostile import READERS, cases, hostile_environment, run_case  # noqa: E402
+from tests.hostile import BASES, READERS, cases, hostile_environment, run_case  # noqa: E402
 
 
 def bombs(work: Path) -> list[str]:
@@ -78,11 +79,14 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--random", type=int, default=10, help="seeded bit flips and as many cuts per golden trace (default 10)")
     ap.add_argument("--readers", nargs="+", default=list(READERS), choices=list(READERS))
+    ap.add_argument("--bases", nargs="+", default=list(BASES), metavar="GOLDEN.mcap",
+                    help=f"the golden traces mutated (default {' '.join(BASES)}; tests/data/golden/ has PointMaze "
+                         "and AntMaze ones too)")
     ap.add_argument("--bombs", action="store_true", help="also time the zip bomb and the goals=10^12 trace")
     args = ap.parse_args()
     from tqdm import tqdm
 
-    every = cases(args.seed, args.random)
+    every = cases(args.seed, args.random, tuple(args.bases))
     work = Path(tempfile.mkdtemp(prefix="ink-hostile-"))
     counts: dict[tuple[str, str], list[int]] = collections.defaultdict(lambda: [0, 0])
     failures: list[str] = []

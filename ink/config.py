@@ -393,6 +393,8 @@ class RunConfig:
         _check(self.trace_name.endswith(".mcap") and len(self.trace_name) > len(".mcap") and "/" not in self.trace_name
                and "\\" not in self.trace_name and not self.trace_name.startswith("."), "trace_name",
                f"must be a plain file name ending in .mcap (not hidden, no directory), e.g. trace.mcap; got {self.trace_name!r}")
+        _check(bool(self.logs_dir.strip()), "logs_dir",
+               "must name a directory, e.g. logs_dir=logs (an empty one would put the runs at the file system's root)")
         _check(_can_make_dir(self.logs_dir), "logs_dir",
                f"cannot make or write the directory {self.logs_dir!r} (a file is in its way, or no permission)")
 

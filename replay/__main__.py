@@ -245,6 +245,8 @@ def _add_spread(p: argparse.ArgumentParser) -> None:
 
 
 def parser() -> argparse.ArgumentParser:
+    from ink.bench import seconds
+
     ap = argparse.ArgumentParser(prog="python -m replay", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="command", required=True)
@@ -259,7 +261,7 @@ def parser() -> argparse.ArgumentParser:
                    help="an option of one candidate, e.g. bwts.iterations=20000 (repeatable)")
     c.add_argument("--lowlevel", action="store_true",
                    help="closed loop on continuous traces in the real env with the run's low level (samples)")
-    c.add_argument("--time-limit", type=float, default=600.0, metavar="SECONDS",
+    c.add_argument("--time-limit", type=seconds, default=600.0, metavar="SECONDS",
                    help="a candidate taking longer on one trace and mode gets a FAILED row (default 600; 0: none)")
     c.add_argument("--out", help="the rows as JSON (one per trace, goal, planner and mode; fields: docs/replay.md)")
     c.add_argument("--plot", help="a PNG, one panel per metric (agreement, steps, samples, bumps) with 95%% intervals")

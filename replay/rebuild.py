@@ -206,7 +206,7 @@ def trace_paths(items: list[str]) -> list[Path]:
         matches = [Path(q) for q in sorted(glob.glob(item, recursive=True))] if any(ch in item for ch in "*?[") else [Path(item)]
         for p in matches:
             if p.is_dir():
-                found = sorted(q for q in p.rglob("*.mcap") if q.is_file())
+                found = without_latest_copy(p, sorted(q for q in p.rglob("*.mcap") if q.is_file()))
                 if not found and len(matches) > 1:  # one empty directory among a glob's: said, not fatal
                     print(f"warning: {p}: no trace files in this directory; skipped", file=sys.stderr)
                 out += found
@@ -215,6 +215,20 @@ def trace_paths(items: list[str]) -> list[Path]:
     if not out:
         raise TraceError(f"no trace files in {' '.join(items)}")
     return out
+
+
+def without_latest_copy(directory: Path, found: list[Path]) -> list[Path]:
+    """``found`` less ``DIRECTORY/run.mcap`` where it is the copy ``ink.run`` publishes of a run whose
+    own trace is also below ``directory`` (the same bytes): a logs directory's runs, each once."""
+    import filecmp
+
+    latest = directory / "run.mcap"
+    if latest not in found:
+        return found
+    size = latest.stat().st_size
+    if any(q != latest and q.stat().st_size == size and filecmp.cmp(q, latest, shallow=False) for q in found):
+        return [q for q in found if q != latest]
+    return found
 
 
 #: planner settings that are the experiment's rather than one planner's: a candidate that has them

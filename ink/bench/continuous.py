@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from ink.bench import at_least_one
+from ink.bench import at_least_one, at_least_zero
 from ink.config import ConfigError, group_option_names
 from ink.bench.symbolic import any_planner, takes_prior
 from ink.build import build
@@ -342,7 +342,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--lowlevel", choices=group_option_names("lowlevel"), help="default: the env's (conf/)")
     ap.add_argument("--seeds", type=at_least_one, default=5, help="runs per pair, seeds 1000 i + pair")
     ap.add_argument("--pairs", type=at_least_one, default=10, help="random start-goal pairs")
-    ap.add_argument("--goals", type=int, default=75, help="random goals of experience before the repeat")
+    ap.add_argument("--goals", type=at_least_zero, default=75, help="random goals of experience before the repeat")
     ap.add_argument("--set", action="append", default=[], metavar="[PLANNER.]KEY=VALUE",
                     help="a Hydra override: bwts.iterations=500 for one planner's runs, env.noise=0.2 for all")
     ap.add_argument("--min-distance", type=int, default=0, help="random pairs at least this many cells apart along the maze")

@@ -209,6 +209,9 @@ def main(args: argparse.Namespace) -> list[Row]:
     from ink.config import ConfigError
 
     h, w = named_belief(args.worlds[0]).shape
+    if list(args.start) == list(args.goal):
+        raise ConfigError(f"--start {args.start[0]} {args.start[1]} --goal {args.goal[0]} {args.goal[1]}: the same cell; "
+                          "a goal at the start takes 0 steps (the default is 0 0 -> 9 9)")
     for flag, cell in (("--start", args.start), ("--goal", args.goal)):
         if not (0 <= cell[0] < w and 0 <= cell[1] < h):
             raise ConfigError(f"{flag} {cell[0]} {cell[1]}: outside the {w}x{h} grid of the world sets "
