@@ -34,12 +34,14 @@ version, the level, and each trace's path, SHA-256, git commit and config summar
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
+import os
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 import numpy as np
 
@@ -337,26 +339,102 @@ def check_new(dataset_id: str) -> Path:
         raise ExportError(f"--minari: {dataset_id!r} is not a Minari dataset id (NAMESPACE/NAME-vVERSION, "
                           f"e.g. ink/antmaze-u-v0): {exc}") from None
     path = Path(get_dataset_path(dataset_id))
-    if path.exists():
-        raise ExportError(f"--minari: the dataset {dataset_id} exists at {path}: delete it (minari delete "
-                          f"{dataset_id}) or give another id or version")
+    if path.exists() and not _stale_claim(path):
+        raise ExportError(f"--minari: the dataset {dataset_id} exists at {path}, or another export is writing it: "
+                          f"delete it (minari delete {dataset_id}) or give another id or version")
     return path
+
+
+#: the file in a dataset's directory while an export builds it elsewhere (the exporter's process id):
+#: the id is claimed, and the directory holds no dataset ``minari.load_dataset`` could open
+CLAIM = ".ink-export-claim"
+PRIVATE = ".ink-export-"  # the private datasets root an export builds in, beside the others: .ink-export-PID
+
+
+def _dead(pid_text: str) -> bool:
+    try:
+        os.kill(int(pid_text), 0)
+    except ProcessLookupError:
+        return True
+    except (ValueError, PermissionError, OverflowError):
+        return False
+    return False
+
+
+def _stale_claim(path: Path) -> bool:
+    """Whether ``path`` holds only the claim of an export whose process is gone (killed)."""
+    marker = path / CLAIM
+    try:
+        return [p.name for p in path.iterdir()] == [CLAIM] and _dead(marker.read_text())
+    except OSError:
+        return False
+
+
+def _claim(path: Path, dataset_id: str) -> None:
+    """The dataset's directory made here, by an exclusive create, with this process's claim in it
+    (a killed export's stale claim is taken over); :class:`ExportError` when another has it."""
+    import shutil
+
+    if _stale_claim(path):
+        shutil.rmtree(path, ignore_errors=True)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        path.mkdir()
+    except FileExistsError:
+        raise ExportError(f"--minari: the dataset {dataset_id} exists at {path}, or another export is writing it: "
+                          "give another id or version") from None
+    (path / CLAIM).write_text(str(os.getpid()))
+
+
+def _private_root(root: Path) -> Path:
+    """A datasets root of this export's own beside ``root`` (the same file system: the dataset is
+    renamed into place); those of killed exports are removed."""
+    import shutil
+
+    for old in root.glob(f"{PRIVATE}*"):
+        if old.is_dir() and _dead(old.name[len(PRIVATE):]):
+            shutil.rmtree(old, ignore_errors=True)
+    private = root / f"{PRIVATE}{os.getpid()}"
+    shutil.rmtree(private, ignore_errors=True)
+    private.mkdir(parents=True)
+    return private
+
+
+def _publish(private: Path, root: Path, dataset_id: str, path: Path) -> None:
+    """The dataset built under ``private`` renamed into its claimed directory ``path`` (with its
+    namespace's metadata where the namespace is new)."""
+    (path / CLAIM).unlink()
+    os.rename(private / dataset_id, path)  # onto the empty claimed directory: atomic
+    if "/" in dataset_id:
+        ns = dataset_id.rsplit("/", 1)[0]
+        meta = private / ns / "namespace_metadata.json"
+        if meta.is_file() and not (root / ns / "namespace_metadata.json").exists():
+            from ink.output import write_text
+
+            write_text(root / ns / "namespace_metadata.json", meta.read_text())
 
 
 def export(paths: list[str | Path], dataset_id: str, level: str = "goal", progress: bool = True,
            allow_damaged: bool = False) -> Exported:
     """Re-execute every trace and write one Minari dataset of their episodes (arrow format), a trace
     at a time (the dataset is made with the first trace's episodes, the others are added to it): a
-    sweep holds one run's steps at a time. Any failure (a trace refused, Ctrl-C) removes the partial
-    dataset: a dataset that exists is whole."""
+    sweep holds one run's steps at a time. The dataset is built in a private datasets root beside
+    the others and renamed into its directory, claimed at the start by an exclusive create, when
+    whole: a failure (a trace refused, Ctrl-C, a full disk) removes what this export made and
+    nothing else, a second export of the id is refused, and a killed one leaves only its claim
+    (no dataset to open; the next export of the id takes it over)."""
     import shutil
 
     import minari
+    from minari.storage.datasets_root_dir import get_dataset_path
     from tqdm import tqdm
 
     if level not in LEVELS:
         raise ExportError(f"--level: one of {', '.join(LEVELS)}, got {level!r}")
     path = check_new(dataset_id)
+    root = Path(get_dataset_path())
+    _claim(path, dataset_id)
+    private = _private_root(root)
     reruns: list[Rerun] = []
     dataset = obs_space = act_space = None
     first = ""
@@ -379,20 +457,39 @@ def export(paths: list[str | Path], dataset_id: str, level: str = "goal", progre
             r.tapped = Tapped()  # its steps are in the buffers: drop them
             reruns.append(r)
             if dataset is None:
-                with warnings.catch_warnings():  # its advice on fields a trace cannot give (author, permalink, env spec)
+                with warnings.catch_warnings(), _datasets_root(private):  # its advice on fields a trace cannot give
                     warnings.filterwarnings("ignore", category=UserWarning, module=r"minari\.")
                     dataset = _create(minari, dataset_id, buffers, obs_space, act_space, level)
             else:
                 dataset.storage.update_episodes(buffers)
         dataset.storage.update_metadata({"ink": provenance(reruns, level)})
+        _publish(private, root, dataset_id, path)
     except BaseException as exc:
-        shutil.rmtree(path, ignore_errors=True)
+        (path / CLAIM).unlink(missing_ok=True)
+        with contextlib.suppress(OSError):
+            path.rmdir()  # the claimed directory, if it is still empty: never a dataset this export did not make
         if isinstance(exc, OSError) and not isinstance(exc, ExportError):  # a full disk: one line, nothing left
             from ink.output import OutputError
 
             raise OutputError.of(path, exc) from None
         raise
+    finally:
+        shutil.rmtree(private, ignore_errors=True)
     return Exported(dataset_id, str(path), len(reruns), episodes_n, steps)
+
+
+@contextlib.contextmanager
+def _datasets_root(root: Path) -> Iterator[None]:
+    """Minari's datasets root (``MINARI_DATASETS_PATH``) set to ``root`` while a dataset is created."""
+    before = os.environ.get("MINARI_DATASETS_PATH")
+    os.environ["MINARI_DATASETS_PATH"] = str(root)
+    try:
+        yield
+    finally:
+        if before is None:
+            os.environ.pop("MINARI_DATASETS_PATH", None)
+        else:
+            os.environ["MINARI_DATASETS_PATH"] = before
 
 
 def _create(minari: Any, dataset_id: str, buffers: list[Any], obs_space: Any, act_space: Any, level: str) -> Any:
