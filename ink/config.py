@@ -136,7 +136,9 @@ class BWTSConf:
                f"use auto (compiled where built), c or python, got {self.backend!r}")
         _check(self.iterations >= 1, "planner.iterations", f"must be >= 1, got {self.iterations}")
         _check(self.rebuild_iterations >= 1, "planner.rebuild_iterations", f"must be >= 1, got {self.rebuild_iterations}")
-        _check(self.c_e > 0, "planner.c_e", f"the LCB exploration constant must be > 0, got {self.c_e}")
+        _check(0 < self.c_e < float("inf"), "planner.c_e", f"the LCB exploration constant must be > 0 and finite, got {self.c_e}")
+        _check(self.sparse_beyond >= 0, "planner.sparse_beyond",
+               f"cells from the path beyond which every other opening is kept: must be >= 0, got {self.sparse_beyond}")
         _check(self.margin >= 0, "planner.margin", f"cells around the A* path's box must be >= 0, got {self.margin}")
         _check(self.chance_rule in ("sample", "deterministic"), "planner.chance_rule",
                f"use 'sample' or 'deterministic', got {self.chance_rule!r}")
@@ -173,12 +175,11 @@ class BAMCPConf:
                f"planner.belief=h), or neither; got transitions={self.transitions}, belief={self.belief}")
         _weights(self.weights)
         _check(self.rollout in ("random", "shortest"), "planner.rollout", f"use random or shortest, got {self.rollout!r}")
-        _check(0.0 <= self.prior <= 1.0, "planner.prior", f"p(free) of an unknown cell must be in [0, 1], got {self.prior}")
+        _check(0.0 < self.prior <= 1.0, "planner.prior", f"p(free) of an unknown cell must be in (0, 1], got {self.prior} "
+               "(0 believes every unknown cell a wall: no plan would leave the known cells, and the run would go on to its step cap)")
         _check(self.simulations >= 1, "planner.simulations", f"must be >= 1, got {self.simulations}")
         _check(self.exploration >= 0, "planner.exploration", f"the UCT constant must be >= 0, got {self.exploration}")
         _check(self.horizon >= 1, "planner.horizon", f"must be >= 1, got {self.horizon}")
-        _check(not (self.transitions == "attempt" and self.rollout == "shortest" and self.prior == 0.0), "planner.prior",
-               "shortest rollouts under attempt transitions need prior > 0")
 
 
 @dataclass
@@ -285,7 +286,8 @@ class PointEnvConf(MazeEnvConf):
     def __post_init__(self) -> None:
         super().__post_init__()
         _check(self.resize > 0, "env.resize", f"world units per maze cell must be > 0, got {self.resize}")
-        _check(self.noise >= 0, "env.noise", f"the action noise std must be >= 0, got {self.noise}")
+        _check(0 <= self.noise <= 1, "env.noise", f"the action noise std must be in [0, 1] (actions are clipped to "
+               f"[-1, 1]: beyond 1 an action is mostly noise), got {self.noise}")
         _check(self.substeps >= 1, "env.substeps", f"must be >= 1, got {self.substeps}")
 
 

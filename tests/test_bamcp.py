@@ -77,10 +77,9 @@ def test_unknown_options_are_refused_by_the_schema():
 
     for override, key in (("planner.transitions=magic", "planner.transitions"), ("planner.rollout=greedy", "planner.rollout"),
                           ("planner.prior=1.5", "planner.prior"), ("planner.prior=0", "planner.prior")):
-        extra = ["planner.rollout=shortest"] if override == "planner.prior=0" else []
         with pytest.raises(ConfigError, match=key):
-            validate(compose(["planner=bamcp", override, *extra]))
-    validate(compose(["planner=bamcp", "planner.prior=0"]))  # random rollouts are fine with prior 0
+            validate(compose(["planner=bamcp", override]))
+    validate(compose(["planner=bamcp", "planner.prior=0.01"]))
 
 
 def test_keep_tree_starts_from_the_subtree_of_what_happened():

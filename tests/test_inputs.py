@@ -35,3 +35,21 @@ def test_a_logs_directory_counts_each_run_once_not_its_latest_copy_again(tmp_pat
     assert (tmp_path / "run.mcap").is_file()  # the latest run's copy, beside the runs
     res = cli("replay", str(tmp_path))
     assert res.returncode == 0 and res.stdout.splitlines()[-1].startswith("2 traces"), res.stdout
+
+
+@pytest.mark.parametrize("overrides, needle", [
+    (["planner=bamcp", "planner.prior=0"], "planner.prior: p(free) of an unknown cell must be in (0, 1]"),
+    (["planner=bwts", "planner.sparse_beyond=-3"], "planner.sparse_beyond: "),
+    (["planner=bwts", "planner.c_e=inf"], "planner.c_e: the LCB exploration constant must be > 0 and finite"),
+    (["planner=bwts", "planner.offsets=[1000]"], "planner.offsets: [1000] on a 10 x 10 map"),
+    (["env=pointenv", "env.noise=1e9"], "env.noise: the action noise std must be in [0, 1]"),
+])
+def test_an_option_accepted_without_a_word_is_refused(overrides, needle, tmp_path):
+    res = cli("ink.run", *overrides, f"logs_dir={tmp_path}")
+    assert res.returncode == 2 and needle in res.stderr and "Traceback" not in res.stderr, res.stderr
+    assert not list(tmp_path.rglob("*.mcap"))
+
+
+def test_inkbwts_default_offsets_still_run_on_a_map_smaller_than_the_largest(tmp_path):
+    res = cli("ink.run", "planner=bwts", "env.world=empty", "env.shape=[5,5]", "env.goal=[4,4]", f"logs_dir={tmp_path}")
+    assert res.returncode == 0, res.stderr

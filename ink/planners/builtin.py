@@ -32,6 +32,10 @@ def _dstar(conf: C.PathPlannerConf, task: Task) -> Planner:
 def _bwts(conf: C.BWTSConf, task: Task) -> Planner:
     """BWTS over a prior belief set, InK-BWTS over generated ones (``belief: null``), or, on a maze
     with a line-wall prior, BWTS restarting from that family at every new wall."""
+    side = max(task.shape)
+    if conf.belief is None and min(conf.offsets) >= side:  # InK-BWTS's generated walls: none that far fits the map
+        raise C.ConfigError(f"planner.offsets: {list(conf.offsets)} on a {task.shape[1]} x {task.shape[0]} map: give at "
+                            f"least one wall offset < {side} cells (no wall that far from the path fits, so no belief set)")
     from ink.planners import bwts_planners as B
 
     if task.env != "grid" and conf.belief in LINE_WALL_PRIORS:
