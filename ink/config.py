@@ -646,12 +646,23 @@ def validate(cfg: DictConfig) -> Any:
     from omegaconf.errors import MissingMandatoryValue
 
     try:
-        return OmegaConf.to_object(cfg)
+        out = OmegaConf.to_object(cfg)
     except MissingMandatoryValue as exc:  # a ??? value, e.g. lowlevel=sb3's path
         key = exc.full_key or str(exc).split(": ")[-1]
         raise ConfigError(f"{key}: no value given and it has no default; set it, e.g. {key}=VALUE") from None
     except OmegaConfBaseException as exc:  # e.g. a value missing from a user's own YAML
         raise ConfigError(str(exc).splitlines()[0]) from None
+    planner = getattr(out, "planner", out)
+    if hasattr(planner, "subgoals") and hasattr(planner, "clearance"):  # InK's options, a plug-in's schema too
+        _subgoal_rule(str(planner.subgoals), _number(planner.clearance, "planner.clearance"))
+    return out
+
+
+def _number(value: Any, key: str) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{key}: expected a number, got {value!r}") from None
 
 
 def field_names(schema: Any) -> list[str] | None:

@@ -53,3 +53,62 @@ def test_an_option_accepted_without_a_word_is_refused(overrides, needle, tmp_pat
 def test_inkbwts_default_offsets_still_run_on_a_map_smaller_than_the_largest(tmp_path):
     res = cli("ink.run", "planner=bwts", "env.world=empty", "env.shape=[5,5]", "env.goal=[4,4]", f"logs_dir={tmp_path}")
     assert res.returncode == 0, res.stderr
+
+
+NUMPY_PLANNER = '''
+from dataclasses import dataclass
+import numpy as np
+from ink.core.grid import WALL, tie_order
+from ink.core.search import astar
+from ink.planners.base import Decision
+
+@dataclass
+class Schema:
+    name: str = "np_planner:Numpy"
+    subgoals: str = "cell"
+    clearance: float = 0.1
+
+class Numpy:
+    """A* whose decisions are numpy values, as a planner built on arrays gives them."""
+    Schema = Schema
+    name = "np_planner:Numpy"
+    def __init__(self, conf, task):
+        self.half = False
+    def reset(self, knowledge, start, goal):
+        self.goal = goal
+    def decide(self, knowledge, cell):
+        r = astar(knowledge.cells != WALL, cell, self.goal, tie_order("URDL"))
+        nxt = np.array(r.path[1], dtype=np.int64)
+        if self.half:
+            return Decision((float(nxt[0]) + 0.5, nxt[1]))
+        return Decision((nxt[0], nxt[1]), expected_cost=np.float32(r.cost), work=np.int64(3),
+                        path=[tuple(np.array(c, dtype=np.int32)) for c in r.path])
+
+class Half(Numpy):
+    Schema = Schema
+    name = "np_planner:Half"
+    def __init__(self, conf, task):
+        self.half = True
+'''
+
+
+def test_numpy_values_in_a_decision_are_recorded_as_numbers_and_a_bad_one_names_the_planner_and_field(tmp_path):
+    (tmp_path / "np_planner.py").write_text(NUMPY_PLANNER)
+    res = cli("ink.run", "planner=np_planner:Numpy", "goals=2", f"logs_dir={tmp_path / 'logs'}", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr  # before: the trace writer's traceback, naming neither
+    from ink.trace import read_trace
+
+    sub = read_trace(tmp_path / "logs" / "run.mcap").on("/subgoal")[0]
+    assert all(type(v) is int for v in sub.cell) and sub.work == 3 and isinstance(sub.expected_cost, float)
+    res = cli("ink.run", "planner=np_planner:Half", f"logs_dir={tmp_path / 'logs2'}", cwd=tmp_path)
+    assert res.returncode != 0 and "Traceback" not in res.stderr.split("planner np_planner:Half")[0], res.stderr
+    assert "planner np_planner:Half returned Decision.subgoal=(0.5, " in res.stderr, res.stderr
+    assert "expected a cell (x, y) of integers" in res.stderr
+
+
+def test_a_plug_in_planners_inherited_options_are_checked_by_ink(tmp_path):
+    (tmp_path / "np_planner.py").write_text(NUMPY_PLANNER)
+    for option, needle in (("planner.subgoals=bogus", "planner.subgoals: use cell"),
+                           ("planner.clearance=-3", "planner.clearance: must be in [0, 1) cells, got -3.0")):
+        res = cli("ink.run", "planner=np_planner:Numpy", option, f"logs_dir={tmp_path / 'logs'}", cwd=tmp_path)
+        assert res.returncode == 2 and needle in res.stderr and "Traceback" not in res.stderr, res.stderr

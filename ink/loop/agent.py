@@ -151,7 +151,7 @@ class Agent:
                 except NoPathError as exc:
                     ep.outcome, ep.message = Outcome.NO_PATH, str(exc)
                     break
-                check_decision(planner.name, knowledge, cell, decision)  # a plug-in's bug is named, never executed
+                decision = check_decision(planner.name, knowledge, cell, decision)  # a plug-in's bug is named, never executed
                 seconds = time.perf_counter() - t0
                 planning += seconds
                 obs, ex = self.lowlevel.execute(env, obs, decision.subgoal, knowledge, final=decision.subgoal == goal,

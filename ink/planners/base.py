@@ -83,17 +83,49 @@ class PlannerError(RuntimeError):
     reported with its name, never recorded or compared as if it were a decision."""
 
 
-def check_decision(name: str, knowledge: GridMap, cell: Cell, decision: Any) -> None:
-    """Raise :class:`PlannerError` unless ``decision`` is one the loop can execute from ``cell``: a
+def _plain(name: str, fld: str, value: Any, kind: str) -> Any:
+    """A Decision field as plain Python (numpy's integers and floats are welcome: a planner's arrays
+    give them), or :class:`PlannerError` naming the planner and the field."""
+    import operator
+
+    try:
+        if value is None and kind != "cell":
+            return None
+        if kind == "cell":
+            x, y = value
+            return (operator.index(x), operator.index(y))
+        if kind == "cells":
+            return [_plain(name, fld, c, "cell") for c in value]
+        if kind == "int":
+            return operator.index(value)
+        if kind == "float":
+            return float(value)
+        if kind == "point":
+            x, y = value
+            return (float(x), float(y))
+        return str(value)
+    except PlannerError:
+        raise
+    except (TypeError, ValueError):
+        raise PlannerError(f"planner {name} returned Decision.{fld}={value!r}: expected "
+                           f"{ {'cell': 'a cell (x, y) of integers', 'cells': 'a list of cells (x, y)', 'int': 'an integer', 'float': 'a number', 'point': 'a point (x, y)'}.get(kind, 'a string') }") from None
+
+
+#: each Decision field's kind, for :func:`check_decision`
+DECISION_FIELDS = {"subgoal": "cell", "belief_size": "int", "expected_cost": "float", "work": "int", "path": "cells",
+                   "strategy": "str", "crossed": "cells", "target": "point"}
+
+
+def check_decision(name: str, knowledge: GridMap, cell: Cell, decision: Any) -> Decision:
+    """The decision as plain Python values (numpy's numbers converted), or :class:`PlannerError`
+    naming the planner and the field, unless it is one the loop can execute from ``cell``: a
     :class:`Decision` whose subgoal is a 4-neighbour of ``cell`` on the map and not a known wall (or,
     for a straight move that names the cells it crosses, any cell on the map not known a wall)."""
     if not isinstance(decision, Decision):
         raise PlannerError(f"planner {name} returned {decision!r} from decide(); it must return an "
                            "ink.planners.base.Decision")
-    try:
-        sub = (int(decision.subgoal[0]), int(decision.subgoal[1]))
-    except (TypeError, ValueError, IndexError):
-        raise PlannerError(f"planner {name} proposed the subgoal {decision.subgoal!r} from {cell}: not a cell (x, y)") from None
+    decision = Decision(**{f: _plain(name, f, getattr(decision, f), kind) for f, kind in DECISION_FIELDS.items()})
+    sub = decision.subgoal
     where = f"planner {name} proposed the subgoal {sub} from {cell}"
     if not knowledge.in_bounds(sub):
         raise PlannerError(f"{where}: outside the {knowledge.width}x{knowledge.height} map")
@@ -102,6 +134,7 @@ def check_decision(name: str, knowledge: GridMap, cell: Cell, decision: Any) -> 
     if decision.crossed is None and abs(sub[0] - cell[0]) + abs(sub[1] - cell[1]) != 1:
         raise PlannerError(f"{where}: not a 4-neighbour (a farther subgoal must list the cells it crosses in "
                            "Decision.crossed)")
+    return decision
 
 
 @runtime_checkable
