@@ -188,12 +188,27 @@ def divergence_lines(rows: list[Row]) -> list[str]:
     return out
 
 
+def canonical(rows: list[Row]) -> list[Row]:
+    """The rows in one order whatever order they came in (a directory's traces as text sort 0, 1,
+    10, ...; shards compared apart and merged come shard by shard): by trace, goal, candidate and
+    mode. Every statistic (the seeded bootstraps too) and every listing is over this order, so one
+    compare of a corpus and the report of its shards print the same."""
+    import re
+
+    def key(r: Row) -> tuple:
+        natural = tuple((0, int(t), "") if t.isdigit() else (1, 0, t) for t in re.split(r"(\d+)", r.trace))
+        return (natural, -1 if r.goal_index is None else r.goal_index, r.planner, r.mode, json.dumps(r.candidate_options))
+
+    return sorted(rows, key=key)
+
+
 def print_report(rows: list[Row], out: str | None = None, plot_path: str | None = None) -> bool:
     """The report on stdout, as ``replay compare`` and ``replay report`` print it: the table, a line on
     the failed candidate runs (stderr), the open-loop gaps, the paired lines, the first divergences
     (in ``out`` past 20); then ``out`` (the rows as JSON) and the plot. Returns whether a candidate failed."""
     import sys
 
+    rows = canonical(rows)
     print(format_table(rows))
     failed = errors(rows)
     if failed:

@@ -112,3 +112,22 @@ def test_a_plug_in_planners_inherited_options_are_checked_by_ink(tmp_path):
                            ("planner.clearance=-3", "planner.clearance: must be in [0, 1) cells, got -3.0")):
         res = cli("ink.run", "planner=np_planner:Numpy", option, f"logs_dir={tmp_path / 'logs'}", cwd=tmp_path)
         assert res.returncode == 2 and needle in res.stderr and "Traceback" not in res.stderr, res.stderr
+
+
+def test_the_report_of_two_halves_of_a_corpus_prints_what_one_compare_of_it_prints(tmp_path):
+    """Twelve traces (directory order as text: 0, 1, 10, 11, 2, ...), split by number into halves."""
+    import shutil
+
+    kinds = ["grid-astar", "grid-dstar", "grid-bwts-hv", "grid-inkbwts", "grid-exact-h", "grid-bamcp"]
+    for i in range(12):
+        for part in ("all", "h1" if i < 6 else "h2"):
+            (tmp_path / part / str(i)).mkdir(parents=True)
+            shutil.copy(GOLDEN / f"{kinds[i % 6]}.mcap", tmp_path / part / str(i) / "trace.mcap")
+    args = ["--planners", "dstar", "astar", "--modes", "closed_loop"]
+    whole = cli("replay", "compare", str(tmp_path / "all"), *args, "--out", str(tmp_path / "all.json"))
+    for h in ("h1", "h2"):
+        assert cli("replay", "compare", str(tmp_path / h), *args, "--out", str(tmp_path / f"{h}.json")).returncode == 0
+    merged = cli("replay", "report", str(tmp_path / "h1.json"), str(tmp_path / "h2.json"))
+    body = [ln for ln in whole.stdout.splitlines() if not ln.startswith("wrote ")]
+    assert whole.returncode == 0 and merged.returncode == 0, whole.stderr + merged.stderr
+    assert merged.stdout.splitlines() == body  # before: the notes in another order (and other interval digits)
