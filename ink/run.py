@@ -72,6 +72,10 @@ def discard_run_dir(out_dir: Path, trace_path: Path) -> None:
             pass
 
 
+#: Hydra's launchers that print the sweep directory themselves ("sweep output dir : DIR"); for the
+#: others (the basic one, submitit) ink.run prints it
+ANNOUNCING_LAUNCHERS = ("joblib", "ray")
+
 _STARTED = False  # a job began: an interrupt from here on is after Hydra composed the run's config
 
 
@@ -213,6 +217,9 @@ def _cli() -> None:
     if sweep:  # one directory for every job, whichever process or machine runs it
         sweep_dir = Path(pinned_sweep_dir(overrides))
         args = [a for a in args if not a.startswith("hydra.sweep.dir=")] + [f"hydra.sweep.dir={override_value(str(sweep_dir))}"]
+        launcher = next((o.split("=", 1)[1] for o in reversed(overrides) if o.lstrip("+").startswith("hydra/launcher=")), "basic")
+        if launcher not in ANNOUNCING_LAUNCHERS:  # the directory, once, whichever launcher runs the jobs
+            print(f"sweep output dir : {sweep_dir}", flush=True)
     sys.argv[1:] = args
     try:
         _main()

@@ -131,3 +131,11 @@ def test_the_report_of_two_halves_of_a_corpus_prints_what_one_compare_of_it_prin
     body = [ln for ln in whole.stdout.splitlines() if not ln.startswith("wrote ")]
     assert whole.returncode == 0 and merged.returncode == 0, whole.stderr + merged.stderr
     assert merged.stdout.splitlines() == body  # before: the notes in another order (and other interval digits)
+
+
+def test_a_basic_sweep_announces_its_directory_once_and_its_jobs_are_there(tmp_path):
+    res = cli("ink.run", "-m", "seed=0,1", f"logs_dir={tmp_path}")
+    said = [ln for ln in res.stdout.splitlines() + res.stderr.splitlines() if "sweep output dir" in ln]
+    assert res.returncode == 0 and len(said) == 1, res.stdout + res.stderr  # before: none with the basic launcher
+    sweep = Path(said[0].split("sweep output dir : ", 1)[1].strip())
+    assert sorted(p.parent.name for p in sweep.glob("*/trace.mcap")) == ["0", "1"]
