@@ -121,6 +121,8 @@ def config_error(args: list[str], config_name: str = "config") -> str | None:
             cfg = compose([c for c in candidate if not c.lstrip("+~").startswith(("hydra/", "hydra."))] + extra, config_name)
             if config_name == "config":
                 C.validate(cfg)  # the values too (logs_dir, trace_name, ...), before Hydra makes a run directory
+            elif config_name == "train":
+                train_config(cfg)  # the training's own checks (its name, the env, ...), before Hydra's directory
         except USER_ERRORS as exc:
             return user_error(exc)
     return None
@@ -234,6 +236,12 @@ def command(overrides: Sequence[str], program: str = "python -m ink.run") -> str
 
 def train_config(cfg: DictConfig) -> C.TrainConfig:
     """``python -m ink.train``'s options, validated, with the env's own settings filled in."""
+    import re
+
+    name = str(cfg.get("name", ""))
+    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name) or ".." in name:
+        raise C.ConfigError(f"name: {name!r} is not a plain name (letters, digits, '_', '-', '.'; no '/' or '..'): it "
+                            "names logs/train/NAME/ and, with install=true, a shipped checkpoint's file")
     tc = C.validate(cfg)
     options = asdict(tc.train)
     options["env"] = tc.env.name

@@ -139,3 +139,11 @@ def test_a_basic_sweep_announces_its_directory_once_and_its_jobs_are_there(tmp_p
     assert res.returncode == 0 and len(said) == 1, res.stdout + res.stderr  # before: none with the basic launcher
     sweep = Path(said[0].split("sweep output dir : ", 1)[1].strip())
     assert sorted(p.parent.name for p in sweep.glob("*/trace.mcap")) == ["0", "1"]
+
+
+@pytest.mark.parametrize("name", ["a/b", "../../x", ".hidden", ""])
+def test_a_training_name_that_is_not_a_plain_name_is_refused(name, tmp_path):
+    res = cli("ink.train", "env=pointenv", f"name={name}", "train.total_steps=10", f"logs_dir={tmp_path / 'logs'}",
+              cwd=tmp_path)
+    assert res.returncode == 2 and "is not a plain name" in res.stderr and "Traceback" not in res.stderr, res.stderr
+    assert not (tmp_path / "logs" / "train").exists() and not (tmp_path / "x").exists()  # before: train/a/b/
