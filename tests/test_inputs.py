@@ -147,3 +147,37 @@ def test_a_training_name_that_is_not_a_plain_name_is_refused(name, tmp_path):
               cwd=tmp_path)
     assert res.returncode == 2 and "is not a plain name" in res.stderr and "Traceback" not in res.stderr, res.stderr
     assert not (tmp_path / "logs" / "train").exists() and not (tmp_path / "x").exists()  # before: train/a/b/
+
+
+def _sb3_zip(path: Path, state: dict) -> Path:
+    import io
+    import zipfile
+
+    import torch
+
+    buf = io.BytesIO()
+    torch.save(state, buf)
+    with zipfile.ZipFile(path, "w") as z:
+        z.writestr("policy.pth", buf.getvalue())
+    return path
+
+
+def test_an_sb3_model_that_does_not_fit_the_env_is_refused_before_the_run(tmp_path):
+    import torch
+
+    def ppo(n_in: int, n_out: int, log_std: bool) -> dict:
+        state = {"mlp_extractor.policy_net.0.weight": torch.zeros(8, n_in), "mlp_extractor.policy_net.0.bias": torch.zeros(8),
+                 "action_net.weight": torch.zeros(n_out, 8), "action_net.bias": torch.zeros(n_out)}
+        return {**state, "log_std": torch.zeros(n_out)} if log_std else state
+
+    # PointMaze's dict observation: achieved_goal 2 + desired_goal 2 + observation 4 = 8 values, 2 actions
+    for name, state, needle in (("discrete", ppo(8, 4, False), "a discrete-action PPO / A2C policy"),
+                                ("wide", ppo(5, 2, True), "takes 5 observation values, the env gives 8")):
+        model = _sb3_zip(tmp_path / f"{name}.zip", state)
+        res = cli("ink.run", "env=pointmaze", "lowlevel=sb3", f"lowlevel.path={model}", f"logs_dir={tmp_path / name}")
+        assert res.returncode == 2 and needle in res.stderr and "Traceback" not in res.stderr, res.stderr
+        assert not list((tmp_path / name).rglob("*.mcap"))  # before: a traceback and a trace (or the step cap)
+    fits = _sb3_zip(tmp_path / "fits.zip", ppo(8, 2, True))
+    res = cli("ink.run", "env=pointmaze", "lowlevel=sb3", f"lowlevel.path={fits}", "env.executor.budget=20",
+              f"logs_dir={tmp_path / 'fits'}")
+    assert res.returncode in (0, 4, 5) and "Traceback" not in res.stderr, res.stderr

@@ -78,6 +78,9 @@ class SB3Actor:
             layers = _layers(state, "actor.mu.")
             self.kind, hidden, self.out = "td3", layers[:-1], layers[-1]
         elif "mlp_extractor.policy_net.0.weight" in state:
+            if "log_std" not in state:  # a Gaussian policy has its log std; a categorical one (Discrete actions) none
+                raise ValueError(f"{self.path}: a discrete-action PPO / A2C policy (its weights have no log_std); "
+                                 "InK's mazes take continuous actions: train it with a Box action space")
             self.kind, hidden, self.out = "ppo", _layers(state, "mlp_extractor.policy_net."), (state["action_net.weight"], state["action_net.bias"])
         else:
             raise ValueError(f"{self.path}: not the weights of an SB3 SAC, TD3 or PPO / A2C policy")
@@ -119,6 +122,12 @@ class SB3Controller:
         if self.actor.n_out != self.low.shape[0]:
             raise ValueError(f"{self.actor.path.name} acts with {self.actor.n_out} values, the env takes "
                              f"{self.low.shape[0]}: train it on this env")
+        # the observation it takes, checked now (before the run) from the env's observation's shape
+        given = env.goal_observation(np.zeros(env.observation_space.shape), np.zeros(2))
+        if sum(np.size(v) for v in given.values()) != self.actor.n_in:
+            raise ValueError(f"{self.actor.path.name} takes {self.actor.n_in} observation values, the env gives "
+                             f"{sum(np.size(v) for v in given.values())} ({', '.join(f'{k}: {np.size(v)}' for k, v in sorted(given.items()))}): "
+                             "train it on this env")
         self.name = f"sb3-{self.actor.kind}:{self.actor.path.stem}"
         self.trained_reach = float(reach)
         self.path = self.actor.path
