@@ -304,7 +304,8 @@ def trace_rows(rec: Recorded, planners: list[str], overrides: dict[str, list[str
     FAILED row; the others stand."""
     opts = options or {}
     jobs = [(p, m, overrides.get(p, [])) for p in planners for m in modes]
-    if "closed_loop" in modes and (rec.planner_name not in planners or overrides.get(rec.planner_name)):
+    if baseline_left_out(rec, planners, modes) is None and "closed_loop" in modes and (
+            rec.planner_name not in planners or overrides.get(rec.planner_name)):
         jobs.append((rec.planner_name, "closed_loop", []))
     rows = recorded_rows(rec, opts)
     for p, mode, extra in jobs:
@@ -318,6 +319,22 @@ def trace_rows(rec: Recorded, planners: list[str], overrides: dict[str, list[str
         except Exception as exc:  # noqa: BLE001 - one candidate's failure is its row; the others go on
             rows.append(_row(rec, opts, None, p, mode, error=error_line(exc), candidate_options=list(extra)))
     return rows
+
+
+def baseline_left_out(rec: Recorded, planners: list[str], modes) -> str | None:
+    """Why the recorded planner's own closed-loop re-run is left out of a trace's rows (a planner
+    that does not plan on the knowledge map, SoRB's kind, cannot re-plan it), or None."""
+    from ink.plugins import PluginError, is_map_planner
+
+    if "closed_loop" not in modes or rec.planner_name in planners:
+        return None
+    try:
+        if is_map_planner(rec.planner_name):
+            return None
+    except PluginError:
+        return None  # a module path not allowed, or gone: its row says so
+    return (f"note: {rec.path} was recorded by planner={rec.planner_name}, which does not plan on the knowledge map: "
+            "its own re-run is left out, and the candidates' closed-loop rows stand unpaired")
 
 
 def compare(records: list[Recorded], planners: list[str], overrides: dict[str, list[str]], modes=MODES,
@@ -364,7 +381,8 @@ def compare_task(item: dict[str, Any], planners: list[str], overrides: dict[str,
                 or f"{item['path']}: the trace holds no goal: nothing to compare"}
     paths: dict | None = {} if view else None
     rows = trace_rows(rec, planners, overrides, modes, lowlevel, paths, seconds, item["options"])
-    return {"path": item["path"], "rows": rows_json(rows), "warnings": rec.warnings(),
+    note = baseline_left_out(rec, planners, modes)
+    return {"path": item["path"], "rows": rows_json(rows), "warnings": rec.warnings() + ([note] if note else []),
             "paths": [[p, g, [list(c) for c in cells], bumps] for (p, g), (cells, bumps) in (paths or {}).items()]}
 
 

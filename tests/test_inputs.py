@@ -181,3 +181,10 @@ def test_an_sb3_model_that_does_not_fit_the_env_is_refused_before_the_run(tmp_pa
     res = cli("ink.run", "env=pointmaze", "lowlevel=sb3", f"lowlevel.path={fits}", "env.executor.budget=20",
               f"logs_dir={tmp_path / 'fits'}")
     assert res.returncode in (0, 4, 5) and "Traceback" not in res.stderr, res.stderr
+
+
+def test_a_sorb_trace_among_the_golden_ones_is_noted_once_and_fails_no_row():
+    res = cli("replay", "compare", *map(str, sorted(GOLDEN.glob("*.mcap"))), "--planners", "dstar", timeout=300)
+    assert res.returncode == 0 and "FAILED" not in res.stdout, res.stdout[-3000:]  # the docs' example; before: exit 1
+    notes = [ln for ln in res.stderr.splitlines() if "does not plan on the knowledge map" in ln]
+    assert len(notes) == 1 and "pointenv-sorb.mcap" in notes[0], res.stderr[-2000:]
