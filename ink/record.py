@@ -186,7 +186,8 @@ def record(cfg: DictConfig, trace_path: Path, also: Emit | None = None,
             raise_pending()  # one that came while the trace opened
             run = build(cfg, layout)
             if run.checkpoint is not None:
-                meta = {"checkpoint": str(run.checkpoint), "sha256": sha256(run.checkpoint)}
+                # the resolved path (a relative lowlevel.path finds nothing from another directory) and its hash
+                meta = {"checkpoint": str(Path(run.checkpoint).resolve()), "sha256": sha256(run.checkpoint)}
                 righting = getattr(getattr(run.lowlevel, "recovery", None), "path", None)
                 if righting is not None:  # the ant's righting policy's weights
                     meta.update(righting=str(righting), righting_sha256=sha256(righting))

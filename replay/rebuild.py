@@ -58,6 +58,7 @@ class Recorded:
     config: DictConfig  # the run's resolved config (less the options this InK no longer has)
     episodes: list[Episode]
     dropped: list[str] = field(default_factory=list)  # those options (dotted keys)
+    notes: list[str] = field(default_factory=list)  # what replay changed to find the run's files (a moved model)
 
     def dropped_warning(self) -> str:
         """One line naming the recorded options this InK no longer has (empty if none)."""
@@ -103,7 +104,7 @@ class Recorded:
         lines = self.trace.warning.splitlines()
         if self.trace.truncated and not self.episodes:
             lines.append(f"warning: {self.path}: the trace holds no goal (only its start): nothing to compare or replay")
-        return [ln for ln in (*lines, self.dropped_warning(), self.left_out()) if ln]
+        return [ln for ln in (*lines, self.dropped_warning(), *self.notes, self.left_out()) if ln]
 
     @property
     def planner_name(self) -> str:
@@ -165,7 +166,41 @@ def load(path: str | Path) -> Recorded:
             if not episodes:
                 raise TraceError(f"{path}: message {rec.seq} is a /subgoal before any /episode started: the trace is malformed")
             episodes[-1].decisions.append(m)
-    return Recorded(str(path), trace, worlds[0], config, episodes, dropped)
+    notes = locate_model(Path(path), config, trace.metadata.get("lowlevel") or {})
+    return Recorded(str(path), trace, worlds[0], config, episodes, dropped, notes)
+
+
+#: the low-level options that name a model file (lowlevel=sb3's path; a policy's checkpoint given as a path)
+MODEL_KEYS = ("path", "checkpoint")
+
+
+def locate_model(path: Path, config: DictConfig, recorded: dict[str, str]) -> list[str]:
+    """Where the run's model file is now: the recorded option as given when that file is there,
+    else the first of the recorded resolved path, the trace's directory and the working directory
+    that holds a file of that name with the recorded SHA-256 (``config`` is changed to it, and the
+    line saying so returned). Nothing is changed when the recording names no file or hash."""
+    import hashlib
+
+    sha = recorded.get("sha256")
+    low = config.get("lowlevel") if isinstance(config.get("lowlevel"), DictConfig) else None
+    if not sha or low is None:
+        return []
+    for key in MODEL_KEYS:
+        given = low.get(key)
+        if not isinstance(given, str) or not given or not Path(given).suffix:  # a shipped checkpoint's name: found by name
+            continue
+        if Path(given).is_file():
+            return []
+        name = Path(given).name
+        for where in (Path(recorded.get("checkpoint", "")), path.parent / given, path.parent / name, Path.cwd() / name):
+            try:
+                same = where.is_file() and hashlib.sha256(where.read_bytes()).hexdigest() == sha
+            except OSError:
+                same = False
+            if same:
+                low[key] = str(where)
+                return [f"note: {path}: lowlevel.{key}={given} is not here; using {where}, whose SHA-256 is the recorded one"]
+    return []
 
 
 def recorded_config(path: str | Path, metadata: dict[str, dict[str, str]]) -> tuple[DictConfig, list[str]]:

@@ -188,3 +188,36 @@ def test_a_sorb_trace_among_the_golden_ones_is_noted_once_and_fails_no_row():
     assert res.returncode == 0 and "FAILED" not in res.stdout, res.stdout[-3000:]  # the docs' example; before: exit 1
     notes = [ln for ln in res.stderr.splitlines() if "does not plan on the knowledge map" in ln]
     assert len(notes) == 1 and "pointenv-sorb.mcap" in notes[0], res.stderr[-2000:]
+
+
+def test_a_relative_model_path_is_found_again_by_its_hash_from_elsewhere(tmp_path):
+    import shutil
+
+    import torch
+
+    run_dir, other = tmp_path / "here", tmp_path / "elsewhere"
+    run_dir.mkdir()
+    other.mkdir()
+    state = {"mlp_extractor.policy_net.0.weight": torch.ones(8, 8) * 0.01, "mlp_extractor.policy_net.0.bias": torch.zeros(8),
+             "action_net.weight": torch.ones(2, 8) * 0.1, "action_net.bias": torch.zeros(2), "log_std": torch.zeros(2)}
+    _sb3_zip(run_dir / "model.zip", state)
+    res = cli("ink.run", "env=pointmaze", "lowlevel=sb3", "lowlevel.path=model.zip", "env.executor.budget=20",
+              "logs_dir=logs", cwd=run_dir)
+    assert res.returncode in (0, 4, 5), res.stderr
+    trace = run_dir / "logs" / "run.mcap"
+    from ink.trace import read_trace
+
+    assert read_trace(trace).metadata["lowlevel"]["checkpoint"] == str(run_dir / "model.zip")  # resolved
+    rep = cli("replay", "reproduce", str(trace), cwd=other)  # before: no model.zip here, the re-run failed
+    assert rep.returncode == 0 and "identical" in rep.stdout, rep.stdout + rep.stderr
+    assert f"lowlevel.path=model.zip is not here; using {run_dir / 'model.zip'}" in rep.stderr
+    moved = tmp_path / "bundle"
+    moved.mkdir()
+    shutil.copy(trace, moved / "run.mcap")
+    shutil.move(run_dir / "model.zip", moved / "model.zip")  # a results bundle: the trace and its model together
+    rep = cli("replay", "reproduce", str(moved / "run.mcap"), cwd=other)
+    assert rep.returncode == 0 and f"using {moved / 'model.zip'}, whose SHA-256 is the recorded one" in rep.stderr, rep.stderr
+    state["action_net.bias"] = torch.ones(2)  # another model under the name: not used
+    _sb3_zip(moved / "model.zip", state)
+    rep = cli("replay", "reproduce", str(moved / "run.mcap"), cwd=other)
+    assert rep.returncode == 2 and "lowlevel.path" in rep.stderr and "Traceback" not in rep.stderr, rep.stderr
