@@ -221,3 +221,15 @@ def test_a_relative_model_path_is_found_again_by_its_hash_from_elsewhere(tmp_pat
     _sb3_zip(moved / "model.zip", state)
     rep = cli("replay", "reproduce", str(moved / "run.mcap"), cwd=other)
     assert rep.returncode == 2 and "lowlevel.path" in rep.stderr and "Traceback" not in rep.stderr, rep.stderr
+
+
+def test_a_maze_map_module_assignment_is_read_as_a_literal_and_never_run(tmp_path):
+    (tmp_path / "my_maze.py").write_text("MAP = [[1, 1, 1, 1, 1],\n       [1, 0, 0, 0, 1],\n       [1, 0, 1, 0, 1],\n"
+                                         "       [1, 0, 0, 0, 1],\n       [1, 1, 1, 1, 1]]\n")
+    res = cli("ink.run", "env=pointenv", "lowlevel=scripted", f"env.layout={tmp_path / 'my_maze.py'}",
+              f"logs_dir={tmp_path / 'logs'}")
+    assert res.returncode == 0, res.stderr  # before: "unknown character 'M'"
+    (tmp_path / "run_me.py").write_text(f"MAP = [[1, 1]]\nopen({str(tmp_path / 'ran')!r}, 'w')\n")
+    res = cli("ink.run", "env=pointenv", "lowlevel=scripted", f"env.layout={tmp_path / 'run_me.py'}",
+              f"logs_dir={tmp_path / 'logs'}")
+    assert res.returncode == 2 and "not a maze_map literal" in res.stderr and not (tmp_path / "ran").exists()

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -110,16 +111,33 @@ def read_layout_file(path: Path) -> Layout:
         text = data.decode("utf-8")
     except UnicodeDecodeError:
         raise LayoutError(f"{path} is not a text layout file (binary or not UTF-8): give rows of {ACCEPTED}") from None
-    if text.lstrip().startswith("["):  # gymnasium-robotics' maze_map, as its users write it (a Python or JSON literal)
-        import ast
-
-        try:
-            rows = ast.literal_eval(text.strip())
-        except (ValueError, SyntaxError) as exc:
-            raise LayoutError(f"{path}: not a maze_map literal ({exc}); write it as nested lists, e.g. "
-                              "[[1, 1, 1], [1, 'r', 1], ...]") from None
-        return maze_map_layout(rows, path.stem)
+    literal = maze_map_literal(text, path)
+    if literal is not None:  # gymnasium-robotics' maze_map, as its users write it (a Python or JSON literal)
+        return maze_map_layout(literal, path.stem)
     return parse_layout(text, path.stem)
+
+
+def maze_map_literal(text: str, path: Path) -> Any:
+    """The nested lists of a maze_map file: a bare literal (``[[1, 1], ...]``) or one assignment of
+    one (``MAP = [[1, 1], ...]``, as a Python module of gymnasium-robotics' users holds it), read by
+    ``ast`` (never imported or run); None for text that is neither (a layout of '#' and '.' rows)."""
+    import ast
+    import re
+
+    stripped = text.strip()
+    assigned = re.match(r"[A-Za-z_]\w*\s*=\s*\[", stripped)
+    if not stripped.startswith("[") and not assigned:
+        return None
+    try:
+        if assigned:
+            body = ast.parse(stripped).body
+            if len(body) != 1 or not isinstance(body[0], ast.Assign):
+                raise ValueError("one assignment of a list, NAME = [[...], ...], and nothing else")
+            return ast.literal_eval(body[0].value)
+        return ast.literal_eval(stripped)
+    except (ValueError, SyntaxError, TypeError, MemoryError, RecursionError) as exc:
+        raise LayoutError(f"{path}: not a maze_map literal ({exc}); write it as nested lists, e.g. "
+                          "[[1, 1, 1], [1, 'r', 1], ...] (or MAP = [[...], ...])") from None
 
 
 def resized(layout: Layout, size: int) -> Layout:
