@@ -214,7 +214,7 @@ def recorded_config(path: str | Path, metadata: dict[str, dict[str, str]]) -> tu
         if group == "planner" and not isinstance(name, str) or name is not None and not isinstance(name, str):
             raise TraceError(f"{path}: its recorded config's {group}.name is {name!r}, not a name")
         if name and is_path(name) and not allowed(name):
-            raise TraceError(f"{path} records {refused_line(name, group)}")
+            raise TraceError(f"{path}: {refused_line(name, group)}")
     return known_config(OmegaConf.create(data))
 
 
