@@ -324,15 +324,11 @@ def trace_rows(rec: Recorded, planners: list[str], overrides: dict[str, list[str
 def baseline_left_out(rec: Recorded, planners: list[str], modes) -> str | None:
     """Why the recorded planner's own closed-loop re-run is left out of a trace's rows (a planner
     that does not plan on the knowledge map, SoRB's kind, cannot re-plan it), or None."""
-    from ink.plugins import PluginError, is_map_planner
+    from ink.plugins import registered
 
-    if "closed_loop" not in modes or rec.planner_name in planners:
-        return None
-    try:
-        if is_map_planner(rec.planner_name):
-            return None
-    except PluginError:
-        return None  # a module path not allowed, or gone: its row says so
+    found = registered().get(rec.planner_name)
+    if "closed_loop" not in modes or rec.planner_name in planners or found is None or found.plugin.build is not None:
+        return None  # a map planner; or one not installed here (or a module path): its FAILED row says what to do
     return (f"note: {rec.path} was recorded by planner={rec.planner_name}, which does not plan on the knowledge map: "
             "its own re-run is left out, and the candidates' closed-loop rows stand unpaired")
 
