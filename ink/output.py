@@ -52,10 +52,22 @@ def atomic(path: str | os.PathLike) -> Iterator[Path]:
         raise
 
 
+def write_fd(fd: int, data: bytes) -> None:
+    """All of ``data`` to the file descriptor ``fd`` (a stream to the standard output): written in
+    pieces until none is left, so that a full disk is an ``OSError``, never a short file without a
+    word (a buffered write can stop short and say nothing)."""
+    view = memoryview(data)
+    while view:
+        n = os.write(fd, view[:1 << 20])
+        if n <= 0:
+            raise OSError(errno.EIO, "the write made no progress")
+        view = view[n:]
+
+
 def write_text(path: str | os.PathLike, text: str) -> None:
     """``path`` holding ``text``, whole or not at all."""
     with atomic(path) as tmp:
         tmp.write_text(text)
 
 
-__all__ = ["OutputError", "atomic", "temporary", "write_text"]
+__all__ = ["OutputError", "atomic", "temporary", "write_fd", "write_text"]

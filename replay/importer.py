@@ -98,9 +98,22 @@ def import_trace(path: Path, args: argparse.Namespace) -> int:
         return 1
     out = stream(args.application_id or "ink_replay", recording_id=args.recording_id)
     out.send_recording_name(title)
-    out.stdout(default_blueprint=layout)
+    # held in memory and written here: rerun 0.46's own stdout sink hangs when the write fails (a full disk)
+    memory = out.memory_recording()
+    out.send_blueprint(layout, make_active=True, make_default=True)
     log_trace(rec, out, prefix)
     out.flush()
+    from ink.output import write_fd
+
+    try:
+        sys.stdout.flush()
+        write_fd(sys.stdout.fileno(), memory.drain_as_bytes())
+    except OSError as exc:  # a stream cannot be taken back: what reached it is said to be cut short
+        full = exc.errno == 28 or "No space left" in str(exc)
+        print(f"rerun-importer-ink: {'disk full' if full else exc.strerror or exc} writing the recording to the "
+              "standard output: what reached it is cut short; free some space (or write elsewhere) and run it again",
+              file=sys.stderr)
+        return 1
     return 0
 
 

@@ -141,3 +141,12 @@ def test_the_claim_is_an_exclusive_create_and_a_dead_exporters_claim_is_taken_ov
     (path / "data").mkdir()  # a dataset's content: never a stale claim, whoever claimed it
     (path / CLAIM).write_text(dead.stdout.strip())
     assert not _stale_claim(path)
+
+
+def test_the_importer_on_a_full_disk_says_so_in_one_line_and_ends(full_disk):
+    importer = Path(sys.executable).with_name("rerun-importer-ink")
+    with open(full_disk / "imp.rrd", "wb") as out:
+        res = subprocess.run([str(importer), str(GOLDEN / "grid-dstar.mcap")], stdout=out, stderr=subprocess.PIPE,
+                             text=True, timeout=120)  # before: rerun's stdout sink hung here
+    assert res.returncode == 1 and "disk full writing the recording to the standard output" in res.stderr, res.stderr
+    assert "Traceback" not in res.stderr and len(res.stderr.strip().splitlines()) == 1, res.stderr
