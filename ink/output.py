@@ -17,7 +17,12 @@ import contextlib
 import errno
 import os
 from pathlib import Path
-from typing import Iterator
+from typing import Any, Iterator
+
+
+def disk_full(exc: OSError) -> bool:
+    """Whether a failed write failed for want of space (Python's errno, or a Rust writer's words)."""
+    return exc.errno in (errno.ENOSPC, errno.EDQUOT) or any(s in str(exc) for s in ("No space left", "os error 28", "disk full"))
 
 
 class OutputError(OSError):
@@ -25,8 +30,7 @@ class OutputError(OSError):
 
     @classmethod
     def of(cls, path: Path, exc: OSError) -> "OutputError":
-        text = str(exc)
-        if exc.errno in (errno.ENOSPC, errno.EDQUOT) or any(s in text for s in ("No space left", "os error 28", "disk full")):
+        if disk_full(exc):
             return cls(f"disk full writing {path}: free some space or write elsewhere; nothing was written there")
         return cls(f"cannot write {path}: {exc.strerror or exc}; nothing was written there")
 
@@ -64,10 +68,21 @@ def write_fd(fd: int, data: bytes) -> None:
         view = view[n:]
 
 
+def save_figure(fig: Any, path: str | os.PathLike, dpi: int = 110) -> None:
+    """A matplotlib figure saved to ``path`` whole or not at all (its format from the suffix), then closed."""
+    import matplotlib.pyplot as plt
+
+    try:
+        with atomic(path) as tmp:
+            fig.savefig(tmp, dpi=dpi, format=Path(path).suffix.lstrip(".") or "png")
+    finally:
+        plt.close(fig)
+
+
 def write_text(path: str | os.PathLike, text: str) -> None:
     """``path`` holding ``text``, whole or not at all."""
     with atomic(path) as tmp:
         tmp.write_text(text)
 
 
-__all__ = ["OutputError", "atomic", "temporary", "write_fd", "write_text"]
+__all__ = ["OutputError", "atomic", "disk_full", "save_figure", "temporary", "write_fd", "write_text"]

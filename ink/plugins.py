@@ -253,23 +253,21 @@ def registry(group: str) -> dict[str, Found]:
     return {"planner": registered, "lowlevel": registered_lowlevels, "env": registered_envs}[group]()
 
 
+ENTRY_GROUPS = {"planner": GROUP, "lowlevel": LOWLEVEL_GROUP, "env": ENV_GROUP}  # config group -> entry points
+
+
 def claimed(group: str, name: str) -> None:
     """A one-line :class:`PluginError` when two distributions register ``group=name`` (``group``:
     planner, env or lowlevel)."""
     registry(group)  # discovered: CLAIMED is filled
-    _claimed({"env": ENV_GROUP, "lowlevel": LOWLEVEL_GROUP}.get(group, GROUP), group, name)
-
-
-def _claimed(entry_group: str, group: str, name: str) -> None:
-    """A one-line :class:`PluginError` when two distributions register ``name``."""
-    both = CLAIMED.get((entry_group, name))
+    both = CLAIMED.get((ENTRY_GROUPS[group], name))
     if both:
         raise PluginError(f"{group}={name} is registered by {len(both)} distributions: {'; '.join(both)}; InK will "
                           "not choose between them: uninstall all but one (pip uninstall NAME)")
 
 
 def _find(known: dict[str, Found], group: str, name: str, also: str = "") -> Found:
-    _claimed({"env": ENV_GROUP, "lowlevel": LOWLEVEL_GROUP}.get(group, GROUP), group, name)
+    claimed(group, name)
     if name not in known:
         raise PluginError(f"{group}={name}: not registered; choose {also}one of {', '.join(sorted(known))}, or install "
                           "the package that registers it (docs/extending.md)")
@@ -353,7 +351,7 @@ def find(name: str) -> Found:
     if is_path(name):
         return _from_path(name)
     known = registered()
-    _claimed(GROUP, "planner", name)
+    claimed("planner", name)
     if name not in known:
         raise PluginError(f"planner={name}: no such planner; choose one of {', '.join(sorted(known))}, install the "
                           "package that registers it, or give a module:Class path (docs/extending.md)")

@@ -232,15 +232,12 @@ def publish(trace_path: Path, logs_dir: Path, name: str = "run.mcap") -> Path:
     """Copy the trace (or its ``.rrd`` view) to ``logs/run.mcap`` atomically (readers never see
     half a file; the jobs of a parallel sweep each copy to a file of their own first, and the last
     to finish wins). A copy that fails (a full disk) leaves no temporary file and raises OSError."""
+    from ink.output import atomic
+
     logs_dir.mkdir(parents=True, exist_ok=True)
     latest = logs_dir / name
-    tmp = logs_dir / f".{name}.{os.getpid()}.tmp"
-    try:
+    with atomic(latest) as tmp:
         shutil.copyfile(trace_path, tmp)
-        os.replace(tmp, latest)
-    except OSError:
-        tmp.unlink(missing_ok=True)
-        raise
     return latest
 
 

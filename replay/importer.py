@@ -103,14 +103,13 @@ def import_trace(path: Path, args: argparse.Namespace) -> int:
     out.send_blueprint(layout, make_active=True, make_default=True)
     log_trace(rec, out, prefix)
     out.flush()
-    from ink.output import write_fd
+    from ink.output import disk_full, write_fd
 
     try:
         sys.stdout.flush()
         write_fd(sys.stdout.fileno(), memory.drain_as_bytes())
     except OSError as exc:  # a stream cannot be taken back: what reached it is said to be cut short
-        full = exc.errno == 28 or "No space left" in str(exc)
-        print(f"rerun-importer-ink: {'disk full' if full else exc.strerror or exc} writing the recording to the "
+        print(f"rerun-importer-ink: {'disk full' if disk_full(exc) else exc.strerror or exc} writing the recording to the "
               "standard output: what reached it is cut short; free some space (or write elsewhere) and run it again",
               file=sys.stderr)
         return 1

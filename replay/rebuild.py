@@ -132,7 +132,9 @@ def load(path: str | Path) -> Recorded:
     (one line, the reader's own cause) for one that is damaged where it matters, malformed, or whose
     config names code the user did not (:func:`recorded_config`)."""
     trace = read_trace(path)
-    damaged = trace.metadata_damaged or dict(trace.metadata.get("repaired") or {}).get("metadata_damaged", "")
+    from replay.repair import REPAIRED_META
+
+    damaged = trace.metadata_damaged or dict(trace.metadata.get(REPAIRED_META) or {}).get("metadata_damaged", "")
     if damaged:
         raise TraceError(f"{path} is corrupt: {damaged}")
     check_trace(trace)
@@ -179,7 +181,7 @@ def locate_model(path: Path, config: DictConfig, recorded: dict[str, str]) -> li
     else the first of the recorded resolved path, the trace's directory and the working directory
     that holds a file of that name with the recorded SHA-256 (``config`` is changed to it, and the
     line saying so returned). Nothing is changed when the recording names no file or hash."""
-    import hashlib
+    from ink.record import sha256
 
     sha = recorded.get("sha256")
     low = config.get("lowlevel") if isinstance(config.get("lowlevel"), DictConfig) else None
@@ -194,7 +196,7 @@ def locate_model(path: Path, config: DictConfig, recorded: dict[str, str]) -> li
         name = Path(given).name
         for where in (Path(recorded.get("checkpoint", "")), path.parent / given, path.parent / name, Path.cwd() / name):
             try:
-                same = where.is_file() and hashlib.sha256(where.read_bytes()).hexdigest() == sha
+                same = where.is_file() and sha256(where) == sha
             except OSError:
                 same = False
             if same:
@@ -211,7 +213,7 @@ def recorded_config(path: str | Path, metadata: dict[str, dict[str, str]]) -> tu
     data = literal_config(metadata["config"]["yaml"], str(path))
     for group in ("planner", "env", "lowlevel"):
         name = data.get(group, {}).get("name") if isinstance(data.get(group), dict) else None
-        if group == "planner" and not isinstance(name, str) or name is not None and not isinstance(name, str):
+        if (name is not None or group == "planner") and not isinstance(name, str):
             raise TraceError(f"{path}: its recorded config's {group}.name is {name!r}, not a name")
         if name and is_path(name) and not allowed(name):
             raise TraceError(f"{path}: {refused_line(name, group)}")

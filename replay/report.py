@@ -7,7 +7,6 @@ against the recorded planner with 95% bootstrap intervals, every first divergenc
 from __future__ import annotations
 
 import json
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -346,13 +345,9 @@ def plot(rows: list[Row], path: str) -> None:
     fig.suptitle("replay compare: grey recorded, orange closed loop, blue open loop; bars: 95% intervals; dashed: C*",
                  fontsize=9)
     fig.tight_layout()
-    from ink.output import atomic
+    from ink.output import save_figure
 
-    try:
-        with atomic(path) as tmp:
-            fig.savefig(tmp, dpi=110, format=Path(path).suffix.lstrip(".") or "png")
-    finally:
-        plt.close(fig)
+    save_figure(fig, path)
 
 
 __all__ = ["aggregate", "grouped", "candidate", "divergence_lines", "format_paired", "is_baseline", "open_loop_gaps",

@@ -4,29 +4,27 @@ from __future__ import annotations
 
 import argparse
 import os
-from typing import NoReturn
+from typing import Callable, NoReturn
 
 
-def at_least_one(text: str) -> int:
-    """An argparse type: an integer >= 1 (a bench of zero seeds or pairs runs nothing)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1 (nothing would run), got {value}")
-    return value
+def _at_least(low: int, why: str = "") -> Callable[[str], int]:
+    """An argparse type: an integer >= ``low`` (``why``: what a smaller one would mean)."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {low}, got {text!r}") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"must be >= {low}{why}, got {value}")
+        return value
+
+    return parse
 
 
-def at_least_zero(text: str) -> int:
-    """An argparse type: an integer >= 0 (a count that may be none, never negative)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
-    return value
+#: an integer >= 1 (a bench of zero seeds or pairs runs nothing)
+at_least_one = _at_least(1, " (nothing would run)")
+#: an integer >= 0 (a count that may be none, never negative)
+at_least_zero = _at_least(0)
 
 
 def seconds(text: str) -> float:

@@ -399,13 +399,9 @@ def plot(rows: list[dict[str, Any]], path: str) -> None:
     bar.set_ylabel("samples to the first goal, from scratch")
     bar.legend(fontsize=8)
     fig.tight_layout()
-    from ink.output import atomic
+    from ink.output import save_figure
 
-    try:
-        with atomic(path) as tmp:
-            fig.savefig(tmp, dpi=110, format=Path(path).suffix.lstrip(".") or "png")
-    finally:
-        plt.close(fig)
+    save_figure(fig, path)
 
 
 def main(args: argparse.Namespace) -> list[dict[str, Any]]:

@@ -107,10 +107,12 @@ def _plain(name: str, fld: str, value: Any, kind: str) -> Any:
     except PlannerError:
         raise
     except (TypeError, ValueError):
-        raise PlannerError(f"planner {name} returned Decision.{fld}={value!r}: expected "
-                           f"{ {'cell': 'a cell (x, y) of integers', 'cells': 'a list of cells (x, y)', 'int': 'an integer', 'float': 'a number', 'point': 'a point (x, y)'}.get(kind, 'a string') }") from None
+        raise PlannerError(f"planner {name} returned Decision.{fld}={value!r}: expected {KIND_WORDS[kind]}") from None
 
 
+#: what a value of each kind is, for the error that names a wrong one
+KIND_WORDS = {"cell": "a cell (x, y) of integers", "cells": "a list of cells (x, y)", "int": "an integer",
+              "float": "a number", "point": "a point (x, y)", "str": "a string"}
 #: each Decision field's kind, for :func:`check_decision`
 DECISION_FIELDS = {"subgoal": "cell", "belief_size": "int", "expected_cost": "float", "work": "int", "path": "cells",
                    "strategy": "str", "crossed": "cells", "target": "point"}
