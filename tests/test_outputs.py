@@ -14,6 +14,7 @@ import pytest
 
 from ink.loop.outcome import EXIT_TRACE
 from ink.output import OutputError, atomic, write_text
+from tests.test_trust import _tmpfs
 
 ROOT = Path(__file__).resolve().parent.parent
 GOLDEN = ROOT / "tests" / "data" / "golden"
@@ -36,12 +37,6 @@ def test_atomic_renames_whole_and_leaves_nothing_when_the_block_fails(tmp_path):
 def test_a_failed_write_is_an_output_error_naming_the_file(tmp_path):
     with pytest.raises(OutputError, match=r"cannot write .*missing.*rows.json"):
         write_text(tmp_path / "missing" / "rows.json", "x")
-
-
-def _tmpfs(path: Path, size: str) -> bool:
-    path.mkdir()
-    return subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(path)],
-                          capture_output=True).returncode == 0
 
 
 @pytest.fixture
