@@ -52,6 +52,7 @@ from omegaconf import DictConfig
 
 from ink.compose import (SWEEP_FLAGS, USER_ERRORS, config_error, flags_first, launcher_error, logs_dir_of,
                          override_value, pinned_sweep_dir, split_args, user_error)
+from ink import sweep
 from ink.loop import outcome as O
 from ink.planners.base import PlannerError
 from ink.record import held_up_to, logs_dir_problem, publish, record, summary
@@ -75,6 +76,9 @@ def discard_run_dir(out_dir: Path, trace_path: Path) -> None:
 #: Hydra's launchers that print the sweep directory themselves ("sweep output dir : DIR"); for the
 #: others (the basic one, submitit) ink.run prints it
 ANNOUNCING_LAUNCHERS = ("joblib", "ray")
+#: Hydra's launchers whose jobs run in worker processes on this machine (a watcher ends them if the
+#: parent is killed, :mod:`ink.sweep`)
+WORKER_LAUNCHERS = ("joblib", "ray")
 
 _STARTED = False  # a job began: an interrupt from here on is after Hydra composed the run's config
 
@@ -163,14 +167,23 @@ def _main(cfg: DictConfig) -> None:
         return
     hc = HydraConfig.get()
     name = hc.job.override_dirname or "defaults"
-    try:  # a sweep goes on past a failed job
-        code = job(cfg)
-    except Exception as exc:  # a bug in one job: reported, recorded in its trace, the sweep goes on
-        print(f"job {name}: {type(exc).__name__}: {exc}", file=sys.stderr)
-        code = O.EXIT_ERROR
+    job_dir = Path(hc.runtime.output_dir)
+    # marked running before it looks for the parent's stop: the parent writes the stop, then signals
+    # the jobs marked, so a job is either signalled or sees the stop (noted, not raised, until job())
+    with O.deferred_interrupts(), sweep.running(job_dir):
+        signum = O.pending() or sweep.stopped_by(Path(hc.sweep.dir))
+        if signum:  # the sweep was stopped before this job began: it does not run (the parent says so once)
+            sweep.record_end(job_dir, sweep.JobEnd(name, O.signal_exit(signum), None, ran=False))
+            return
+        try:  # a sweep goes on past a failed job
+            code = job(cfg)
+        except Exception as exc:  # a bug in one job: reported, recorded in its trace, the sweep goes on
+            print(f"job {name}: {type(exc).__name__}: {exc}", file=sys.stderr)
+            code = O.EXIT_ERROR
     # every launcher (local, joblib, Ray, Slurm) leaves this beside the job's trace; the sweep's
     # summary reads them back
-    (Path(hc.runtime.output_dir) / "exit.json").write_text(json.dumps({"job": name, "exit": code}))
+    trace = job_dir / str(cfg.trace_name)
+    sweep.record_end(job_dir, sweep.JobEnd(name, code, str(trace) if trace.exists() else None))
 
 
 def main() -> None:
@@ -200,9 +213,9 @@ def _cli() -> None:
     register()  # the schemas and the planner plug-ins, before Hydra composes (its --help too)
     args = flags_first(sys.argv[1:])
     problem = config_error(args)
-    sweep = bool(set(SWEEP_FLAGS) & set(args))
+    is_sweep = bool(set(SWEEP_FLAGS) & set(args))
     overrides = split_args(args)[1]
-    if not problem and sweep:
+    if not problem and is_sweep:
         problem = launcher_error(overrides)
     if not problem:
         problem = logs_dir_problem(logs_dir_of(overrides))
@@ -214,13 +227,38 @@ def _cli() -> None:
         print(f"error: {problem}\n(`python -m ink.run --help` lists the config groups and keys)", file=sys.stderr)
         sys.exit(O.EXIT_USAGE)
     sweep_dir = None
-    if sweep:  # one directory for every job, whichever process or machine runs it
+    if is_sweep:  # one directory for every job, whichever process or machine runs it
         sweep_dir = Path(pinned_sweep_dir(overrides))
         args = [a for a in args if not a.startswith("hydra.sweep.dir=")] + [f"hydra.sweep.dir={override_value(str(sweep_dir))}"]
         launcher = next((o.split("=", 1)[1] for o in reversed(overrides) if o.lstrip("+").startswith("hydra/launcher=")), "basic")
         if launcher not in ANNOUNCING_LAUNCHERS:  # the directory, once, whichever launcher runs the jobs
             print(f"sweep output dir : {sweep_dir}", flush=True)
     sys.argv[1:] = args
+    if sweep_dir is None:
+        _hydra_main()
+        return
+    # a signal to a sweep's parent stops the sweep: no job starts after it, the running ones get it
+    sweep.clear(sweep_dir)  # a stop left by an earlier sweep into the same directory
+    watcher = sweep.watch() if launcher in WORKER_LAUNCHERS else None  # ends the workers if this process is killed
+    if launcher == "ray":
+        sweep.keep_handlers_through_ray()
+    try:
+        with O.deferred_interrupts(then=lambda signum: sweep.stop(sweep_dir, signum)):
+            _hydra_main()
+    finally:
+        if watcher is not None:
+            sweep.release(watcher)
+    signum = O.pending()
+    if signum:
+        print(sweep.summary(sweep_dir, signum), file=sys.stderr)
+        sys.exit(O.signal_exit(signum))
+    failed = sweep.failures(sweep_dir)
+    if failed:
+        print(f"sweep {sweep_dir}: {len(failed)} job(s) did not reach every goal: {', '.join(failed)}", file=sys.stderr)
+        sys.exit(O.EXIT_ERROR)
+
+
+def _hydra_main() -> None:
     try:
         _main()
     except SystemExit as exc:
@@ -228,27 +266,6 @@ def _cli() -> None:
             O.raise_pending()  # Hydra's composition, cut short by a signal, said it failed
             sys.exit(O.EXIT_USAGE)
         raise
-    if sweep_dir is not None:
-        failed = sweep_failures(sweep_dir)
-        if failed:
-            print(f"sweep {sweep_dir}: {len(failed)} job(s) did not reach every goal: {', '.join(failed)}", file=sys.stderr)
-            sys.exit(O.EXIT_ERROR)
-
-
-def sweep_failures(sweep_dir: Path) -> list[str]:
-    """The jobs of the sweep in ``sweep_dir`` that exited non-zero (from their ``exit.json``), and
-    those that left a job directory without one (a worker that died)."""
-    out = []
-    for d in sorted((p for p in sweep_dir.iterdir() if p.is_dir() and p.name != ".hydra"), key=lambda p: p.name):
-        f = d / "exit.json"
-        if f.is_file():
-            job = json.loads(f.read_text())
-            if job["exit"]:
-                out.append(f"{job['job']} (exit {job['exit']})")
-        elif any(d.iterdir()):
-            out.append(f"{d.name} (no exit.json: the job's process died)")
-    return out
-
 
 if __name__ == "__main__":
     main()

@@ -73,21 +73,28 @@ def _interrupts_handled_by(handler: Callable[[int, object], None]) -> Iterator[N
             signal.signal(s, handler_before)
 
 
-def _note(signum: int, _frame: object) -> None:
-    _pending.append(int(signum))
-
-
-def deferred_interrupts() -> AbstractContextManager[None]:
+def deferred_interrupts(then: Callable[[int], object] | None = None) -> AbstractContextManager[None]:
     """Ctrl-C and SIGTERM are noted, not raised, inside this block (a file being set up is not left
     half-made; Hydra and OmegaConf, composing a config, are not cut off mid-way: an exception raised
-    there can come out as another, a config error); the next :func:`raise_pending` raises them."""
-    return _interrupts_handled_by(_note)
+    there can come out as another, a config error); the next :func:`raise_pending` raises them.
+    ``then(signum)``, if given, runs after each is noted (a sweep's parent stops its jobs)."""
+    def note(signum: int, _frame: object) -> None:
+        _pending.append(int(signum))
+        if then is not None:
+            then(signum)
+
+    return _interrupts_handled_by(note)
 
 
 def raising_interrupts() -> AbstractContextManager[None]:
     """Ctrl-C and SIGTERM raise :class:`Interrupted` where the run is, inside this block (the run
     itself: its loop records the goal as ``interrupted``)."""
     return _interrupts_handled_by(on_signal)
+
+
+def pending() -> int | None:
+    """The first signal noted in this process (None: none came)."""
+    return _pending[0] if _pending else None
 
 
 def raise_pending() -> None:
