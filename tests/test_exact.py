@@ -119,6 +119,21 @@ needs_c = pytest.mark.skipif(not compiled_available(), reason="the compiled exac
 
 
 @needs_c
+def test_the_compiled_search_stops_within_a_few_thousand_nodes_past_its_time_budget():
+    """A 1 ms budget on the 10x10 hv set (a 15k-node solve): the clock is read every 2^10 nodes,
+    so the search stops at its first reading (it was read every 2^20, never within this solve)."""
+    belief, goal = hv((10, 10))
+    assert ExactSolver(belief, goal).value((0, 0)) > 0  # unbudgeted, it solves
+    timed = ExactSolver(belief, goal, seconds_budget=0.001)
+    with pytest.raises(BudgetExceeded, match="budget of 0.001 s"):
+        timed.value((0, 0))
+    assert timed.backend == "c" and timed.nodes <= 4096
+    seen: list[int] = []  # progress is still every 2^20 nodes: none in a 15k-node solve
+    ExactSolver(belief, goal, progress=lambda nodes, _entries: seen.append(nodes)).value((0, 0))
+    assert seen == []
+
+
+@needs_c
 @pytest.mark.parametrize("n", [4, 5, 6, 7])
 def test_compiled_search_matches_python_on_hv(n):
     belief, goal = hv((n, n))

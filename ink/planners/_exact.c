@@ -49,7 +49,7 @@ typedef struct {
     entry_t *table;
     size_t cap, used;
     long long nodes, budget;
-    PyObject *progress;     /* called every 2^20 nodes with (nodes, memo entries), or NULL */
+    PyObject *progress;     /* called every 2^10 nodes with (nodes, memo entries), or NULL */
     int failed;             /* 1: node budget exceeded, 2: a Python exception (e.g. Ctrl-C) */
     int plain;              /* 1: no thresholds (children solved exactly, as the Python search does): for measuring */
     int16_t *gworlds;       /* gworlds[g * gmax + i]: the i-th world of group g */
@@ -379,7 +379,7 @@ static double solve(Solver *s, int v, const set_t *a, double cap) {
     if (e && (e->exact || e->value >= cap - EPS)) return e->value;
     s->nodes++;
     if (s->nodes > s->budget) { s->failed = 1; return INFINITY; }
-    if ((s->nodes & ((1 << 20) - 1)) == 0) {
+    if ((s->nodes & ((1 << 10) - 1)) == 0) {  /* a seconds_budget of 1 ms is checked within it */
         if (PyErr_CheckSignals() < 0) { s->failed = 2; return INFINITY; }
         if (s->progress) {
             PyObject *r = PyObject_CallFunction(s->progress, "Ln", s->nodes, (Py_ssize_t)s->used);

@@ -113,11 +113,15 @@ def compiled_available() -> bool:
     return compiled("_exact") is not None
 
 
+PROGRESS_EVERY = 1 << 20  # nodes between two progress calls of the compiled search
+
+
 class ExactSolver:
     """Optimal expected cost and policy over a belief set, for one goal.
 
     ``backend``: ``"auto"`` (the compiled search where it is built and fits, else Python),
-    ``"c"`` or ``"python"``. ``progress(nodes, entries)`` is called every 2^20 nodes (compiled only).
+    ``"c"`` or ``"python"``. ``progress(nodes, entries)`` is called every 2^20 nodes (compiled only; its clock, for
+    ``seconds_budget``, is read every 2^10).
     ``symmetry``, ``thresholds`` and ``group_values`` switch the compiled search's additions off,
     for measuring them."""
 
@@ -200,8 +204,8 @@ class ExactSolver:
         return float(base + bumps / mass)
 
     def _tick(self, nodes: int, entries: int) -> None:
-        """Every so many nodes (2^10 in Python, 2^20 compiled): progress, and the time budget."""
-        if self.progress is not None:
+        """Every 2^10 nodes: the time budget, and every 2^20 (compiled) the progress."""
+        if self.progress is not None and (self._c is None or nodes % PROGRESS_EVERY == 0):
             self.progress(nodes, entries)
         if self._deadline is not None and time.monotonic() > self._deadline:
             raise BudgetExceeded(f"exact search exceeded its budget of {self.seconds_budget:g} s ({nodes} nodes) on a "
