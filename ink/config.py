@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import functools
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar, Optional, Sequence, Union
 
@@ -235,11 +235,13 @@ class GridEnvConf:
 
 @dataclass
 class ExecutorConf:
-    """How long a continuous low level may try one subgoal (the env's time scale)."""
+    """How long a continuous low level may try one subgoal (the env's time scale; the defaults here
+    and in the env schemas below are the point env's, ``conf/env/pointenv.yaml``, so that an env
+    plug-in's schema only names what differs)."""
 
-    budget: int = MISSING
-    stall_steps: int = MISSING
-    min_progress: float = MISSING  # cells: nearer the subgoal than the best so far by less is no progress
+    budget: int = 200
+    stall_steps: int = 30
+    min_progress: float = 0.02  # cells: nearer the subgoal than the best so far by less is no progress
     handover: float = 0.0  # cells: a subgoal on the way (not the goal) counts as reached this near its centre,
     #                        and the next is handed over without stopping; 0: at lowlevel.radius, as the goal
 
@@ -253,8 +255,10 @@ class ExecutorConf:
 
 @dataclass
 class ScriptedGains:
-    gain: float = MISSING
-    damping: float = MISSING
+    """``lowlevel=scripted``'s straight line on this env: action = gain (target - position) - damping velocity."""
+
+    gain: float = 1.0
+    damping: float = 0.0
 
 
 @dataclass
@@ -262,11 +266,11 @@ class MazeEnvConf:
     """A continuous maze (point env, PointMaze, AntMaze) on a layout."""
 
     name: str = MISSING
-    layout: str = MISSING
-    resolution: int = MISSING
-    start: Optional[list[int]] = MISSING
-    goal: Optional[list[int]] = MISSING
-    executor: ExecutorConf = MISSING
+    layout: str = "four_rooms"
+    resolution: int = 1
+    start: Optional[list[int]] = None
+    goal: Optional[list[int]] = None
+    executor: ExecutorConf = field(default_factory=ExecutorConf)
     scripted: Optional[ScriptedGains] = None  # point envs: what a straight-line controller needs
     subgoals: str = "cell"  # the path planners' default planner.subgoals on this env (their configs read it)
 
@@ -279,9 +283,14 @@ class MazeEnvConf:
 
 @dataclass
 class PointEnvConf(MazeEnvConf):
-    resize: int = MISSING
-    noise: float = MISSING
-    substeps: int = MISSING  # integration substeps of a step (walls checked at each)
+    """The point env (``ink.envs.pointenv.PointEnv``); its body can be driven by ``lowlevel=scripted``."""
+
+    executor: ExecutorConf = field(default_factory=lambda: ExecutorConf(handover=0.45))
+    scripted: Optional[ScriptedGains] = field(default_factory=ScriptedGains)
+    subgoals: str = "polyline"  # it drives to a point a few cells off (executor.handover)
+    resize: int = 2
+    noise: float = 0.1
+    substeps: int = 10  # integration substeps of a step (walls checked at each)
 
     def __post_init__(self) -> None:
         super().__post_init__()

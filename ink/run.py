@@ -224,7 +224,7 @@ def _cli() -> None:
             sys.exit(O.EXIT_TRACE if "disk full" in problem else O.EXIT_USAGE)
     O.raise_pending()  # Ctrl-C while the overrides were checked: before Hydra makes a run directory
     if problem:
-        print(f"error: {problem}\n(`python -m ink.run --help` lists the config groups and keys)", file=sys.stderr)
+        print(f"error: {problem}\n(no trace written; `python -m ink.run --help` lists the config groups and keys)", file=sys.stderr)
         sys.exit(O.EXIT_USAGE)
     sweep_dir = None
     if is_sweep:  # one directory for every job, whichever process or machine runs it

@@ -50,6 +50,16 @@ def test_an_option_accepted_without_a_word_is_refused(overrides, needle, tmp_pat
     assert not list(tmp_path.rglob("*.mcap"))
 
 
+def test_an_option_error_of_a_plug_in_ends_as_a_built_in_ones_does(tmp_path):
+    pytest.importorskip("ink_lrta")
+    for overrides, needle in ((["planner=lrta", "planner.weight=3"], "planner.weight: must be in (0, 1]"),
+                              (["planner=bwts", "planner.c_e=-5"], "planner.c_e: ")):
+        res = cli("ink.run", *overrides, f"logs_dir={tmp_path}")
+        first, last = res.stderr.strip().splitlines()
+        assert res.returncode == 2 and needle in first and last.startswith("(no trace written; "), res.stderr
+    assert not tmp_path.exists() or not list(tmp_path.rglob("*.mcap"))
+
+
 def test_inkbwts_default_offsets_still_run_on_a_map_smaller_than_the_largest(tmp_path):
     res = cli("ink.run", "planner=bwts", "env.world=empty", "env.shape=[5,5]", "env.goal=[4,4]", f"logs_dir={tmp_path}")
     assert res.returncode == 0, res.stderr

@@ -270,34 +270,15 @@ def test_a_module_path_planner_and_a_users_config_dir(tmp_path):
                  "planner.tie: 'ABCD' is not a tie order")
 
 
-GHOST_LOWLEVEL = '''
-from dataclasses import dataclass
-import numpy as np
-from ink.config import ConfigError
-from ink.plugins import LowLevelPlugin
+def docs_block(marker: str, lang: str = "python") -> str:
+    """The first ```lang block after ``<!-- tested: MARKER`` in docs/extending.md: the docs' own text."""
+    text = (ROOT / "docs" / "extending.md").read_text()
+    after = text[text.index(f"<!-- tested: {marker}"):]
+    start = after.index(f"```{lang}\n") + len(lang) + 4
+    return after[start:after.index("```", start)]
 
-@dataclass
-class PushConf:
-    name: str = "push"
-    radius: float = 0.25
-    reach: float = 1.0
-    gain: float = 2.0
-    def __post_init__(self):
-        if self.gain <= 0:
-            raise ConfigError(f"lowlevel.gain: must be > 0, got {self.gain}")
 
-class Push:
-    """Straight at the target, no damping."""
-    name = "push"
-    def __init__(self, gain, reach):
-        self.gain, self.trained_reach = gain, reach
-    def start(self, obs, target):
-        pass
-    def act(self, obs, target):
-        return np.clip(self.gain * (np.asarray(target) - np.asarray(obs[:2])), -1, 1)
-
-PLUGIN = LowLevelPlugin("push", PushConf, lambda conf, task: (Push(conf.gain, conf.reach), None))
-'''
+GHOST_LOWLEVEL = docs_block("push_lowlevel.py")
 
 
 def test_a_plug_in_low_level_drives_a_run_and_its_trace_names_its_distribution(tmp_path):
@@ -320,35 +301,17 @@ def test_a_plug_in_low_level_drives_a_run_and_its_trace_names_its_distribution(t
              "lowlevel=push comes from the distribution ink-push 1.2, which is not installed: pip install ink-push")
 
 
-GHOST_ENV = '''
-from dataclasses import dataclass, field
-from typing import Optional
-from ink.config import ExecutorConf, PointEnvConf, ScriptedGains
-from ink.envs.pointenv import PointEnv
-from ink.plugins import EnvPlugin
-
-@dataclass
-class CalmConf(PointEnvConf):
-    name: str = "calm"
-    layout: str = "four_rooms"
-    resolution: int = 1
-    start: Optional[list[int]] = None
-    goal: Optional[list[int]] = None
-    executor: ExecutorConf = field(default_factory=lambda: ExecutorConf(200, 30, 0.02))
-    scripted: Optional[ScriptedGains] = field(default_factory=lambda: ScriptedGains(1.0, 0.0))
-    resize: int = 3
-    noise: float = 0.0
-    substeps: int = 10
-
-PLUGIN = EnvPlugin("calm", CalmConf, lambda ec, layout: PointEnv(layout, ec.resize, ec.noise, ec.substeps,
-                                                                 resolution=ec.resolution), "a noiseless, larger point env")
-'''
+GHOST_ENV = docs_block("calm_env.py")
 
 
 def test_a_plug_in_env_runs_reproduces_and_its_trace_names_its_distribution(tmp_path):
+    toml = docs_block("calm_env.py", "toml")
+    assert 'calm = "calm_env:PLUGIN"' in toml  # the entry point distribution() writes
     d = distribution(tmp_path / "site", "ink-calm", "0.1", "calm_env", GHOST_ENV, "ink.envs", "calm")
     logs = tmp_path / "logs"
-    res = cli("ink.run", "env=calm", "lowlevel=scripted", "env.layout=medium", f"logs_dir={logs}", pythonpath=d)
+    after = (ROOT / "docs" / "extending.md").read_text().split("<!-- tested: calm_env.py", 1)[1]
+    command = next(ln for ln in after.splitlines() if ln.startswith("python -m ink.run "))[len("python -m "):].split()
+    res = cli(*command, f"logs_dir={logs}", pythonpath=d)
     assert res.returncode == 0 and "dstar on calm" in res.stdout, res.stderr
     from ink.trace import read_trace
 
@@ -358,3 +321,17 @@ def test_a_plug_in_env_runs_reproduces_and_its_trace_names_its_distribution(tmp_
     assert res.returncode == 0 and "identical" in res.stdout, res.stdout + res.stderr
     one_line(cli("replay", "reproduce", str(logs / "run.mcap")), 2,
              "env=calm comes from the distribution ink-calm 0.1, which is not installed: pip install ink-calm")
+
+
+def test_the_env_schemas_defaults_are_the_point_envs_own_values():
+    """An env plug-in inherits a working env from PointEnvConf's defaults (docs/extending.md): they
+    are the values of conf/env/pointenv.yaml, which the built-in point env runs with."""
+    from dataclasses import asdict
+
+    import yaml
+
+    from ink.config import PointEnvConf
+
+    values = yaml.safe_load((ROOT / "conf" / "env" / "pointenv.yaml").read_text())
+    values.pop("defaults")
+    assert asdict(PointEnvConf(name="pointenv")) == values
