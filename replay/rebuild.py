@@ -280,8 +280,8 @@ def make_planner_for(rec: Recorded, name: str, overrides: list[str], start: Cell
     buffer's states) cannot decide on a recorded map: a clear :class:`ConfigError`."""
     from ink.config import ConfigError
 
-    if name == rec.planner_name:
-        check_plugin(rec)
+    if name == rec.planner_name:  # (re-planning on the map needs the planner, not the run's env or low level)
+        _require(rec, "planner")
     found = find_planner(name)
     if found.plugin.build is None:
         raise ConfigError(f"planner={name} does not plan on the knowledge map, so it cannot re-plan a recorded run; "
@@ -373,15 +373,24 @@ def check_lowlevel(rec: Recorded) -> None:
 def recorded_reach(rec: Recorded) -> float:
     """The run's low level's reach in knowledge cells (``planner.subgoals=line_of_sight``): 1 on
     the grid; the scripted and SB3 controllers' ``lowlevel.reach``; a policy's trained distance (its
-    checkpoint's metadata, the one the trace names when it still exists)."""
+    checkpoint's metadata, the one the trace names when it still exists). A low level no longer
+    installed here: its recorded ``lowlevel.reach`` (a number in the trace: no code of its runs)."""
     import json
+    import math
 
+    from ink.config import ConfigError
     from ink.lowlevel.policy import checkpoint_path, trained_reach
     from ink.planners.subgoals import reach_in_cells
 
     if rec.world.env == "grid":
         return 1.0
-    check_lowlevel(rec)
+    try:
+        check_lowlevel(rec)
+    except ConfigError:
+        reach = rec.config.lowlevel.get("reach")
+        if isinstance(reach, (int, float)) and not isinstance(reach, bool) and 0 < reach < math.inf:
+            return reach_in_cells(float(reach), int(rec.world.resolution))
+        raise
     # the recorded settings, with this InK's defaults for newer keys (the planner's plug-in is not needed)
     base = defaults(f"env={rec.config.env.name}", f"lowlevel={rec.config.lowlevel.name}")
     low = validate(OmegaConf.merge(base.lowlevel, rec.config.lowlevel))

@@ -299,6 +299,13 @@ def test_a_plug_in_low_level_drives_a_run_and_its_trace_names_its_distribution(t
     assert res.returncode == 0 and "identical" in res.stdout, res.stdout + res.stderr
     one_line(cli("replay", "reproduce", str(logs / "run.mcap")), 2,
              "lowlevel=push comes from the distribution ink-push 1.2, which is not installed: pip install ink-push")
+    # uninstalled, its run still re-plans on the map (neither mode needs the low level) ...
+    res = cli("replay", "compare", str(logs / "run.mcap"), "--planners", "dstar", "astar")
+    assert res.returncode == 0 and "FAILED" not in res.stdout, res.stdout + res.stderr
+    assert len([ln for ln in res.stdout.splitlines() if "_loop " in ln]) == 4
+    # ... and only the re-run with the real low level asks for it
+    res = cli("replay", "compare", str(logs / "run.mcap"), "--planners", "dstar", "--lowlevel")
+    assert "closed_loop FAILED" in res.stdout and "pip install ink-push" in res.stdout, res.stdout
 
 
 GHOST_ENV = docs_block("calm_env.py")
