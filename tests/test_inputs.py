@@ -42,6 +42,7 @@ def test_a_logs_directory_counts_each_run_once_not_its_latest_copy_again(tmp_pat
     (["planner=bwts", "planner.sparse_beyond=-3"], "planner.sparse_beyond: "),
     (["planner=bwts", "planner.c_e=inf"], "planner.c_e: the LCB exploration constant must be > 0 and finite"),
     (["planner=bwts", "planner.offsets=[1000]"], "planner.offsets: [1000] on a 10 x 10 map"),
+    (["planner=bwts", "planner.margin=1000"], "planner.margin: 1000 cells on a 10 x 10 map: give at most 10"),
     (["env=pointenv", "env.noise=1e9"], "env.noise: the action noise std must be in [0, 1]"),
 ])
 def test_an_option_accepted_without_a_word_is_refused(overrides, needle, tmp_path):

@@ -36,6 +36,9 @@ def _bwts(conf: C.BWTSConf, task: Task) -> Planner:
     if conf.belief is None and min(conf.offsets) >= side:  # InK-BWTS's generated walls: none that far fits the map
         raise C.ConfigError(f"planner.offsets: {list(conf.offsets)} on a {task.shape[1]} x {task.shape[0]} map: give at "
                             f"least one wall offset < {side} cells (no wall that far from the path fits, so no belief set)")
+    if conf.belief is None and conf.margin > side:  # the box is clamped to the map: a margin past its side says nothing more
+        raise C.ConfigError(f"planner.margin: {conf.margin} cells on a {task.shape[1]} x {task.shape[0]} map: give at most "
+                            f"{side} (a margin of {side} already boxes the whole map)")
     from ink.planners import bwts_planners as B
 
     if task.env != "grid" and conf.belief in LINE_WALL_PRIORS:
