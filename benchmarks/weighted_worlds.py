@@ -82,7 +82,7 @@ def run(args: argparse.Namespace) -> list[dict]:
     for family in args.families:
         belief = named_belief(family, start=START, goal=GOAL)
         for skew in args.skews:
-            probs = belief.with_weights(weighting(skew, belief.labels)).probabilities
+            probs = belief.with_weights(weighting(skew, belief.labels, belief.shape)).probabilities
             rng = np.random.default_rng(args.seed)
             draws = rng.choice(len(belief), size=args.draws, p=probs)
             seeds_of_draw = np.arange(args.draws) % args.seeds

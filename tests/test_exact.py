@@ -176,6 +176,21 @@ def test_compiled_search_matches_value_iteration_on_random_sets(seed):
 
 
 @needs_c
+def test_the_transpose_symmetry_is_not_used_where_weights_break_it_world_by_world():
+    """prefer:h:4 on 5x5 W_hv: each h world weighs 4 and its transpose, a v world, 1. The multiset of
+    weights is the same under the transpose (as many h worlds as v), the weighting world by world is
+    not, so C*_w(v, S) = C*_w(v^T, S^T) does not hold and the symmetry must not be used."""
+    from ink.core.weighting import weighting
+
+    belief, goal = hv((5, 5))
+    weighted = belief.with_weights(weighting("prefer:h:4", belief.labels, belief.shape))
+    python = ExactSolver(weighted, goal, backend="python").value((0, 0))  # no symmetry at all
+    for symmetry in (True, False):
+        assert ExactSolver(weighted, goal, backend="c", symmetry=symmetry).value((0, 0)) == pytest.approx(python, abs=1e-9)
+    assert python == pytest.approx(10.773, abs=1e-3)  # the issue's figure (12.317 with the symmetry misused)
+
+
+@needs_c
 def test_compiled_additions_do_not_change_the_optimum():
     belief, goal = hv((6, 6))
     values = {(s, t, g): ExactSolver(belief, goal, backend="c", symmetry=s, thresholds=t, group_values=g).value((0, 0))

@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from ink.core.belief import BeliefSet, world_weights
+from ink.core.belief import BeliefSet, one_wall_worlds, world_weights
 from ink.core.search import UNREACHABLE, distance_fields
 from ink.core.weighting import WeightingError, weighting
 from ink.envs.layouts import LayoutError
@@ -152,18 +152,39 @@ def test_a_prior_file_weighs_its_worlds_by_weight_lines(tmp_path):
 
 def test_the_weighting_rules_give_their_documented_weights():
     labels = ["h:1:0", "h:1:3", "h:1:9", "v:4:0", "v:4:4", "known", "LARGE_MAZE", "LARGE_MAZE flipped lr", "U_MAZE"]
-    # per line, from F at index 0 to 1 at the line's last opening; other worlds 1
-    assert np.allclose(weighting("doors_low:4", labels), [4, 3, 1, 4, 1, 1, 1, 1, 1])
-    assert np.allclose(weighting("doors_high:4", labels), [1, 2, 4, 1, 4, 1, 1, 1, 1])
-    assert np.allclose(weighting("prefer:LARGE:5", labels), [1, 1, 1, 1, 1, 1, 5, 5, 1])
-    assert np.allclose(weighting("standard:2", labels)[6:], [2, 1, 2])
-    assert np.allclose(weighting("uniform", labels), 1)
+    # per line, from F at index 0 to 1 at the line's end on the grid (index 9 on 10 x 10); other worlds 1
+    # (v:4:4 is 1 + 3 x 5/9 although no opening past 4 is in the set: the weight is the world's own)
+    assert np.allclose(weighting("doors_low:4", labels, (10, 10)), [4, 3, 1, 4, 1 + 3 * 5 / 9, 1, 1, 1, 1])
+    assert np.allclose(weighting("doors_high:4", labels, (10, 10)), [1, 2, 4, 1, 1 + 3 * 4 / 9, 1, 1, 1, 1])
+    # a v line runs along the rows: on 10 rows x 5 columns opening 4 is 4/9 along it, an h line's 4 its end
+    assert np.allclose(weighting("doors_high:4", ["v:2:4", "h:2:4"], (10, 5)), [1 + 3 * 4 / 9, 4])
+    assert np.allclose(weighting("prefer:LARGE:5", labels, (10, 10)), [1, 1, 1, 1, 1, 1, 5, 5, 1])
+    assert np.allclose(weighting("standard:2", labels, (10, 10))[6:], [2, 1, 2])
+    assert np.allclose(weighting("uniform", labels, (10, 10)), 1)
     for bad, message in (("doors_low", "the factor '' is not a number"), ("doors_low:-2", "must be a finite number > 0"),
+                         ("doors_low:0", "must be a finite number > 0"), ("doors_high:0.0", "must be a finite number > 0"),
+                         ("standard:0", "must be a finite number > 0"), ("prefer:LARGE:0", "must be a finite number > 0"),
                          ("tilt:3", "not understood"), ("prefer:4", "give prefer:PREFIX:F")):
         with pytest.raises(WeightingError, match=message):
-            weighting(bad, labels)
+            weighting(bad, labels, (10, 10))
     with pytest.raises(WeightingError, match="no world's label starts with 'MEDIUM'"):
-        weighting("prefer:MEDIUM:2", labels)
+        weighting("prefer:MEDIUM:2", labels, (10, 10))
+
+
+@pytest.mark.parametrize("spec", ["doors_low:4", "doors_high:4", "doors_low:0.25"])
+def test_a_filtered_sets_weights_are_the_familys_prior_conditioned_on_the_map(spec):
+    """The probabilities of the worlds a map leaves (here line 5's openings 0-5: the map knows
+    6-9 are walls) are the whole family's, restricted to them and renormalised: P(w | map) = P(w) /
+    P(map) for every w consistent with it. The family is all of W_h's openings, where the rule sees
+    every opening of every line."""
+    family = one_wall_worlds("h")
+    p_family = family.with_weights(weighting(spec, family.labels, family.shape)).probabilities
+    left = [i for i, lab in enumerate(family.labels) if lab.startswith("h:5:") and int(lab.split(":")[2]) <= 5]
+    sub = family.subset(np.array(left))
+    p_sub = sub.with_weights(weighting(spec, sub.labels, sub.shape)).probabilities
+    assert np.allclose(p_sub, p_family[left] / p_family[left].sum())
+    if spec == "doors_low:4":  # the issue's figures: [4, 3.67, 3.33, 3.0, 2.67, 2.33] (before: 4 ... 1.0)
+        assert np.allclose(weighting(spec, sub.labels, sub.shape), [4, 11 / 3, 10 / 3, 3, 8 / 3, 7 / 3])
 
 
 # -- planners over weighted sets -----------------------------------------------------------------
@@ -184,7 +205,7 @@ def _policy_cost(planner: str, family: str, extra: list[str], probs: np.ndarray 
 
 def test_weighted_bwts_is_near_the_weighted_optimum_and_beats_uniform_bwts_where_the_skew_matters():
     belief = named_belief("hv")
-    probs = belief.with_weights(weighting("doors_low:4", belief.labels)).probabilities
+    probs = belief.with_weights(weighting("doors_low:4", belief.labels, belief.shape)).probabilities
     optimum = ExactSolver(belief.with_weights(probs), (9, 9)).value((0, 0))
     weighted = _policy_cost("bwts", "hv", ["planner.weights=doors_low:4"], probs)
     uniform = _policy_cost("bwts", "hv", [], probs)
@@ -280,7 +301,35 @@ def test_inkbwts_weighs_the_sets_it_generates():
     (result,) = execute(run, lambda m: None)
     belief = run.planner.inner.belief
     assert result.outcome == "reached" and belief.weighted
-    assert np.allclose(belief.probabilities, weighting("doors_high:4", belief.labels) / weighting("doors_high:4", belief.labels).sum())
+    # each line world weighs as the whole line of the box would have it (the generated set keeps
+    # only the openings the map allows): 1 + 3 x opening / (the box's cells along the line - 1)
+    h, w = belief.shape
+    expect = np.array([1 + 3 * int(lab.split(":")[2]) / ((w if lab[0] == "h" else h) - 1) if lab[:2] in ("h:", "v:") else 1.0
+                       for lab in belief.labels])
+    assert np.allclose(belief.probabilities, expect / expect.sum())
     plain = build(compose(["planner=bwts", "env.world=h:5:8"]))
     execute(plain, lambda m: None)
     assert not plain.planner.inner.belief.weighted
+
+
+def test_bamcp_over_worlds_draws_each_world_by_its_weight():
+    """Root sampling (transitions=worlds) draws a world consistent with the map with its prior
+    probability: 40,000 draws on W_h under doors_high:16 (weights 1 ... 16) match the probabilities
+    within 5 standard errors each (a uniform draw is 10+ away on the heaviest worlds)."""
+    from ink.config import planner_conf
+    from ink.core.grid import GridMap
+    from ink.planners.bamcp import BAMCPPlanner
+
+    belief = one_wall_worlds("h")
+    weighted = belief.with_weights(weighting("doors_high:16", belief.labels, belief.shape))
+    planner = BAMCPPlanner(planner_conf("bamcp", transitions="worlds", belief="h"), 5, weighted)
+    knowledge = GridMap.unknown(belief.shape)
+    planner.reset(knowledge, (0, 0), (9, 9))
+    draw = planner._sampler(knowledge)
+    counts = np.zeros(len(belief))
+    n = 40_000
+    for _ in range(n):
+        draw()
+        counts[planner._world] += 1
+    p = weighted.probabilities
+    assert np.all(np.abs(counts / n - p) <= 5 * np.sqrt(p * (1 - p) / n))

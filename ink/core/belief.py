@@ -7,6 +7,8 @@ lookup ``walls[:, y, x]`` and a subset is an index array (or, inside search, a b
 
 from __future__ import annotations
 
+import re
+
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Sequence
@@ -15,6 +17,34 @@ import numpy as np
 
 from ink.core.grid import FREE, WALL, Cell, GridMap
 from ink.core.search import UNREACHABLE, distance_fields
+
+
+@dataclass(frozen=True)
+class LineLabel:
+    """A line-wall world's label, ``h:LINE:OPENING`` / ``v:LINE:OPENING``: one full wall along row
+    (``h``) or column (``v``) ``LINE``, open at the cell ``OPENING`` along it. The one reader and
+    writer of these labels (W_h, W_v, W_hv, InK-BWTS's generated sets, the restarts, the exact
+    solver's line groups, the weightings)."""
+
+    orientation: str
+    line: int
+    opening: int
+
+    def __str__(self) -> str:
+        return f"{self.orientation}:{self.line}:{self.opening}"
+
+    @classmethod
+    def parse(cls, label: str) -> "LineLabel | None":
+        """The line wall ``label`` names, or None for a world of another kind ("known", a maze's name)."""
+        m = _LINE_LABEL.fullmatch(label)
+        return None if m is None else cls(m[1], int(m[2]), int(m[3]))
+
+    def cells_along(self, shape: tuple[int, int]) -> int:
+        """How many openings a line of this orientation has on a grid of ``shape`` (rows, columns)."""
+        return shape[1] if self.orientation == "h" else shape[0]
+
+
+_LINE_LABEL = re.compile(r"([hv]):([0-9]+):([0-9]+)")
 
 
 @dataclass(frozen=True)
@@ -243,7 +273,7 @@ def one_wall_worlds(
     for line in range(1, n_lines - 1):
         for opening in range(n_open):
             walls.append(line_world(shape, orientation, line, opening))
-            labels.append(f"{orientation}:{line}:{opening}")
+            labels.append(str(LineLabel(orientation, line, opening)))
     belief = BeliefSet(np.stack(walls), tuple(labels))
     belief.check_solvable(start, goal)
     return belief
@@ -304,7 +334,7 @@ def generate(
             openings = range(0, n_open, 2) if d > sparse_beyond else range(n_open)
             for opening in openings:
                 worlds.append(base | line_world((h, w), orientation, line, opening))
-                labels.append(f"{orientation}:{line}:{opening}")
+                labels.append(str(LineLabel(orientation, line, opening)))
     stack = np.stack(worlds)
     keep = ~(stack & known_free).any((1, 2))
     keep &= ~stack[:, la[1], la[0]] & ~stack[:, lg[1], lg[0]]

@@ -7,8 +7,11 @@ made of mazes); the belief set normalises them (:func:`ink.core.belief.world_wei
 
 - ``uniform``: every world alike (also over a prior file's own weight lines);
 - ``doors_low:F`` / ``doors_high:F``: a line-wall world's weight falls linearly from ``F`` for the
-  opening at index 0 of its line (``doors_high``: at the last index) to 1 at the other end, so
-  doors near that end are up to ``F`` times likelier; a world of another kind weighs 1;
+  opening at index 0 of its line (``doors_high``: at the last index) to 1 at the line's other end
+  (the last cell of the grid along it), so doors near that end are up to ``F`` times likelier; a
+  world of another kind weighs 1. The weight depends on the world alone, not on which others are
+  in the set: on a set filtered by the map (InK-BWTS's generated sets, the worlds a contradiction
+  leaves) the weights are the family's prior conditioned on the map;
 - ``prefer:PREFIX:F``: worlds whose label starts with ``PREFIX`` weigh ``F``, the others 1
   (``prefer:LARGE_MAZE:4`` over ``gr_mazes``);
 - ``standard:F``: worlds whose label does not say ``flipped`` (the standard orientation of a maze,
@@ -22,6 +25,8 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
+
+from ink.core.belief import LineLabel
 
 if TYPE_CHECKING:
     from ink.core.belief import BeliefSet
@@ -44,58 +49,54 @@ def _factor(text: str, spec: str) -> float:
     return f
 
 
-def _line(label: str) -> tuple[str, int, int] | None:
-    parts = label.split(":")
-    if len(parts) == 3 and parts[0] in ("h", "v") and parts[1].lstrip("-").isdigit() and parts[2].isdigit():
-        return parts[0], int(parts[1]), int(parts[2])
-    return None
-
-
-def _doors(labels: Sequence[str], factor: float, high: bool) -> np.ndarray:
-    lines = [_line(lab) for lab in labels]
-    last: dict[tuple[str, int], int] = {}  # the highest opening index seen per line
-    for ln in lines:
-        if ln is not None:
-            last[ln[:2]] = max(last.get(ln[:2], 0), ln[2])
+def _doors(labels: Sequence[str], shape: tuple[int, int], factor: float, high: bool) -> np.ndarray:
     out = np.ones(len(labels))
-    for i, ln in enumerate(lines):
-        if ln is None or last[ln[:2]] == 0:
+    for i, label in enumerate(labels):
+        wall = LineLabel.parse(label)
+        if wall is None:
             continue
-        frac = ln[2] / last[ln[:2]]  # 0 at index 0, 1 at the line's last opening
+        last = wall.cells_along(shape) - 1  # the line's last opening: its end on the grid
+        if last <= 0:
+            continue
+        frac = min(wall.opening, last) / last  # 0 at index 0, 1 at the line's end
         out[i] = 1.0 + (factor - 1.0) * (frac if high else 1.0 - frac)
     return out
 
 
-def parse(spec: str) -> Callable[[Sequence[str]], np.ndarray]:
-    """The rule ``spec`` names (one of :data:`RULES`), as labels -> weights; raises
+Rule = Callable[[Sequence[str], tuple[int, int]], np.ndarray]
+
+
+def parse(spec: str) -> Rule:
+    """The rule ``spec`` names (one of :data:`RULES`), as (labels, grid shape) -> weights; raises
     :class:`WeightingError` in one line for a spec it does not know or a bad factor."""
     name, _, rest = spec.partition(":")
     if name == "uniform" and not rest:
-        return lambda labels: np.ones(len(labels))
+        return lambda labels, _shape: np.ones(len(labels))
     if name in ("doors_low", "doors_high"):
         f = _factor(rest, spec)
-        return lambda labels: _doors(labels, f, high=name == "doors_high")
+        return lambda labels, shape: _doors(labels, shape, f, high=name == "doors_high")
     if name == "standard":
         f = _factor(rest, spec)
-        return lambda labels: np.where([" flipped" not in lab for lab in labels], f, 1.0)
+        return lambda labels, _shape: np.where([" flipped" not in lab for lab in labels], f, 1.0)
     if name == "prefer":
         prefix, _, factor = rest.rpartition(":")
         if not prefix:
             raise WeightingError(f"weights {spec!r}: give prefer:PREFIX:F, e.g. prefer:LARGE_MAZE:4")
         f = _factor(factor, spec)
-        return lambda labels: _prefer(labels, prefix, f, spec)
+        return lambda labels, _shape: _prefer(labels, prefix, f, spec)
     raise WeightingError(f"weights {spec!r} not understood: use {', '.join(RULES)}")
 
 
-def weighting(spec: str, labels: Sequence[str]) -> np.ndarray:
-    """The weights ``spec`` gives worlds with these labels (:func:`parse`)."""
-    return parse(spec)(labels)
+def weighting(spec: str, labels: Sequence[str], shape: tuple[int, int]) -> np.ndarray:
+    """The weights ``spec`` gives worlds with these labels on a grid of ``shape`` (rows, columns:
+    the belief set's own, so a line's length; :func:`parse`)."""
+    return parse(spec)(labels, shape)
 
 
 def weigh(belief: "BeliefSet", spec: str | None) -> "BeliefSet":
     """``belief`` weighted by ``spec`` (``planner.weights``); as it is when ``spec`` is None (a
     prior file's own weight lines stay). The rules give every world a weight > 0."""
-    return belief if spec is None else belief.with_weights(weighting(spec, belief.labels))
+    return belief if spec is None else belief.with_weights(weighting(spec, belief.labels, belief.shape))
 
 
 def _prefer(labels: Sequence[str], prefix: str, f: float, spec: str) -> np.ndarray:

@@ -264,7 +264,7 @@ class RestartingBWTSPlanner:
         return self.inner.decide(knowledge, cell)
 
     def _restart(self, knowledge: GridMap, cell: Cell) -> None:
-        from ink.core.belief import line_world
+        from ink.core.belief import LineLabel, line_world
         from ink.core.grid import FREE
         from ink.core.search import UNREACHABLE, distance_field
 
@@ -281,7 +281,7 @@ class RestartingBWTSPlanner:
                     if distance_field(w, self.goal)[cell[1], cell[0]] >= UNREACHABLE:
                         continue
                     worlds.append(w)
-                    labels.append(f"{o}:{line}:{opening}")
+                    labels.append(str(LineLabel(o, line, opening)))
         belief = weigh(BeliefSet(np.stack(worlds), tuple(labels)), self.conf.weights)
         self.inner = BWTSPlanner(self.conf, belief, self.seed)
         self.inner.reset(knowledge, cell, self.goal)

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ink.config import ExactConf
-from ink.core.belief import BeliefSet
+from ink.core.belief import BeliefSet, LineLabel
 from ink.core.grid import DELTAS, Cell, GridMap, flat_successors
 from ink.core.search import UNREACHABLE, distance_field
 from ink.planners.base import Decision, NoPathError
@@ -63,17 +63,16 @@ def line_groups(belief: BeliefSet) -> tuple[np.ndarray, list[np.ndarray]]:
     group_of = np.empty(len(belief), dtype=np.int64)
     closed: list[np.ndarray] = []
     for i, label in enumerate(belief.labels):
-        parts = label.split(":")
+        wall = LineLabel.parse(label)
         world = belief.walls[i]
         key: tuple
-        if len(parts) == 3 and parts[0] in ("h", "v") and parts[1].isdigit():
-            line = int(parts[1])
+        if wall is not None:
             full = world.copy()
-            if parts[0] == "h":
-                full[line, :] = True
+            if wall.orientation == "h":
+                full[wall.line, :] = True
             else:
-                full[:, line] = True
-            key = (parts[0], line, full.tobytes())
+                full[:, wall.line] = True
+            key = (wall.orientation, wall.line, full.tobytes())
         else:
             full, key = world, ("world", i)
         if key not in keys:
