@@ -235,3 +235,42 @@ def test_a_low_level_that_breaks_down_ends_the_goal_as_failed():
     agent = Agent(env, make_planner("dstar"), executor(ScriptedController()), GridMap.unknown(env.grid_shape))
     _, result = agent.run_goal(obs, (4, 3))
     assert result.outcome == "failed" and result.steps <= 3, "ends at the breakdown, not at the step cap"
+
+
+class Wobbly:
+    """A recovery whose body is down from the first step and then stands, falls back, and stands:
+    ``pattern`` is whether it stands at each recovery step."""
+
+    def __init__(self, pattern, hold):
+        self.pattern, self.hold, self.limit, self.calls, self.tips = list(pattern), hold, 100, 0, 0
+
+    def tipped(self, obs):
+        self.tips += 1
+        return self.tips == 1  # only the first step tips it
+
+    def standing(self, obs):
+        self.calls += 1
+        return self.pattern[self.calls - 1] if self.calls <= len(self.pattern) else True
+
+    def start(self, obs):
+        pass
+
+    def act(self, obs):
+        return np.zeros(2)
+
+
+def test_righted_needs_hold_steps_standing_in_a_row_counted_again_after_each_wobble():
+    """hold=3: standing 2 steps, down 1, then 3: righted on the 6th recovery step (step index 6,
+    the fall at 0), not the 4th, where a count not reset by the wobble would reach 3."""
+    from ink.trace.messages import Event
+
+    class Walker(Frozen):
+        def __init__(self):
+            self.recovery = Wobbly([True, True, False, True, True, True], hold=3)
+
+    layout = parse_layout(SMALL)
+    env = PointEnv(layout, resize=2, noise=0.0, substeps=10)
+    obs, _ = env.reset(seed=0, options={"start": (0, 0), "goal": (4, 3)})
+    _, ex = executor(Walker(), budget=20).execute(env, obs, (1, 0))
+    kinds = [(e.kind, e.at) for e in ex.events]
+    assert kinds[:2] == [(Event.FELL, 0), (Event.RIGHTED, 6)], kinds

@@ -146,7 +146,12 @@ def test_the_summary_of_a_sweep_directory_is_a_line_per_trace_and_totals(corpus)
         ends = [m for m in read_trace(corpus / str(i) / "trace.mcap").on("/episode") if m.outcome != "running"]
         goals, reached, samples = goals + len(ends), reached + sum(m.outcome == "reached" for m in ends), samples + sum(m.samples for m in ends)
     assert f"{len(RUNS)} traces (0 unreadable, 0 cut or corrupt): {reached} of {goals} goals reached" in res.stdout
-    assert f" {samples} samples" in res.stdout
+    assert f" {samples} samples ({samples / goals:.1f} per finished goal)" in res.stdout  # every goal here finished
+    group = [i for i, r in enumerate(RUNS) if r[:2] == ["planner=dstar", "env.world=h:3:5"]]  # runs 0, 1, 4
+    ends = [m for i in group for m in read_trace(corpus / str(i) / "trace.mcap").on("/episode") if m.outcome != "running"]
+    per = sum(m.samples for m in ends) / len(ends)  # per goal, not per trace: run 4 has two goals
+    assert len(ends) == len(group) + 1
+    assert f"  grid h:3:5 dstar: {len(group)} traces, {len(ends)} of {len(ends)} goals reached, {per:.1f} samples per finished goal" in res.stdout
     assert cli(str(corpus)).stdout == res.stdout  # `python -m replay DIR` is the same summary
 
 

@@ -170,3 +170,23 @@ def test_the_behaviour_cloning_example_runs_end_to_end(datasets, tmp_path):
     assert f"ink/pointmaze-u-sub-v0: {samples} steps" in res.stdout and out.is_file()
     lines = re.findall(r"(cloned|shipped SAC) low level: (\d+) of 1 goals reached", res.stdout)
     assert [name for name, _ in lines] == ["cloned", "shipped SAC"] and lines[1][1] == "1", res.stdout
+
+
+def test_a_goal_cut_by_the_step_cap_is_a_truncated_episode_though_its_last_subgoal_was_reached(datasets, tmp_path):
+    """step_cap=3 ends the goal right after its third subgoal was reached: the goal was not, so the
+    episode is truncated, not terminated (at --level subgoal, each execution reached: terminated)."""
+    import minari
+
+    from replay.export import export
+
+    res = subprocess.run([sys.executable, "-m", "ink.run", "env=pointenv", "lowlevel=scripted", "step_cap=3",
+                          f"logs_dir={tmp_path}"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 4, res.stderr  # the step cap
+    trace = read_trace(tmp_path / "run.mcap")
+    assert [m.events[-1].kind for m in trace.on("/subgoal")] == ["reached"] * 3
+    export([tmp_path / "run.mcap"], "ink/capped-v0")
+    (ep,) = list(minari.load_dataset("ink/capped-v0").iterate_episodes())
+    assert not ep.terminations.any() and ep.truncations[-1] and ep.truncations.sum() == 1
+    export([tmp_path / "run.mcap"], "ink/capped-sub-v0", level="subgoal")
+    eps = list(minari.load_dataset("ink/capped-sub-v0").iterate_episodes())
+    assert len(eps) == 3 and all(e.terminations[-1] and not e.truncations.any() for e in eps)

@@ -102,3 +102,30 @@ def test_the_command_line(tmp_path):
     assert same.returncode == 2 and "is the trace being repaired" in same.stderr and "Traceback" not in same.stderr
     two = cli("repair", str(cut), str(GOLDEN), "--out", str(tmp_path / "x.mcap"))
     assert two.returncode == 2 and "one trace only" in two.stderr
+
+
+def _flip_crc(data: bytes, where: str) -> bytes:
+    """``data`` with the CRC of its summary section (the footer's) or of its data section (the
+    DataEnd record's) changed; every record is still where it was."""
+    import struct
+
+    b = bytearray(data)
+    if where == "summary":
+        at = len(b) - 8 - 4  # the footer record ends with summary_crc, just before the closing magic
+    else:
+        summary_start = struct.unpack_from("<Q", b, len(b) - 8 - 20)[0]
+        at = b.rindex(b"\x0f" + struct.pack("<Q", 4), 0, summary_start) + 9  # DataEnd: opcode, length 4, crc
+    assert struct.unpack_from("<I", b, at)[0] != 0, f"the {where} CRC was not computed: nothing to test"
+    b[at] ^= 0xFF
+    return bytes(b)
+
+
+@pytest.mark.parametrize("where", ["summary", "data"])
+def test_a_trace_failing_a_section_crc_is_not_whole_and_sound(tmp_path, where):
+    bad = tmp_path / "run.mcap"
+    bad.write_bytes(_flip_crc(GOLDEN.read_bytes(), where))
+    done = repair(bad)
+    assert done.out is not None and "whole and sound" not in done.text(), done.text()
+    assert "CRC" in done.reason or "crc" in done.reason.lower(), done.reason
+    copy = read_trace(done.out)
+    assert not copy.truncated and not copy.corrupt and len(copy.records) == len(read_trace(GOLDEN).records)
