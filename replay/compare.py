@@ -166,18 +166,28 @@ def open_loop(rec: Recorded, name: str, overrides: list[str], options: dict[str,
 
 
 def closed_loop(rec: Recorded, name: str, overrides: list[str], lowlevel: bool = False,
-                paths: dict | None = None, options: dict[str, Any] | None = None) -> list[Row]:
-    """``paths`` (if given) collects each run's cells and bump cells per (planner, goal index), for the view."""
+                paths: dict | None = None, options: dict[str, Any] | None = None,
+                messages: dict | None = None) -> list[Row]:
+    """``paths`` (if given) collects each run's cells and bump cells per (planner, goal index), for
+    the view; ``messages`` each goal's trace messages per goal index."""
     planner = make_planner_for(rec, name, overrides, tuple(rec.world.start), tuple(rec.world.goal))
     env, ll, step_cap, continuous, seed = _sim(rec, lowlevel)
     cstar = _cstar(rec)
     rows = []
+    obs, at = None, None  # the body as the last goal of this re-run left it, and the cell it reached
     for ep in rec.finished:
         msgs: list[Any] = []
         agent = Agent(env, planner, ll, ep.initial.copy(), msgs.append, step_cap)
-        # each goal from its recorded start; the first reset seeds the env as the run did
-        obs, _ = env.reset(seed=seed if ep is rec.episodes[0] else None, options={"start": ep.start, "goal": ep.goal})
-        _, r = agent.run_goal(obs, ep.goal, ep.goal_index)
+        if obs is None or at != tuple(ep.start):
+            # the first goal as the run began (the env seeded as it was); a goal whose start this re-run
+            # did not reach, from its recorded start
+            obs, _ = env.reset(seed=seed if ep is rec.episodes[0] else None, options={"start": ep.start, "goal": ep.goal})
+        # else the body goes on from where the last goal left it, as in the run (ink.record.execute
+        # resets the env once): a reset between goals would place it at the cell's centre, at rest
+        obs, r = agent.run_goal(obs, ep.goal, ep.goal_index)
+        at = tuple(ep.goal) if r.reached else None
+        if messages is not None:
+            messages[ep.goal_index] = msgs
         cells = bump_cells(msgs)
         rows.append(_row(rec, options or {}, ep.goal_index, name, "closed_loop", outcome=r.outcome, steps=r.steps,
                          samples=r.samples if (lowlevel or not continuous) else None, bumps=len(cells), cstar=cstar,
