@@ -57,6 +57,13 @@ GROUPS: dict[str, tuple[list[str], str, float]] = {
                "tests/test_trust.py::test_compare_refuses_candidates_and_options_that_would_not_run_before_any_work "
                "tests/test_trust.py::test_without_the_low_level_candidates_pair_with_the_recorded_planner_re_run_in_the_same_mode "
                "tests/test_trust.py::test_reproduce_of_a_killed_trace_compares_what_it_holds", 600),
+    # issue 47: the code added since issue 31
+    "weights": (["ink/core/weighting.py", "ink/core/chebyshev.py"],
+                "tests/test_weights.py tests/test_floor.py tests/test_near_floor.py", 600),
+    "lowlevel": (["ink/lowlevel/continuous.py", "ink/lowlevel/righting.py"],
+                 "tests/test_continuous_loop.py tests/test_righting.py tests/test_golden.py", 600),
+    "replay_io": (["replay/export.py", "replay/repair.py", "replay/summary.py", "replay/shards.py"],
+                  "tests/test_export.py tests/test_repair.py tests/test_corpus.py tests/test_outputs.py", 900),
 }
 
 

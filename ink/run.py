@@ -241,7 +241,9 @@ def _cli() -> None:
     sweep.clear(sweep_dir)  # a stop left by an earlier sweep into the same directory
     watcher = sweep.watch() if launcher in WORKER_LAUNCHERS else None  # ends the workers if this process is killed
     if launcher == "ray":
-        sweep.keep_handlers_through_ray()
+        from hydra_plugins.ink_ray_signals import keep_handlers_through_ray
+
+        keep_handlers_through_ray()
     try:
         with O.deferred_interrupts(then=lambda signum: sweep.stop(sweep_dir, signum)):
             _hydra_main()

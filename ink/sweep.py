@@ -142,21 +142,6 @@ def summary(sweep_dir: Path, signum: int) -> str:
     return head + ("; traces written:\n  " + "\n  ".join(traces) if traces else "; no trace written")
 
 
-def keep_handlers_through_ray() -> None:
-    """Hydra's Ray launcher calls ``ray.init`` in the parent, which replaces its SIGTERM handler
-    (with ``sys.exit``, and in C with one that aborts, exit 134): without this a SIGTERM killed the
-    parent mid-sweep and left the running jobs to Ray's shut-down. Ray reads the environment
-    variable below; its Python handler is set through the one function made a no-op here (Ray's
-    private API: if it moves, the parent's SIGTERM is Ray's again and ``tests/test_sweep.py`` says so)."""
-    os.environ.setdefault("RAY_DISABLE_FAILURE_SIGNAL_HANDLER", "1")
-    try:
-        import ray._private.utils as ray_utils
-    except ImportError:
-        return
-    if hasattr(ray_utils, "set_sigterm_handler"):
-        ray_utils.set_sigterm_handler = lambda _handler: None
-
-
 # -- the watcher of a parent that may be killed -----------------------------------------------------
 
 DONE = b"done\n"  # the parent's last words to its watcher: it exits by itself, nothing to end

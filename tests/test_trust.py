@@ -489,8 +489,8 @@ def test_every_planner_runs_at_the_minimum_of_each_numeric_option(planner):
             overrides.append("planner.belief=h")
         try:  # before: bamcp simulations=1 raised ValueError
             results = execute(build(compose(overrides)), discard)
-        except BudgetExceeded:  # the exact solver with a budget of 1 node: its documented user error
-            assert planner == "exact" and name == "node_budget"
+        except BudgetExceeded:  # the exact solver at a budget of 1 node or 1 microsecond: its documented user error
+            assert planner == "exact" and name in ("node_budget", "seconds_budget")
             continue
         assert results and results[-1].outcome in O.OUTCOMES, (name, low)
 
