@@ -36,6 +36,7 @@ ROOT = Path(__file__).resolve().parent.parent
 SESSIONS = ROOT / "logs" / "mutation"
 RESULTS = ROOT / "benchmarks" / "results" / "mutation.json"
 PYTEST = f"{sys.executable} -m pytest -x -q -n 0 -p no:cacheprovider"  # one core: -n 0 overrides the suite's -n auto
+COSMIC_RAY = str(Path(sys.executable).with_name("cosmic-ray"))  # the venv's, also when the venv is not activated
 
 #: group -> (modules, the tests that exercise them, seconds a mutant may take)
 GROUPS: dict[str, tuple[list[str], str, float]] = {
@@ -135,13 +136,13 @@ def run(group: str, n: int | None = None, retest: bool = False) -> None:
         sys.exit(f"error: {group}'s tests fail without any mutant (is the install current? pip install -e "
                  f"\".[test,mutation]\"):\n{tail}")
     if not session.exists():
-        subprocess.run(["cosmic-ray", "init", str(cfg), str(session)], cwd=ROOT, check=True)
+        subprocess.run([COSMIC_RAY, "init", str(cfg), str(session)], cwd=ROOT, check=True)
         if n is not None:
             sample(session, n)
     elif retest:
         print(f"{group}: re-testing {forget_survivors(session)} survivors", flush=True)
     t0 = time.time()
-    subprocess.run(["cosmic-ray", "exec", str(cfg), str(session)], cwd=ROOT, check=True)
+    subprocess.run([COSMIC_RAY, "exec", str(cfg), str(session)], cwd=ROOT, check=True)
     print(f"{group}: {time.time() - t0:.0f} s this run", flush=True)
 
 
@@ -149,7 +150,7 @@ def results(group: str) -> dict | None:
     session = SESSIONS / f"{group}.sqlite"
     if not session.exists():
         return None
-    out = subprocess.run(["cosmic-ray", "dump", str(session)], cwd=ROOT, capture_output=True, text=True, check=True)
+    out = subprocess.run([COSMIC_RAY, "dump", str(session)], cwd=ROOT, capture_output=True, text=True, check=True)
     per: dict[str, dict] = {}
     for line in out.stdout.splitlines():
         item, result = json.loads(line)
