@@ -14,19 +14,31 @@ conventions, where the env has them):
 
 - ``observations``: a dict of ``observation`` (the env's observation: PointMaze's position and
   velocity, AntMaze's 27 values without x, y; the point env's position), ``achieved_goal`` (the
-  position) and ``desired_goal`` (the subgoal's world position, the target the low level was
-  driving to); one more observation than actions (the episode's first);
-- ``actions``: what the low level sent the env;
-- ``rewards``: 1.0 on the step that reached the target it was given (InK's monitor: within the
-  low level's radius), else 0.0 (the sparse reward of gymnasium-robotics' mazes, toward
-  ``desired_goal``);
+  position) and ``desired_goal`` (the subgoal's world position: in the observation after a step,
+  the target that step drove to, as a goal env's observation holds its goal, so the step that
+  reaches a subgoal carries it; the first observation, the first target); one more observation
+  than actions (the episode's first);
+- ``actions``: what the low level sent the env, in the env's own dtype (float32 for PointMaze and
+  AntMaze);
+- ``rewards``: what the env's own ``compute_reward(achieved_goal, desired_goal, info)`` gives on
+  the observation after each step (gymnasium-robotics' mazes: 1.0 within 0.45 of the goal,
+  else 0.0), so a consumer that relabels the dataset gets the same rewards; the point env, which
+  has no such function, InK's monitor's reward. InK's own rule (reached within the low level's
+  radius, on the one step the monitor said so) is ``infos["subgoal_reached"]``: on the ant the
+  radius is wider than 0.45, so the two differ;
 - ``terminations``: on the last step, the episode's goal was reached (the InK goal, or at
   ``--level subgoal`` the subgoal); ``truncations``: on the last step, it ended otherwise (a
   bump, a stall, a timeout, a fall, the step cap): every episode ends with one of the two;
 - ``infos``: per observation ``goal_index`` and ``subgoal_index`` (the InK goal of the run and
-  the subgoal within it) and ``env_reward`` (the reward the env itself returned, toward the
-  maze's goal); each episode's ``options`` (Minari's episode metadata) hold the trace, the goal
-  index, start, goal and outcome (and the subgoal index and its end event).
+  the subgoal within it), ``env_reward`` (the reward the env itself returned, toward the
+  maze's goal) and ``subgoal_reached``; each episode's ``options`` (Minari's episode metadata)
+  hold the trace, the goal index, start, goal and outcome (and the subgoal index and its end event).
+
+**The env.** For PointMaze and AntMaze the dataset's ``env_spec`` (and ``eval_env_spec``) is
+gymnasium-robotics' env of that body on the run's maze (its ``maze_map``, ``continuing_task``, no
+goal reset), so ``dataset.recover_environment()`` gives it; a dataset holds one maze (traces of
+another are refused). The point env is InK's own numpy env, not a gymnasium registration: its
+datasets have none, and the export says so.
 
 The dataset's metadata (``dataset.storage.metadata["ink"]``) records its provenance: the InK
 version, the level, and each trace's path, SHA-256, git commit and config summary.
@@ -92,7 +104,7 @@ class EnvTap:
         t = self._tapped
         obs, reward, terminated, truncated, info = self._env.step(action)
         t.before.append(t.obs)
-        t.actions.append(np.array(action, dtype=np.float64))
+        t.actions.append(np.array(action, dtype=self._env.action_space.dtype))  # what the env takes (float32 for MuJoCo's)
         t.obs = np.array(obs, dtype=np.float64)
         t.after.append(t.obs)
         t.env_rewards.append(float(reward))
@@ -241,14 +253,16 @@ def episode(r: Rerun, segments: list[Segment], reached: bool, options: dict[str,
     t = r.tapped
     a, b = segments[0].first, segments[-1].end
     flat = np.stack([t.before[a], *t.after[a:b]])
-    targets = np.stack([*t.targets[a:b], t.targets[b - 1]])  # the last observation keeps the last target
+    # observation k + 1 (after step k) holds the target step k drove to, as a goal env's does: the
+    # step that reaches a subgoal carries that subgoal; the first observation, the first target
+    targets = np.stack([t.targets[a], *t.targets[a:b]])
     n = b - a
-    rewards = np.zeros(n)
+    monitor = np.zeros(n + 1)  # InK's monitor: 1 at the observation after the step that reached the target
     goal_ix = np.empty(n + 1, dtype=np.int64)
     sub_ix = np.empty(n + 1, dtype=np.int64)
     for s in segments:
         if s.event == Event.REACHED:
-            rewards[s.end - 1 - a] = 1.0
+            monitor[s.end - a] = 1.0
         goal_ix[s.first - a + 1:s.end - a + 1] = s.goal_index
         sub_ix[s.first - a + 1:s.end - a + 1] = s.subgoal_index
     goal_ix[0], sub_ix[0] = segments[0].goal_index, segments[0].subgoal_index
@@ -256,9 +270,43 @@ def episode(r: Rerun, segments: list[Segment], reached: bool, options: dict[str,
     truncations = np.zeros(n, dtype=bool)
     (terminations if reached else truncations)[-1] = True
     env_reward = np.array([0.0, *t.env_rewards[a:b]])
-    return {"observations": goal_observations(r.env, flat, targets), "actions": np.stack(t.actions[a:b]),
-            "rewards": rewards, "terminations": terminations, "truncations": truncations,
-            "infos": {"goal_index": goal_ix, "subgoal_index": sub_ix, "env_reward": env_reward}, "options": options}
+    observations = goal_observations(r.env, flat, targets)
+    return {"observations": observations, "actions": np.stack(t.actions[a:b]),
+            "rewards": step_rewards(r.env, observations, monitor), "terminations": terminations,
+            "truncations": truncations, "options": options,
+            "infos": {"goal_index": goal_ix, "subgoal_index": sub_ix, "env_reward": env_reward, "subgoal_reached": monitor}}
+
+
+def goal_env(env: Any) -> Any:
+    """The gymnasium-robotics goal env under InK's maze env (PointMaze, AntMaze), or None (the point env)."""
+    inner = getattr(env, "inner", None)
+    return inner if inner is not None and hasattr(inner, "compute_reward") else None
+
+
+def step_rewards(env: Any, observations: dict[str, np.ndarray], monitor: np.ndarray) -> np.ndarray:
+    """Each step's reward: the goal env's own ``compute_reward(achieved_goal, desired_goal, info)``
+    on the observation after it (what a consumer relabelling the dataset computes: gymnasium-robotics'
+    mazes give 1 within 0.45 of the goal, on every such step); the point env, which has none,
+    InK's monitor's (1 on the step that reached the target)."""
+    g = goal_env(env)
+    if g is None:
+        return monitor[1:].copy()
+    return np.asarray(g.compute_reward(observations["achieved_goal"][1:], observations["desired_goal"][1:], {}),
+                      dtype=np.float64)
+
+
+def env_spec(env: Any, layout: Any) -> Any:
+    """The gymnasium EnvSpec of the run's env, for ``dataset.recover_environment()``: gymnasium-robotics'
+    maze env of this body on the run's maze (its ``maze_map``) as InK runs it (``continuing_task``,
+    no goal reset); None for the point env (InK's own numpy env, not a gymnasium registration)."""
+    from gymnasium.envs.registration import EnvSpec
+
+    g = goal_env(env)
+    if g is None:
+        return None
+    cls = type(g)
+    return EnvSpec(id=f"InK{cls.__name__}-v0", entry_point=f"{cls.__module__}:{cls.__name__}",
+                   kwargs={"maze_map": layout.maze_map(border=True), "continuing_task": True, "reset_target": False})
 
 
 def episodes(r: Rerun, level: str) -> list[dict[str, Any]]:
@@ -286,7 +334,7 @@ def spaces(env: Any, sample: dict[str, np.ndarray]) -> tuple[Any, Any]:
     obs = gym.spaces.Dict({k: gym.spaces.Box(-np.inf, np.inf, shape=(v.shape[1],), dtype=np.float64)
                            for k, v in sample.items()})
     act = env.action_space
-    return obs, gym.spaces.Box(act.low.astype(np.float64), act.high.astype(np.float64), dtype=np.float64)
+    return obs, gym.spaces.Box(act.low, act.high, dtype=act.dtype)
 
 
 def sha256(path: str | Path) -> str:
@@ -321,10 +369,16 @@ class Exported:
     traces: int
     episodes: int
     steps: int
+    recoverable: bool = True  # the dataset has an env_spec (dataset.recover_environment())
 
     def text(self) -> str:
-        return (f"wrote Minari dataset {self.dataset_id} at {self.path}: {self.episodes} episodes, {self.steps} steps "
-                f"from {self.traces} trace{'s' if self.traces != 1 else ''} (minari.load_dataset({self.dataset_id!r}))")
+        root = os.environ.get("MINARI_DATASETS_PATH")
+        where = (f"MINARI_DATASETS_PATH={root}" if root else "Minari's default root, ~/.minari/datasets; "
+                 "MINARI_DATASETS_PATH sets another")
+        env = ("dataset.recover_environment() gives gymnasium-robotics' env on the run's maze" if self.recoverable else
+               "no env_spec: the point env is InK's own, not a gymnasium env, so recover_environment() has none")
+        return (f"wrote Minari dataset {self.dataset_id} at {self.path} ({where}): {self.episodes} episodes, {self.steps} "
+                f"steps from {self.traces} trace{'s' if self.traces != 1 else ''} (minari.load_dataset({self.dataset_id!r}); {env})")
 
 
 def check_new(dataset_id: str) -> Path:
@@ -436,7 +490,7 @@ def export(paths: list[str | Path], dataset_id: str, level: str = "goal", progre
     _claim(path, dataset_id)
     private = _private_root(root)
     reruns: list[Rerun] = []
-    dataset = obs_space = act_space = None
+    dataset = obs_space = act_space = first_spec = None
     first = ""
     episodes_n = steps = 0
     try:
@@ -446,11 +500,15 @@ def export(paths: list[str | Path], dataset_id: str, level: str = "goal", progre
             if not eps:
                 raise ExportError(f"{p}: no goal took an env step: nothing to export")
             o, a = spaces(r.env, eps[0]["observations"])
+            spec = env_spec(r.env, r.env.layout)
             if obs_space is None:
-                obs_space, act_space, first = o, a, str(p)
+                obs_space, act_space, first, first_spec = o, a, str(p), spec
             elif o != obs_space or a != act_space:
                 raise ExportError(f"{p}: its observations or actions ({o}, {a}) are not those of {first} ({obs_space}, "
                                   f"{act_space}): export traces of one env into one dataset")
+            elif spec != first_spec:
+                raise ExportError(f"{p}: its maze is not that of {first}, and a dataset recovers one env "
+                                  "(dataset.recover_environment()): export each maze to a dataset of its own")
             buffers = [_buffer(episodes_n + i, e) for i, e in enumerate(eps)]
             episodes_n += len(buffers)
             steps += sum(len(b.rewards) for b in buffers)
@@ -459,7 +517,7 @@ def export(paths: list[str | Path], dataset_id: str, level: str = "goal", progre
             if dataset is None:
                 with warnings.catch_warnings(), _datasets_root(private):  # its advice on fields a trace cannot give
                     warnings.filterwarnings("ignore", category=UserWarning, module=r"minari\.")
-                    dataset = _create(minari, dataset_id, buffers, obs_space, act_space, level)
+                    dataset = _create(minari, dataset_id, buffers, obs_space, act_space, level, spec)
             else:
                 dataset.storage.update_episodes(buffers)
         dataset.storage.update_metadata({"ink": provenance(reruns, level)})
@@ -475,7 +533,7 @@ def export(paths: list[str | Path], dataset_id: str, level: str = "goal", progre
         raise
     finally:
         shutil.rmtree(private, ignore_errors=True)
-    return Exported(dataset_id, str(path), len(reruns), episodes_n, steps)
+    return Exported(dataset_id, str(path), len(reruns), episodes_n, steps, first_spec is not None)
 
 
 @contextlib.contextmanager
@@ -492,12 +550,13 @@ def _datasets_root(root: Path) -> Iterator[None]:
             os.environ["MINARI_DATASETS_PATH"] = before
 
 
-def _create(minari: Any, dataset_id: str, buffers: list[Any], obs_space: Any, act_space: Any, level: str) -> Any:
+def _create(minari: Any, dataset_id: str, buffers: list[Any], obs_space: Any, act_space: Any, level: str,
+            spec: Any) -> Any:
     from ink.versions import installed
 
     what = __doc__.split("**An episode**", 1)[1].split("The dataset's metadata", 1)[0].strip()
     return minari.create_dataset_from_buffers(
-        dataset_id, buffers, observation_space=obs_space, action_space=act_space, data_format="arrow",
+        dataset_id, buffers, env=spec, eval_env=spec, observation_space=obs_space, action_space=act_space, data_format="arrow",
         algorithm_name="InK (python -m replay export)", requirements=[f"ink=={installed().get('ink', '?')}"],
         description=f"InK runs re-executed from their traces (python -m replay export, --level {level}). An episode {what}")
 

@@ -62,14 +62,22 @@ def test_a_pointmaze_run_exported_per_goal_is_the_trace_step_for_step(datasets):
     positions = np.concatenate([p for p, _ in subgoals])
     achieved = np.concatenate([ep.observations["achieved_goal"][1:] for ep in eps])
     assert flat_rounded(achieved) == flat_rounded(positions) == [v for m in trace.on("/subgoal") for v in m.positions]
-    rewards = np.concatenate([ep.rewards for ep in eps])
-    ends_at = np.cumsum([len(p) for p, _ in subgoals]) - 1  # a reward on the step that reached its subgoal, no other
-    assert np.array_equal(np.flatnonzero(rewards), ends_at[[kind == "reached" for _, kind in subgoals]])
+    # InK's monitor: 1 after the step that reached its subgoal, no other (infos, one per observation)
+    monitor = np.concatenate([ep.infos["subgoal_reached"][1:] for ep in eps])
+    ends_at = np.cumsum([len(p) for p, _ in subgoals]) - 1
+    assert np.array_equal(np.flatnonzero(monitor), ends_at[[kind == "reached" for _, kind in subgoals]])
+    # the rewards are what gymnasium-robotics' PointMaze gives (1 within 0.45 of the desired goal, after the
+    # step), so a consumer relabelling with env.compute_reward gets them back; the step reaching a subgoal is one
+    for ep in eps:
+        d = np.linalg.norm(ep.observations["achieved_goal"][1:] - ep.observations["desired_goal"][1:], axis=1)
+        assert np.array_equal(ep.rewards, (d <= 0.45).astype(float))
+        assert (ep.infos["subgoal_reached"][1:] <= ep.rewards).all()  # InK's radius is inside 0.45 here
+    assert ep.actions.dtype == np.float32  # PointMaze's own action dtype
     sub = np.concatenate([ep.infos["subgoal_index"][1:] for ep in eps])  # each state's subgoal, as the trace orders them
     assert np.array_equal(sub, np.concatenate([np.full(len(p), i) for i, (p, _) in enumerate(subgoals)]))
-    for ep in eps:  # the goal a step was given stays put within a subgoal, and moves between them
+    for ep in eps:  # the goal a step was given (the observation after it) stays put within a subgoal
         idx = ep.infos["subgoal_index"][1:]
-        targets = ep.observations["desired_goal"][:-1]
+        targets = ep.observations["desired_goal"][1:]
         for i in np.unique(idx):
             assert (targets[idx == i] == targets[idx == i][0]).all()
     meta = data.storage.metadata["ink"]
@@ -95,7 +103,7 @@ def test_an_antmaze_run_per_subgoal_gives_one_episode_per_execution(datasets):
         assert len(ep.actions) == len(positions) and ep.actions.shape[1] == 8
         assert flat_rounded(ep.observations["achieved_goal"][1:]) == flat_rounded(positions)
         assert ep.terminations[-1] == (kind == "reached") and ep.truncations[-1] == (kind != "reached")
-        assert ep.rewards.sum() == (kind == "reached")
+        assert ep.infos["subgoal_reached"].sum() == (kind == "reached")  # InK's monitor (its radius is not 0.45)
     orientation = np.array([v for m in trace.on("/subgoal") for v in (m.orientation or [])]).reshape(-1, 4)
     quats = np.concatenate([ep.observations["observation"][1:, 1:5] for ep in eps])  # z, then the torso's quaternion
     assert flat_rounded(quats) == flat_rounded(orientation)
@@ -190,3 +198,64 @@ def test_a_goal_cut_by_the_step_cap_is_a_truncated_episode_though_its_last_subgo
     export([tmp_path / "run.mcap"], "ink/capped-sub-v0", level="subgoal")
     eps = list(minari.load_dataset("ink/capped-sub-v0").iterate_episodes())
     assert len(eps) == 3 and all(e.terminations[-1] and not e.truncations.any() for e in eps)
+
+
+def test_a_generic_goal_conditioned_consumer_uses_an_exported_dataset_as_minaris_own(datasets):
+    """What a consumer written for Minari's datasets does, none of it InK's: recover the env and step
+    it with the dataset's actions, relabel rewards with the env's compute_reward (also HER-style, to
+    a goal achieved later), flatten to transitions and take a few behaviour-cloning steps."""
+    import minari
+    import torch
+
+    from replay.export import export
+
+    path = GOLDEN / "pointmaze-dstar.mcap"
+    done = export([path], "ink/consumer-v0")
+    assert "recover_environment() gives gymnasium-robotics' env on the run's maze" in done.text()
+    assert f"MINARI_DATASETS_PATH={datasets}" in done.text()
+    data = minari.load_dataset("ink/consumer-v0")
+    env = data.recover_environment()
+    world = read_trace(path).on("/world")[0]
+    maze = np.array(env.unwrapped.maze.maze_map)
+    assert ["".join("#" if c == 1 else "." for c in row) for row in maze[1:-1, 1:-1]] == world.layout  # the run's maze
+    obs, _ = env.reset(seed=0)
+    assert set(obs) == set(data.observation_space.spaces) and env.action_space == data.action_space
+    ep = next(iter(data.iterate_episodes()))
+    for a in ep.actions[:20]:
+        obs, *_ = env.step(a)
+        assert data.observation_space.contains({k: v.astype(np.float64) for k, v in obs.items()})
+    g = env.unwrapped
+    for ep in data.iterate_episodes():
+        assert np.array_equal(g.compute_reward(ep.observations["achieved_goal"][1:], ep.observations["desired_goal"][1:], {}),
+                              ep.rewards)
+        her = ep.observations["achieved_goal"][-1]  # HER: the goal the episode did achieve, for every step
+        relabelled = g.compute_reward(ep.observations["achieved_goal"][1:], np.broadcast_to(her, (len(ep.actions), 2)), {})
+        assert relabelled[-1] == 1.0
+    x = np.concatenate([np.hstack([e.observations["observation"][:-1], e.observations["desired_goal"][:-1]])
+                        for e in data.iterate_episodes()])
+    y = np.concatenate([e.actions for e in data.iterate_episodes()])
+    assert len(x) == len(y) == data.total_steps and y.dtype == np.float32
+    torch.manual_seed(0)
+    net = torch.nn.Sequential(torch.nn.Linear(x.shape[1], 32), torch.nn.Tanh(), torch.nn.Linear(32, y.shape[1]))
+    opt = torch.optim.Adam(net.parameters(), lr=1e-2)
+    xt, yt = torch.as_tensor(x, dtype=torch.float32), torch.as_tensor(y)
+    losses = []
+    for _ in range(50):
+        loss = torch.nn.functional.mse_loss(net(xt), yt)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        losses.append(loss.item())
+    assert losses[-1] < 0.5 * losses[0]
+
+
+def test_a_point_env_dataset_says_it_has_no_env_to_recover(datasets):
+    import minari
+
+    from replay.export import export
+
+    done = export([GOLDEN / "pointenv-dstar.mcap"], "ink/pointenv-v0")
+    assert "no env_spec: the point env is InK's own" in done.text()
+    data = minari.load_dataset("ink/pointenv-v0")
+    ep = next(iter(data.iterate_episodes()))
+    assert np.array_equal(ep.rewards, ep.infos["subgoal_reached"][1:])  # InK's monitor: the env has no compute_reward

@@ -32,13 +32,14 @@ from stable_baselines3 import TD3
 
 
 def steps_of(dataset_id: str) -> tuple[dict[str, np.ndarray], np.ndarray]:
-    """Every (observation, action) pair of the dataset: the observation before each action."""
+    """Every (observation, action) pair of the dataset: the observation before each action, with the
+    goal the action drove toward (a goal env's convention: the observation after a step holds its goal)."""
     data = minari.load_dataset(dataset_id)
     obs: dict[str, list[np.ndarray]] = {}
     actions = []
     for ep in data.iterate_episodes():
         for k, v in ep.observations.items():
-            obs.setdefault(k, []).append(v[:-1])
+            obs.setdefault(k, []).append(v[1:] if k == "desired_goal" else v[:-1])
         actions.append(ep.actions)
     return {k: np.concatenate(v).astype(np.float32) for k, v in obs.items()}, np.concatenate(actions).astype(np.float32)
 
