@@ -154,6 +154,7 @@ def build_maze(ec: C.MazeEnvConf, layout: Layout | None = None) -> tuple[Any, Ce
     except PluginError as exc:
         raise C.ConfigError(str(exc)) from None
     env: Any = make(ec, layout)
+    layout = getattr(env, "layout", layout)  # the env's own (OGBench's task gives its start and goal)
     free = layout.free_cells()
     first, last = layout.pair if layout.pair is not None else (free[0], free[-1])
     start = _cell(ec.start) if ec.start is not None else first

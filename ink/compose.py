@@ -26,7 +26,7 @@ from ink.plugins import PluginError
 
 CONF_DIR = C.CONF_DIR
 compose = C.compose  # the composed config of `python -m ink.run OVERRIDES...` (it lives beside the schemas)
-MAZE_ENVS = ("pointenv", "pointmaze", "antmaze")
+MAZE_ENVS = ("pointenv", "pointmaze", "antmaze", "ogbench")
 #: the errors a user can fix (a value, a file, a world, a checkpoint; Hydra's composition errors):
 #: one or two lines, exit 2
 #: (a search that exceeds its documented node or seconds budget is one too: raise it or use less)
@@ -249,6 +249,11 @@ def train_config(cfg: DictConfig) -> C.TrainConfig:
         options.update(resize=tc.env.resize, noise=tc.env.noise, substeps=tc.env.substeps)
     if tc.env.name not in MAZE_ENVS:
         raise C.ConfigError(f"env={tc.env.name}: low levels are trained for the continuous envs {MAZE_ENVS}")
+    if tc.env.name == "ogbench":  # OGBench's body, in OGBench's arena (ink/lowlevel/arenas.py)
+        options["env"] = f"ogbench_{tc.env.body}"
+        if options["arena_walls"]:
+            raise C.ConfigError("train.arena_walls: OGBench's arena is its own (no walls can be added); use "
+                                "train.arena_layouts=[og_medium] to train in one of its mazes")
     if options["maze_eval_seeds"] and tc.env.name != "antmaze":
         raise C.ConfigError("train.maze_eval_seeds: the maze evaluation is the ant's (env=antmaze); use 0 for other envs")
     if options["task"] == "right" and (tc.env.name != "antmaze" or not options["right_starts"]):

@@ -267,6 +267,10 @@ def load_layout(name_or_path: str) -> Layout:
         return resized(load_layout(base), int(size))
     if name_or_path in GR_MAPS:
         return gr_layout(name_or_path)
+    if name_or_path in OGBENCH_LAYOUTS:  # OGBench's maze_map, read from the ogbench package (ink/envs/ogbench.py)
+        from ink.envs.ogbench import layout
+
+        return layout(name_or_path)
     shipped = LAYOUT_DIR / f"{name_or_path}.txt"
     path = shipped if shipped.is_file() else Path(name_or_path)
     if not path.is_file():
@@ -278,5 +282,9 @@ def load_layout(name_or_path: str) -> Layout:
     return layout
 
 
+#: OGBench's mazes (env=ogbench; the ogbench extra)
+OGBENCH_LAYOUTS = ("og_arena", "og_medium", "og_large", "og_giant", "og_teleport")
+
+
 def shipped_layouts() -> list[str]:
-    return sorted([p.stem for p in LAYOUT_DIR.glob("*.txt")] + list(GR_MAPS))
+    return sorted([p.stem for p in LAYOUT_DIR.glob("*.txt")] + list(GR_MAPS) + list(OGBENCH_LAYOUTS))

@@ -24,6 +24,14 @@ from ink.lowlevel.policy import goal_observation, heading_yaw
 from ink.lowlevel.righting import stands
 
 
+OGBENCH = "ogbench_"  # train.env of OGBench's bodies: ogbench_point, ogbench_ant
+
+
+def is_ant(env: str) -> bool:
+    """The training env's body is an ant (gymnasium-robotics' or OGBench's: the same observation layout)."""
+    return env in ("antmaze", OGBENCH + "ant")
+
+
 class ReachArena(gym.Env):
     """Reach a nearby goal in an obstacle-free arena of the chosen env; ``max_goal`` is the
     curriculum's knob. Observation: ``[(goal - position) / cell size, *env extras]``."""
@@ -44,6 +52,12 @@ class ReachArena(gym.Env):
             from ink.envs.mujoco import MAZES
 
             self.env = MAZES[cfg.env](layout)
+        elif cfg.env.startswith(OGBENCH):  # OGBench's body in its own open arena (or its mazes: train.arena_layouts)
+            from ink.envs.ogbench import OGBenchMaze
+
+            og = load_layout(cfg.arena_layouts[cfg.seed % len(cfg.arena_layouts)] if cfg.arena_layouts else "og_arena")
+            self.env = OGBenchMaze(cfg.env[len(OGBENCH):], og)
+            layout = og
         else:
             raise ValueError(f"no training arena for env {cfg.env!r}: use pointenv, pointmaze or antmaze")
         ab = self.env.abstraction
@@ -68,7 +82,7 @@ class ReachArena(gym.Env):
         """The ant flipped, or (training only) tilted past ``min_up`` or jumped above ``max_height``."""
         if self.env.failed(self.raw):
             return True
-        if self.cfg.env != "antmaze":
+        if not is_ant(self.cfg.env):
             return False
         return bool(self.env.up_z(self.raw) < self.cfg.min_up or self.raw[2] > self.cfg.max_height)
 
@@ -100,7 +114,7 @@ class ReachArena(gym.Env):
         rng, pos = self.np_random, self.raw[:2]
         margin = 0.15 * self.scale
         # the ant: sometimes a goal behind it (within 60 degrees of its back), so that it turns round
-        behind = self.cfg.env == "antmaze" and self.cfg.turn_goals and rng.random() < self.cfg.turn_goals
+        behind = is_ant(self.cfg.env) and self.cfg.turn_goals and rng.random() < self.cfg.turn_goals
         for _ in range(100):
             d = rng.uniform(self.cfg.min_goal, max(self.max_goal, self.cfg.min_goal + 1e-3)) * self.scale
             ang = heading_yaw(self.raw[3:7]) + np.pi + rng.uniform(-np.pi / 3, np.pi / 3) if behind else rng.uniform(0, 2 * np.pi)
