@@ -300,26 +300,6 @@ class PointEnvConf(MazeEnvConf):
         _check(self.substeps >= 1, "env.substeps", f"must be >= 1, got {self.substeps}")
 
 
-@dataclass
-class OGBenchConf(MazeEnvConf):
-    """OGBench's locomotion mazes (``ink/envs/ogbench.py``): ``layout`` one of og_arena, og_medium,
-    og_large, og_giant, og_teleport; ``body`` point or ant; ``task`` 1 to 5 (OGBench's evaluation
-    tasks) gives the start and goal unless ``start`` / ``goal`` say otherwise."""
-
-    name: str = "ogbench"
-    layout: str = "og_medium"
-    body: str = "point"
-    task: int = 1
-    executor: ExecutorConf = field(default_factory=lambda: ExecutorConf(budget=200, stall_steps=30, min_progress=0.02))
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        _check(self.body in ("point", "ant"), "env.body", f"OGBench's bodies here are point and ant, got {self.body!r}")
-        _check(self.task >= 1, "env.task", f"OGBench's tasks are numbered from 1, got {self.task}")
-        if self.body == "point" and self.scripted is None:
-            self.scripted = ScriptedGains(gain=1.0, damping=0.0)
-
-
 # -- low levels -----------------------------------------------------------------------------------
 
 

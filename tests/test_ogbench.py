@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_the_layout_is_ogbenchs_maze_map_and_a_task_its_start_and_goal():
-    from ink.envs import ogbench as og
+    from ink_ogbench import env as og
 
     env = ogbench.make_env_and_datasets("pointmaze-giant-navigate-v0", env_only=True).unwrapped
     maze = np.asarray(env.maze_map)

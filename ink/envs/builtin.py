@@ -30,16 +30,8 @@ def _antmaze(ec: C.MazeEnvConf, layout: Layout) -> Any:
     return AntMaze(layout, resolution=ec.resolution)
 
 
-def _ogbench(ec: C.OGBenchConf, layout: Layout) -> Any:
-    from ink.envs import ogbench
-
-    return ogbench.OGBenchMaze(str(ec.body), ogbench.layout(layout.name, int(ec.task)) if layout.name.startswith(ogbench.PREFIX)
-                               else layout, resolution=ec.resolution)
-
-
 POINTENV = EnvPlugin("pointenv", C.PointEnvConf, _pointenv, "the noisy point env (numpy)")
 POINTMAZE = EnvPlugin("pointmaze", C.MazeEnvConf, _pointmaze, "gymnasium-robotics PointMaze v3 on an InK layout")
 ANTMAZE = EnvPlugin("antmaze", C.MazeEnvConf, _antmaze, "gymnasium-robotics AntMaze v5 on an InK layout")
-OGBENCH = EnvPlugin("ogbench", C.OGBenchConf, _ogbench, "OGBench's PointMaze / AntMaze (the ogbench extra): its mazes, bodies and tasks")
 
-__all__ = ["ANTMAZE", "OGBENCH", "POINTENV", "POINTMAZE"]
+__all__ = ["ANTMAZE", "POINTENV", "POINTMAZE"]

@@ -267,8 +267,8 @@ def load_layout(name_or_path: str) -> Layout:
         return resized(load_layout(base), int(size))
     if name_or_path in GR_MAPS:
         return gr_layout(name_or_path)
-    if name_or_path in OGBENCH_LAYOUTS:  # OGBench's maze_map, read from the ogbench package (ink/envs/ogbench.py)
-        from ink.envs.ogbench import layout
+    if name_or_path in OGBENCH_LAYOUTS:  # OGBench's maze_map, read from the ogbench package (ink_ogbench/)
+        from ink_ogbench.env import layout
 
         return layout(name_or_path)
     shipped = LAYOUT_DIR / f"{name_or_path}.txt"

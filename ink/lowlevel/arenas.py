@@ -53,7 +53,7 @@ class ReachArena(gym.Env):
 
             self.env = MAZES[cfg.env](layout)
         elif cfg.env.startswith(OGBENCH):  # OGBench's body in its own open arena (or its mazes: train.arena_layouts)
-            from ink.envs.ogbench import OGBenchMaze
+            from ink_ogbench.env import OGBenchMaze
 
             og = load_layout(cfg.arena_layouts[cfg.seed % len(cfg.arena_layouts)] if cfg.arena_layouts else "og_arena")
             self.env = OGBenchMaze(cfg.env[len(OGBENCH):], og)
