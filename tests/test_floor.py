@@ -25,6 +25,31 @@ def test_an_empty_rooms_diagonal_is_its_longer_side():
     assert chebyshev_length(room, 2, centre((0, 0)), centre((2, 2))) == 4.0  # the pure diagonal
 
 
+def test_a_wall_one_lattice_square_thick_is_crossed_neither_way():
+    """At one lattice point a unit and one unit a cell, a wall row is one square thick; a move
+    along the seam between two of its cells is along no free square, downward as upward, so the
+    way from above to below goes round through the gap, the same length both ways."""
+    from ink.core.chebyshev import chebyshev_field
+
+    walls = maze(["......", "#####.", "......"])  # row y = 1 walls at x = 0 .. 4; the gap at x = 5
+    down = chebyshev_length(walls, 1, (1, 3), (1, 0), per_unit=1)
+    up = chebyshev_length(walls, 1, (1, 0), (1, 3), per_unit=1)
+    assert down == up == 4.0 + 1.0 + 4.0  # (1,3) -> (5,2) -> (5,1) -> (1,0): through the gap (straight down: 3)
+    assert chebyshev_field(walls, 2, (1.0, 1.0)).shape == (3 * 2 * 2 + 1, 6 * 2 * 2 + 1)  # 2 points a unit, by default
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_geodesics_are_the_same_length_both_ways(seed):
+    rng = np.random.default_rng(seed)
+    walls = rng.random((5, 5)) < 0.3
+    free = np.argwhere(~walls)
+    for resize, per_unit in ((1, 1), (2, 2)):
+        for _ in range(6):
+            (ay, ax), (by, bx) = free[rng.choice(len(free), 2, replace=False)]
+            a, b = (float(ax * resize), float(ay * resize)), (float(bx * resize), float(by * resize))
+            assert chebyshev_length(walls, resize, a, b, per_unit) == chebyshev_length(walls, resize, b, a, per_unit)
+
+
 def test_a_straight_corridor_is_its_length():
     assert chebyshev_length(maze(["....."]), 2, centre((0, 0)), centre((4, 0))) == 8.0
     assert chebyshev_length(maze(["....."]), 3, centre((0, 0), 3), centre((4, 0), 3)) == 12.0

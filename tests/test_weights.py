@@ -169,6 +169,11 @@ def test_the_weighting_rules_give_their_documented_weights():
             weighting(bad, labels, (10, 10))
     with pytest.raises(WeightingError, match="no world's label starts with 'MEDIUM'"):
         weighting("prefer:MEDIUM:2", labels, (10, 10))
+    # the message shows the first four labels, and says when there are more
+    with pytest.raises(WeightingError, match=r"\(labels: h:1:0, h:1:3, h:1:9, v:4:0, \.\.\.\)"):
+        weighting("prefer:MEDIUM:2", labels, (10, 10))
+    with pytest.raises(WeightingError, match=r"\(labels: h:1:0, h:1:3, h:1:9, v:4:0\)$"):
+        weighting("prefer:MEDIUM:2", labels[:4], (10, 10))
 
 
 @pytest.mark.parametrize("spec", ["doors_low:4", "doors_high:4", "doors_low:0.25"])
