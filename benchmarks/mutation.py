@@ -32,6 +32,8 @@ import sys
 import time
 from pathlib import Path
 
+from ink.bench.paired import wilson
+
 ROOT = Path(__file__).resolve().parent.parent
 SESSIONS = ROOT / "logs" / "mutation"
 RESULTS = ROOT / "benchmarks" / "results" / "mutation.json"
@@ -113,15 +115,6 @@ def forget_survivors(session: Path) -> int:
         n = rows.count()
         rows.delete()
     return n
-
-
-def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """The 95% Wilson score interval of a proportion k / n."""
-    if n == 0:
-        return (0.0, 1.0)
-    p = k / n
-    mid, half = p + z * z / (2 * n), z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
-    return ((mid - half) / (1 + z * z / n), (mid + half) / (1 + z * z / n))
 
 
 def run(group: str, n: int | None = None, retest: bool = False) -> None:

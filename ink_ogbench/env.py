@@ -8,8 +8,10 @@ package's own, built by ``ogbench.locomaze.maze.make_maze_env``; nothing of them
 - A task (``task_infos``, 1 to 5) gives the start and goal cells; ``reset`` places the body as
   OGBench does (its uniform noise of up to a quarter cell around the start and the goal), seeded:
   OGBench draws it from NumPy's global generator, which InK seeds from the run's env seed.
-- ``info["success"]`` is OGBench's: within its ``goal_tol`` (1.0 for the point, 0.5 for the ant)
-  of the task's goal point. ``info["collision"]`` is the knowledge cell of a wall block the body
+- OGBench's success ends a goal: the goal's last leg drives to OGBench's goal point (``goal_point``:
+  the goal cell's centre moved by its reset noise), and the goal is reached when OGBench's step
+  says ``success`` (within its ``goal_tol``: 1.0 for the point, 0.5 for the ant), as
+  ``info["goal_success"]``. ``info["collision"]`` is the knowledge cell of a wall block the body
   touches (MuJoCo contacts), as in InK's gymnasium-robotics mazes.
 - Observations: OGBench's own (the point: its position; the ant: position, torso height and
   orientation, 8 joint angles, 14 velocities: the layout of InK's AntMaze observation).
@@ -175,7 +177,12 @@ class OGBenchMaze(gym.Env):
                     collision = self._block_cell[gid]
         self.success = bool(info.get("success", 0.0))
         return flat, float(reward), False, False, {"cell": self.cell_of(flat), "collision": collision,
-                                                    "success": self.success}
+                                                    "goal_success": self.success}
+
+    def goal_point(self) -> np.ndarray:
+        """OGBench's goal point of this episode (the task's goal cell centre and its reset noise): InK's
+        low level drives the goal's last leg to it and OGBench's success test ends the goal."""
+        return np.asarray(self.inner.cur_goal_xy, dtype=np.float64)
 
     def close(self) -> None:
         self.inner.close()

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from ink.bench import Parser, antmaze, continuous, symbolic, writable
+from ink.bench import Parser, antmaze, continuous, ogbench, symbolic, writable
 from ink.compose import USER_ERRORS, user_error
 
 
@@ -14,11 +14,13 @@ def main() -> None:
     symbolic.add_arguments(sub.add_parser("symbolic", help="expected steps over W_h / W_v / W_hv"))
     continuous.add_arguments(sub.add_parser("continuous", help="InK samples to a goal on the continuous mazes"))
     antmaze.add_arguments(sub.add_parser("antmaze", help="the ant per pair class of AntMaze U (success, falls, samples)"))
+    ogbench.add_arguments(sub.add_parser("ogbench", help="OGBench's tasks, its protocol (the ogbench extra)"))
     args = ap.parse_args()
     try:
         for flag in ("out", "plot"):
             writable(getattr(args, flag, None), f"--{flag}")
-        {"symbolic": symbolic.main, "continuous": continuous.main, "antmaze": antmaze.main}[args.bench](args)
+        {"symbolic": symbolic.main, "continuous": continuous.main, "antmaze": antmaze.main,
+         "ogbench": ogbench.main}[args.bench](args)
     except USER_ERRORS as exc:
         print(f"error: {user_error(exc)}", file=sys.stderr)
         sys.exit(2)

@@ -8,6 +8,8 @@ pairs together; they are seeded, so a report reads the same each time it is prin
 
 from __future__ import annotations
 
+import math
+
 from typing import Any
 
 import numpy as np
@@ -43,6 +45,15 @@ def bootstrap_ratio(cand: np.ndarray, rec: np.ndarray, resamples: int = 10_000, 
         ratios = c / r - 1.0
     ratios = ratios[np.isfinite(ratios)]
     return (float(np.percentile(ratios, 2.5)), float(np.percentile(ratios, 97.5))) if len(ratios) else (np.nan, np.nan)
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """The 95% Wilson score interval of a proportion k / n (success rates, mutation scores)."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    mid, half = p + z * z / (2 * n), z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return ((mid - half) / (1 + z * z / n), (mid + half) / (1 + z * z / n))
 
 
 def sign_test(lower: int, higher: int) -> float:

@@ -110,15 +110,19 @@ class MonitoredExecutor:
         ab = env.abstraction
         aim = ab.center(subgoal) if target is None else ab.point(target)
         early = not final and self.handover > 0
-        return self.execute_to(env, obs, aim, subgoal, known, early, in_cell=early or target is not None)
+        if final and hasattr(env, "goal_point"):  # an env with a goal point of its own (OGBench's): it is the aim,
+            aim = env.goal_point()                 # and the env's own success test says when it is reached
+        return self.execute_to(env, obs, aim, subgoal, known, early, in_cell=early or target is not None,
+                               env_success=final and hasattr(env, "goal_point"))
 
     def execute_to(self, env: MazeEnv, obs: np.ndarray, target: np.ndarray, subgoal: Cell,
                    known: GridMap | None = None, early: bool = False,
-                   in_cell: bool = False) -> tuple[np.ndarray, Execution]:
+                   in_cell: bool = False, env_success: bool = False) -> tuple[np.ndarray, Execution]:
         """Drive toward the world position ``target`` (``subgoal``: the cell its events name), e.g. a
         state waypoint of ``planner=sorb``; the same monitor as :meth:`execute`. ``early``: reached
         within ``handover`` cells rather than ``radius``; ``in_cell``: reached only inside ``subgoal``
-        (a target off the cell's centre, or a hand-over radius, may reach past its edge)."""
+        (a target off the cell's centre, or a hand-over radius, may reach past its edge);
+        ``env_success``: reached when the env's step says ``info["goal_success"]`` (its own test)."""
         ab = env.abstraction
         target = np.asarray(target, dtype=np.float64)
         radius = (max(self.radius, self.handover) if early else self.radius) * ab.cell_size
@@ -151,7 +155,7 @@ class MonitoredExecutor:
                     break
                 continue
             dist = float(np.linalg.norm(pos - target))
-            if dist <= radius and (not in_cell or cell == subgoal):
+            if info.get("goal_success") if env_success else dist <= radius and (not in_cell or cell == subgoal):
                 event = MonitorEvent(Event.REACHED, subgoal)
                 break
             hit = info.get("collision")
