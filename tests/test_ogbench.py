@@ -31,9 +31,23 @@ def test_the_layout_is_ogbenchs_maze_map_and_a_task_its_start_and_goal():
 
 
 def test_a_scripted_point_reaches_an_ogbench_task_and_the_run_reproduces(tmp_path):
-    res = subprocess.run([sys.executable, "-m", "ink.run", "env=ogbench", "env.layout=og_medium", "env.task=2",
+    # seed 9: OGBench's noise puts this episode's goal point 1.11 from the goal cell's centre
+    res = subprocess.run([sys.executable, "-m", "ink.run", "env=ogbench", "env.layout=og_medium", "env.task=2", "seed=9",
                           "lowlevel=scripted", f"logs_dir={tmp_path}"], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert res.returncode == 0 and "dstar on ogbench" in res.stdout, res.stderr[-2000:]
+    # reached = OGBench's success: the last position within goal_tol of its goal point, as OGBench's own
+    # env (made and reset directly with the task and the run's env seed) places it
+    from ink.build import build
+    from ink.compose import compose
+    from ink.trace import read_trace
+
+    last = np.array(read_trace(tmp_path / "run.mcap").on("/subgoal")[-1].positions[-2:])
+    seed = build(compose(["env=ogbench", "env.layout=og_medium", "env.task=2", "seed=9", "lowlevel=scripted"])).seeds.env
+    og = ogbench.make_env_and_datasets("pointmaze-medium-navigate-v0", env_only=True).unwrapped
+    np.random.seed(seed % 2**32)
+    og.action_space.seed(seed % 2**32)
+    og.reset(seed=seed, options={"task_id": 2})
+    assert np.linalg.norm(last - og.cur_goal_xy) <= og._goal_tol
     rep = subprocess.run([sys.executable, "-m", "replay", "reproduce", str(tmp_path / "run.mcap")], cwd=ROOT,
                          capture_output=True, text=True, timeout=300)
     assert rep.returncode == 0 and "identical" in rep.stdout, rep.stdout + rep.stderr
