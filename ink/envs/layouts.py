@@ -274,7 +274,8 @@ def load_layout(name_or_path: str) -> Layout:
     shipped = LAYOUT_DIR / f"{name_or_path}.txt"
     path = shipped if shipped.is_file() else Path(name_or_path)
     if not path.is_file():
-        raise LayoutError(f"no layout {name_or_path!r}: use one of {shipped_layouts()} or the path of a layout file")
+        raise LayoutError(f"no layout {name_or_path!r}: use one of {shipped_layouts()} (env=ogbench: "
+                          f"{', '.join(OGBENCH_LAYOUTS)}) or the path of a layout file")
     layout = read_layout_file(path)
     if shipped.is_file() and name_or_path in SHIPPED_PAIRS:
         layout = Layout(layout.name, layout.walls, SHIPPED_PAIRS[name_or_path])
@@ -287,4 +288,4 @@ OGBENCH_LAYOUTS = ("og_arena", "og_medium", "og_large", "og_giant", "og_teleport
 
 
 def shipped_layouts() -> list[str]:
-    return sorted([p.stem for p in LAYOUT_DIR.glob("*.txt")] + list(GR_MAPS) + list(OGBENCH_LAYOUTS))
+    return sorted([p.stem for p in LAYOUT_DIR.glob("*.txt")] + list(GR_MAPS))
