@@ -244,3 +244,14 @@ def test_a_maze_map_module_assignment_is_read_as_a_literal_and_never_run(tmp_pat
     res = cli("ink.run", "env=pointenv", "lowlevel=scripted", f"env.layout={tmp_path / 'run_me.py'}",
               f"logs_dir={tmp_path / 'logs'}")
     assert res.returncode == 2 and "not a maze_map literal" in res.stderr and not (tmp_path / "ran").exists()
+
+
+def test_env_ogbench_without_the_extra_says_what_to_install(tmp_path):
+    import importlib.util
+
+    if importlib.util.find_spec("ogbench") is not None:
+        pytest.skip("ogbench is installed here (tests/test_ogbench.py runs it)")
+    res = cli("ink.run", "env=ogbench", "lowlevel=scripted", f"logs_dir={tmp_path}")
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert res.stderr.strip() == ("error: OGBench's mazes need the ogbench package: pip install -c requirements.lock "
+                                  "-e \".[ogbench]\" (no trace written)")
