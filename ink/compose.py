@@ -244,13 +244,12 @@ def train_config(cfg: DictConfig) -> C.TrainConfig:
                             "names logs/train/NAME/ and, with install=true, a shipped checkpoint's file")
     tc = C.validate(cfg)
     options = asdict(tc.train)
-    options["env"] = tc.env.name
+    options["env"] = C.trained_env(tc.env)  # (OGBench's: its body too)
     if tc.env.name == "pointenv":
         options.update(resize=tc.env.resize, noise=tc.env.noise, substeps=tc.env.substeps)
     if tc.env.name not in MAZE_ENVS:
         raise C.ConfigError(f"env={tc.env.name}: low levels are trained for the continuous envs {MAZE_ENVS}")
     if tc.env.name == "ogbench":  # OGBench's body, in OGBench's arena (ink/lowlevel/arenas.py)
-        options["env"] = f"ogbench_{tc.env.body}"
         if options["arena_walls"]:
             raise C.ConfigError("train.arena_walls: OGBench's arena is its own (no walls can be added); use "
                                 "train.arena_layouts=[og_medium] to train in one of its mazes")

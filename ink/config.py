@@ -300,6 +300,14 @@ class PointEnvConf(MazeEnvConf):
         _check(self.substeps >= 1, "env.substeps", f"must be >= 1, got {self.substeps}")
 
 
+def trained_env(ec: Any) -> str:
+    """What a low level's checkpoint records as the env it was trained on, and the checkpoint a
+    run takes by default: the env's name, and its body where the env has several (OGBench's:
+    ``ogbench_point``, ``ogbench_ant``)."""
+    body = getattr(ec, "body", None)
+    return f"{ec.name}_{body}" if body else str(ec.name)
+
+
 # -- low levels -----------------------------------------------------------------------------------
 
 

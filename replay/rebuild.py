@@ -17,7 +17,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from ink.build import Seeds, build_planner
 from ink.compose import defaults, known_config
-from ink.config import validate
+from ink.config import trained_env, validate
 from ink.plugins import allowed, is_path, map_planners, refused_line
 from ink.core.grid import FREE, WALL, Cell, GridMap
 from ink.envs.layouts import Layout, parse_layout
@@ -398,6 +398,6 @@ def recorded_reach(rec: Recorded) -> float:
         reach = float(low.reach)
     else:
         named = rec.trace.metadata.get("lowlevel", {}).get("checkpoint")
-        path = Path(named) if named and Path(named).is_file() else checkpoint_path(low.checkpoint or rec.world.env)
+        path = Path(named) if named and Path(named).is_file() else checkpoint_path(low.checkpoint or trained_env(rec.config.env))
         reach = trained_reach(json.loads(path.with_suffix(".json").read_text()))
     return reach_in_cells(reach, int(rec.world.resolution))

@@ -51,15 +51,15 @@ def _policy(lc: C.PolicyConf, task: LowLevelTask) -> tuple[Any, Path | None]:
     ec = task.env_conf
     set_threads(lc.threads)
     try:
-        controller = PolicyController(lc.checkpoint or ec.name, carrot=lc.carrot, stochastic=lc.stochastic,
+        controller = PolicyController(lc.checkpoint or C.trained_env(ec), carrot=lc.carrot, stochastic=lc.stochastic,
                                       seed=task.seeds.lowlevel)
     except (FileNotFoundError, ValueError) as exc:
         raise C.ConfigError(f"lowlevel.checkpoint: {exc}") from None
-    trained_on = controller.meta.get("env")
-    if trained_on is not None and trained_on != ec.name:
+    trained_on, here = controller.meta.get("env"), C.trained_env(ec)
+    if trained_on is not None and trained_on != here:
         raise C.ConfigError(f"lowlevel.checkpoint: {controller.path.name} was trained on env={trained_on} "
-                            f"(observations of {controller.net.n_in} values); this run is env={ec.name}: "
-                            f"use a checkpoint trained on {ec.name} (the default: lowlevel.checkpoint=null)")
+                            f"(observations of {controller.net.n_in} values); this run is env={here}: "
+                            f"use a checkpoint trained on {here} (the default: lowlevel.checkpoint=null)")
     return controller, controller.path
 
 
