@@ -216,10 +216,11 @@ def test_help_lists_every_option_of_each_config_group():
                          timeout=60)
     listed = {ln.split(":")[0]: ln.split(":")[1].split("(")[0] for ln in res.stdout.splitlines()
               if ln.split(":")[0] in ("planner", "env", "lowlevel") and "," in ln}
-    from ink.plugins import registered
+    from ink.plugins import registered, registered_envs
 
+    plugged = {"planner": set(registered()), "env": set(registered_envs()), "lowlevel": set()}  # (env: ogbench has no yaml)
     for group, line in listed.items():
-        options = {p.stem for p in (ROOT / "conf" / group).glob("*.yaml")} | (set(registered()) if group == "planner" else set())
+        options = {p.stem for p in (ROOT / "conf" / group).glob("*.yaml")} | plugged[group]
         assert {o.strip() for o in line.split(",")} == options, group
     assert {"planner", "env", "lowlevel"} == set(listed) and "sorb" in listed["planner"]
 
