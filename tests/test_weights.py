@@ -164,7 +164,7 @@ def test_the_weighting_rules_give_their_documented_weights():
     for bad, message in (("doors_low", "the factor '' is not a number"), ("doors_low:-2", "must be a finite number > 0"),
                          ("doors_low:0", "must be a finite number > 0"), ("doors_high:0.0", "must be a finite number > 0"),
                          ("standard:0", "must be a finite number > 0"), ("prefer:LARGE:0", "must be a finite number > 0"),
-                         ("tilt:3", "not understood"), ("prefer:4", "give prefer:PREFIX:F")):
+                         ("tilt:3", "not understood"), ("zebra", "not understood"), ("prefer:4", "give prefer:PREFIX:F")):
         with pytest.raises(WeightingError, match=message):
             weighting(bad, labels, (10, 10))
     with pytest.raises(WeightingError, match="no world's label starts with 'MEDIUM'"):
@@ -174,6 +174,12 @@ def test_the_weighting_rules_give_their_documented_weights():
         weighting("prefer:MEDIUM:2", labels, (10, 10))
     with pytest.raises(WeightingError, match=r"\(labels: h:1:0, h:1:3, h:1:9, v:4:0\)$"):
         weighting("prefer:MEDIUM:2", labels[:4], (10, 10))
+    with pytest.raises(WeightingError, match=r"v:4:0, \.\.\.\)$"):  # five labels: one more than shown
+        weighting("prefer:MEDIUM:2", labels[:5], (10, 10))
+    # lines of two cells ramp from F to 1 too; a line of one cell has one opening and weighs 1,
+    # and the worlds after it are weighed all the same
+    assert np.allclose(weighting("doors_high:4", ["v:3:1", "v:3:0", "h:0:9"], (2, 10)), [4, 1, 4])
+    assert np.allclose(weighting("doors_high:4", ["v:2:0", "h:0:4", "h:0:0"], (1, 5)), [1, 4, 1])
 
 
 @pytest.mark.parametrize("spec", ["doors_low:4", "doors_high:4", "doors_low:0.25"])
