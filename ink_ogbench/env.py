@@ -31,7 +31,7 @@ import numpy as np
 from ink.core.grid import Cell
 from ink.envs.abstraction import Abstraction
 from ink.envs.layouts import Layout, LayoutError
-from ink.envs.mujoco import torso_up_z
+from ink.envs.mujoco import FlatMaze, ant_extras, torso_up_z, touched_block
 
 #: OGBench's maze types, and InK's layout names for them (``env.layout=og_giant``)
 MAZES = ("arena", "medium", "large", "giant", "teleport")
@@ -80,7 +80,7 @@ def _ij(cell: Cell) -> tuple[int, int]:
     return (int(cell[1]) + 1, int(cell[0]) + 1)
 
 
-class OGBenchMaze(gym.Env):
+class OGBenchMaze(FlatMaze):
     """An OGBench maze and body behind InK's maze env protocol (``abstraction``, ``position``,
     ``velocity``, ``controller_obs``, ``state_extras``, ``failed``, ``info["collision"]``)."""
 
@@ -118,20 +118,9 @@ class OGBenchMaze(gym.Env):
                                                                                   y * self.abstraction.resolution)))
         return out
 
-    # -- what the InK loop reads ---------------------------------------------------------------
-    def cell_of(self, obs: np.ndarray) -> Cell:
-        return self.abstraction.cell_of(obs[:2])
-
-    def position(self, obs: np.ndarray) -> np.ndarray:
-        return np.asarray(obs[:2], dtype=np.float64)
-
-    def controller_obs(self, obs: np.ndarray) -> np.ndarray:
-        return obs
-
+    # -- what the InK loop reads (and cell_of, position, controller_obs: FlatMaze's) -------------
     def state_extras(self, obs: np.ndarray) -> dict:
-        if self.body != "ant":
-            return {}
-        return {"orientation": [float(v) for v in obs[3:7]], "joints": [float(v) for v in obs[7:15]]}
+        return ant_extras(obs) if self.body == "ant" else {}
 
     def velocity(self, obs: np.ndarray) -> np.ndarray:
         """The planar velocity: the point is moved by position (its velocity is 0 between steps)."""
@@ -169,12 +158,7 @@ class OGBenchMaze(gym.Env):
     def step(self, action: np.ndarray):
         obs, reward, _terminated, _truncated, info = self.inner.step(np.asarray(action, dtype=np.float32))
         flat = np.asarray(obs, dtype=np.float64)
-        collision = None
-        for k in range(self.data.ncon):
-            c = self.data.contact[k]
-            for gid in (int(c.geom1), int(c.geom2)):
-                if gid in self._block_cell:
-                    collision = self._block_cell[gid]
+        collision = touched_block(self.data, self._block_cell)
         self.success = bool(info.get("success", 0.0))
         return flat, float(reward), False, False, {"cell": self.cell_of(flat), "collision": collision,
                                                     "goal_success": self.success}

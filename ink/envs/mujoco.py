@@ -31,7 +31,39 @@ def torso_up_z(quaternion: np.ndarray) -> np.ndarray:
     return 1.0 - 2.0 * (q[..., 1] ** 2 + q[..., 2] ** 2)
 
 
-class MuJoCoMaze(gym.Env):
+def touched_block(data: Any, block_cell: dict[int, Cell]) -> Cell | None:
+    """The knowledge cell of a wall block the body touches now (MuJoCo's contacts), or None."""
+    collision = None
+    for k in range(data.ncon):
+        c = data.contact[k]
+        for gid in (int(c.geom1), int(c.geom2)):
+            if gid in block_cell:
+                collision = block_cell[gid]
+    return collision
+
+
+def ant_extras(obs: np.ndarray) -> dict:
+    """What a trace records of an ant beside its position (the layout of AntMaze's and OGBench's observations)."""
+    return {"orientation": [float(v) for v in obs[3:7]], "joints": [float(v) for v in obs[7:15]]}
+
+
+class FlatMaze(gym.Env):
+    """A maze env whose observation starts with the body's world position (InK's maze protocol:
+    ``cell_of``, ``position``, ``controller_obs``; ``abstraction`` is the subclass's)."""
+
+    abstraction: Abstraction
+
+    def cell_of(self, obs: np.ndarray) -> Cell:
+        return self.abstraction.cell_of(obs[:2])
+
+    def position(self, obs: np.ndarray) -> np.ndarray:
+        return np.asarray(obs[:2], dtype=np.float64)
+
+    def controller_obs(self, obs: np.ndarray) -> np.ndarray:
+        return obs
+
+
+class MuJoCoMaze(FlatMaze):
     """One maze env for every body, subclassed per body as gymnasium-robotics' ``MazeEnv`` is
     (:class:`PointMaze`, :class:`AntMaze`): the maze owns its cell <-> position maps and contacts;
     a body says how its env is made and what its observation holds."""
@@ -95,15 +127,6 @@ class MuJoCoMaze(gym.Env):
         return np.array([self.rows_total - 2 - y, x + 1])
 
     # -- what the InK loop reads ---------------------------------------------------------------
-    def cell_of(self, obs: np.ndarray) -> Cell:
-        return self.abstraction.cell_of(obs[:2])
-
-    def position(self, obs: np.ndarray) -> np.ndarray:
-        return np.asarray(obs[:2], dtype=np.float64)
-
-    def controller_obs(self, obs: np.ndarray) -> np.ndarray:
-        return obs
-
     def state_extras(self, obs: np.ndarray) -> dict:
         """What the trace records of the body beside its position (nothing, for the point)."""
         return {}
@@ -134,13 +157,7 @@ class MuJoCoMaze(gym.Env):
     def step(self, action: np.ndarray):
         obs, reward, terminated, truncated, info = self.inner.step(np.asarray(action, dtype=np.float32))
         flat = self._flat(obs)
-        collision = None
-        for k in range(self.data.ncon):
-            c = self.data.contact[k]
-            for gid in (int(c.geom1), int(c.geom2)):
-                if gid in self._block_cell:
-                    collision = self._block_cell[gid]
-        return flat, float(reward), False, False, {"cell": self.cell_of(flat), "collision": collision}
+        return flat, float(reward), False, False, {"cell": self.cell_of(flat), "collision": touched_block(self.data, self._block_cell)}
 
     def close(self) -> None:
         self.inner.close()
@@ -193,7 +210,7 @@ class AntMaze(MuJoCoMaze):
         return {"observation": np.asarray(obs[2:29]), "achieved_goal": np.asarray(obs[:2]), "desired_goal": np.asarray(target)}
 
     def state_extras(self, obs: np.ndarray) -> dict:
-        return {"orientation": [float(v) for v in obs[3:7]], "joints": [float(v) for v in obs[7:15]]}
+        return ant_extras(obs)
 
     def velocity(self, obs: np.ndarray) -> np.ndarray:
         """The torso's planar velocity."""
