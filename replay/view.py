@@ -157,6 +157,12 @@ def event_place(kind: str, cell: Any, last: np.ndarray | None, frame: Frame) -> 
     return last
 
 
+#: rerun's log level of each monitor event: a bump, a stall, a timeout and a fall are what a run
+#: is about (warnings), a low level that failed an error, a righting news
+EVENT_LEVELS = {Event.BUMP: "WARN", Event.STALLED: "WARN", Event.TIMEOUT: "WARN", Event.FELL: "WARN",
+                Event.FAILED: "ERROR", Event.RIGHTED: "INFO"}
+
+
 def event_state(at: int, n: int) -> int:
     """The execution state an event belongs to: its own ``at`` (a fall, a righting), else the last."""
     return at if 0 <= at < n else n - 1
@@ -331,7 +337,7 @@ def log_trace(rec: Recorded, rr_rec: Any, prefix: str = "") -> None:
                                        labels=[EVENT_NAMES[e.kind]], show_labels=e.kind != Event.BUMP, draw_order=30.0))
                 events += 1
                 rr_rec.log(f"{prefix}/log", rr.TextLog(f"step {m.step + 1 + i}: {e.kind} at {tuple(e.cell)} (subgoal {tuple(m.cell)})",
-                                                       level="WARN" if e.kind in (Event.FAILED, Event.FELL) else "DEBUG"))
+                                                       level=EVENT_LEVELS.get(e.kind, "INFO")))
                 rr_rec.set_time("step", sequence=m.step + n)
     if steps:
         all_xy = np.concatenate(xy)

@@ -136,3 +136,16 @@ def test_a_fall_and_its_righting_are_drawn_at_the_state_they_happened(tmp_path):
     text = summarize(read_trace(path))  # python -m replay TRACE: when and where
     assert "falls: 1, righted: 1" in text and f"step {longest.step + 1 + 5}: fell at {cell}" in text
     assert f"step {longest.step + 1 + 30}: righted" in text
+
+
+def test_bumps_and_stalls_are_warnings_in_the_log_not_debug_noise(tmp_path):
+    """The key events of a run are logged at a level rerun shows by default (issue 48): every
+    bump of grid-dstar's trace is a WARN line, and no event line is DEBUG."""
+    from ink.trace import read_trace
+
+    rrd = tmp_path / "g.rrd"
+    view(str(GOLDEN / "grid-dstar.mcap"), save=str(rrd))
+    text = printed(rrd)
+    bumps = sum(1 for m in read_trace(GOLDEN / "grid-dstar.mcap").on("/subgoal") for e in m.events if e.kind == "bump")
+    assert bumps and len(re.findall(r"\[WARN\]\s+┆ \[step \d+: bump at", text)) == bumps
+    assert not re.search(r"\[DEBUG\]\s+┆ \[step \d+: \w+ at", text)
