@@ -51,6 +51,7 @@ GOAL_COLOURS = [(60, 140, 255), (0, 190, 170), (250, 150, 40), (200, 90, 220), (
                 (100, 100, 240), (180, 160, 60)]
 FADED_C = (150, 150, 165, 90)  # an ended goal's trajectory
 START_C, GOAL_C = (60, 200, 90), (255, 215, 0)
+PLAN_C = (20, 20, 30, 230)  # the planned path: black, seen over free (white) and unknown (greys) cells
 STRAIGHT_C = (255, 255, 255, 230)  # the latest straight move past the next cell
 COORD_C = (150, 150, 160)
 MAX_LINE_POINTS = 2000  # a goal's trajectory line is thinned to this many points (every state is in /map/agent)
@@ -60,7 +61,7 @@ PLOTS = (("goal_samples", "samples per goal"), ("subgoal_samples", "samples per 
          ("planning_seconds", "planning seconds per decision"))
 LEGEND = """**Map** (cells, y up): white free, red wall; unknown: dark = wall, light grey = free. **Events**: orange bump
 (at the wall), cyan stall, violet timeout, magenta failed (where the body was). **Lines**: the current goal bright, ended goals grey;
-white = the plan; green = start, gold = goal. One goal: the `goal` timeline, or `/map/trajectory/goal_N` in the blueprint."""
+black = the plan; green = start, gold = goal. One goal: the `goal` timeline, or `/map/trajectory/goal_N` in the blueprint."""
 
 
 class Frame:
@@ -297,7 +298,7 @@ def log_trace(rec: Recorded, rr_rec: Any, prefix: str = "") -> None:
             rr_rec.log(f"{prefix}/map/subgoal", rr.Points2D(frame.aim(m), radii=frame.size * 0.15,
                                                              colors=[(255, 255, 255)]))
             if m.path is not None:
-                rr_rec.log(f"{prefix}/map/plan", rr.LineStrips2D([frame.center(m.path)], colors=[(255, 255, 255, 160)],
+                rr_rec.log(f"{prefix}/map/plan", rr.LineStrips2D([frame.center(m.path)], colors=[PLAN_C],
                                                                   radii=frame.size * 0.04))
             if m.crossed:  # a straight move past the next cell (planner.subgoals=line_of_sight)
                 rr_rec.log(f"{prefix}/map/straight", rr.LineStrips2D([np.concatenate([frame.center([m.from_cell]), frame.aim(m)])],
@@ -445,7 +446,7 @@ def _log_compare(rr_rec: Any, records: list[Recorded], paths: dict, stems: list[
     planners = sorted({p for rec in records for (p, _g) in paths.get(rec.path, {})})
     legend = ["**Paths** (one per candidate, side by side): grey = recorded; "
               + ", ".join(f"{p} = {CANDIDATE_NAMES[i % len(CANDIDATE_NAMES)]}" for i, p in enumerate(planners)),
-              "dots on walls, in the candidate's colour = its bumps; blue dot = start, gold = goal; black = the true walls."]
+              "dots on walls, in the candidate's colour = its bumps; green dot = start, gold = goal; black = the true walls."]
     rr_rec.log("/legend", rr.TextDocument("\n\n".join(legend), media_type=rr.MediaType.MARKDOWN), static=True)
     for rec, stem in zip(records, stems):
         frame = Frame(rec.world)

@@ -149,3 +149,19 @@ def test_bumps_and_stalls_are_warnings_in_the_log_not_debug_noise(tmp_path):
     bumps = sum(1 for m in read_trace(GOLDEN / "grid-dstar.mcap").on("/subgoal") for e in m.events if e.kind == "bump")
     assert bumps and len(re.findall(r"\[WARN\]\s+┆ \[step \d+: bump at", text)) == bumps
     assert not re.search(r"\[DEBUG\]\s+┆ \[step \d+: \w+ at", text)
+
+
+def test_the_legends_name_the_colours_the_view_draws():
+    """(issue 48) The plan was drawn white over white free cells while the legend said "white =
+    the plan"; the compare legend said "blue dot = start" of a green dot."""
+    from replay import view as V
+
+    def far(a, b):
+        return sum(abs(int(x) - int(y)) for x, y in zip(a[:3], b[:3])) > 300
+
+    assert "black = the plan" in V.LEGEND and sum(V.PLAN_C[:3]) < 100
+    assert far(V.PLAN_C, V.FREE_C) and far(V.PLAN_C, V.UNKNOWN_FREE_C)
+    assert "green = start" in V.LEGEND and V.START_C[1] == max(V.START_C)
+    import inspect
+
+    assert "green dot = start" in inspect.getsource(V._log_compare)
