@@ -189,13 +189,24 @@ def plots_of(rec: Recorded) -> list[str]:
     return [name for name, _ in PLOTS if has[name]]
 
 
+def unfinished(rec: Recorded) -> str:
+    """Why the run the trace holds did not end as a run ends: "CUT" (the file ends mid-run: a kill,
+    a crash, a copy cut short) or "INTERRUPTED" (Ctrl-C or SIGTERM), else ""."""
+    if rec.trace.truncated:
+        return "CUT"
+    episodes = rec.trace.on("/episode")
+    return "INTERRUPTED" if episodes and episodes[-1].outcome == "interrupted" else ""
+
+
 def run_title(rec: Recorded) -> str:
-    """What names a run: planner, env, layout, seed and the trace's file name."""
+    """What names a run: planner, env, layout, seed and the trace's file name; and a run that did
+    not end says so first."""
     from omegaconf import OmegaConf
 
     planner = OmegaConf.select(rec.config, "planner.name", default="?")
     seed = OmegaConf.select(rec.config, "seed", default="?")
-    return f"{planner} on {rec.world.env} {rec.world.layout_name}, seed {seed} ({Path(rec.path).name})"
+    state = unfinished(rec)
+    return (f"[{state}] " if state else "") + f"{planner} on {rec.world.env} {rec.world.layout_name}, seed {seed} ({Path(rec.path).name})"
 
 
 def blueprint(last_step: int = 0, play_seconds: float = 5.0, prefix: str = "", title: str = "InK run",
@@ -348,6 +359,15 @@ def log_trace(rec: Recorded, rr_rec: Any, prefix: str = "") -> None:
     if heading_steps:
         rr_rec.send_columns(f"{prefix}/map/heading", indexes=[rr.TimeColumn("step", sequence=heading_steps)],
                             columns=rr.Arrows2D.columns(origins=np.concatenate(heading_xy), vectors=np.concatenate(headings)))
+    state = unfinished(rec)
+    if state:  # where the run stopped, and why, at its last step
+        last = max((r.message.step for r in rec.trace.records), default=0)
+        rr_rec.set_time("step", sequence=last)
+        why = rec.trace.error if state == "CUT" else "stopped by Ctrl-C or SIGTERM"
+        rr_rec.log(f"{prefix}/log", rr.TextLog(f"step {last}: {state.lower()}: the run ends here ({why})", level="ERROR"))
+        if steps:
+            rr_rec.log(f"{prefix}/map/stopped", rr.Points2D([np.concatenate(xy)[-1]], radii=frame.size * 0.3,
+                                                              colors=[(255, 0, 0)], labels=[state.lower()], draw_order=40.0))
 
 
 def stream(name: str, recording_id: str | None = None) -> Any:

@@ -165,3 +165,18 @@ def test_the_legends_name_the_colours_the_view_draws():
     import inspect
 
     assert "green dot = start" in inspect.getsource(V._log_compare)
+
+
+def test_a_cut_trace_says_so_in_the_title_the_log_and_a_marker(tmp_path):
+    data = (GOLDEN / "pointenv-dstar.mcap").read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: len(data) // 2])
+    rec = load(cut)
+    assert run_title(rec).startswith("[CUT] ") and not run_title(load(GOLDEN / "pointenv-dstar.mcap")).startswith("[")
+    rrd = tmp_path / "cut.rrd"
+    view(str(cut), save=str(rrd))
+    text = printed(rrd)
+    assert "[CUT] " in text and re.search(r"\[ERROR\]\s+┆ \[step \d+: cut: the run ends here", text)
+    from tests.test_replay import rows_by_entity
+
+    assert rows_by_entity(rrd).get("/map/stopped") == 1
