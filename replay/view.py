@@ -189,6 +189,18 @@ def plots_of(rec: Recorded) -> list[str]:
     return [name for name, _ in PLOTS if has[name]]
 
 
+def plot_tops(rec: Recorded) -> dict[str, float]:
+    """The largest value of each plot the trace has (its y axis runs from 0 to a little above it:
+    a lone value, one goal's samples, is then a dot inside the plot, not one on its edge)."""
+    subgoals = [r.message for r in rec.trace.records if isinstance(r.message, Subgoal)]
+    values = {"goal_samples": [m.samples for m in rec.trace.on("/episode") if m.outcome != Outcome.RUNNING],
+              "subgoal_samples": [len(m.positions) // 2 for m in subgoals if m.positions],
+              "belief_size": [m.belief_size for m in subgoals if m.belief_size is not None],
+              "expected_cost": [m.expected_cost for m in subgoals if m.expected_cost is not None],
+              "planning_seconds": [m.seconds for m in subgoals]}
+    return {k: float(max(v)) for k, v in values.items() if v and np.isfinite(max(v)) and max(v) > 0}
+
+
 def unfinished(rec: Recorded) -> str:
     """Why the run the trace holds did not end as a run ends: "CUT" (the file ends mid-run: a kill,
     a crash, a copy cut short) or "INTERRUPTED" (Ctrl-C or SIGTERM), else ""."""
@@ -210,7 +222,7 @@ def run_title(rec: Recorded) -> str:
 
 
 def blueprint(last_step: int = 0, play_seconds: float = 5.0, prefix: str = "", title: str = "InK run",
-              plots: list[str] | None = None) -> Any:
+              plots: list[str] | None = None, tops: dict[str, float] | None = None) -> Any:
     """The layout, named ``title``: the map and legend, and one plot per name of ``plots`` (default:
     all), each over the whole run; the ``step`` timeline plays the run in about ``play_seconds``,
     then stops; every origin under ``prefix`` (rerun's --entity-path-prefix)."""
@@ -219,7 +231,12 @@ def blueprint(last_step: int = 0, play_seconds: float = 5.0, prefix: str = "", t
     whole = rrb.TimeAxis(view_range=rrb.TimeRange(start=rrb.TimeRangeBoundary.absolute(seq=0),
                                                   end=rrb.TimeRangeBoundary.absolute(seq=last_step + max(1, last_step // 40))))
     names = dict(PLOTS)
-    views = [rrb.TimeSeriesView(origin=f"{prefix}/plots/{name}", name=names[name], axis_x=whole)
+    tops = tops or {}
+
+    def y_axis(name: str) -> Any:
+        return rrb.ScalarAxis(range=(0.0, 1.15 * tops[name])) if name in tops else None
+
+    views = [rrb.TimeSeriesView(origin=f"{prefix}/plots/{name}", name=names[name], axis_x=whole, axis_y=y_axis(name))
              for name in (plots if plots is not None else list(names))]
     return rrb.Blueprint(
         rrb.Horizontal(
@@ -402,7 +419,7 @@ def run_blueprint(rec: Recorded, play_seconds: float = 5.0, prefix: str = "") ->
     """The run's title and its layout: the plots it has values for, over its whole step range."""
     last = max((r.message.step for r in rec.trace.records), default=0)
     title = run_title(rec)
-    return title, blueprint(last, play_seconds, prefix=prefix, title=title, plots=plots_of(rec))
+    return title, blueprint(last, play_seconds, prefix=prefix, title=title, plots=plots_of(rec), tops=plot_tops(rec))
 
 
 def view(path: str, save: str | None = None, connect: bool = False, play_seconds: float = 5.0) -> None:

@@ -180,3 +180,15 @@ def test_a_cut_trace_says_so_in_the_title_the_log_and_a_marker(tmp_path):
     from tests.test_replay import rows_by_entity
 
     assert rows_by_entity(rrd).get("/map/stopped") == 1
+
+
+def test_a_one_goal_runs_samples_per_goal_is_a_dot_inside_its_plot(tmp_path):
+    """The y axis of each plot runs from 0 to 1.15 x its largest value: a run of one goal has one
+    value, which autoscaling put on the plot's edge (issue 48)."""
+    from ink.trace import read_trace
+
+    path = GOLDEN / "pointmaze-dstar.mcap"
+    (end,) = [m for m in read_trace(path).on("/episode") if m.outcome != "running"]
+    rrd = tmp_path / "one.rrd"
+    view(str(path), save=str(rrd))
+    assert f"[[0.0, {1.15 * end.samples:g}]]" in printed(rrd)
