@@ -274,3 +274,34 @@ def test_righted_needs_hold_steps_standing_in_a_row_counted_again_after_each_wob
     _, ex = executor(Walker(), budget=20).execute(env, obs, (1, 0))
     kinds = [(e.kind, e.at) for e in ex.events]
     assert kinds[:2] == [(Event.FELL, 0), (Event.RIGHTED, 6)], kinds
+
+
+def test_the_damped_scripted_controller_is_gain_times_the_error_less_damping_times_velocity():
+    c = ScriptedController(gain=2.0, damping=0.5, velocity=lambda obs: np.asarray(obs[2:4]))
+    obs = np.array([1.0, 1.0, 0.4, -0.2])
+    assert np.allclose(c.act(obs, np.array([1.2, 1.1])), [2 * 0.2 - 0.5 * 0.4, 2 * 0.1 + 0.5 * 0.2])
+    assert np.allclose(c.act(obs, np.array([5.0, -5.0])), [1.0, -1.0])  # clipped to the action bounds
+
+
+class Mover(Frozen):
+    """Straight at the target for ``moving`` steps, then still."""
+
+    def __init__(self, moving):
+        self.moving, self.t = moving, 0
+
+    def act(self, obs, target):
+        self.t += 1
+        return np.clip(target - obs[:2], -1, 1) if self.t <= self.moving else np.zeros(2)
+
+
+def test_a_stall_is_reported_stall_steps_after_the_last_progress_and_passed_cells_are_not_repeated():
+    """A body that makes progress for 3 steps and then stops is stalled after exactly stall_steps
+    more steps; the cells it passed are listed once each, in order."""
+    layout = parse_layout(SMALL)
+    env = PointEnv(layout, resize=2, noise=0.0, substeps=10)
+    obs, _ = env.reset(seed=0, options={"start": (0, 0), "goal": (4, 3)})
+    _, ex = executor(Mover(3), stall_steps=10, budget=100).execute(env, obs, (0, 3))  # column x = 0 is free
+    assert ex.events[-1].kind == "stalled" and len(ex.positions) == 3 + 10
+    cells = [env.abstraction.cell_of(p) for p in ex.positions]
+    runs = [c for i, c in enumerate(cells) if i == 0 or c != cells[i - 1]]
+    assert ex.passed == runs and len(ex.passed) == len(set(ex.passed))
