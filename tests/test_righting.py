@@ -1,6 +1,8 @@
 """The ant's recovery from a fall: the monitor's hand-over (fell / righted events, failure only when
 righting fails), the tipping states and the righting arena, the trace's events."""
 
+from pathlib import Path
+
 import msgspec
 import numpy as np
 import pytest
@@ -285,3 +287,62 @@ def test_a_trained_righting_policy_is_saved_weights_only_and_taken_as_a_recovery
     obs = np.zeros(29)
     obs[3] = 1.0  # upright
     assert r.act(obs).shape == (8,) and not r.tipped(obs)
+
+
+def test_standing_includes_its_thresholds_and_a_gait_is_its_documented_sine():
+    from ink.lowlevel.righting import STAND_HEIGHT, UPRIGHT, Gait, stands
+
+    assert stands(UPRIGHT, STAND_HEIGHT) and not stands(UPRIGHT, STAND_HEIGHT - 1e-9) and not stands(UPRIGHT - 1e-9, 1.0)
+    g = Gait(0.1, 0.3, -1)
+    j = np.arange(8)
+    assert np.allclose(g.action(7), np.sin(2 * np.pi * 0.1 * 7 + 0.3 - j * np.pi / 2))  # at step 7: 0.7 cycles
+
+
+def test_steps_to_stand_counts_the_steps_until_hold_standing_in_a_row(monkeypatch):
+    """A fake body that stands from its 4th step: with hold 3, standing is counted at the 6th step."""
+    import ink.lowlevel.tipping as tipping
+    from ink.lowlevel.righting import steps_to_stand
+
+    class Body:
+        t = 0
+
+        def step(self, action):
+            self.t += 1
+            return np.array([float(self.t >= 4)]), 0.0, False, False, {}
+
+    class Stands:
+        hold, limit = 3, 50
+
+        def start(self, obs):
+            pass
+
+        def act(self, obs):
+            return np.zeros(8)
+
+        def standing(self, obs):
+            return bool(obs[0])
+
+    monkeypatch.setattr(tipping, "place", lambda env, qpos, qvel: np.array([0.0]))
+    assert steps_to_stand(Body(), None, None, Stands()) == 6
+
+
+@pytest.mark.parametrize("args,needle", [(["--out", "o.json"], "required: --tips"), (["--tips", "x.npz", "--out", "o.json", "--settle", "-1"], "--settle >= 0"),
+                                         (["--tips", "x.npz", "--out", "o.json", "--switch-after", "0"], "--switch-after >= 1")])
+def test_the_fit_commands_bad_arguments_are_refused(args, needle):
+    import subprocess
+    import sys
+
+    res = subprocess.run([sys.executable, "-m", "ink.lowlevel.righting", "fit", *args], capture_output=True, text=True,
+                         timeout=120, cwd=Path(__file__).resolve().parents[1])
+    assert res.returncode == 2 and needle in res.stderr, res.stderr
+
+
+def test_the_fit_command_takes_the_smallest_valid_arguments(tmp_path):
+    """--switch-after 1 and --settle 0 are valid: the command goes on to read the tips (none here)."""
+    import subprocess
+    import sys
+
+    res = subprocess.run([sys.executable, "-m", "ink.lowlevel.righting", "fit", "--tips", str(tmp_path / "none.npz"),
+                          "--out", str(tmp_path / "o.json"), "--switch-after", "1", "--limit", "1", "--settle", "0"],
+                         capture_output=True, text=True, timeout=120, cwd=Path(__file__).resolve().parents[1])
+    assert "need --switch-after" not in res.stderr and "none.npz" in res.stderr, res.stderr
