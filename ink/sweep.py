@@ -235,8 +235,7 @@ def _watcher(parent: int) -> int:
                 return 0
             if not chunk:  # the pipe closed without a word: the parent died
                 break
-    table = _process_table()
-    end_processes({p: s for p, s in known.items() if p in table and table[p][1] == s})
+    end_processes(known)  # (it signals only those still alive with the start time recorded)
     return 0
 
 

@@ -25,13 +25,12 @@ from __future__ import annotations
 from typing import Any
 
 import gymnasium as gym
-import mujoco
 import numpy as np
 
 from ink.core.grid import Cell
 from ink.envs.abstraction import Abstraction
 from ink.envs.layouts import Layout, LayoutError
-from ink.envs.mujoco import FlatMaze, ant_extras, torso_up_z, touched_block
+from ink.envs.mujoco import AntMaze, FlatMaze, ant_extras, ant_flipped, torso_up_z, touched_block
 
 #: OGBench's maze types, and InK's layout names for them (``env.layout=og_giant``)
 MAZES = ("arena", "medium", "large", "giant", "teleport")
@@ -105,18 +104,8 @@ class OGBenchMaze(FlatMaze):
         self._seed = seed
         self.success = False  # OGBench's success test on the last step
 
-    def _blocks(self) -> dict[int, Cell]:
-        out = {}
-        h, w = self.layout.shape
-        for gid in range(self.model.ngeom):
-            name = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, gid) or ""
-            if name.startswith("block_"):
-                i, j = (int(v) for v in name.split("_")[1:3])
-                x, y = _cell((i, j))
-                if 0 <= x < w and 0 <= y < h:
-                    out[gid] = self.abstraction.cell_of(self.abstraction.center((x * self.abstraction.resolution,
-                                                                                  y * self.abstraction.resolution)))
-        return out
+    def _maze_cell(self, i: int, j: int) -> Cell:
+        return _cell((i, j))
 
     # -- what the InK loop reads (and cell_of, position, controller_obs: FlatMaze's) -------------
     def state_extras(self, obs: np.ndarray) -> dict:
@@ -131,7 +120,7 @@ class OGBenchMaze(FlatMaze):
 
     def failed(self, obs: np.ndarray) -> bool:
         """The ant flipped (as InK's AntMaze judges it); the point never fails."""
-        return self.body == "ant" and bool(obs[2] < 0.3 or self.up_z(obs) < 0.0)
+        return self.body == "ant" and ant_flipped(obs, AntMaze.flip_height, AntMaze.flip_up)
 
     # -- gymnasium API ---------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):

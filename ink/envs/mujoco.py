@@ -42,6 +42,12 @@ def touched_block(data: Any, block_cell: dict[int, Cell]) -> Cell | None:
     return collision
 
 
+def ant_flipped(obs: np.ndarray, height: float = 0.3, up: float = 0.0) -> bool:
+    """An ant (AntMaze's or OGBench's observation layout) cannot walk on: its torso below ``height``
+    or its up axis's z below ``up`` (past lying on its side)."""
+    return bool(obs[2] < height or torso_up_z(np.asarray(obs[3:7], dtype=np.float64)) < up)
+
+
 def ant_extras(obs: np.ndarray) -> dict:
     """What a trace records of an ant beside its position (the layout of AntMaze's and OGBench's observations)."""
     return {"orientation": [float(v) for v in obs[3:7]], "joints": [float(v) for v in obs[7:15]]}
@@ -52,6 +58,25 @@ class FlatMaze(gym.Env):
     ``cell_of``, ``position``, ``controller_obs``; ``abstraction`` is the subclass's)."""
 
     abstraction: Abstraction
+    layout: Layout
+    model: Any
+
+    def _maze_cell(self, i: int, j: int) -> Cell:
+        """The layout cell (x, y) of the maze_map's row ``i``, column ``j`` (as the env's blocks are named)."""
+        raise NotImplementedError
+
+    def _blocks(self) -> dict[int, Cell]:
+        """MuJoCo geom id -> knowledge cell, for the maze's wall blocks inside the layout (named block_<row>_<col>)."""
+        out = {}
+        h, w = self.layout.shape
+        r = self.abstraction.resolution
+        for gid in range(self.model.ngeom):
+            name = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, gid) or ""
+            if name.startswith("block_"):
+                x, y = self._maze_cell(*(int(v) for v in name.split("_")[1:3]))
+                if 0 <= x < w and 0 <= y < h:
+                    out[gid] = self.abstraction.cell_of(self.abstraction.center((x * r, y * r)))
+        return out
 
     def cell_of(self, obs: np.ndarray) -> Cell:
         return self.abstraction.cell_of(obs[:2])
@@ -104,19 +129,9 @@ class MuJoCoMaze(FlatMaze):
         body = self._body()
         return body.model, body.data
 
-    def _blocks(self) -> dict[int, Cell]:
-        """MuJoCo geom id -> knowledge cell, for the maze's wall blocks (named block_<row>_<col>)."""
-        out = {}
-        for gid in range(self.model.ngeom):
-            name = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, gid) or ""
-            if name.startswith("block_"):
-                i, j = (int(v) for v in name.split("_")[1:3])
-                x, y = j - 1, self.rows_total - 2 - i
-                h, w = self.layout.shape
-                if 0 <= x < w and 0 <= y < h:
-                    center = self.abstraction.center((x * self.abstraction.resolution, y * self.abstraction.resolution))
-                    out[gid] = self.abstraction.cell_of(center)
-        return out
+    def _maze_cell(self, i: int, j: int) -> Cell:
+        """The layout cell of gymnasium-robotics' maze_map row ``i``, column ``j`` (rows top first)."""
+        return (j - 1, self.rows_total - 2 - i)
 
     def _flat(self, obs: dict[str, np.ndarray]) -> np.ndarray:
         return np.concatenate([obs["achieved_goal"], self._rest(obs["observation"])]).astype(np.float64)
@@ -227,7 +242,7 @@ class AntMaze(MuJoCoMaze):
 
     def flipped(self, obs: np.ndarray) -> bool:
         """The ant's torso is too low or upside down."""
-        return bool(obs[2] < self.flip_height or self.up_z(obs) < self.flip_up)
+        return ant_flipped(obs, self.flip_height, self.flip_up)
 
 
 #: the maze env of each ``env=`` option and of each body (``"point"``, ``"ant"``)
