@@ -15,6 +15,7 @@ step_cap: null          # high-level actions per goal before the episode fails; 
 logs_dir: logs          # logs/run.mcap is refreshed after every run (relative to the working directory)
 trace_name: trace.mcap  # written inside the Hydra run directory
 rrd: false              # also write the rerun view of the trace, logs/run.rrd (costs a second or two at the end)
+visual: true            # the trace's visual channels: what `rerun logs/run.mcap` and Foxglove draw (ink/trace/visual.py)
 
 hydra:
   run:

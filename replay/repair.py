@@ -50,7 +50,9 @@ def write_copy(trace: Trace, out: Path, reason: str) -> None:
     metadata[REPAIRED_META] = {"from": trace.path, "messages": str(len(trace.records)), "reason": reason}
     if trace.metadata_damaged:  # the copy's own CRCs pass: it says so, and readers still do not use its config
         metadata[REPAIRED_META]["metadata_damaged"] = trace.metadata_damaged
-    with TraceWriter(out, metadata=metadata) as writer:
+    # the copy has visual channels where the trace had them (derived anew from its messages)
+    visual = bool(trace.visual) or trace.metadata.get("ink", {}).get("visual") == "on"
+    with TraceWriter(out, metadata=metadata, visual=visual) as writer:
         for r in trace.records:
             writer.emit(r.message)
 

@@ -37,22 +37,15 @@ import numpy as np
 from ink.lowlevel.monitor import Event
 from ink.loop.outcome import Outcome
 from ink.trace import EpisodeMsg, KnowledgeUpdate, Subgoal, WorldMsg
+from ink.trace.picture import (EVENT_COLOURS, EVENT_LEVELS, EVENT_NAMES, FREE_C, GOAL_C, MAZE_FREE_C, MAZE_WALL_C,  # noqa: F401 - the view's palette
+                               PLAN_C, START_C, STRAIGHT_C, UNKNOWN_FREE_C, UNKNOWN_WALL_C, WALL_C, grid_image,
+                               knowledge_image, maze_image)
 from replay.rebuild import Recorded, load, trace_names
 
-UNKNOWN_WALL_C, UNKNOWN_FREE_C = (64, 66, 84, 255), (172, 175, 186, 255)  # unknown cells, by what they truly are
-FREE_C, WALL_C = (246, 248, 242, 255), (215, 50, 50, 255)  # known cells
-MAZE_WALL_C, MAZE_FREE_C = (8, 8, 12, 255), (92, 92, 104, 255)  # the true maze (compare's view)
 EXTENT_C = (200, 200, 210)
-EVENT_COLOURS = {Event.BUMP: (255, 110, 0), Event.STALLED: (0, 225, 255), Event.TIMEOUT: (170, 90, 255),
-                 Event.FAILED: (255, 0, 255), Event.FELL: (255, 40, 40), Event.RIGHTED: (60, 230, 90)}
-EVENT_NAMES = {Event.BUMP: "bump", Event.STALLED: "stall", Event.TIMEOUT: "timeout", Event.FAILED: "failed",
-               Event.FELL: "fell", Event.RIGHTED: "righted"}
 GOAL_COLOURS = [(60, 140, 255), (0, 190, 170), (250, 150, 40), (200, 90, 220), (150, 150, 255), (240, 90, 120),
                 (100, 100, 240), (180, 160, 60)]
 FADED_C = (150, 150, 165, 90)  # an ended goal's trajectory
-START_C, GOAL_C = (60, 200, 90), (255, 215, 0)
-PLAN_C = (20, 20, 30, 230)  # the planned path: black, seen over free (white) and unknown (greys) cells
-STRAIGHT_C = (255, 255, 255, 230)  # the latest straight move past the next cell
 COORD_C = (150, 150, 160)
 MAX_LINE_POINTS = 2000  # a goal's trajectory line is thinned to this many points (every state is in /map/agent)
 #: the plots: entity name, title; a plot is in the layout only where the trace has its values
@@ -109,29 +102,6 @@ class Frame:
                           colors=[EXTENT_C], radii=self.size * 0.03, draw_order=20.0)
 
 
-def grid_image(mask_by_colour: list[tuple[np.ndarray, tuple]], shape: tuple[int, int]) -> np.ndarray:
-    """An RGBA image of a grid ``[y, x]``, row y = cell row y (the transform mirrors it so that y
-    is up): each mask painted in its colour."""
-    img = np.zeros((*shape, 4), dtype=np.uint8)
-    for mask, colour in mask_by_colour:
-        img[mask] = colour
-    return img
-
-
-def maze_image(walls: np.ndarray) -> np.ndarray:
-    """The true maze, opaque: walls near black, free cells mid grey (outside the map: nothing)."""
-    return grid_image([(walls, MAZE_WALL_C), (~walls, MAZE_FREE_C)], walls.shape)
-
-
-def knowledge_image(state: np.ndarray, walls: np.ndarray) -> np.ndarray:
-    """The knowledge map ``state`` (0 unknown, 1 free, 2 wall; ``[y, x]``) drawn with the true
-    ``walls``: an unknown cell shows what it truly is, in colours far apart from each other and
-    from the known ones."""
-    unknown = state == 0
-    return grid_image([(unknown & walls, UNKNOWN_WALL_C), (unknown & ~walls, UNKNOWN_FREE_C), (state == 1, FREE_C),
-                       (state == 2, WALL_C)], state.shape)
-
-
 def thinned(points: np.ndarray, most: int = MAX_LINE_POINTS) -> np.ndarray:
     """At most ``most`` of ``points``, evenly spaced, the first and the last kept."""
     if len(points) <= most:
@@ -156,12 +126,6 @@ def event_place(kind: str, cell: Any, last: np.ndarray | None, frame: Frame) -> 
     if kind == Event.BUMP or last is None:
         return frame.center([cell])[0]
     return last
-
-
-#: rerun's log level of each monitor event: a bump, a stall, a timeout and a fall are what a run
-#: is about (warnings), a low level that failed an error, a righting news
-EVENT_LEVELS = {Event.BUMP: "WARN", Event.STALLED: "WARN", Event.TIMEOUT: "WARN", Event.FELL: "WARN",
-                Event.FAILED: "ERROR", Event.RIGHTED: "INFO"}
 
 
 def event_state(at: int, n: int) -> int:

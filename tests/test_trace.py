@@ -170,7 +170,8 @@ def test_every_chunk_has_its_message_indexes(tmp_path):
                 assert (op, ch, t) == (0x05, channel, log_time)
         assert set(chunk_index[i].message_index_offsets) == set(per_channel)
         total += sum(per_channel.values())
-    assert total == len(msgs)
+    visual = read_trace(path).visual  # the visual channels' messages (ink.trace.visual) are indexed too
+    assert visual and total == len(msgs) + sum(visual.values())
 
 
 def test_sigkill_loses_at_most_the_last_flush_interval(tmp_path):

@@ -1,7 +1,10 @@
 """Trace files: the messages of :mod:`ink.trace.messages` in MCAP (jsonschema schemas, json messages).
 
-Any MCAP tool reads them (``mcap info``, Foxglove, the Python reader). Log time is the step
-(``step * STEP_NS``); messages lie in the file in emission order (one writer, one thread), which
+Any MCAP tool reads them (``mcap info``, Foxglove, the Python reader). Beside them, the visual
+channels of :mod:`ink.trace.visual` (Foxglove's Protobuf schemas), derived from the same messages,
+are what rerun's and Foxglove's own readers draw; the reader here checks their schemas and skips
+their content. Log time is the step in seconds (``step * STEP_NS``: the tools' time axes then
+count samples; traces before v6 used 1 ms a step); messages lie in the file in emission order (one writer, one thread), which
 is the total order replay uses. The metadata
 records ``ink`` (schema version), ``config``, ``versions``, ``git`` and ``lowlevel`` (the
 checkpoint's SHA-256) travel with the trace.
@@ -35,8 +38,9 @@ from mcap.stream_reader import CRCValidationError, StreamReader, get_chunk_data_
 
 from ink.trace.checks import MAX_BYTES, MAX_MESSAGES, TraceError
 from ink.trace.messages import BY_CHANNEL, MESSAGE_TYPES, OLDEST_READABLE, SCHEMA_VERSION, WorldMsg, json_schema
+from ink.trace.visual import SCHEMAS as VISUAL_SCHEMAS
 
-STEP_NS = 1_000_000  # one step = 1 ms of log time
+STEP_NS = 1_000_000_000  # one step = 1 s of log time (v6; 1 ms before)
 PROFILE = "ink"
 MAGIC = b"\x89MCAP0\r\n"
 
@@ -100,7 +104,7 @@ class TraceWriter:
     of tracing); ``mcap`` reads it back."""
 
     def __init__(self, path: str | os.PathLike, metadata: dict[str, dict[str, str]] | None = None,
-                 chunk_size: int = 256 * 1024, flush_seconds: float = 0.5) -> None:
+                 chunk_size: int = 256 * 1024, flush_seconds: float = 0.5, visual: bool = True) -> None:
         import foxglove
         from foxglove.mcap import MCAPCompression, MCAPWriteOptions
 
@@ -119,7 +123,12 @@ class TraceWriter:
                                               schema=foxglove.Schema(name=t.__name__, encoding="jsonschema",
                                                                      data=msgspec.json.encode(json_schema(t))))
                           for t in MESSAGE_TYPES}
-        self._writer.write_metadata("ink", {"schema_version": str(SCHEMA_VERSION)})
+        self._writer.write_metadata("ink", {"schema_version": str(SCHEMA_VERSION), "visual": "on" if visual else "off"})
+        self._visual = None
+        if visual:
+            from ink.trace.visual import Visual
+
+            self._visual = Visual(self._context, STEP_NS)
         self._lock = threading.Lock()  # the writer is used by the run's thread and the flusher
         self._waiting = False  # messages logged since the last flush
         self.closed = False
@@ -142,6 +151,8 @@ class TraceWriter:
             _FailedWrites.active.writer = self
             try:
                 self._channels[type(msg)].log(self._encode(msg), log_time=msg.step * STEP_NS)
+                if self._visual is not None:
+                    self._visual.take(msg)
             finally:
                 _FailedWrites.active.writer = None
             self._raise_failure()
@@ -195,6 +206,12 @@ class TraceWriter:
             if self.closed:
                 return
             try:
+                if self._visual is not None and self.failure is None:
+                    _FailedWrites.active.writer = self
+                    try:
+                        self._visual.close()
+                    finally:
+                        _FailedWrites.active.writer = None
                 self._writer.close()
             except RuntimeError as exc:  # a failed write: what reached the file is a readable prefix
                 self._failed(exc)
@@ -236,6 +253,9 @@ class Trace:
     bad_chunk: bool = False  # the records end where a chunk failed its CRC (or its decompression), not at a cut
     #: why the metadata (the recorded config) is not to be used: the data section fails its CRC; "" if sound
     metadata_damaged: str = ""
+    #: the visual channels (:mod:`ink.trace.visual`) and how many messages each holds; their
+    #: content is not read (empty for traces before v6, and for runs with visual=false)
+    visual: dict[str, int] = field(default_factory=dict)
     _by_channel: dict[str, list] = field(default_factory=dict, repr=False)
 
     def on(self, channel: str) -> list[Any]:
@@ -332,23 +352,39 @@ class _Collector:
         self.decoders: dict[int, Any] = {}
         self.records: list[TraceRecord] = []
         self.metadata: dict[str, dict[str, str]] = {}
+        self.schemas: dict[int, str] = {}  # schema id -> name
+        self.visual: dict[str, int] = {}  # visual channel -> its messages (their content is not read)
+        self._visual_ids: dict[int, str] = {}
 
     def take(self, rec: Any) -> None:
         path, records = self.path, self.records
-        if isinstance(rec, Channel):
+        if isinstance(rec, Schema):
+            self.schemas[rec.id] = rec.name
+        elif isinstance(rec, Channel):
             self.channels[rec.id] = rec
             t = BY_CHANNEL.get(rec.topic)
             if t is not None and rec.message_encoding == "json":
                 self.decoders[rec.id] = (t, msgspec.json.Decoder(t))
+            elif rec.topic in VISUAL_SCHEMAS:
+                schema, encoding = self.schemas.get(rec.schema_id, ""), VISUAL_SCHEMAS[rec.topic][1]
+                if (schema, rec.message_encoding) != VISUAL_SCHEMAS[rec.topic]:
+                    raise TraceError(f"{path}: channel {rec.topic!r} holds {schema or 'no schema'!r} "
+                                     f"({rec.message_encoding}); InK's visual channel {rec.topic} holds "
+                                     f"{VISUAL_SCHEMAS[rec.topic][0]} ({encoding})")
+                self._visual_ids[rec.id] = rec.topic
+                self.visual.setdefault(rec.topic, 0)
         elif isinstance(rec, Metadata):
             self.metadata[rec.name] = dict(rec.metadata)
             if rec.name == "ink":
                 _check_version(path, self.metadata["ink"])
         elif isinstance(rec, Message):
-            if len(records) >= MAX_MESSAGES:
+            if len(records) + sum(self.visual.values()) >= MAX_MESSAGES:
                 raise TraceError(f"{path} holds over {MAX_MESSAGES} messages, the most a reader takes "
                                  "(ink.trace.checks.MAX_MESSAGES)")
             dec = self.decoders.get(rec.channel_id)
+            if dec is None and rec.channel_id in self._visual_ids:
+                self.visual[self._visual_ids[rec.channel_id]] += 1  # drawn by the tools; replay reads the JSON
+                return
             if dec is None:
                 ch = self.channels.get(rec.channel_id)
                 raise TraceError(f"{path}: a message on {'unknown channel id ' + str(rec.channel_id) if ch is None else repr(ch.topic)}, "
@@ -423,7 +459,7 @@ def read_trace(path: str | os.PathLike) -> Trace:
                 take(r)
             cut = len(records) - before
         _check_ink(path, header, metadata, truncated)
-    return Trace(records, metadata, truncated, error, str(path), cut, corrupt, bad_chunk, metadata_damaged)
+    return Trace(records, metadata, truncated, error, str(path), cut, corrupt, bad_chunk, metadata_damaged, got.visual)
 
 
 def read_metadata(path: str | os.PathLike) -> dict[str, dict[str, str]]:

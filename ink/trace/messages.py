@@ -20,7 +20,7 @@ from typing import ClassVar, Literal
 import msgspec
 
 #: bumped when a message changes incompatibly; readers refuse newer versions
-SCHEMA_VERSION = 5  # v5 added Subgoal.target; v4 added MonitorEvent.at and the fell / righted events; v3 added
+SCHEMA_VERSION = 6  # v6 added the visual channels (ink.trace.visual) and made log time 1 s a step; v5 added Subgoal.target; v4 added MonitorEvent.at and the fell / righted events; v3 added
 #                    Subgoal.crossed; older traces read as v5 (crossed, target: none, at: -1)
 OLDEST_READABLE = 2
 
