@@ -2,7 +2,8 @@
 # The rerun screenshots in docs/replay.md, taken with the real viewer on a virtual screen:
 #   apt-get install xvfb xauth xdotool mesa-vulkan-drivers    (Debian's packages)
 #   bash benchmarks/screenshots.sh [OUT_DIR]                  (default docs/img)
-# Each run is recorded with `python -m ink.run`, drawn with `rerun-importer-ink` (rerun's importer
+# Each run is recorded with `python -m ink.run`, opened as it is (`rerun RUN.mcap`: rerun's own importer
+# draws its visual channels), and drawn with `rerun-importer-ink` (rerun's importer
 # protocol: the recording `python -m replay view --save` writes) or `python -m replay compare --save`,
 # opened with `rerun FILE.rrd --screenshot-to`. The view plays its whole run in 0.02 s
 # (`--play-seconds`), so the shot shows the end of the run; the pointer is kept on the menu bar,
@@ -40,6 +41,9 @@ for name in grid pointenv antmaze gr_large four_rooms_10 hard_75 zigzag_ant; do
   rerun-importer-ink "$work/$name/$name.mcap" --play-seconds 0.02 > "$work/$name.rrd"
   shot "$work/$name.rrd" "$out/replay_$name.png"
 done
+# rerun's own MCAP importer on the trace itself (its visual channels; no InK code): the viewer opens at the first step
+shot "$work/hard_75/hard_75.mcap" "$out/rerun_native_hard_75.png"
+shot "$work/antmaze/antmaze.mcap" "$out/rerun_native_antmaze.png"
 python -m replay compare "$work"/fr-*/fr-*.mcap --planners dstar bwts --modes closed_loop --view \
   --save "$work/compare.rrd" >/dev/null 2>&1
 shot "$work/compare.rrd" "$out/replay_compare.png"

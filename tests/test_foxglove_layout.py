@@ -7,6 +7,7 @@ import re
 from pathlib import Path
 
 from ink.trace import BY_CHANNEL, read_trace
+from ink.trace.visual import SCHEMAS
 
 ROOT = Path(__file__).resolve().parents[1]
 LAYOUT = json.loads((ROOT / "docs" / "foxglove" / "ink-layout.json").read_text())
@@ -28,6 +29,10 @@ def test_every_topic_and_plotted_field_is_in_the_traces():
     trace = read_trace(ROOT / "tests" / "data" / "golden" / "pointenv-bwts-w3.mcap")
     raw = {cfg["topicPath"] for cfg in LAYOUT["configById"].values() if "topicPath" in cfg}
     assert raw == set(BY_CHANNEL)  # each channel's raw messages, no more
+    drawn = ({cfg["imageMode"]["imageTopic"] for cfg in LAYOUT["configById"].values() if "imageMode" in cfg}
+             | {t for cfg in LAYOUT["configById"].values() for t in cfg.get("topics", {})}
+             | {cfg["topicToRender"] for cfg in LAYOUT["configById"].values() if "topicToRender" in cfg})
+    assert drawn == {"/viz/map", "/viz/scene", "/viz/body", "/viz/pose", "/viz/events"} and drawn <= set(SCHEMAS)
     plotted = [p["value"] for cfg in LAYOUT["configById"].values() for p in cfg.get("paths", [])]
     assert plotted
     for path in plotted:
