@@ -186,7 +186,7 @@ def run_title(rec: Recorded) -> str:
 
 
 def blueprint(last_step: int = 0, play_seconds: float = 5.0, prefix: str = "", title: str = "InK run",
-              plots: list[str] | None = None, tops: dict[str, float] | None = None) -> Any:
+              plots: list[str] | None = None, tops: dict[str, float] | None = None, belief: bool = False) -> Any:
     """The layout, named ``title``: the map and legend, and one plot per name of ``plots`` (default:
     all), each over the whole run; the ``step`` timeline plays the run in about ``play_seconds``,
     then stops; every origin under ``prefix`` (rerun's --entity-path-prefix)."""
@@ -205,7 +205,10 @@ def blueprint(last_step: int = 0, play_seconds: float = 5.0, prefix: str = "", t
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(rrb.Spatial2DView(origin=f"{prefix}/map", name="maze and knowledge map (cells, y up)"),
-                         rrb.TextDocumentView(origin=f"{prefix}/legend", name="legend"), row_shares=[5, 1]),
+                         *([rrb.Spatial2DView(origin=f"{prefix}/belief", name="what BWTS believed: per cell, the share of "
+                                              "its worlds (by weight) with a wall there: white none, dark red all")]
+                           if belief else []),
+                         rrb.TextDocumentView(origin=f"{prefix}/legend", name="legend"), row_shares=[5, *([3] if belief else []), 1]),
             rrb.Vertical(*views, rrb.TextLogView(origin=f"{prefix}/log", name="events"),
                          row_shares=[2] * len(views) + [3]),
             column_shares=[3, 2], name=title),
@@ -256,13 +259,18 @@ def log_trace(rec: Recorded, rr_rec: Any, prefix: str = "") -> None:
         colour = GOAL_COLOURS[goal % len(GOAL_COLOURS)]
         rr_rec.log(f"{prefix}/map/trajectory/goal_{goal}",
                    rr.LineStrips2D([thinned(np.concatenate(goal_xy))], radii=frame.size * (0.02 if faded else 0.035),
-                                   colors=[FADED_C if faded else colour], labels=[f"goal {goal}"],
-                                   show_labels=not faded, draw_order=5.0 if faded else 10.0))
+                                   colors=[FADED_C if faded else colour], draw_order=5.0 if faded else 10.0))
+        # (no label: the goal's marker says "goal N"; its line is /map/trajectory/goal_N)
 
+    beliefs = belief_shares(rec)
+    if beliefs:
+        rr_rec.log(f"{prefix}/belief", frame.image_transform(), static=True)
     for r in rec.trace.records:
         m = r.message
         rr_rec.set_time("step", sequence=m.step)
         rr_rec.set_time("goal", sequence=goal_index)
+        if beliefs and id(m) in beliefs:  # what BWTS believed as it decided
+            rr_rec.log(f"{prefix}/belief/share", rr.Image(belief_image(beliefs[id(m)][0])))
         if isinstance(m, KnowledgeUpdate):
             state[m.cell[1], m.cell[0]] = 2 if m.value == "wall" else 1
             dirty = True
@@ -383,7 +391,44 @@ def run_blueprint(rec: Recorded, play_seconds: float = 5.0, prefix: str = "") ->
     """The run's title and its layout: the plots it has values for, over its whole step range."""
     last = max((r.message.step for r in rec.trace.records), default=0)
     title = run_title(rec)
-    return title, blueprint(last, play_seconds, prefix=prefix, title=title, plots=plots_of(rec), tops=plot_tops(rec))
+    return title, blueprint(last, play_seconds, prefix=prefix, title=title, plots=plots_of(rec), tops=plot_tops(rec),
+                            belief=belief_shares(rec) is not None)
+
+
+#: a cell walled in every world of the belief set; white: in none (a share in between, in between)
+BELIEF_WALL_C, BELIEF_FREE_C = np.array([120, 0, 20]), np.array([255, 255, 255])
+
+
+def belief_shares(rec: Recorded) -> dict[int, tuple[np.ndarray, int]] | None:
+    """What BWTS believed at each decision of a run of BWTS over a fixed prior (``planner=bwts``
+    with ``planner.belief``), by ``id`` of the decision's message: per cell ``[y, x]``, the share of
+    the belief set's worlds, by weight, that have a wall there, and how many worlds it held. The set
+    is the prior's worlds (:func:`ink.build.prior_belief`, as the run built it for each goal)
+    consistent with the knowledge map the decision saw. None for any other run (InK-BWTS generates
+    its sets inside the planner, from a box that the trace does not record)."""
+    pc = rec.config.planner
+    if rec.planner_name != "bwts" or pc.get("belief") is None:
+        return None
+    from ink.build import prior_belief
+
+    priors: dict[tuple, Any] = {}
+    out: dict[int, tuple[np.ndarray, int]] = {}
+    for ep, m, knowledge in rec.maps_at_decisions():
+        key = (tuple(ep.start), tuple(ep.goal))
+        if key not in priors:
+            priors[key] = prior_belief(str(pc.belief), str(rec.config.env.name), rec.shape, key[0], key[1],
+                                       pc.get("weights"))
+        belief = priors[key]
+        idx = np.flatnonzero(belief.consistent_with(knowledge))
+        if not len(idx):
+            continue
+        out[id(m)] = (belief.mean(np.moveaxis(belief.walls[idx], 0, -1).astype(float), idx), len(idx))
+    return out
+
+
+def belief_image(share: np.ndarray) -> np.ndarray:
+    """The shares ``[y, x]`` (0 to 1) as an RGB image, white (no world walls the cell) to dark red (every world does)."""
+    return (BELIEF_FREE_C + share[..., None] * (BELIEF_WALL_C - BELIEF_FREE_C)).round().astype(np.uint8)
 
 
 def view(path: str, save: str | None = None, connect: bool = False, play_seconds: float = 5.0) -> None:
@@ -420,10 +465,33 @@ CANDIDATE_COLOURS = [(60, 140, 255), (250, 150, 40), (0, 190, 170), (200, 90, 22
 CANDIDATE_NAMES = ["blue", "orange", "teal", "purple", "yellow"]
 
 
-def compare_blueprint(stems: list[str]) -> Any:
+RECORDED_C = (150, 150, 150, 160)  # the recorded path: wide, under the candidates (a candidate on it leaves it seen)
+
+
+def compare_title(rec: Recorded, stem: str) -> str:
+    """A compare panel's title: the recorded planner and env (and the file, to tell runs apart)."""
+    return f"recorded {rec.planner_name} on {rec.world.env} {rec.world.layout_name} ({stem}): candidates' closed-loop paths"
+
+
+def compare_numbers(records: list[Recorded], paths: dict, stems: list[str], planners: list[str]) -> str:
+    """The numbers the paths show, a markdown table: per trace and goal, the recorded run's
+    decisions and bumps, then each candidate's (steps: moves in the abstraction, a bump included)."""
+    head = "| trace | goal | recorded | " + " | ".join(planners) + " |\n|" + " --- |" * (3 + len(planners))
+    rows = []
+    for rec, stem in zip(records, stems):
+        got = paths.get(rec.path, {})
+        for ep in rec.finished:
+            bumps = sum(1 for d in ep.decisions for e in d.events if e.kind == Event.BUMP)
+            cells = [f"{len(got[(p, ep.goal_index)][0]) - 1} steps, {len(got[(p, ep.goal_index)][1])} bumps"
+                     if (p, ep.goal_index) in got else "-" for p in planners]
+            rows.append(f"| {stem} | {ep.goal_index} | {len(ep.decisions)} steps, {bumps} bumps | " + " | ".join(cells) + " |")
+    return head + "\n" + "\n".join(rows)
+
+
+def compare_blueprint(stems: list[str], titles: list[str] | None = None) -> Any:
     import rerun.blueprint as rrb
 
-    views = [rrb.Spatial2DView(origin=f"/map/{s}", name=f"{s}: candidates' closed-loop paths") for s in stems]
+    views = [rrb.Spatial2DView(origin=f"/map/{s}", name=t) for s, t in zip(stems, titles or stems)]
     return rrb.Blueprint(rrb.Vertical(rrb.Grid(*views), rrb.TextDocumentView(origin="/legend", name="legend"),
                                       row_shares=[8, 1]), collapse_panels=True)
 
@@ -433,8 +501,9 @@ def compare_view(records: list[Recorded], paths: dict, save: str | None = None) 
     closed-loop path with its bumps (dots in its colour), side by side; ``paths[trace][(planner, goal)]`` is
     ``(cells, bump cells)`` from :func:`replay.compare.closed_loop`."""
     stems = trace_names([r.path for r in records])
+    titles = [compare_title(r, s) for r, s in zip(records, stems)]
     with saved(save) as tmp:
-        rr_rec = recording(tmp and str(tmp), name="ink_replay_compare", layout=compare_blueprint(stems))
+        rr_rec = recording(tmp and str(tmp), name="ink_replay_compare", layout=compare_blueprint(stems, titles))
         _log_compare(rr_rec, records, paths, stems)
         finish(rr_rec, tmp)
     if save:
@@ -445,9 +514,11 @@ def _log_compare(rr_rec: Any, records: list[Recorded], paths: dict, stems: list[
     import rerun as rr
 
     planners = sorted({p for rec in records for (p, _g) in paths.get(rec.path, {})})
-    legend = ["**Paths** (one per candidate, side by side): grey = recorded; "
-              + ", ".join(f"{p} = {CANDIDATE_NAMES[i % len(CANDIDATE_NAMES)]}" for i, p in enumerate(planners)),
-              "dots on walls, in the candidate's colour = its bumps; green dot = start, gold = goal; black = the true walls."]
+    legend = ["**Paths in the symbolic abstraction** (knowledge cells, each decision's cell; not the low level's "
+              "trajectory): wide grey = the recorded run, under the candidates, side by side beside it: "
+              + ", ".join(f"{p} = {CANDIDATE_NAMES[i % len(CANDIDATE_NAMES)]}" for i, p in enumerate(planners))
+              + ". Dots on walls, in the candidate's colour = its bumps; green dot = start, gold = goal; black = the true walls.",
+              compare_numbers(records, paths, stems, planners)]
     rr_rec.log("/legend", rr.TextDocument("\n\n".join(legend), media_type=rr.MediaType.MARKDOWN), static=True)
     for rec, stem in zip(records, stems):
         frame = Frame(rec.world)
@@ -461,14 +532,14 @@ def _log_compare(rr_rec: Any, records: list[Recorded], paths: dict, stems: list[
                        rr.Points2D(frame.center([ep.start, ep.goal]), radii=frame.size * 0.2, colors=[START_C, GOAL_C],
                                    labels=[f"start {ep.goal_index}", f"goal {ep.goal_index}"]), static=True)
             recorded = [ep.start] + [tuple(d.end_cell) for d in ep.decisions]
-            rr_rec.log(f"{base}/goal_{ep.goal_index}/recorded", rr.LineStrips2D([frame.center(recorded)], radii=frame.size * 0.05,
-                                                                               colors=[(150, 150, 150)]), static=True)
+            rr_rec.log(f"{base}/goal_{ep.goal_index}/recorded", rr.LineStrips2D([frame.center(recorded)], radii=frame.size * 0.16,
+                                                                               colors=[RECORDED_C], draw_order=1.0), static=True)
         for (planner, goal), (cells, bumped) in sorted(paths.get(rec.path, {}).items()):
             i = planners.index(planner)
             colour = CANDIDATE_COLOURS[i % len(CANDIDATE_COLOURS)]
             jitter = (i - (len(planners) - 1) / 2) * frame.size * 0.08  # side by side, not on top of each other
-            rr_rec.log(f"{base}/goal_{goal}/{planner}/path", rr.LineStrips2D([frame.center(cells) + jitter], radii=frame.size * 0.05,
-                                                                             colors=[colour]), static=True)
+            rr_rec.log(f"{base}/goal_{goal}/{planner}/path", rr.LineStrips2D([frame.center(cells) + jitter], radii=frame.size * 0.04,
+                                                                             colors=[colour], draw_order=2.0), static=True)
             if bumped:
                 rr_rec.log(f"{base}/goal_{goal}/{planner}/bumps",
                            rr.Points2D(frame.center(bumped) + jitter, radii=frame.size * 0.15, colors=[colour]), static=True)

@@ -192,3 +192,64 @@ def test_a_one_goal_runs_samples_per_goal_is_a_dot_inside_its_plot(tmp_path):
     rrd = tmp_path / "one.rrd"
     view(str(path), save=str(rrd))
     assert f"[[0.0, {1.15 * end.samples:g}]]" in printed(rrd)
+
+
+def test_the_compare_view_is_titled_by_the_recorded_planner_and_its_numbers_are_the_rows(tmp_path):
+    """The compare view's panels say which planner recorded the run and that the paths are in the
+    symbolic abstraction; its table of steps and bumps per goal is what compare's own rows say."""
+    from replay.compare import compare
+    from replay.rebuild import load
+    from replay.view import compare_numbers, compare_title
+
+    golden = Path(__file__).parent / "data" / "golden"
+    records = [load(str(golden / "grid-dstar.mcap")), load(str(golden / "grid-bwts-hv.mcap"))]
+    paths: dict = {}
+    rows = compare(records, ["dstar", "astar"], {}, modes=("closed_loop",), progress=False, paths=paths)
+    stems = ["grid-dstar", "grid-bwts-hv"]
+    assert compare_title(records[0], stems[0]).startswith("recorded dstar on grid")
+    assert compare_title(records[1], stems[1]).startswith("recorded bwts on grid")
+    table = compare_numbers(records, paths, stems, ["dstar", "astar"])
+    for r in (r for r in rows if r.mode == "closed_loop" and r.planner in ("dstar", "astar")):
+        stem = stems[[rec.path for rec in records].index(r.trace)]
+        line = next(l for l in table.splitlines() if l.startswith(f"| {stem} | {r.goal_index} |"))
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        assert cells[3 + ["dstar", "astar"].index(r.planner)] == f"{r.steps} steps, {r.bumps} bumps"
+    for rec, stem in zip(records, stems):
+        for ep in rec.finished:
+            line = next(l for l in table.splitlines() if l.startswith(f"| {stem} | {ep.goal_index} |"))
+            bumps = sum(e.kind == "bump" for m in rec.trace.on("/subgoal") if m.goal_index == ep.goal_index for e in m.events)
+            assert line.split("|")[3].strip() == f"{ep.end.steps} steps, {bumps} bumps"
+    import inspect
+
+    from replay import view as V
+
+    assert "symbolic abstraction" in inspect.getsource(V._log_compare)
+
+
+def test_what_bwts_believed_is_drawn_per_cell_and_its_sets_are_the_recorded_sizes():
+    """The belief picture: at each decision of BWTS over a prior, the prior's worlds consistent
+    with the map; their number is the belief-set size the run recorded (an independent count:
+    the planner's own), and each cell's share is the weighted fraction of them walled there."""
+    from replay.view import belief_image, belief_shares
+
+    golden = Path(__file__).parent / "data" / "golden"
+    for name in ("grid-bwts-hv.mcap", "pointenv-bwts-w3.mcap"):
+        rec = load(str(golden / name))
+        shares = belief_shares(rec)
+        decisions = [m for m in rec.trace.on("/subgoal")]
+        assert shares and len(shares) == len(decisions)
+        for _ep, m, knowledge in rec.maps_at_decisions():
+            share, n = shares[id(m)]
+            assert n == m.belief_size, (name, m.step)
+            assert share.shape == rec.shape and ((0 <= share) & (share <= 1)).all()
+            from ink.core.grid import FREE, WALL
+
+            known_wall, known_free = knowledge.cells == WALL, knowledge.cells == FREE
+            assert (share[known_wall] == 1).all() and (share[known_free] == 0).all(), "a known cell is what every world of the set says"
+        first, last = shares[id(decisions[0])][0], shares[id(decisions[-1])][0]
+        assert ((first > 0) & (first < 1)).any(), "at the start the set disagrees somewhere"
+        assert (np.isin(last, (0.0, 1.0)) | (shares[id(decisions[-1])][1] > 1)).all()
+        img = belief_image(last)
+        assert tuple(img[last == 0][0]) == (255, 255, 255) if (last == 0).any() else True
+    assert belief_shares(load(str(golden / "grid-dstar.mcap"))) is None
+    assert belief_shares(load(str(golden / "grid-inkbwts.mcap"))) is None
