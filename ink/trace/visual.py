@@ -7,20 +7,20 @@ draw (:class:`Visual`; ``python -m ink.run visual=false`` leaves them out):
 
 | channel | Foxglove schema | rerun entity | what |
 | --- | --- | --- | --- |
-| ``/viz/map`` | ``RawImage`` | ``Image`` | the knowledge map over the true maze, a pixel a cell, north up, in the colours of InK's view; the current goal gold; a new image each time the map or the goal changes |
-| ``/viz/trajectory`` | ``PointCloud`` | ``Points3D`` | the current goal's trajectory so far (thinned), its last point the body |
-| ``/viz/body`` | ``PoseInFrame`` | ``InstancePoses3D`` | the body's pose (the ant's torso orientation; the point body faces where it moved) |
-| ``/viz/plan`` | ``PointCloud`` | ``Points3D`` | the planned path's cells (path planners), and the subgoal driven to, first |
-| ``/viz/scene`` | ``SceneUpdate`` | (Foxglove only) | walls as cubes, known red and unknown dark, the plan as a line, start and goal |
-| ``/viz/events`` | ``Log`` | ``TextLog`` | goals' starts and ends, and every monitor event but ``reached``, at a fitting level (a bump or a stall: warning; a failed low level: error) |
-| ``/viz/numbers`` | ``ink.Numbers`` (Protobuf) | fields by reflection | samples per goal, belief-set size, expected cost: plots |
+| ``/viz/map`` | ``RawImage`` | ``Image`` | the knowledge map over the true maze, a pixel a cell, north up, in the colours of InK's view; over it this goal's trail (light blue), the plan (black), start (green) and goal (gold); a new image when one of them changes, drawn at the next frame |
+| ``/viz/body`` | ``PointCloud`` | ``Points3D`` | the body (blue) and the subgoal it drives to (purple) |
+| ``/viz/pose`` | ``PoseInFrame`` | ``InstancePoses3D`` | the ant's torso pose |
+| ``/viz/scene`` | ``SceneUpdate`` (JSON) | (Foxglove only) | walls as cubes, the unknown ones dark and low, the known ones red |
+| ``/viz/events`` | ``Log`` | ``TextLog`` | every monitor event but ``reached``, at a fitting level (a bump, a stall, a timeout, a fall: warning; a failed low level: error; a righting: info), and each goal not reached |
+| ``/viz/numbers`` | ``ink.Numbers`` (Protobuf) | fields by reflection | samples per goal (at each goal's end), belief-set size and expected cost (when the size changes): plots |
 | ``/tf`` | ``FrameTransforms`` | ``Transform3D`` | frame ``maze`` (world units, y north, z up) in ``world`` |
 
 Time: a message's log time is its env step in seconds (:data:`ink.trace.mcap_io.STEP_NS`), so
 both tools' time axes count samples. The body moves in *frames*: one at the end of a subgoal's
-execution once ``every`` samples have passed since the last, and at every event and goal end
-(every state is in ``/subgoal``; ``rerun-importer-ink`` draws them all). That keeps the visual
-channels to a fraction of the trace: ``benchmarks/trace_cost.py`` measures it.
+execution once ``every`` samples have passed since the last, at every event but ``reached``, and
+at a goal's end (every state is in ``/subgoal``; ``rerun-importer-ink`` draws them all). A message
+costs about 50 bytes of the file whatever it holds, so that keeps the visual channels to under a
+third of the trace: ``benchmarks/trace_cost.py`` measures it (docs/results.md, "Visual channels").
 """
 
 from __future__ import annotations
@@ -44,8 +44,6 @@ SCHEMAS = {"/viz/map": ("foxglove.RawImage", "protobuf"), "/viz/body": ("foxglov
 FRAME = "maze"
 IMAGE_FRAME = ""  # no 3D frame: rerun places an image in 3D only under a camera (pinhole), and a frame would leave the body undrawn too
 TRAIL_C, BODY_C, SUBGOAL_C = (120, 170, 255), (0, 60, 255), (200, 90, 220)  # and the view's start, goal and plan colours
-MOST_POINTS = 400  # a frame's trajectory is thinned to this many points
-SPACING = 1.0  # ... with a kept point at least this many cells from the one before
 LEVELS = {"DEBUG": "Debug", "INFO": "Info", "WARN": "Warning", "ERROR": "Error"}  # Foxglove's LogLevel names
 
 
@@ -74,31 +72,6 @@ def cells_of(points: np.ndarray, place: Place) -> np.ndarray:
     return np.floor((points - place.origin) / place.size).astype(int)
 
 
-def thin(points: np.ndarray, spacing: float, most: int = MOST_POINTS) -> np.ndarray:
-    """``points`` with each kept point at least ``spacing`` from the one kept before (the first and
-    the last always kept), then at most ``most`` of them, evenly spaced."""
-    if len(points) <= 2:
-        return points
-    keep, last = [0], points[0]
-    for i in range(1, len(points) - 1):
-        if np.hypot(*(points[i] - last)) >= spacing:
-            keep.append(i)
-            last = points[i]
-    keep.append(len(points) - 1)
-    out = points[keep]
-    if len(out) > most:
-        out = out[np.unique(np.linspace(0, len(out) - 1, most).round().astype(int))]
-    return out
-
-
-def heading(points: np.ndarray) -> float:
-    """The direction of the last move in ``points`` (radians; 0 if it did not move)."""
-    if len(points) < 2:
-        return 0.0
-    d = points[-1] - points[-2]
-    return float(np.arctan2(d[1], d[0])) if np.hypot(*d) > 1e-9 else 0.0
-
-
 @dataclass
 class _State:
     place: Place
@@ -107,7 +80,10 @@ class _State:
     goal: tuple[int, int] | None = None
     start: tuple[int, int] | None = None
     goal_index: int = 0
-    trajectory: list[np.ndarray] = field(default_factory=list)  # this goal's states, per execution
+    pending: list[np.ndarray] = field(default_factory=list)  # the states of the executions since the last frame
+    executions: int = 0  # this goal's so far
+    body: np.ndarray | None = None  # where the last state left the body
+    last_samples: int = 0  # the last execution's states
     since_frame: int = 0  # samples since the last frame
     redraw: int = -1  # the step of a change to the map's picture (the map, the plan, the goal) not drawn yet; -1: none
     known_walls: np.ndarray | None = None  # the known walls the scene's cubes show
@@ -116,7 +92,6 @@ class _State:
     orientation: list[float] | None = None
     belief_size: int | None = None  # the last one plotted
     passed: set[tuple[int, int]] = field(default_factory=set)  # the cells this goal's trajectory went through
-    drawn: int = 0  # of this goal's executions, how many ``passed`` has
     plan: list[list[int]] | None = None  # the latest plan (path planners), from where it was made to the goal
 
 
@@ -189,7 +164,7 @@ class Visual:
         if e.outcome == "running":
             self._frame()
             s.goal, s.start, s.goal_index = tuple(e.goal), tuple(e.start), e.goal_index
-            s.trajectory, s.since_frame, s.plan, s.redraw, s.passed, s.drawn = [], 0, None, e.step, set(), 0
+            s.pending, s.executions, s.since_frame, s.plan, s.redraw, s.passed = [], 0, 0, None, e.step, set()
             return
         if s.since_frame >= self.every // 2:  # the goal's last samples (a few more are not worth a frame)
             self._frame()
@@ -205,7 +180,11 @@ class Visual:
         s = self._s
         assert s is not None
         points = s.place.states(m.positions) if m.positions else np.zeros((0, 2))
-        s.trajectory.append(points)
+        s.executions += 1
+        s.last_samples = len(points)
+        if len(points):
+            s.pending.append(points)
+            s.body = points[-1]
         s.since_frame += len(points)
         s.last, s.framed = m, False
         if m.orientation:
@@ -222,7 +201,7 @@ class Visual:
         ended = m.events[-1].kind if m.events else Event.REACHED
         if s.since_frame >= self.every or ended != Event.REACHED or len(m.events) > 1:
             self._frame()
-        elif len(s.trajectory) == 1 and s.redraw >= 0:
+        elif s.executions == 1 and s.redraw >= 0:
             self._draw_map()  # a goal's start, its plan: the map shows them at once
 
     # -- drawing --------------------------------------------------------------------------------
@@ -241,11 +220,12 @@ class Visual:
         step, s.redraw = s.redraw, -1
         img = knowledge_image(s.knowledge, s.walls)[..., :3]
         h, w = img.shape[:2]
-        marks = ([(c, TRAIL_C) for c in s.passed] + [(c, PLAN_C) for c in s.plan or []]
-                 + ([(s.start, START_C), (s.goal, GOAL_C)] if s.goal else []))
-        for (x, y), colour in marks:
-            if 0 <= x < w and 0 <= y < h:
-                img[y, x] = colour[:3]
+        for cells, colour in ((list(s.passed), TRAIL_C), (s.plan or [], PLAN_C),
+                              ([s.start] if s.start else [], START_C), ([s.goal] if s.goal else [], GOAL_C)):
+            if cells:  # painted in this order: the plan over the trail, start and goal over both
+                xy = np.asarray(cells, dtype=int).reshape(-1, 2)
+                xy = xy[(xy[:, 0] >= 0) & (xy[:, 0] < w) & (xy[:, 1] >= 0) & (xy[:, 1] < h)]
+                img[xy[:, 1], xy[:, 0]] = colour[:3]
         img = np.ascontiguousarray(img[::-1])  # top row first: north up
         self.map.log(RawImage(timestamp=self._time(step), frame_id=IMAGE_FRAME, width=w, height=h, encoding="rgb8",
                               step=3 * w, data=img.tobytes()), log_time=step * self.step_ns)
@@ -262,26 +242,24 @@ class Visual:
         if s is None or s.framed or s.last is None:
             return
         s.framed, s.since_frame = True, 0
-        new = [p for p in s.trajectory[s.drawn:] if len(p)]
-        s.drawn = len(s.trajectory)
+        new, s.pending = s.pending, []
         passed = {(int(x), int(y)) for x, y in cells_of(np.concatenate(new), s.place)} if new else set()
         if not passed <= s.passed:
             s.passed |= passed
             s.redraw = s.last.step
         self._draw_map()
         m = s.last
-        path = np.concatenate([p for p in s.trajectory if len(p)]) if any(len(p) for p in s.trajectory) else np.zeros((0, 2))
-        if not len(path):
+        if s.body is None:
             return
-        step = m.step + len(s.trajectory[-1])
+        step = m.step + s.last_samples
         t, ns = self._time(step), step * self.step_ns
         aim = s.place.origin + np.asarray(m.target, dtype=float) * s.place.size if m.target else s.place.centres([m.cell])[0]
-        points = np.concatenate([path[-1:], np.reshape(aim, (1, 2))])
+        points = np.stack([s.body, np.reshape(aim, 2)])
         rgb = np.array([BODY_C, SUBGOAL_C], dtype=np.uint8)
         self.body.log(_cloud(points, rgb, t), log_time=ns)
         if s.orientation is not None and len(s.orientation) == 4:  # the ant's torso (the point body: the trajectory's end)
             qw, qx, qy, qz = s.orientation  # MuJoCo's order
-            x, y = path[-1]
+            x, y = s.body
             self.pose.log(PoseInFrame(timestamp=t, frame_id=FRAME, pose=Pose(
                 position=Vector3(x=float(x), y=float(y), z=0.0),
                 orientation=Quaternion(x=float(qx), y=float(qy), z=float(qz), w=float(qw)))), log_time=ns)
@@ -298,11 +276,12 @@ class Visual:
         parts = [("walls_known", known, WALL_C, 0.6)]
         if first:
             parts.append(("walls_unknown", s.walls & ~known, UNKNOWN_WALL_C[:3] + (120,), 0.3))
-        size = s.place.size
+        size, (ox, oy) = s.place.size, s.place.origin
         entities = []
         for name, mask, colour, height in parts:
-            cubes = [{"pose": _pose(s.place.origin + np.array([x + n / 2, y + 0.5]) * size, height * size / 2),
-                      "size": {"x": n * size, "y": size, "z": height * size}, "color": _rgba(colour)} for x, y, n in runs(mask)]
+            rgba = _rgba(colour)
+            cubes = [{"pose": _pose((ox + (x + n / 2) * size, oy + (y + 0.5) * size), height * size / 2),
+                      "size": {"x": n * size, "y": size, "z": height * size}, "color": rgba} for x, y, n in runs(mask)]
             entities.append(self._entity(step, name, cubes=cubes))
         self._scene(step, entities)
 
@@ -330,19 +309,16 @@ def _rgba(c: tuple) -> dict:
             "a": round((c[3] if len(c) > 3 else 255) / 255, 3)}
 
 
-def _pose(xy: np.ndarray, z: float) -> dict:
+def _pose(xy: Any, z: float) -> dict:
     return {"position": {"x": round(float(xy[0]), 4), "y": round(float(xy[1]), 4), "z": round(z, 4)},
             "orientation": {"x": 0, "y": 0, "z": 0, "w": 1}}
 
 
 def runs(mask: np.ndarray) -> list[tuple[int, int, int]]:
     """The runs of true cells along each row of ``mask[y, x]``: (x of the first, y, length)."""
-    out = []
-    for y, row in enumerate(mask):
-        padded = np.r_[False, row, False].astype(np.int8)
-        edges = np.flatnonzero(np.diff(padded))
-        out += [(int(a), y, int(b - a)) for a, b in zip(edges[::2], edges[1::2])]
-    return out
+    d = np.diff(np.pad(mask.astype(np.int8), ((0, 0), (1, 1))), axis=1)
+    starts, ends = np.argwhere(d == 1), np.argwhere(d == -1)  # row-major: the k-th start and end are one run's
+    return [(int(x0), int(y), int(x1 - x0)) for (y, x0), (_, x1) in zip(starts, ends)]
 
 
 class _Lazy:
@@ -359,15 +335,6 @@ class _Lazy:
     def close(self) -> None:
         if self.channel is not None:
             self.channel.close()
-
-
-def corners(points: np.ndarray) -> np.ndarray:
-    """A polyline's first and last points and those where it turns (a straight run's inner points add nothing)."""
-    if len(points) <= 2:
-        return points
-    d = np.diff(points, axis=0)
-    turn = np.abs(d[1:, 0] * d[:-1, 1] - d[1:, 1] * d[:-1, 0]) > 1e-9
-    return points[np.r_[True, turn, True]]
 
 
 def _cloud(points: np.ndarray, rgb: np.ndarray, timestamp: Any) -> Any:
