@@ -37,6 +37,12 @@ from typing import Any, Callable, Iterator
 SHARD_SIZE, MIN_SHARDS = 100, 32
 
 
+def no_results(missing: list[int], code: int, logs: Path) -> str:
+    """The line for launcher jobs that wrote no results: the first ten of them, ``...`` if there are more."""
+    more = " ..." if len(missing) > 10 else ""
+    return f"the launcher's jobs {', '.join(map(str, missing[:10]))}{more} wrote no results (exit {code}; their logs: {logs})"
+
+
 def shard_size(n: int) -> int:
     """The default traces per launcher job for ``n`` traces: ``n / 32`` rounded up, at most 100."""
     return max(1, min(SHARD_SIZE, -(-n // MIN_SHARDS)))
@@ -220,8 +226,7 @@ def _on_launcher(task: str, items: list[dict], common: dict[str, Any], spread: S
     if missing:
         from ink.config import ConfigError
 
-        raise ConfigError(f"the launcher's jobs {', '.join(map(str, missing[:10]))}{' ...' if len(missing) > 10 else ''} "
-                          f"wrote no results (exit {code}; their logs: {where / 'multirun'})")
+        raise ConfigError(no_results(missing, code, where / "multirun"))
     for k in range(len(shards)):  # one shard's results in memory at a time
         yield from json.loads((where / f"shard-{k}.json").read_text())
 

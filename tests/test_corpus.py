@@ -230,3 +230,19 @@ def test_a_compare_on_workers_stopped_by_a_signal_leaves_no_process_behind(corpu
     while _tagged(tag) and time.monotonic() < deadline:
         time.sleep(0.5)
     assert _tagged(tag) == [], "processes of the stopped compare are still running"
+
+
+def test_the_default_shard_size_is_a_32nd_of_the_corpus_rounded_up_and_the_missing_jobs_line():
+    """shard_size against its definition (math.ceil); the line for jobs that wrote nothing names the
+    first ten and says "..." only when there are more (mutation survivors of replay/shards.py)."""
+    import math
+
+    from replay.shards import MIN_SHARDS, SHARD_SIZE, no_results, shard_size
+
+    for n in (1, 31, 32, 33, 64, 65, 1000, 3199, 3200, 3201, 10**6):
+        assert shard_size(n) == max(1, min(SHARD_SIZE, math.ceil(n / MIN_SHARDS))), n
+    logs = Path("/x/multirun")
+    assert no_results(list(range(10)), 1, logs) == ("the launcher's jobs 0, 1, 2, 3, 4, 5, 6, 7, 8, 9 wrote no results "
+                                                   "(exit 1; their logs: /x/multirun)")
+    assert no_results(list(range(11)), 2, logs).startswith("the launcher's jobs 0, 1, 2, 3, 4, 5, 6, 7, 8, 9 ... wrote")
+    assert no_results([3], 0, logs).startswith("the launcher's jobs 3 wrote")

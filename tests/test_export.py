@@ -259,3 +259,22 @@ def test_a_point_env_dataset_says_it_has_no_env_to_recover(datasets):
     data = minari.load_dataset("ink/pointenv-v0")
     ep = next(iter(data.iterate_episodes()))
     assert np.array_equal(ep.rewards, ep.infos["subgoal_reached"][1:])  # InK's monitor: the env has no compute_reward
+
+
+def test_the_dataset_says_what_an_episode_is_and_the_export_line_counts_its_traces(datasets):
+    """The provenance's ``episode`` follows ``--level`` (a goal, or one subgoal's execution), and
+    the line the export prints says "1 trace" / "2 traces" (mutation survivors of replay/export.py)."""
+    import minari
+
+    from replay.export import Exported, export
+
+    path = GOLDEN / "antmaze-dstar.mcap"
+    export([path], "ink/level-goal-v0", level="goal")
+    export([path], "ink/level-sub-v0", level="subgoal")
+    goal = minari.load_dataset("ink/level-goal-v0").storage.metadata["ink"]
+    sub = minari.load_dataset("ink/level-sub-v0").storage.metadata["ink"]
+    goal = msgspec.json.decode(goal) if isinstance(goal, (str, bytes)) else goal
+    sub = msgspec.json.decode(sub) if isinstance(sub, (str, bytes)) else sub
+    assert goal["episode"].startswith("one InK goal") and sub["episode"] == "one subgoal's execution"
+    line = {n: Exported("ink/x-v0", "/d", n, 3, 30).text() for n in (1, 2, 3)}
+    assert "from 1 trace (" in line[1] and "from 2 traces (" in line[2] and "from 3 traces (" in line[3]

@@ -129,3 +129,17 @@ def test_a_trace_failing_a_section_crc_is_not_whole_and_sound(tmp_path, where):
     assert "CRC" in done.reason or "crc" in done.reason.lower(), done.reason
     copy = read_trace(done.out)
     assert not copy.truncated and not copy.corrupt and len(copy.records) == len(read_trace(GOLDEN).records)
+
+
+def test_any_out_but_the_trace_itself_is_taken(tmp_path):
+    """--out is refused only when it is the trace being repaired (also through another spelling of
+    its path), not when it sorts before or after it (a mutation survivor compared the paths' order)."""
+    data = GOLDEN.read_bytes()
+    cut = tmp_path / "m" / "run.mcap"
+    cut.parent.mkdir()
+    cut.write_bytes(data[:len(data) // 2])
+    for name in ("a.mcap", "z.mcap"):  # before and after "m/run.mcap"
+        done = repair(cut, tmp_path / name)
+        assert Path(done.out) == tmp_path / name and not read_trace(tmp_path / name).truncated
+    with pytest.raises(ValueError, match="is the trace being repaired"):
+        repair(cut, tmp_path / "m" / ".." / "m" / "run.mcap")

@@ -1,0 +1,52 @@
+"""``python -m replay summary``: one trace's episodes and a corpus's table, on traces and rows made
+to hold what the golden runs do not (a goal cut by its step cap, an unfinished goal, an unreadable
+trace before a good one, a warning, names shorter than the column's title): the survivors of
+mutation testing in replay/summary.py."""
+
+from pathlib import Path
+
+import msgspec
+
+from ink.trace import EpisodeMsg, TraceWriter, read_trace
+from replay.summary import corpus_summary, summarize
+
+GOLDEN = Path(__file__).resolve().parent / "data" / "golden" / "grid-dstar.mcap"
+
+
+def test_a_goal_ended_by_its_step_cap_is_finished_and_an_unended_one_is_said(tmp_path):
+    records = read_trace(GOLDEN).records
+    ends = [i for i, r in enumerate(records) if isinstance(r.message, EpisodeMsg) and r.message.outcome != "running"]
+    assert len(ends) >= 1
+    path = tmp_path / "t.mcap"
+    with TraceWriter(path, visual=False) as w:
+        for i, r in enumerate(records):
+            m = r.message
+            if i == ends[-1]:
+                w.emit(msgspec.structs.replace(m, outcome="step_cap"))  # an outcome after "running" in the alphabet
+                w.emit(msgspec.structs.replace(m, outcome="running", goal_index=m.goal_index + 1))  # started, never ended
+                continue
+            w.emit(m)
+    text = summarize(read_trace(path), str(path))
+    assert f"episodes: {len(ends)} finished of {len(ends) + 1} started" in text
+    assert "outcome=step_cap" in text
+    assert "(an episode has no end record: the run was interrupted or crashed)" in text
+    whole = summarize(read_trace(GOLDEN), str(GOLDEN))
+    assert "no end record" not in whole
+
+
+def row(name: str, **kw) -> dict:
+    base = {"path": name, "env": "grid", "layout": "h:3:5", "planner": "dstar", "seed": 0, "started": 1,
+            "finished": 1, "reached": 1, "steps": 7, "samples": 7, "warning": ""}
+    return {**base, **kw}
+
+
+def test_the_corpus_table_lists_every_row_aligned_with_its_warnings():
+    rows = [{"path": "x", "error": "x is not an MCAP file"}, row("a"), row("b", warning="warning: b is truncated")]
+    text = corpus_summary(rows, ["x", "a", "b"])
+    lines = text.splitlines()
+    head = lines[0]
+    assert any(ln.startswith("x ") and ln.endswith("UNREADABLE: x is not an MCAP file") for ln in lines)
+    a = next(ln for ln in lines if ln.startswith("a "))
+    b = next(ln for ln in lines if ln.startswith("b "))
+    assert a.index("grid") == head.index("env") == b.index("grid"), "short names padded to the title's width"
+    assert b.endswith("  ! warning: b is truncated") and "!" not in a
