@@ -305,3 +305,21 @@ def test_a_stall_is_reported_stall_steps_after_the_last_progress_and_passed_cell
     cells = [env.abstraction.cell_of(p) for p in ex.positions]
     runs = [c for i, c in enumerate(cells) if i == 0 or c != cells[i - 1]]
     assert ex.passed == runs and len(ex.passed) == len(set(ex.passed))
+
+
+def test_a_target_point_near_the_cells_edge_is_reached_only_inside_the_cell():
+    """A subgoal's target point (planner.subgoals=polyline) just inside the edge the body comes
+    from: within ``radius`` of it is not enough while the body is still in the cell before; the
+    execution ends inside the subgoal's cell (a mutation survivor made in_cell need the hand-over)."""
+    layout = parse_layout(SMALL)
+    env = PointEnv(layout, resize=2, noise=0.0, substeps=10)
+    obs, _ = env.reset(seed=0, options={"start": (0, 0), "goal": (4, 3)})
+    # from (0, 0) to the cell above it (column x = 0 is free), aiming 0.02 cells past its lower edge
+    class Creep(Frozen):  # straight at the target, 0.02 world units a step: within radius while still below
+        def act(self, obs, target):
+            d = target - obs[:2]
+            return 0.02 * d / max(np.linalg.norm(d), 1e-9)
+
+    _, ex = executor(Creep(), budget=400).execute(env, obs, (0, 1), target=(0.5, 1.02))
+    assert ex.events[-1].kind == "reached" and ex.cell == (0, 1)
+    assert env.abstraction.cell_of(ex.positions[-1]) == (0, 1)

@@ -346,3 +346,20 @@ def test_the_fit_command_takes_the_smallest_valid_arguments(tmp_path):
                           "--out", str(tmp_path / "o.json"), "--switch-after", "1", "--limit", "1", "--settle", "0"],
                          capture_output=True, text=True, timeout=120, cwd=Path(__file__).resolve().parents[1])
     assert "need --switch-after" not in res.stderr and "none.npz" in res.stderr, res.stderr
+
+
+def test_the_shipped_order_is_made_of_the_gaits_the_fit_searches():
+    """The shipped recovery (antmaze_righting.json) was fitted by ``fit`` over GAITS: each of its
+    gaits is one of them, and the search covers both frequencies it uses (a mutation survivor
+    changed a searched frequency, leaving the shipped order outside the search)."""
+    import json
+    from dataclasses import asdict
+
+    from ink.lowlevel.policy import CHECKPOINT_DIR
+    from ink.lowlevel.righting import GAITS
+
+    spec = json.loads((CHECKPOINT_DIR / "antmaze_righting.json").read_text())
+    searched = [asdict(g) for g in GAITS]
+    assert spec["order"] and all(any(g["frequency"] == s["frequency"] and g["direction"] == s["direction"]
+                                     and abs(g["phase"] - s["phase"]) < 1e-12 for s in searched) for g in spec["order"])
+    assert {g["frequency"] for g in spec["order"]} == {0.05, 0.1} == {g.frequency for g in GAITS}
