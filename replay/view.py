@@ -493,7 +493,7 @@ def compare_blueprint(stems: list[str], titles: list[str] | None = None) -> Any:
 
     views = [rrb.Spatial2DView(origin=f"/map/{s}", name=t) for s, t in zip(stems, titles or stems)]
     return rrb.Blueprint(rrb.Vertical(rrb.Grid(*views), rrb.TextDocumentView(origin="/legend", name="legend"),
-                                      row_shares=[8, 1]), collapse_panels=True)
+                                      row_shares=[6, 2]), collapse_panels=True)
 
 
 def compare_view(records: list[Recorded], paths: dict, save: str | None = None) -> None:
