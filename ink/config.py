@@ -403,7 +403,7 @@ class RunConfig:
     logs_dir: str = MISSING
     trace_name: str = MISSING
     rrd: bool = MISSING
-    visual: bool = MISSING
+    visual: bool = True  # a default: configs recorded before it (trace schema v6) have no such key
 
     def __post_init__(self) -> None:
         _check(self.goals >= 1, "goals", f"the number of goals in sequence must be >= 1, got {self.goals}")

@@ -180,7 +180,8 @@ def record(cfg: DictConfig, trace_path: Path, also: Emit | None = None,
     # the trace opens first, whole, so an interrupt while the run is built (seconds for the ant)
     # still leaves a trace that says so (metadata ``interrupted``)
     with deferred_interrupts():
-        trace = TraceWriter(trace_path, run_metadata(cfg), visual=cfg.visual)
+        # (a config recorded before trace schema v6, re-run by replay, has no visual key: they are drawn)
+        trace = TraceWriter(trace_path, run_metadata(cfg), visual=bool(OmegaConf.select(cfg, "visual", default=True)))
     with trace:
         try:
             raise_pending()  # one that came while the trace opened

@@ -323,3 +323,41 @@ def test_a_target_point_near_the_cells_edge_is_reached_only_inside_the_cell():
     _, ex = executor(Creep(), budget=400).execute(env, obs, (0, 1), target=(0.5, 1.02))
     assert ex.events[-1].kind == "reached" and ex.cell == (0, 1)
     assert env.abstraction.cell_of(ex.positions[-1]) == (0, 1)
+
+
+def test_after_a_righting_progress_is_measured_from_where_the_body_stands():
+    """Once the body stands again, the stall count starts afresh from its distance to the target
+    then: a walker that creeps on toward it is not stalled, and reaches it (a mutation survivor
+    took the baseline as ``pos % target``, so that no step counted as progress)."""
+    from ink.trace.messages import Event
+
+    class Walker(Frozen):
+        def __init__(self):
+            self.recovery = Wobbly([True, True, True], hold=3)
+
+        def act(self, obs, target):  # 0.1 world units a step straight at the target
+            d = target - obs[:2]
+            return 0.1 * d / max(np.linalg.norm(d), 1e-9)
+
+    layout = parse_layout(SMALL)
+    env = PointEnv(layout, resize=2, noise=0.0, substeps=10)
+    obs, _ = env.reset(seed=0, options={"start": (0, 0), "goal": (4, 3)})
+    _, ex = executor(Walker(), stall_steps=5, budget=400).execute(env, obs, (0, 1))  # the free cell above
+    kinds = [e.kind for e in ex.events]
+    assert kinds == [Event.FELL, Event.RIGHTED, Event.REACHED], kinds
+
+
+def test_a_body_still_after_its_righting_stalls_stall_steps_later():
+    from ink.trace.messages import Event
+
+    class Still(Frozen):
+        def __init__(self):
+            self.recovery = Wobbly([True, True, True], hold=3)
+
+    layout = parse_layout(SMALL)
+    env = PointEnv(layout, resize=2, noise=0.0, substeps=10)
+    obs, _ = env.reset(seed=0, options={"start": (0, 1), "goal": (4, 3)})  # a body at (1, 3), not at 1s and 0s
+    _, ex = executor(Still(), stall_steps=5, budget=400).execute(env, obs, (0, 2))
+    (fell, righted, stalled) = ex.events
+    assert (fell.kind, righted.kind, stalled.kind) == (Event.FELL, Event.RIGHTED, Event.STALLED)
+    assert len(ex.positions) == righted.at + 1 + 5, "five steps without progress from where it stood up"

@@ -24,6 +24,7 @@ import io
 import logging
 import os
 import struct
+import sys
 import threading
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -152,7 +153,12 @@ class TraceWriter:
             try:
                 self._channels[type(msg)].log(self._encode(msg), log_time=msg.step * STEP_NS)
                 if self._visual is not None:
-                    self._visual.take(msg)
+                    try:
+                        self._visual.take(msg)
+                    except Exception as exc:  # noqa: BLE001 - a derived picture must never cost the record
+                        self._visual = None
+                        print(f"warning: {self.path}: its visual channels stop at step {msg.step} "
+                              f"({type(exc).__name__}: {exc}); InK's own channels go on", file=sys.stderr)
             finally:
                 _FailedWrites.active.writer = None
             self._raise_failure()
@@ -210,6 +216,9 @@ class TraceWriter:
                     _FailedWrites.active.writer = self
                     try:
                         self._visual.close()
+                    except Exception as exc:  # noqa: BLE001 - as in emit: the picture never costs the record
+                        print(f"warning: {self.path}: its visual channels' last frame was not written "
+                              f"({type(exc).__name__}: {exc})", file=sys.stderr)
                     finally:
                         _FailedWrites.active.writer = None
                 self._writer.close()

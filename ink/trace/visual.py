@@ -63,7 +63,7 @@ class Place:
         return self.origin + (np.asarray(cells, dtype=float).reshape(-1, 2) + 0.5) * self.size
 
     def states(self, flat: list[float]) -> np.ndarray:
-        p = np.asarray(flat, dtype=float).reshape(-1, 2)
+        p = np.asarray(flat[:len(flat) // 2 * 2], dtype=float).reshape(-1, 2)
         return self.centres(p) if self.grid else p  # the grid env's states are its cells
 
 
@@ -129,7 +129,7 @@ class Visual:
         elif s is None:
             return  # nothing to place it in (a trace without /world is refused by the reader anyway)
         elif isinstance(msg, KnowledgeUpdate):
-            x, y = msg.cell
+            x, y = msg.cell if len(msg.cell) == 2 else (-1, -1)
             if 0 <= y < s.knowledge.shape[0] and 0 <= x < s.knowledge.shape[1]:
                 s.knowledge[y, x] = 2 if msg.value == "wall" else 1
                 s.redraw = msg.step
@@ -163,7 +163,7 @@ class Visual:
         assert s is not None
         if e.outcome == "running":
             self._frame()
-            s.goal, s.start, s.goal_index = tuple(e.goal), tuple(e.start), e.goal_index
+            s.goal, s.start, s.goal_index = _pair(e.goal), _pair(e.start), e.goal_index
             s.pending, s.executions, s.since_frame, s.plan, s.redraw, s.passed = [], 0, 0, None, e.step, set()
             return
         if s.since_frame >= self.every // 2:  # the goal's last samples (a few more are not worth a frame)
@@ -187,10 +187,10 @@ class Visual:
             s.body = points[-1]
         s.since_frame += len(points)
         s.last, s.framed = m, False
-        if m.orientation:
+        if m.orientation and len(m.orientation) % 4 == 0:
             s.orientation = m.orientation[-4:]
         if m.path:
-            s.plan, s.redraw = [list(c) for c in m.path], m.step
+            s.plan, s.redraw = [c for c in m.path if len(c) == 2], m.step
         n = max(len(points), 1)
         for e in m.events:
             if e.kind == Event.REACHED:
@@ -253,7 +253,8 @@ class Visual:
             return
         step = m.step + s.last_samples
         t, ns = self._time(step), step * self.step_ns
-        aim = s.place.origin + np.asarray(m.target, dtype=float) * s.place.size if m.target else s.place.centres([m.cell])[0]
+        aim = (s.place.origin + np.asarray(m.target, dtype=float) * s.place.size if m.target and len(m.target) == 2
+               else s.place.centres([_pair(m.cell) or (0, 0)])[0])
         points = np.stack([s.body, np.reshape(aim, 2)])
         rgb = np.array([BODY_C, SUBGOAL_C], dtype=np.uint8)
         self.body.log(_cloud(points, rgb, t), log_time=ns)
@@ -312,6 +313,12 @@ def _rgba(c: tuple) -> dict:
 def _pose(xy: Any, z: float) -> dict:
     return {"position": {"x": round(float(xy[0]), 4), "y": round(float(xy[1]), 4), "z": round(z, 4)},
             "orientation": {"x": 0, "y": 0, "z": 0, "w": 1}}
+
+
+def _pair(v: list) -> tuple[int, int] | None:
+    """A cell ``[x, y]`` as a tuple; None for a list that is not one (a trace's messages are checked by
+    type, not by length: a visual channel draws what it can and never stops the record)."""
+    return (int(v[0]), int(v[1])) if len(v) == 2 else None
 
 
 def runs(mask: np.ndarray) -> list[tuple[int, int, int]]:
