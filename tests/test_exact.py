@@ -134,7 +134,7 @@ def test_the_compiled_search_stops_within_a_few_thousand_nodes_past_its_time_bud
 
 
 @needs_c
-@pytest.mark.parametrize("n", [4, 5, 6, 7])
+@pytest.mark.parametrize("n", [4, 5, 6])  # n = 7 (39 s of the Python search): benchmarks/exact_hv.py, both backends
 def test_compiled_search_matches_python_on_hv(n):
     belief, goal = hv((n, n))
     fast = ExactSolver(belief, goal, backend="c")
