@@ -150,8 +150,11 @@ class Visual:
     def _world(self, w: WorldMsg) -> None:
         from foxglove.messages import FrameTransform, FrameTransforms, Quaternion, Vector3
 
-        walls = walls_of(w.walls)
-        self._s = _State(Place.of(w), walls, np.zeros(walls.shape, dtype=np.int8))
+        walls, place = walls_of(w.walls), Place.of(w)
+        if walls.ndim != 2 or not walls.size or not place.size > 0 or len(place.origin) != 2:
+            self._s = None  # no maze to draw (a hand-made message): the trace's own channels still hold it
+            return
+        self._s = _State(place, walls, np.zeros(walls.shape, dtype=np.int8))
         self.tf.log(FrameTransforms(transforms=[FrameTransform(
             timestamp=self._time(w.step), parent_frame_id="world", child_frame_id=FRAME,
             translation=Vector3(x=0.0, y=0.0, z=0.0), rotation=Quaternion(x=0.0, y=0.0, z=0.0, w=1.0))]),
