@@ -278,3 +278,22 @@ def test_the_dataset_says_what_an_episode_is_and_the_export_line_counts_its_trac
     assert goal["episode"].startswith("one InK goal") and sub["episode"] == "one subgoal's execution"
     line = {n: Exported("ink/x-v0", "/d", n, 3, 30).text() for n in (1, 2, 3)}
     assert "from 1 trace (" in line[1] and "from 2 traces (" in line[2] and "from 3 traces (" in line[3]
+
+
+def test_every_step_of_every_goal_names_its_goal_and_subgoal(datasets):
+    """infos["goal_index"] and infos["subgoal_index"] per step, against the trace: the subgoal
+    whose execution the step belongs to, for each of the point-env run's three goals (a mutation
+    survivor shifted the subgoal indices of every goal after the first)."""
+    import minari
+
+    from replay.export import export
+
+    path = GOLDEN / "pointenv-dstar.mcap"
+    trace = read_trace(path)
+    export([path], "ink/indices-v0")
+    eps = list(minari.load_dataset("ink/indices-v0").iterate_episodes())
+    goals = sorted({m.goal_index for m in trace.on("/subgoal")})
+    assert len(eps) == len(goals) == 3
+    for ep, g in zip(eps, goals):
+        want = [m.index for m in trace.on("/subgoal") if m.goal_index == g for _ in range(m.samples)]
+        assert list(ep.infos["subgoal_index"][1:]) == want and set(ep.infos["goal_index"]) == {g}

@@ -50,3 +50,26 @@ def test_the_corpus_table_lists_every_row_aligned_with_its_warnings():
     b = next(ln for ln in lines if ln.startswith("b "))
     assert a.index("grid") == head.index("env") == b.index("grid"), "short names padded to the title's width"
     assert b.endswith("  ! warning: b is truncated") and "!" not in a
+
+
+def test_a_fall_is_listed_at_the_step_it_happened():
+    """A fall ``at`` state k of an execution decided at step s happened at step s + 1 + k (a mutation
+    survivor wrote s + k)."""
+    from ink.trace.messages import Event, MonitorEvent, Subgoal
+
+    import tempfile
+
+    records = read_trace(GOLDEN).records
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "t.mcap"
+        with TraceWriter(path, visual=False) as w:
+            done = False
+            for r in records:
+                m = r.message
+                if isinstance(m, Subgoal) and not done and m.step > 3:
+                    m = msgspec.structs.replace(m, positions=[0.5, 0.5] * 5, events=[
+                        MonitorEvent(Event.FELL, tuple(m.cell), 2), MonitorEvent(Event.RIGHTED, tuple(m.cell), 4), *m.events])
+                    fell_at, done = m.step + 1 + 2, True
+                w.emit(m)
+        text = summarize(read_trace(path), str(path))
+    assert "falls: 1, righted: 1" in text and f"step {fell_at}: fell at" in text and f"step {fell_at + 2}: righted at" in text
