@@ -143,3 +143,16 @@ def test_any_out_but_the_trace_itself_is_taken(tmp_path):
         assert Path(done.out) == tmp_path / name and not read_trace(tmp_path / name).truncated
     with pytest.raises(ValueError, match="is the trace being repaired"):
         repair(cut, tmp_path / "m" / ".." / "m" / "run.mcap")
+
+
+def test_the_copy_is_read_back_with_exactly_its_messages(tmp_path):
+    """repair reads its copy back before calling it written: fewer messages than it wrote, or more,
+    is an error (a mutation survivor let a copy holding fewer through)."""
+    from ink.output import OutputError
+    from replay.repair import read_back
+
+    n = len(read_trace(GOLDEN).records)
+    read_back(GOLDEN, tmp_path / "x.mcap", n)  # as written
+    for wrong in (n - 1, n + 1):
+        with pytest.raises(OutputError):
+            read_back(GOLDEN, tmp_path / "x.mcap", wrong)
