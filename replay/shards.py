@@ -43,6 +43,12 @@ def no_results(missing: list[int], code: int, logs: Path) -> str:
     return f"the launcher's jobs {', '.join(map(str, missing[:10]))}{more} wrote no results (exit {code}; their logs: {logs})"
 
 
+def default_work_dir() -> Path:
+    """Where a launcher's spec, shard results and multirun go without ``--work-dir``:
+    ``logs/replay/DATE_TIME-PID`` (one per command)."""
+    return Path("logs") / "replay" / f"{time.strftime('%Y-%m-%d_%H-%M-%S')}-{os.getpid()}"
+
+
 def shard_size(n: int) -> int:
     """The default traces per launcher job for ``n`` traces: ``n / 32`` rounded up, at most 100."""
     return max(1, min(SHARD_SIZE, -(-n // MIN_SHARDS)))
@@ -203,7 +209,7 @@ def _on_launcher(task: str, items: list[dict], common: dict[str, Any], spread: S
 
     from ink.compose import command, list_sweep
 
-    where = spread.work_dir or Path("logs") / "replay" / f"{time.strftime('%Y-%m-%d_%H-%M-%S')}-{os.getpid()}"
+    where = spread.work_dir or default_work_dir()
     where = where.resolve()
     where.mkdir(parents=True, exist_ok=True)
     size = spread.shard_size or shard_size(len(items))

@@ -246,3 +246,13 @@ def test_the_default_shard_size_is_a_32nd_of_the_corpus_rounded_up_and_the_missi
                                                    "(exit 1; their logs: /x/multirun)")
     assert no_results(list(range(11)), 2, logs).startswith("the launcher's jobs 0, 1, 2, 3, 4, 5, 6, 7, 8, 9 ... wrote")
     assert no_results([3], 0, logs).startswith("the launcher's jobs 3 wrote")
+
+
+def test_a_launcher_without_a_work_dir_writes_under_logs_replay_one_directory_a_command():
+    import os
+
+    from replay.shards import default_work_dir
+
+    where = default_work_dir()
+    assert where.parent == Path("logs") / "replay" and where.name.endswith(f"-{os.getpid()}")
+    assert re.fullmatch(r"\d{4}-\d\d-\d\d_\d\d-\d\d-\d\d-\d+", where.name)
