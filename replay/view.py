@@ -40,6 +40,7 @@ from ink.trace import EpisodeMsg, KnowledgeUpdate, Subgoal, WorldMsg
 from ink.trace.picture import (EVENT_COLOURS, EVENT_LEVELS, EVENT_NAMES, FREE_C, GOAL_C, MAZE_FREE_C, MAZE_WALL_C,  # noqa: F401 - the view's palette
                                PLAN_C, START_C, STRAIGHT_C, UNKNOWN_FREE_C, UNKNOWN_WALL_C, WALL_C, grid_image,
                                knowledge_image, maze_image)
+from ink.trace.visual import Place
 from replay.rebuild import Recorded, load, trace_names
 
 EXTENT_C = (200, 200, 210)
@@ -61,26 +62,23 @@ class Frame:
     """World geometry of a trace: knowledge cell -> world position, y negated for rerun."""
 
     def __init__(self, world: WorldMsg) -> None:
-        self.size = world.scale / world.resolution
-        self.origin = np.array(world.origin, dtype=float)
+        self.place = Place.of(world)  # the trace's own geometry (its visual channels use it too)
+        self.size, self.origin = self.place.size, self.place.origin
         self.h, self.w = len(world.walls), len(world.walls[0])
-        self.grid = world.env == "grid"
 
     def center(self, cells: Any) -> np.ndarray:
-        c = np.asarray(cells, dtype=float).reshape(-1, 2)
-        return self.point(c + 0.5)
+        return self.flip(self.place.centres(cells))
 
     def point(self, p: Any) -> np.ndarray:
         """Points in knowledge-cell units (a subgoal's ``target``; cell centres are ``(x + 0.5, y + 0.5)``)."""
-        return self.flip(self.origin + np.asarray(p, dtype=float).reshape(-1, 2) * self.size)
+        return self.flip(self.place.point(p))
 
     def aim(self, m: Any) -> np.ndarray:
         """Where a subgoal's execution drove: its ``target`` point (planner.subgoals=polyline), else its cell's centre."""
-        return self.center([m.cell]) if m.target is None else self.point([m.target])
+        return self.flip(self.place.aim(m))
 
     def positions(self, flat: list[float]) -> np.ndarray:
-        p = np.asarray(flat, dtype=float).reshape(-1, 2)
-        return self.flip(p + 0.5 if self.grid else p)  # the grid env's states are its cells
+        return self.flip(self.place.states(flat))  # (the grid env's states are its cells)
 
     @staticmethod
     def flip(p: np.ndarray) -> np.ndarray:
@@ -392,11 +390,16 @@ def run_blueprint(rec: Recorded, play_seconds: float = 5.0, prefix: str = "") ->
     last = max((r.message.step for r in rec.trace.records), default=0)
     title = run_title(rec)
     return title, blueprint(last, play_seconds, prefix=prefix, title=title, plots=plots_of(rec), tops=plot_tops(rec),
-                            belief=belief_shares(rec) is not None)
+                            belief=believes_a_prior(rec))
 
 
 #: a cell walled in every world of the belief set; white: in none (a share in between, in between)
 BELIEF_WALL_C, BELIEF_FREE_C = np.array([120, 0, 20]), np.array([255, 255, 255])
+
+
+def believes_a_prior(rec: Recorded) -> bool:
+    """The run is BWTS over a fixed prior (``planner=bwts`` with ``planner.belief``): its belief sets can be drawn."""
+    return rec.planner_name == "bwts" and rec.config.planner.get("belief") is not None
 
 
 def belief_shares(rec: Recorded) -> dict[int, tuple[np.ndarray, int]] | None:
@@ -406,9 +409,9 @@ def belief_shares(rec: Recorded) -> dict[int, tuple[np.ndarray, int]] | None:
     is the prior's worlds (:func:`ink.build.prior_belief`, as the run built it for each goal)
     consistent with the knowledge map the decision saw. None for any other run (InK-BWTS generates
     its sets inside the planner, from a box that the trace does not record)."""
-    pc = rec.config.planner
-    if rec.planner_name != "bwts" or pc.get("belief") is None:
+    if not believes_a_prior(rec):
         return None
+    pc = rec.config.planner
     from ink.build import prior_belief
 
     priors: dict[tuple, Any] = {}

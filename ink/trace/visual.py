@@ -60,7 +60,18 @@ class Place:
         return cls(world.scale / world.resolution, np.asarray(world.origin, dtype=float), world.env == "grid")
 
     def centres(self, cells: Any) -> np.ndarray:
-        return self.origin + (np.asarray(cells, dtype=float).reshape(-1, 2) + 0.5) * self.size
+        return self.point(np.asarray(cells, dtype=float).reshape(-1, 2) + 0.5)
+
+    def point(self, p: Any) -> np.ndarray:
+        """Points in knowledge-cell units (a subgoal's ``target``; cell centres are ``(x + 0.5, y + 0.5)``)."""
+        return self.origin + np.asarray(p, dtype=float).reshape(-1, 2) * self.size
+
+    def aim(self, m: Subgoal) -> np.ndarray:
+        """Where a subgoal's execution drove (``(1, 2)``): its ``target`` point (planner.subgoals=polyline),
+        else its cell's centre (a cell that is not ``[x, y]``: the first cell's)."""
+        if m.target is not None and len(m.target) == 2:
+            return self.point([m.target])
+        return self.centres([_pair(m.cell) or (0, 0)])
 
     def states(self, flat: list[float]) -> np.ndarray:
         p = np.asarray(flat[:len(flat) // 2 * 2], dtype=float).reshape(-1, 2)
@@ -79,7 +90,6 @@ class _State:
     knowledge: np.ndarray  # [y, x]: 0 unknown, 1 free, 2 wall
     goal: tuple[int, int] | None = None
     start: tuple[int, int] | None = None
-    goal_index: int = 0
     pending: list[np.ndarray] = field(default_factory=list)  # the states of the executions since the last frame
     executions: int = 0  # this goal's so far
     body: np.ndarray | None = None  # where the last state left the body
@@ -142,8 +152,8 @@ class Visual:
     def close(self) -> None:
         """Draws what is pending (a map change, an execution not framed yet)."""
         if self._s is not None:
+            self._frame()  # (it draws the map when it frames)
             self._draw_map()
-            self._frame()
         for c in (self.map, self.body, self.pose, self.scene, self.events, self.tf, self.numbers):
             c.close()
 
@@ -166,7 +176,7 @@ class Visual:
         assert s is not None
         if e.outcome == "running":
             self._frame()
-            s.goal, s.start, s.goal_index = _pair(e.goal), _pair(e.start), e.goal_index
+            s.goal, s.start = _pair(e.goal), _pair(e.start)
             s.pending, s.executions, s.since_frame, s.plan, s.redraw, s.passed = [], 0, 0, None, e.step, set()
             return
         if s.since_frame >= self.every // 2:  # the goal's last samples (a few more are not worth a frame)
@@ -256,12 +266,10 @@ class Visual:
             return
         step = m.step + s.last_samples
         t, ns = self._time(step), step * self.step_ns
-        aim = (s.place.origin + np.asarray(m.target, dtype=float) * s.place.size if m.target and len(m.target) == 2
-               else s.place.centres([_pair(m.cell) or (0, 0)])[0])
-        points = np.stack([s.body, np.reshape(aim, 2)])
+        points = np.stack([s.body, s.place.aim(m)[0]])
         rgb = np.array([BODY_C, SUBGOAL_C], dtype=np.uint8)
         self.body.log(_cloud(points, rgb, t), log_time=ns)
-        if s.orientation is not None and len(s.orientation) == 4:  # the ant's torso (the point body: the trajectory's end)
+        if s.orientation is not None:  # the ant's torso (the point body: the trajectory's end)
             qw, qx, qy, qz = s.orientation  # MuJoCo's order
             x, y = s.body
             self.pose.log(PoseInFrame(timestamp=t, frame_id=FRAME, pose=Pose(
