@@ -7,7 +7,7 @@ import re
 from pathlib import Path
 
 from ink.trace import BY_CHANNEL, read_trace
-from ink.trace.visual import SCHEMAS
+from ink.trace.messages import VISUAL_CHANNELS
 
 ROOT = Path(__file__).resolve().parents[1]
 LAYOUT = json.loads((ROOT / "docs" / "foxglove" / "ink-layout.json").read_text())
@@ -32,7 +32,7 @@ def test_every_topic_and_plotted_field_is_in_the_traces():
     drawn = ({cfg["imageMode"]["imageTopic"] for cfg in LAYOUT["configById"].values() if "imageMode" in cfg}
              | {t for cfg in LAYOUT["configById"].values() for t in cfg.get("topics", {})}
              | {cfg["topicToRender"] for cfg in LAYOUT["configById"].values() if "topicToRender" in cfg})
-    assert drawn == {"/viz/map", "/viz/scene", "/viz/body", "/viz/pose", "/viz/events"} and drawn <= set(SCHEMAS)
+    assert drawn == {"/viz/map", "/viz/scene", "/viz/body", "/viz/pose", "/viz/events"} and drawn <= set(VISUAL_CHANNELS)
     plotted = [p["value"] for cfg in LAYOUT["configById"].values() for p in cfg.get("paths", [])]
     assert plotted
     for path in plotted:

@@ -181,3 +181,15 @@ def test_repair_writes_them_anew_and_a_wrong_schema_on_a_visual_topic_is_refused
     with pytest.raises(TraceError, match="/viz/map.*foxglove.Log.*foxglove.RawImage"):
         read_trace(bad)
     assert foxglove  # the SDK wrote the hostile channel
+
+
+def test_the_visual_channels_messages_count_toward_the_readers_bound(traces, monkeypatch):
+    """A reader takes at most MAX_MESSAGES messages, the visual ones too (it skips their content,
+    not their count): a trace within the bound by its JSON channels alone is refused."""
+    import ink.trace.mcap_io as io
+
+    whole = read_trace(traces[0])
+    monkeypatch.setattr(io, "MAX_MESSAGES", len(whole.records) + 1)
+    with pytest.raises(TraceError, match="messages, the most a reader takes"):
+        read_trace(traces[0])
+    assert len(read_trace(traces[1]).records) == len(whole.records)  # the same run without them: read

@@ -38,8 +38,8 @@ from mcap.records import Channel, Chunk, DataEnd, Footer, Header, Message, Metad
 from mcap.stream_reader import CRCValidationError, StreamReader, get_chunk_data_stream
 
 from ink.trace.checks import MAX_BYTES, MAX_MESSAGES, TraceError
-from ink.trace.messages import BY_CHANNEL, MESSAGE_TYPES, OLDEST_READABLE, SCHEMA_VERSION, WorldMsg, json_schema
-from ink.trace.visual import SCHEMAS as VISUAL_SCHEMAS
+from ink.trace.messages import (BY_CHANNEL, MESSAGE_TYPES, OLDEST_READABLE, SCHEMA_VERSION, VISUAL_CHANNELS, WorldMsg,
+                                json_schema)
 
 STEP_NS = 1_000_000_000  # one step = 1 s of log time (v6; 1 ms before)
 PROFILE = "ink"
@@ -364,6 +364,7 @@ class _Collector:
         self.schemas: dict[int, str] = {}  # schema id -> name
         self.visual: dict[str, int] = {}  # visual channel -> its messages (their content is not read)
         self._visual_ids: dict[int, str] = {}
+        self._skipped = 0  # the visual channels' messages, counted toward MAX_MESSAGES
 
     def take(self, rec: Any) -> None:
         path, records = self.path, self.records
@@ -374,12 +375,12 @@ class _Collector:
             t = BY_CHANNEL.get(rec.topic)
             if t is not None and rec.message_encoding == "json":
                 self.decoders[rec.id] = (t, msgspec.json.Decoder(t))
-            elif rec.topic in VISUAL_SCHEMAS:
-                schema, encoding = self.schemas.get(rec.schema_id, ""), VISUAL_SCHEMAS[rec.topic][1]
-                if (schema, rec.message_encoding) != VISUAL_SCHEMAS[rec.topic]:
+            elif rec.topic in VISUAL_CHANNELS:
+                schema, encoding = self.schemas.get(rec.schema_id, ""), VISUAL_CHANNELS[rec.topic][1]
+                if (schema, rec.message_encoding) != VISUAL_CHANNELS[rec.topic]:
                     raise TraceError(f"{path}: channel {rec.topic!r} holds {schema or 'no schema'!r} "
                                      f"({rec.message_encoding}); InK's visual channel {rec.topic} holds "
-                                     f"{VISUAL_SCHEMAS[rec.topic][0]} ({encoding})")
+                                     f"{VISUAL_CHANNELS[rec.topic][0]} ({encoding})")
                 self._visual_ids[rec.id] = rec.topic
                 self.visual.setdefault(rec.topic, 0)
         elif isinstance(rec, Metadata):
@@ -387,12 +388,13 @@ class _Collector:
             if rec.name == "ink":
                 _check_version(path, self.metadata["ink"])
         elif isinstance(rec, Message):
-            if len(records) + sum(self.visual.values()) >= MAX_MESSAGES:
+            if len(records) + self._skipped >= MAX_MESSAGES:
                 raise TraceError(f"{path} holds over {MAX_MESSAGES} messages, the most a reader takes "
                                  "(ink.trace.checks.MAX_MESSAGES)")
             dec = self.decoders.get(rec.channel_id)
             if dec is None and rec.channel_id in self._visual_ids:
                 self.visual[self._visual_ids[rec.channel_id]] += 1  # drawn by the tools; replay reads the JSON
+                self._skipped += 1
                 return
             if dec is None:
                 ch = self.channels.get(rec.channel_id)

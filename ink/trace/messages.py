@@ -19,6 +19,8 @@ from typing import ClassVar, Literal
 
 import msgspec
 
+from ink.trace.numbers import NAME as NUMBERS
+
 #: bumped when a message changes incompatibly; readers refuse newer versions
 SCHEMA_VERSION = 6  # v6 added the visual channels (ink.trace.visual) and made log time 1 s a step; v5 added Subgoal.target; v4 added MonitorEvent.at and the fell / righted events; v3 added
 #                    Subgoal.crossed; older traces read as v5 (crossed, target: none, at: -1)
@@ -139,6 +141,13 @@ class EpisodeMsg(Message):
 
 MESSAGE_TYPES: tuple[type[Message], ...] = (WorldMsg, EpisodeMsg, Subgoal, KnowledgeUpdate)
 BY_CHANNEL: dict[str, type[Message]] = {t.channel: t for t in MESSAGE_TYPES}
+#: the visual channels (:mod:`ink.trace.visual`, since v6), topic -> (schema name, encoding): what a
+#: reader accepts beside InK's own channels (here, not there: reading a trace needs no numpy)
+VISUAL_CHANNELS: dict[str, tuple[str, str]] = {
+    "/viz/map": ("foxglove.RawImage", "protobuf"), "/viz/body": ("foxglove.PointCloud", "protobuf"),
+    "/viz/pose": ("foxglove.PoseInFrame", "protobuf"), "/viz/scene": ("foxglove.SceneUpdate", "json"),
+    "/viz/events": ("foxglove.Log", "protobuf"), "/viz/numbers": (NUMBERS, "protobuf"),
+    "/tf": ("foxglove.FrameTransforms", "protobuf")}
 TraceMessage = WorldMsg | EpisodeMsg | Subgoal | KnowledgeUpdate
 
 

@@ -36,11 +36,6 @@ from ink.trace.messages import EpisodeMsg, Event, KnowledgeUpdate, Subgoal, Worl
 from ink.trace.picture import (EVENT_LEVELS, EVENT_NAMES, GOAL_C, PLAN_C, START_C, UNKNOWN_WALL_C, WALL_C,
                                knowledge_image)
 
-#: topic -> schema name of every visual channel: what a reader accepts beside InK's JSON channels
-SCHEMAS = {"/viz/map": ("foxglove.RawImage", "protobuf"), "/viz/body": ("foxglove.PointCloud", "protobuf"),
-           "/viz/pose": ("foxglove.PoseInFrame", "protobuf"), "/viz/scene": ("foxglove.SceneUpdate", "json"),
-           "/viz/events": ("foxglove.Log", "protobuf"), "/viz/numbers": (numbers.NAME, "protobuf"),
-           "/tf": ("foxglove.FrameTransforms", "protobuf")}
 FRAME = "maze"
 IMAGE_FRAME = ""  # no 3D frame: rerun places an image in 3D only under a camera (pinhole), and a frame would leave the body undrawn too
 TRAIL_C, BODY_C, SUBGOAL_C = (120, 170, 255), (0, 60, 255), (200, 90, 220)  # and the view's start, goal and plan colours
