@@ -20,16 +20,30 @@ reported with its 95% Wilson interval (the big modules have 300-1000 mutants at 
 Results: ``benchmarks/results/mutation.json`` and the
 table in docs/architecture.md ("Testing").
 
-Each mutant first runs only the tests that executed its line (coverage.py's per-test contexts,
-recorded by the group's baseline run into ``logs/mutation/GROUP.lines.json``, quickest first; a line that ran only
-at import or in a child process: the module's own test file, ``tests/test_MODULE.py``, where the
-group's command names it); when those pass, the group's whole test command decides. A mutant
-that changes only annotations Python never evaluates (a function's signature or its locals', under
-``from __future__ import annotations``: nothing here reads them at run time, no
+Each mutant first runs only the tests that executed its statement (coverage.py's per-test
+contexts, recorded by the group's baseline run into ``logs/mutation/GROUP.lines.json``, quickest
+first). The baseline also measures every Python child the tests start (coverage's ``patch =
+subprocess``: ``python -m ink.run``, ``python -m replay``, launcher workers), whose lines carry no
+test's name. So a statement falls in one of three cases:
+
+- run in-process by some tests, inside a function, and never in a child: those tests decide; a
+  test that never reached the statement runs as it did unmutated (unless it reads what another
+  test computed with the mutant and kept, a cache: each survivor is reviewed by hand, and a
+  review's new test kills it on ``--retest``);
+- run at import (a module or class body, a ``def`` line's defaults and decorators, where the
+  contexts name only the test that first imported it) or in a child: its in-process tests first,
+  then, when they pass, the group's whole command (the module's own test file first where nothing
+  ran it in-process);
+- run nowhere by the group's tests, in any process: the mutant survives untested, since no test
+  executes what it changed (a lines file that is missing or older than ``patch = subprocess``: the
+  whole command, as before).
+
+A mutant that changes only annotations Python never evaluates (a function's signature or its
+locals', under ``from __future__ import annotations``: nothing here reads them at run time, no
 ``get_type_hints``, ``singledispatch`` or signature inspection) survives without running tests:
-it is equivalent by construction. A
-kill is therefore a kill under the whole command, a survivor survived the whole command, and a
-killed mutant costs its covering tests instead of the group's.
+it is equivalent by construction. A kill is therefore a kill under the whole command, a survivor
+survived every test that reached what it changed, and a mutant costs its covering tests instead
+of the group's whole command.
 """
 
 from __future__ import annotations
@@ -93,14 +107,16 @@ def lines_file(group: str) -> Path:
 def baseline_with_coverage(group: str) -> subprocess.CompletedProcess:
     """Run the group's tests unmutated, recording which tests execute each line of its modules."""
     modules, tests, _ = GROUPS[group]
-    data = SESSIONS / f"{group}.coverage"
+    data, rc = SESSIONS / f"{group}.coverage", SESSIONS / f"{group}.coveragerc"
     data.unlink(missing_ok=True)
+    rc.write_text("[run]\npatch = subprocess\n")  # children measured too: their lines have the empty context
     env = {**os.environ, "COVERAGE_FILE": str(data)}
     cov = " ".join(f"--cov={pkg}" for pkg in sorted({Path(m).parent.as_posix().replace('/', '.') for m in modules}))
-    done = subprocess.run(f"{PYTEST} --cov-context=test --cov-report= --durations=0 --durations-min=0 {cov} {tests}",
-                          shell=True, cwd=ROOT, capture_output=True, text=True, env=env)
+    done = subprocess.run(f"{PYTEST} --cov-config={rc} --cov-context=test --cov-report= --durations=0 --durations-min=0 "
+                          f"{cov} {tests}", shell=True, cwd=ROOT, capture_output=True, text=True, env=env)
     if done.returncode == 0:
-        lines_file(group).write_text(json.dumps({"lines": covering_tests(data, modules), "seconds": durations(done.stdout)}))
+        lines_file(group).write_text(json.dumps({"lines": covering_tests(data, modules), "seconds": durations(done.stdout),
+                                                 "children": True}))
     return done
 
 
@@ -145,6 +161,37 @@ def mutated_lines(modules: list[str]) -> dict[str, list[int]]:
     return out
 
 
+def statements(source: str, lines: list[int]) -> list[tuple[list[int], bool]]:
+    """For each changed line: the lines coverage.py may have recorded it under (itself, then the
+    first line of the innermost statement holding it, decorators included), and whether that
+    statement runs at import (outside every function: a module or class body, a ``def`` line's
+    defaults and decorators), where per-test contexts name only the test that first imported it."""
+    tree = ast.parse(source)
+    inside: dict[ast.AST, bool] = {}  # statement -> within a function's body
+
+    def walk(node: ast.AST, in_function: bool) -> None:
+        in_function = in_function or isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda))
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, ast.stmt):
+                inside[child] = in_function
+            walk(child, in_function)
+
+    walk(tree, False)
+
+    def start(n: ast.stmt) -> int:
+        return min([n.lineno, *(d.lineno for d in getattr(n, "decorator_list", []))])
+
+    out = []
+    for line in lines:
+        holding = [n for n in inside if start(n) <= line <= (n.end_lineno or n.lineno)]
+        if not holding:
+            out.append(([line], True))
+            continue
+        inner = max(holding, key=start)
+        out.append(([line, inner.lineno, start(inner)], not inside[inner]))
+    return out
+
+
 def annotation_only(original: str, mutated: str) -> bool:
     """Whether two versions of a module differ only in annotations Python never evaluates: a
     function's parameters and return, and local variables, in a module with ``from __future__ import
@@ -171,25 +218,34 @@ def annotation_only(original: str, mutated: str) -> bool:
 
 
 def run_tests(group: str) -> int:
-    """cosmic-ray's test command: the mutant's covering tests first, then, unless they fail, the
-    whole command; a mutant of annotations alone (:func:`annotation_only`) survives untested."""
+    """cosmic-ray's test command: the mutant's covering tests first, then, where an import or a child
+    process also ran its statement, the whole command; a mutant of annotations alone
+    (:func:`annotation_only`) or of statements no test ran (:func:`statements`) survives untested."""
     modules, tests, _ = GROUPS[group]
     recorded = json.loads(lines_file(group).read_text()) if lines_file(group).exists() else {}
     covered, seconds = recorded.get("lines", {}), recorded.get("seconds", {})
+    children = bool(recorded.get("children"))  # else a child's lines are absent, not empty-context
     selected: set[str] = set()
     whole = not covered
     changed = mutated_lines(modules)
     if changed and all(annotation_only(committed(mod), (ROOT / mod).read_text()) for mod in changed):
         print("annotations only: never evaluated, an equivalent mutant")
         return 0
+    ran_anywhere = False
     for mod, lines in changed.items():
-        for line in lines:
-            ids = covered.get(mod, {}).get(str(line))
-            if not ids or "" in ids:  # never run in-process by a test (a child ran it, or nothing), or run at import
+        for candidates, at_import in statements(committed(mod), lines):
+            found = [covered.get(mod, {}).get(str(line)) for line in candidates]
+            ids = next((i for i in found if i is not None), None)
+            if ids is None and children and not at_import:
+                continue  # no process of the group's tests executed this statement
+            ran_anywhere = True
+            if at_import or not children or not ids or "" in ids:  # import, a child, or a lines file without children
                 whole = True
-            else:
-                selected.update(ids)
-    if whole:  # no line map to go by: the module's own test file, where the command names it, first
+            selected.update(i for i in ids or [] if i)
+    if covered and children and not ran_anywhere:
+        print("no test executes the mutated statement, in any process: it survives untested")
+        return 0
+    if whole and not selected:  # nothing ran it in-process: the module's own test file, where the command names it, first
         words = shlex.split(tests)
         own = {f"tests/test_{Path(mod).stem}.py" for mod in changed}
         selected = set() if "-k" in words else own.intersection(words)
@@ -199,6 +255,8 @@ def run_tests(group: str) -> int:
                                cwd=ROOT, capture_output=True)
         if first.returncode == 1:  # a covering test failed: killed
             return 1
+        if first.returncode == 0 and not whole:  # only these tests ever reached the mutated statement, and they pass
+            return 0
     return subprocess.run(f"{PYTEST} {tests}", shell=True, cwd=ROOT).returncode
 
 

@@ -379,7 +379,6 @@ def recorded_reach(rec: Recorded) -> float:
     import math
 
     from ink.config import ConfigError
-    from ink.lowlevel.policy import checkpoint_path, trained_reach
     from ink.planners.subgoals import reach_in_cells
 
     if rec.world.env == "grid":
@@ -397,6 +396,8 @@ def recorded_reach(rec: Recorded) -> float:
     if getattr(low, "reach", None) is not None:  # a low level whose reach is a setting (scripted, sb3)
         reach = float(low.reach)
     else:
+        from ink.lowlevel.policy import checkpoint_path, trained_reach  # torch: only for a policy's traces
+
         named = rec.trace.metadata.get("lowlevel", {}).get("checkpoint")
         path = Path(named) if named and Path(named).is_file() else checkpoint_path(low.checkpoint or trained_env(rec.config.env))
         reach = trained_reach(json.loads(path.with_suffix(".json").read_text()))

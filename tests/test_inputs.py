@@ -129,7 +129,7 @@ def test_the_report_of_two_halves_of_a_corpus_prints_what_one_compare_of_it_prin
     """Twelve traces (directory order as text: 0, 1, 10, 11, 2, ...), split by number into halves."""
     import shutil
 
-    kinds = ["grid-astar", "grid-dstar", "grid-bwts-hv", "grid-inkbwts", "grid-exact-h", "grid-bamcp"]
+    kinds = ["grid-astar", "grid-dstar", "grid-bwts-hv", "grid-inkbwts", "grid-exact-h", "grid-fullgraph"]
     for i in range(12):
         for part in ("all", "h1" if i < 6 else "h2"):
             (tmp_path / part / str(i)).mkdir(parents=True)

@@ -49,6 +49,15 @@ def test_the_sign_test_has_its_textbook_values():
     assert sign_test(2, 8) == pytest.approx(sign_test(8, 2)) == pytest.approx(2 * (1 + 10 + 45) / 1024)
 
 
+def test_the_sign_test_is_scipys_exact_binomial_test():
+    from scipy.stats import binomtest
+
+    from ink.bench.paired import sign_test
+
+    for lower, higher in [(0, 1), (1, 1), (3, 4), (4, 3), (7, 30), (49, 50), (50, 50), (0, 300), (120, 180), (999, 1001)]:
+        assert sign_test(lower, higher) == pytest.approx(binomtest(lower, lower + higher).pvalue, rel=1e-9, abs=1e-300)
+
+
 def test_the_intervals_are_the_bootstraps_2_5_and_97_5_percentiles():
     """Against the bootstrap's known law: the mean of n = 400 resampled values is normal with sd
     std(values) / sqrt(n) (CLT; symmetric values), so its 2.5 / 97.5 percentiles sit at -/+1.96 sd;

@@ -59,11 +59,12 @@ def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
 
 def sign_test(lower: int, higher: int) -> float:
     """The exact two-sided sign test's p-value for ``lower`` pairs below and ``higher`` above (ties
-    dropped): how often a fair coin splits as unevenly. Robust where a few long runs dominate a mean."""
-    from scipy.stats import binomtest
-
+    dropped): how often a fair coin splits as unevenly. Robust where a few long runs dominate a mean.
+    Summed here, exactly, from the binomial's symmetric tails (scipy's ``binomtest`` gives the same
+    and is the test's oracle, but importing ``scipy.stats`` costs every compare and report ~1 s)."""
     n = lower + higher
-    return float(binomtest(lower, n).pvalue) if n else 1.0
+    tail = sum(math.comb(n, i) for i in range(min(lower, higher) + 1))
+    return min(1.0, 2 * tail / 2**n) if n else 1.0
 
 
 def paired_difference(cand: np.ndarray, base: np.ndarray) -> dict[str, Any]:
