@@ -248,6 +248,27 @@ def test_the_default_shard_size_is_a_32nd_of_the_corpus_rounded_up_and_the_missi
     assert no_results([3], 0, logs).startswith("the launcher's jobs 3 wrote")
 
 
+def test_launcher_jobs_that_wrote_no_results_are_one_line_naming_them_and_their_logs(tmp_path, monkeypatch, capsys):
+    """The launcher (stood in for: it writes shard 0's results and exits 3) left shard 1 without
+    results: a ConfigError naming job 1, the launcher's exit status and the multirun directory."""
+    import subprocess as sp
+
+    from ink.config import ConfigError
+    from replay.shards import Spread, each
+
+    work = tmp_path / "work"
+
+    def launcher(cmd, **_kw):
+        (work / "shard-0.json").write_text("[]")
+        return sp.CompletedProcess(cmd, 3)
+
+    monkeypatch.setattr(sp, "run", launcher)
+    spread = Spread(launcher="joblib", shard_size=1, work_dir=work, progress=False)
+    with pytest.raises(ConfigError) as err:
+        list(each("compare", [{"path": "a"}, {"path": "b"}], {}, spread, "compare"))
+    assert str(err.value) == f"the launcher's jobs 1 wrote no results (exit 3; their logs: {work.resolve() / 'multirun'})"
+
+
 def test_a_launcher_without_a_work_dir_writes_under_logs_replay_one_directory_a_command():
     import os
 

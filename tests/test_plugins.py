@@ -239,14 +239,14 @@ def test_a_broken_plug_in_is_named_and_fails_only_its_own_rows(tmp_path):
     assert ends[-1].outcome == "error" and "not a 4-neighbour" in ends[-1].message
     out = tmp_path / "rows.json"
     res = cli("replay", "compare", str(GOLDEN / "grid-dstar.mcap"), "--planners", "broken:Jump", "broken:Wall",
-              "broken:Raises", "broken:Hangs", "astar", "--time-limit", "5", "--out", str(out), cwd=tmp_path)
+              "broken:Raises", "broken:Hangs", "astar", "--time-limit", "2", "--out", str(out), cwd=tmp_path)
     rows = json.loads(out.read_text())
     errors = {(r["planner"], r["mode"]): r["error"] for r in rows if r["error"]}
     assert res.returncode == 1 and len(errors) == 8, errors
     assert all("not a 4-neighbour" in e for (p, _), e in errors.items() if p == "broken:Jump")
     assert all("a known wall" in e for (p, _), e in errors.items() if p == "broken:Wall")
     assert all("the plug-in's own bug" in e for (p, _), e in errors.items() if p == "broken:Raises")
-    assert all("took longer than --time-limit 5 s" in e for (p, _), e in errors.items() if p == "broken:Hangs")
+    assert all("took longer than --time-limit 2 s" in e for (p, _), e in errors.items() if p == "broken:Hangs")
     astar = [r for r in rows if r["planner"] == "astar"]
     assert len(astar) == 6 and all(r["error"] is None for r in astar)  # 3 goals, both modes: they stand
 

@@ -34,6 +34,18 @@ def test_a_goal_ended_by_its_step_cap_is_finished_and_an_unended_one_is_said(tmp
     assert "no end record" not in whole
 
 
+
+def test_a_run_of_more_goals_than_python_caches_small_ints_for_is_not_said_unended(tmp_path):
+    """300 goals, each started and ended: the counts are equal, though not the same int object."""
+    end = next(r.message for r in read_trace(GOLDEN).records if isinstance(r.message, EpisodeMsg) and r.message.outcome != "running")
+    path = tmp_path / "many.mcap"
+    with TraceWriter(path, visual=False) as w:
+        for g in range(300):
+            w.emit(msgspec.structs.replace(end, outcome="running", goal_index=g))
+            w.emit(msgspec.structs.replace(end, goal_index=g))
+    text = summarize(read_trace(path), str(path))
+    assert "episodes: 300 finished of 300 started" in text and "no end record" not in text
+
 def row(name: str, **kw) -> dict:
     base = {"path": name, "env": "grid", "layout": "h:3:5", "planner": "dstar", "seed": 0, "started": 1,
             "finished": 1, "reached": 1, "steps": 7, "samples": 7, "warning": ""}
