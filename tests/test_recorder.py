@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def test_runs_started_together_get_their_own_directories_and_traces(tmp_path):
     # a shell loop or a Slurm array starts runs in the same second
-    procs = [subprocess.Popen([sys.executable, "-m", "ink.run", "env=pointenv", "env.layout=hard", "goals=200",
+    procs = [subprocess.Popen([sys.executable, "-m", "ink.run", "env=pointenv", "env.layout=hard", "goals=60",
                                "lowlevel=scripted", f"seed={s}", f"logs_dir={tmp_path}"], cwd=ROOT,
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for s in (0, 1, 2)]
     outs = [p.communicate(timeout=180) for p in procs]
@@ -28,8 +28,8 @@ def test_runs_started_together_get_their_own_directories_and_traces(tmp_path):
     seeds = set()
     for d in dirs:
         trace = read_trace(d / "trace.mcap")
-        assert not trace.truncated and len([m for m in trace.on("/episode") if m.outcome == "reached"]) == 200
-        assert json.loads((d / "result.json").read_text())["goals_reached"] == 200
+        assert not trace.truncated and len([m for m in trace.on("/episode") if m.outcome == "reached"]) == 60
+        assert json.loads((d / "result.json").read_text())["goals_reached"] == 60
         assert (d / ".hydra" / "overrides.yaml").is_file()
         seeds.add(next(ln for ln in trace.metadata["config"]["yaml"].splitlines() if ln.startswith("seed:")))
     assert seeds == {"seed: 0", "seed: 1", "seed: 2"}

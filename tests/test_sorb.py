@@ -65,7 +65,9 @@ def run_sorb(tmp_path, *overrides):
 
 
 def test_sorb_with_cleanup_reaches_and_counts_its_exploration(tmp_path):
-    run, results, trace = run_sorb(tmp_path, "env.layout=four_rooms", "seed=1", "planner.prune_failed=true")
+    # a smaller buffer and graph than the defaults (2000 samples, 300 nodes: a quarter of the time; reached on seeds 1-3)
+    run, results, trace = run_sorb(tmp_path, "env.layout=four_rooms", "seed=1", "planner.prune_failed=true",
+                                   "planner.explore_samples=2000", "planner.nodes=300")
     subgoals = trace.on("/subgoal")
     explore = [s for s in subgoals if s.strategy == "explore"]
     assert sum(s.samples for s in explore) >= run.config.planner.explore_samples  # phase 1 counted in full
