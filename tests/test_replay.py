@@ -41,10 +41,16 @@ def recorded(tmp_path: Path, *overrides: str) -> Path:
     ("planner=dstar", "env=pointenv", "env.layout=medium", "goals=3", "lowlevel=scripted"),
 ])
 def test_the_recorded_planner_refed_its_own_trace_agrees_on_every_decision(tmp_path, overrides):
+    import time
+
     rec = load(recorded(tmp_path, *overrides))
+    t0 = time.perf_counter()
     rows = C.open_loop(rec, rec.planner_name, [])
+    took = time.perf_counter() - t0
     assert rows and all(r.agreement == 1.0 and r.first_divergence is None for r in rows)
     assert sum(r.decisions for r in rows) == len(rec.trace.on("/subgoal"))
+    # the planning time it reports is the decisions' share of the wall time the call took
+    assert 0 < sum(r.seconds_per_decision * r.decisions for r in rows) <= took
 
 
 def test_another_planner_diverges_where_its_choice_differs(tmp_path):
@@ -587,3 +593,26 @@ def test_one_open_loop_row_has_no_error_bar_on_its_agreement(tmp_path, monkeypat
     monkeypatch.setattr(Figure, "savefig", savefig)
     R.plot([_row("t0", "grid", "h", "bwts", "open_loop", decisions=10, agreed=7, agreement=0.7)], str(tmp_path / "a.png"))
     assert lengths == [0.0], lengths
+
+
+def test_report_of_rows_whose_traces_are_gone_says_how_many_and_keeps_their_options(tmp_path):
+    """Rows files from elsewhere (their traces not here): the report keeps each file's options and
+    says how many traces it could not read, the first named, "..." only when there are more."""
+    import json
+
+    from replay.report import read_rows
+
+    def rows_file(name: str, traces: list[str]) -> str:
+        path = tmp_path / name
+        path.write_text(json.dumps([{"trace": t, "world": "h:3:5", "goal_index": 0, "planner": "dstar", "mode": "recorded",
+                                     "options": {"seed": i}} for i, t in enumerate(traces)]))
+        return str(path)
+
+    gone = [str(tmp_path / "a.mcap"), str(tmp_path / "b.mcap")]
+    rows, notes = read_rows([rows_file("two.json", gone)])
+    assert [r.options for r in rows] == [{"seed": 0}, {"seed": 1}]
+    assert notes == [f"warning: 2 of 2 traces are not readable here ({gone[0]}, ...): the rows keep the options each "
+                     "compare found, so an option that is constant within a file but varies across them does not split the groups"]
+    here = str(ROOT / "tests" / "data" / "golden" / "grid-dstar.mcap")
+    _, notes = read_rows([rows_file("one.json", [gone[0], here])])
+    assert notes[0].startswith(f"warning: 1 of 2 traces are not readable here ({gone[0]}): the rows keep")
