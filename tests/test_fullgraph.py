@@ -39,6 +39,21 @@ def test_explore_budget_stops_phase_1():
     assert r.reached and sum(isinstance(m, Subgoal) and m.strategy == "explore" for m in msgs) == 5
 
 
+
+def test_an_exploration_decisions_work_is_the_cells_its_search_took_from_the_queue():
+    """A 4x1 corridor, the agent at (0, 0), (1, 0) known free, (2, 0) unknown, the goal at (3, 0):
+    the breadth-first search takes (0, 0), then (1, 0), whose edge to (2, 0) is untried: 2 cells."""
+    from ink.core.grid import FREE, GridMap
+    from ink.planners.fullgraph import FullGraphPlanner
+
+    planner = FullGraphPlanner(build(compose(["planner=fullgraph", "env.world=h:3:5"])).config.planner)
+    knowledge = GridMap.unknown((1, 4))
+    knowledge.set((0, 0), FREE)
+    knowledge.set((1, 0), FREE)
+    planner.reset(knowledge, (0, 0), (3, 0))
+    d = planner.decide(knowledge, (0, 0))
+    assert d.subgoal == (1, 0) and d.strategy == "explore" and d.work == 2
+
 def test_w3_prior_is_the_three_mazes_on_one_grid_and_bwts_uses_it(tmp_path):
     from ink.envs.priors import named_belief
     from ink.envs.layouts import load_layout
@@ -77,3 +92,20 @@ def test_w_hv_on_a_maze_restarts_from_the_family_at_every_wall():
     bumps = sum(e.kind == "bump" for m in msgs if isinstance(m, Subgoal) for e in m.events)
     assert r.reached and bumps >= 1
     assert run.planner.restarts == 1 + bumps, "the U's inner wall is none of W_hv's worlds: a restart at the start and at each new wall"
+
+
+
+def test_w_hv_restarts_over_both_families_and_w_h_or_w_v_over_its_own():
+    """At the first decision the restarted belief set is the family's worlds the map allows plus
+    "no wall beyond the known ones": W_hv's is W_h's and W_v's together."""
+    from ink.core.grid import FREE, GridMap
+
+    sizes = {}
+    for prior in ("h", "v", "hv"):
+        run = build(compose(["planner=bwts", f"planner.belief={prior}", "env=pointenv", "env.layout=u", "env.start=[0,0]",
+                             "env.goal=[0,2]", "lowlevel=scripted"]))
+        knowledge = GridMap.unknown(run.env.grid_shape)
+        knowledge.set((0, 0), FREE)
+        run.planner.reset(knowledge, (0, 0), (0, 2))
+        sizes[prior] = run.planner.decide(knowledge, (0, 0)).belief_size
+    assert sizes["h"] > 1 and sizes["v"] > 1 and sizes["hv"] - 1 == (sizes["h"] - 1) + (sizes["v"] - 1), sizes

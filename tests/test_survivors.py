@@ -293,6 +293,21 @@ def test_a_straight_move_that_arrived_leaves_no_fallback_behind():
     assert planner.decide(known, (5, 1)).subgoal == (5, 4) and planner.fell_back == 0
 
 
+
+def test_a_path_that_does_not_start_at_the_agents_cell_is_passed_on_as_it_is():
+    """Survivor: a plug-in's path from another cell (before the agent's, in tuple order, or after) is
+    not one to move a subgoal along: the decision stands."""
+    from ink.planners.subgoals import LineOfSight
+
+    known = GridMap.unknown((6, 6))
+    known.cells[:] = FREE
+    paths = {(3, 0): [(0, 0), (1, 0), (2, 0), (3, 0), (4, 0), (5, 0)],
+             (0, 1): [(5, 5), (4, 5), (3, 5), (2, 5), (1, 5), (0, 5)]}
+    planner = LineOfSight(_Scripted(paths), reach=10.0, clearance=0.1)
+    planner.reset(known, (3, 0), (5, 0))
+    assert planner.decide(known, (3, 0)).subgoal == (1, 0)
+    assert planner.decide(known, (0, 1)).subgoal == (4, 5) and planner.skipped == 0
+
 # -- the ant's controller and the executor ------------------------------------------------------------
 
 
