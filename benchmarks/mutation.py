@@ -26,12 +26,13 @@ first). The baseline also measures every Python child the tests start (coverage'
 subprocess``: ``python -m ink.run``, ``python -m replay``, launcher workers), whose lines carry no
 test's name. So a statement falls in one of three cases:
 
-- run in-process by some tests, inside a function, and never in a child: those tests decide; a
+- run in-process by some tests, inside a function, in their call phase and never in a child: those tests decide; a
   test that never reached the statement runs as it did unmutated (unless it reads what another
   test computed with the mutant and kept, a cache: each survivor is reviewed by hand, and a
   review's new test kills it on ``--retest``);
 - run at import (a module or class body, a ``def`` line's defaults and decorators, where the
-  contexts name only the test that first imported it) or in a child: its in-process tests first,
+  contexts name only the test that first imported it), in a fixture's setup or teardown (a
+  module-scoped fixture's work is labelled with its first test alone) or in a child: its in-process tests first,
   then, when they pass, the group's whole command (the module's own test file first where nothing
   ran it in-process);
 - run nowhere by the group's tests, in any process: the mutant survives untested, since no test
@@ -100,6 +101,38 @@ GROUPS: dict[str, tuple[list[str], str, float]] = {
 }
 
 
+#: the baseline's pytest plugin and its children's ``sitecustomize``: a child started by a test's
+#: call (not its fixtures') records its lines under that test's id, ``ID|child``; a child started
+#: elsewhere records them under no test ("": the whole command decides such a line's mutants)
+CONTEXT_PLUGIN = "ink_mutation_context"
+TEST_ENV = "INK_MUTATION_TEST"
+CONTEXT_PLUGIN_SOURCE = f'''import os
+
+import pytest
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_call(item):
+    os.environ["{TEST_ENV}"] = item.nodeid
+    try:
+        yield
+    finally:
+        os.environ.pop("{TEST_ENV}", None)
+'''
+CHILD_CONTEXT_SOURCE = f'''import os
+
+if os.environ.get("{TEST_ENV}"):
+    try:
+        import coverage
+
+        cov = coverage.Coverage.current()  # started by coverage's .pth (patch = subprocess) before this runs
+        if cov is not None:
+            cov.switch_context(os.environ["{TEST_ENV}"] + "|child")
+    except Exception:  # noqa: BLE001 - a measurement aid: never the child's failure
+        pass
+'''
+
+
 def lines_file(group: str) -> Path:
     return SESSIONS / f"{group}.lines.json"
 
@@ -107,13 +140,17 @@ def lines_file(group: str) -> Path:
 def baseline_with_coverage(group: str) -> subprocess.CompletedProcess:
     """Run the group's tests unmutated, recording which tests execute each line of its modules."""
     modules, tests, _ = GROUPS[group]
-    data, rc = SESSIONS / f"{group}.coverage", SESSIONS / f"{group}.coveragerc"
+    data, rc, hooks = SESSIONS / f"{group}.coverage", SESSIONS / f"{group}.coveragerc", SESSIONS / "child-contexts"
     data.unlink(missing_ok=True)
-    rc.write_text("[run]\npatch = subprocess\n")  # children measured too: their lines have the empty context
-    env = {**os.environ, "COVERAGE_FILE": str(data)}
+    rc.write_text("[run]\npatch = subprocess\n")  # children measured too
+    hooks.mkdir(parents=True, exist_ok=True)  # ... and named for the test whose call started them
+    (hooks / f"{CONTEXT_PLUGIN}.py").write_text(CONTEXT_PLUGIN_SOURCE)
+    (hooks / "sitecustomize.py").write_text(CHILD_CONTEXT_SOURCE)
+    path = os.pathsep.join(p for p in (str(hooks), os.environ.get("PYTHONPATH", "")) if p)
+    env = {**os.environ, "COVERAGE_FILE": str(data), "PYTHONPATH": path}
     cov = " ".join(f"--cov={pkg}" for pkg in sorted({Path(m).parent.as_posix().replace('/', '.') for m in modules}))
-    done = subprocess.run(f"{PYTEST} --cov-config={rc} --cov-context=test --cov-report= --durations=0 --durations-min=0 "
-                          f"{cov} {tests}", shell=True, cwd=ROOT, capture_output=True, text=True, env=env)
+    done = subprocess.run(f"{PYTEST} -p {CONTEXT_PLUGIN} --cov-config={rc} --cov-context=test --cov-report= --durations=0 "
+                          f"--durations-min=0 {cov} {tests}", shell=True, cwd=ROOT, capture_output=True, text=True, env=env)
     if done.returncode == 0:
         lines_file(group).write_text(json.dumps({"lines": covering_tests(data, modules), "seconds": durations(done.stdout),
                                                  "children": True}))
@@ -129,8 +166,16 @@ def durations(pytest_output: str) -> dict[str, float]:
 
 
 def covering_tests(data_file: Path, modules: list[str]) -> dict[str, dict[str, list[str]]]:
-    """module -> line -> the pytest node ids that executed it ("" for import or collection time)."""
+    """module -> line -> the pytest node ids that executed it, and "" where a context cannot say
+    which tests depend on it: import or collection time, a child process, or a fixture's setup or
+    teardown (a module-scoped fixture's work is labelled with the first test that asked for it)."""
     from coverage import CoverageData
+
+    def ids(contexts: set[str]) -> list[str]:
+        out = {c.rsplit("|", 1)[0] for c in contexts}
+        if any(c == "" or c.endswith(("|setup", "|teardown")) for c in contexts):
+            out.add("")
+        return sorted(out)
 
     data = CoverageData(basename=str(data_file))
     data.read()
@@ -138,7 +183,7 @@ def covering_tests(data_file: Path, modules: list[str]) -> dict[str, dict[str, l
     for mod in modules:
         path = str((ROOT / mod).resolve())
         by_line = data.contexts_by_lineno(path) if path in data.measured_files() else {}
-        out[mod] = {str(line): sorted({c.rsplit("|", 1)[0] for c in ctx}) for line, ctx in by_line.items()}
+        out[mod] = {str(line): ids(set(ctx)) for line, ctx in by_line.items()}
     return out
 
 
