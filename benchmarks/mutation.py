@@ -262,6 +262,27 @@ def annotation_only(original: str, mutated: str) -> bool:
     return before is not None and before == erased(mutated)
 
 
+#: the covering tests' limit: this many seconds plus this many times their baseline's (a mutant that
+#: makes a loop endless is a kill; cosmic-ray's own timeout, minutes, would wait it out)
+HANG_SECONDS, HANG_FACTOR = 60.0, 5.0
+
+
+def covering_run(tests: list[str], limit: float) -> int:
+    """pytest on ``tests``: its exit status, 1 when it runs past ``limit`` seconds (its process group
+    ended: the tests' children too)."""
+    import signal
+
+    proc = subprocess.Popen(shlex.split(PYTEST) + tests, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    try:
+        return proc.wait(timeout=limit)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+        print(f"the covering tests ran past {limit:.0f} s: a hang, killed")
+        return 1
+
+
 def run_tests(group: str) -> int:
     """cosmic-ray's test command: the mutant's covering tests first, then, where an import or a child
     process also ran its statement, the whole command; a mutant of annotations alone
@@ -296,11 +317,11 @@ def run_tests(group: str) -> int:
         selected = set() if "-k" in words else own.intersection(words)
     if selected:
         # quickest first: with -x a kill costs the tests up to the first that fails
-        first = subprocess.run(shlex.split(PYTEST) + sorted(selected, key=lambda t: (seconds.get(t, 0.0), t)),
-                               cwd=ROOT, capture_output=True)
-        if first.returncode == 1:  # a covering test failed: killed
+        code = covering_run(sorted(selected, key=lambda t: (seconds.get(t, 0.0), t)),
+                            HANG_SECONDS + HANG_FACTOR * sum(seconds.get(t, 0.0) for t in selected))
+        if code == 1:  # a covering test failed, or hung: killed
             return 1
-        if first.returncode == 0 and not whole:  # only these tests ever reached the mutated statement, and they pass
+        if code == 0 and not whole:  # only these tests ever reached the mutated statement, and they pass
             return 0
     return subprocess.run(f"{PYTEST} {tests}", shell=True, cwd=ROOT).returncode
 
