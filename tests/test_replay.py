@@ -616,3 +616,56 @@ def test_report_of_rows_whose_traces_are_gone_says_how_many_and_keeps_their_opti
     here = str(ROOT / "tests" / "data" / "golden" / "grid-dstar.mcap")
     _, notes = read_rows([rows_file("one.json", [gone[0], here])])
     assert notes[0].startswith(f"warning: 1 of 2 traces are not readable here ({gone[0]}): the rows keep")
+
+
+def test_the_plots_bars_pool_agreement_over_decisions_and_take_t_intervals_elsewhere(tmp_path, monkeypatch):
+    """Agreement: decisions agreed over decisions made, pooled (7 + 27 of 10 + 30: 0.85, not the
+    rows' mean 0.8); steps: their mean with a t interval (10 and 14: 12 +- 12.71 * 2.83 / 1.41).
+    Six closed-loop groups widen each panel to 0.8 inch a bar (4.8, past the 4.2 floor)."""
+    import numpy as np
+    from matplotlib.figure import Figure
+    from scipy import stats
+
+    seen = {}
+
+    def savefig(self, path, *a, **k):
+        seen["width"] = self.get_size_inches()[0]
+        for ax in self.axes:
+            seen[ax.get_title()] = ([p.get_height() for p in ax.patches],
+                                    [abs(s[-1, 1] - s[0, 1]) for c in ax.collections for s in c.get_segments() if s[0, 0] == s[-1, 0]])
+        Path(path).write_bytes(b"")
+
+    monkeypatch.setattr(Figure, "savefig", savefig)
+    rows = [_row("t0", "grid", "h", "bwts", "open_loop", decisions=10, agreed=7, agreement=0.7),
+            _row("t1", "grid", "h", "bwts", "open_loop", goal=1, decisions=30, agreed=27, agreement=0.9),
+            _row("t0", "grid", "h", "dstar", "closed_loop", steps=10),
+            _row("t1", "grid", "h", "dstar", "closed_loop", goal=1, steps=14)]
+    rows += [_row("t0", "grid", f"w{i}", "dstar", "closed_loop", steps=5) for i in range(5)]  # five more groups
+    R.plot(rows, str(tmp_path / "p.png"))
+    heights, _ = seen["agreement with the recorded decisions"]
+    assert heights == [pytest.approx(0.85)]
+    heights, bars = seen["high-level steps per goal"]
+    half = stats.t.ppf(0.975, 1) * np.std([10, 14], ddof=1) / np.sqrt(2)
+    assert heights[0] == pytest.approx(12) and bars[0] == pytest.approx(2 * half)
+    assert seen["width"] == pytest.approx(2 * 0.8 * 6)  # two panels (agreement, steps), six steps bars
+
+
+def test_the_table_cuts_a_long_world_name_to_its_column():
+    table = R.format_table([_row("t0", "grid", "a_world_of_a_long_name", "dstar", "recorded", steps=3)])
+    line = next(ln for ln in table.splitlines() if ln.startswith("grid"))
+    assert line.split()[1] == "a_world_of_"  # its 11 characters
+
+
+def test_the_planned_goals_are_the_configs_goals_or_the_envs_tasks_and_the_revisit():
+    from types import SimpleNamespace
+
+    from replay.reproduce import planned_goals
+
+    def rec(**config):
+        return SimpleNamespace(config=config, episodes=[None] * 7)
+
+    plain = SimpleNamespace(goals=[], starts=[])
+    assert [planned_goals(rec(goals=g, revisit=v), plain) for g in (3, 4) for v in (False, True)] == [3, 4, 4, 5]
+    assert planned_goals(rec(), plain) == 7  # no goals key: the trace's episodes
+    tasks = SimpleNamespace(goals=[(1, 1)] * 5, starts=[(0, 0)] * 5)  # OGBench's env.tasks: the env gives them
+    assert planned_goals(rec(goals=1, revisit=True), tasks) == 6
