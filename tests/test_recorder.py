@@ -191,11 +191,16 @@ def test_training_refuses_to_resume_with_other_settings(tmp_path):
                               capture_output=True, text=True, timeout=300)
 
     assert train().returncode == 0
+    before = (tmp_path / "train" / "pointenv" / "pointenv.json").read_text()
     res = train("train.net=[32]")
     assert res.returncode == 2 and "Traceback" not in res.stderr
     assert "train.net: [64, 64] -> [32]" in res.stderr and "resume=false" in res.stderr
     meta = json.loads((tmp_path / "train" / "pointenv" / "pointenv.json").read_text())
     assert meta["train"]["net"] == [64, 64]  # the weights' metadata still tells the truth
+    res = train("train.algo=ppo")  # before: a PPO training replaced the SAC one
+    assert res.returncode == 2 and "train.algo: 'sac' -> 'ppo'" in res.stderr and "Traceback" not in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1, res.stderr
+    assert (tmp_path / "train" / "pointenv" / "pointenv.json").read_text() == before
     fresh = train("train.net=[32]", "resume=false")
     assert fresh.returncode == 0, fresh.stderr
     assert json.loads((tmp_path / "train" / "pointenv" / "pointenv.json").read_text())["train"]["net"] == [32]

@@ -383,19 +383,7 @@ def test_a_full_disk_stops_the_run_with_one_line_and_a_readable_trace(tmp_path):
         subprocess.run(["umount", str(disk)], capture_output=True)
 
 
-# -- 11: training's settings check ------------------------------------------------------------------
-
-
-def test_resuming_a_training_with_another_algorithm_is_refused(tmp_path):
-    def train(*overrides: str) -> subprocess.CompletedProcess:
-        return cli("ink.train", "env=pointenv", "train.total_steps=200", "train.eval_episodes=2",
-                   "train.final_eval_episodes=2", f"logs_dir={tmp_path}", *overrides)
-
-    assert train().returncode == 0
-    before = (tmp_path / "train" / "pointenv" / "pointenv.json").read_text()
-    res = train("train.algo=ppo")
-    one_line_exit_2(res, "train.algo: 'sac' -> 'ppo'")  # before: a PPO training replaced the SAC one
-    assert (tmp_path / "train" / "pointenv" / "pointenv.json").read_text() == before
+# -- 11: training's settings check: tests/test_recorder.py (the algorithm beside the other settings, one training) --
 
 
 # -- 12, 13, 16: bad output paths, no display, bench and train inputs: one line before any work -------
