@@ -669,3 +669,39 @@ def test_the_planned_goals_are_the_configs_goals_or_the_envs_tasks_and_the_revis
     assert planned_goals(rec(), plain) == 7  # no goals key: the trace's episodes
     tasks = SimpleNamespace(goals=[(1, 1)] * 5, starts=[(0, 0)] * 5)  # OGBench's env.tasks: the env gives them
     assert planned_goals(rec(goals=1, revisit=True), tasks) == 6
+
+
+def test_a_corpus_reproduce_names_five_diverged_traces_and_says_dots_only_past_five():
+    from replay.reproduce import corpus_lines
+
+    rep = {"trace": "t", "old": 3, "new": 4, "first": None, "differences": [], "cut": "", "warnings": []}
+    for n, dots in ((5, False), (6, True)):
+        lines, ok = corpus_lines([{"report": {**rep, "trace": f"t{i}"}} for i in range(n)])
+        assert not ok and lines[-1] == f"reproduce: {n} traces: 0 identical, {n} diverged: t0, t1, t2, t3, t4" + (" ..." if dots else ""), lines
+
+
+def test_a_re_run_holds_the_goals_the_trace_holds_and_never_more():
+    """``held_goals``: a config of more goals than the trace holds (a cut run) is cut to them; one of
+    fewer (goals=3 and the revisit: 4 held) is left as it is."""
+    from types import SimpleNamespace
+
+    from omegaconf import OmegaConf
+
+    from replay.reproduce import held_goals
+
+    def rec(goals: int, held: int):
+        return SimpleNamespace(config=OmegaConf.create({"goals": goals, "revisit": True}), episodes=[None] * held)
+
+    assert held_goals(rec(3, 4)).goals == 3 and held_goals(rec(4, 4)).goals == 4 and held_goals(rec(9, 4)).goals == 4
+    assert held_goals(rec(9, 0)).goals == 1  # a trace cut in its first goal re-runs that goal
+
+
+def test_open_loops_seconds_per_decision_are_its_decisions_mean_time(tmp_path, monkeypatch):
+    """A clock that moves 0.25 s a reading: each decision reads it twice, so each takes 0.25 s."""
+    from types import SimpleNamespace
+
+    rec = load(recorded(tmp_path, "planner=dstar", "env.world=h:3:5", "goals=2"))
+    ticks = iter(range(10**6))
+    monkeypatch.setattr(C, "time", SimpleNamespace(perf_counter=lambda: 0.25 * next(ticks)))
+    rows = C.open_loop(rec, "dstar", [])
+    assert len(rows) == 2 and all(r.decisions > 1 and r.seconds_per_decision == 0.25 for r in rows), rows
