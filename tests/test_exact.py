@@ -202,3 +202,23 @@ def test_python_backend_when_asked():
     belief, goal = hv((4, 4))
     solver = ExactSolver(belief, goal, backend="python")
     assert solver.backend == "python" and solver.value((0, 0)) == pytest.approx(8.8125)
+
+
+def test_the_python_search_reports_progress_every_1024_nodes():
+    b, goal = hv((5, 6))
+    calls = []
+    solver = ExactSolver(b, goal, backend="python", progress=lambda nodes, entries: calls.append(nodes))
+    solver.value((0, 0))
+    assert solver._nodes > 1024 and calls == [1024 * k for k in range(1, solver._nodes // 1024 + 1)], (solver._nodes, calls[:5])
+
+
+@pytest.mark.skipif(not compiled_available(), reason="the compiled exact solver is not built")
+def test_the_compiled_solver_takes_256_worlds_and_refuses_257():
+    """Its bitsets hold 256 worlds: one more is refused (the Python backend takes any number)."""
+    rng = np.random.default_rng(0)
+    walls = rng.random((257, 6, 6)) < 0.1
+    walls[:, 0, 0] = walls[:, 5, 5] = False
+    belief = BeliefSet(walls, tuple(f"w{i}" for i in range(257)))
+    assert ExactSolver(belief.subset(np.arange(256)), (5, 5), backend="c")._c is not None
+    with pytest.raises(ValueError, match="up to 256 worlds"):
+        ExactSolver(belief, (5, 5), backend="c")
