@@ -55,3 +55,17 @@ def test_dstar_does_less_work_than_replanning_on_a_long_corridor():
         assert dd.expected_cost == ad.expected_cost and len(dd.path) == len(ad.path)
         cell = dd.subgoal
     assert d_work < a_work, (d_work, a_work)
+
+
+def test_a_path_planner_asked_at_its_goal_stays_there():
+    """A* and D* Lite asked to decide on the goal cell: a path of that one cell, the goal proposed
+    again at cost 0 (not an index past the path's end)."""
+    from ink.core.grid import GridMap
+    from ink.planners import make_planner
+
+    for name in ("astar", "dstar"):
+        planner = make_planner(name, shape=(4, 4), start=(0, 0), goal=(3, 3))
+        knowledge = GridMap.unknown((4, 4))
+        planner.reset(knowledge, (0, 0), (3, 3))
+        d = planner.decide(knowledge, (3, 3))
+        assert d.subgoal == (3, 3) and d.expected_cost == 0 and d.path == [(3, 3)], (name, d)
