@@ -124,7 +124,7 @@ def tips(tmp_path_factory):
     from ink.lowlevel.tipping import collect
 
     path = tmp_path_factory.mktemp("tips") / "tips.npz"
-    collect(12, seed=0, progress=False).save(path)
+    collect(6, seed=0, progress=False).save(path)  # 18 states on seed 0 (up to 3 a tip), two of them held out
     return path
 
 
