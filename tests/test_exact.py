@@ -222,3 +222,13 @@ def test_the_compiled_solver_takes_256_worlds_and_refuses_257():
     assert ExactSolver(belief.subset(np.arange(256)), (5, 5), backend="c")._c is not None
     with pytest.raises(ValueError, match="up to 256 worlds"):
         ExactSolver(belief, (5, 5), backend="c")
+
+
+def test_no_transpose_symmetry_off_a_square_grid():
+    """On a 3x5 grid a world's transpose is no world of the set, even where its bytes match one
+    (the empty world), so the solver may not use the symmetry; on 5x5 the empty world is its own."""
+    from ink.planners.exact import transpose_permutation
+
+    for h, w in ((3, 5), (5, 3)):
+        assert transpose_permutation(BeliefSet(np.zeros((1, h, w), dtype=bool), ("empty",)), (1, 1)) is None
+    assert transpose_permutation(BeliefSet(np.zeros((1, 5, 5), dtype=bool), ("empty",)), (1, 1)).tolist() == [0]
