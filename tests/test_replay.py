@@ -527,7 +527,7 @@ def test_a_reproduce_report_counts_what_a_cut_lost_and_cuts_long_values_at_their
     text = Report("t.mcap", 7, 10, None, cut="killed").text()
     assert "the cut lost at least 3 more" in text
     exact = "x" * 198  # its repr, quotes and all, is 200 characters
-    assert _short(exact) == repr(exact)
+    assert _short(exact) == repr(exact) and _short(3) == "3" and _short("x" * 197) == repr("x" * 197)  # short: whole
     long = "y" * 500
     assert _short(long) == repr(long)[:200] + "... (502 characters)"
 
@@ -705,3 +705,18 @@ def test_open_loops_seconds_per_decision_are_its_decisions_mean_time(tmp_path, m
     monkeypatch.setattr(C, "time", SimpleNamespace(perf_counter=lambda: 0.25 * next(ticks)))
     rows = C.open_loop(rec, "dstar", [])
     assert len(rows) == 2 and all(r.decisions > 1 and r.seconds_per_decision == 0.25 for r in rows), rows
+
+
+def test_a_whole_trace_of_other_than_its_planned_goals_is_warned_about():
+    """``goals_warning``: a whole trace holding fewer or more goals than its config plans gets the
+    line; one holding them, or a cut one, does not."""
+    from types import SimpleNamespace
+
+    from replay.reproduce import goals_warning
+
+    def rec(held: int, truncated: bool = False):
+        trace = SimpleNamespace(truncated=truncated, error="cut" if truncated else "", metadata={})
+        return SimpleNamespace(path="t.mcap", trace=trace, episodes=[None] * held)
+
+    assert goals_warning(rec(3), 5) == ["warning: t.mcap: its config plans 5 goals, and it holds 3: re-executed those 3"]
+    assert goals_warning(rec(6), 5) and goals_warning(rec(5), 5) == [] and goals_warning(rec(3, truncated=True), 5) == []
