@@ -121,3 +121,17 @@ def test_bamcps_rollouts_against_the_true_distances_in_a_known_world():
                 else:
                     cost = p._rollout(v, world[:], 0)
                     assert cost >= min(want, 200.0) and (cost == 0.0) == (d == 0), (goal, v, cost, d)
+
+
+def test_a_simulation_costs_at_most_twice_the_horizon():
+    """The tree is cut at ``horizon`` steps, where a simulation scores the horizon, and a rollout
+    scores at most the horizon: a move's mean cost is at most 2 x horizon, however many
+    simulations grow the tree (the goal 18 moves off, horizon 4)."""
+    from ink.core.grid import FREE, GridMap
+    from ink.planners import make_planner
+
+    p = make_planner("bamcp", shape=(10, 10), start=(0, 0), goal=(9, 9), horizon=4, simulations=4000, rollout="shortest")
+    k = GridMap.unknown((10, 10))
+    k.set((0, 0), FREE)
+    p.reset(k, (0, 0), (9, 9))
+    assert 4 < p.decide(k, (0, 0)).expected_cost <= 8

@@ -87,3 +87,17 @@ def test_compiled_rollouts_equal_numpy_for_every_size_and_layout(layout):
         fast = simulate(walls, START, goal, None, True, backend="c")
         np.testing.assert_array_equal(fast[0], ref[0], err_msg=f"{n} worlds, {layout}")
         np.testing.assert_array_equal(fast[1], ref[1], err_msg=f"{n} worlds, {layout}")
+
+
+def test_the_deterministic_chance_rule_builds_the_same_complete_tree():
+    """chance_rule=deterministic (descend to the chance child of fewer visits per unit of mass) in
+    the Python search: once complete, the tree the sampled rule builds."""
+    for n in (4, 9):
+        trees = []
+        for rule in ("deterministic", "sample"):
+            belief, goal = cyclic(n)
+            bw = BWTS(belief, goal, seed=n, chance_rule=rule, backend="python")
+            root = bw.root(START)
+            assert bw.search(root, 100_000).complete, (n, rule)
+            trees.append(complete_tree(root))
+        assert trees[0] == trees[1], n
