@@ -298,3 +298,18 @@ def test_a_stall_teaches_nothing_so_the_next_decision_keeps_every_world():
     planner.reset(known, (1, 0), (1, 2))
     assert planner.decide(known, (1, 0)).subgoal == (1, 1)
     assert planner.decide(known, (1, 0)).belief_size == 2  # stalled at (1, 0), nothing learned
+
+
+def test_the_optimistic_step_expects_its_paths_length():
+    """Where no strategy reaches the goal, BWTS takes a step of the shortest path with unknown cells
+    free, as D* would: its expected cost is that path's steps (on an unknown 5x5 map, 8)."""
+    from ink.core.grid import FREE, GridMap
+
+    belief = one_wall_worlds("h", (5, 5), (0, 0), (4, 4))
+    planner = make_planner("bwts", belief=belief, shape=(5, 5), goal=(4, 4), iterations=50)
+    knowledge = GridMap.unknown((5, 5))
+    knowledge.set((0, 0), FREE)
+    planner.reset(knowledge, (0, 0), (4, 4))
+    planner.work = 0  # (decide's count of this decision's iterations)
+    d = planner._optimistic_step(knowledge, (0, 0))
+    assert len(d.path) == 9 and d.expected_cost == 8 and d.subgoal == d.path[1]

@@ -96,29 +96,39 @@ def test_w_hv_on_a_maze_restarts_from_the_family_at_every_wall():
 
 
 def test_w_hv_restarts_over_both_families_and_w_h_or_w_v_over_its_own():
-    """At the first decision the restarted belief set is the family's worlds the map allows plus
-    "no wall beyond the known ones": W_hv's is W_h's and W_v's together. The goal (3, 1) is off the
-    diagonal, so a world walling (1, 1) or (1, 3) is not one walling it."""
-    from ink.core.grid import FREE, GridMap
-
-    sizes = {}
-    for prior in ("h", "v", "hv"):
-        run = build(compose(["planner=bwts", f"planner.belief={prior}", "env=pointenv", "env.layout=four_rooms", "env.start=[0,0]",
-                             "env.goal=[3,1]", "lowlevel=scripted"]))
-        knowledge = GridMap.unknown(run.env.grid_shape)
-        knowledge.set((0, 0), FREE)
-        run.planner.reset(knowledge, (0, 0), (3, 1))
-        sizes[prior] = run.planner.decide(knowledge, (0, 0)).belief_size
-        worlds = run.planner.inner.inner.belief.walls  # (the subgoal rule's wrapper, the restarting planner, BWTS)
-        assert len(worlds) == sizes[prior] and not worlds[:, 0, 0].any() and not worlds[:, 1, 3].any(), prior  # start, goal free
-    assert sizes["h"] > 1 and sizes["v"] > 1 and sizes["hv"] - 1 == (sizes["h"] - 1) + (sizes["v"] - 1), sizes
-    # the family's own worlds (its generator, not the planner's loop) that leave the start and the goal
-    # open and connected, and the world of no further wall
+    """At a decision the restarted belief set is the family's worlds laid over the known walls that
+    the map allows (no known-free cell walled, the start and the goal open and connected) plus "no
+    wall beyond the known ones": W_hv's is W_h's and W_v's together. At the first decision, and
+    after a wall and some free cells were learned. The goal (3, 1) is off the diagonal, so a world
+    walling (1, 1) or (1, 3) is not one walling it."""
     from ink.core.belief import line_world
+    from ink.core.grid import FREE, WALL, GridMap
 
-    h, w = run.env.grid_shape
-    for prior in ("h", "v"):
-        lines, openings = (h, w) if prior == "h" else (w, h)
-        family = [line_world((h, w), prior, line, at) for line in range(1, lines - 1) for at in range(openings)]
-        kept = [w for w in family if not w[0, 0] and not w[1, 3] and distance_field(w, (3, 1))[0, 0] < UNREACHABLE]
-        assert sizes[prior] == 1 + len(kept), (prior, sizes[prior], len(kept))
+    def learned(shape, walls=(), free=()):
+        knowledge = GridMap.unknown(shape)
+        for c in ((0, 0), *free):
+            knowledge.set(c, FREE)
+        for c in walls:
+            knowledge.set(c, WALL)
+        return knowledge
+
+    maps = [dict(), dict(walls=[(5, 3)], free=[(1, 0), (2, 0), (2, 1)])]
+    for known in maps:
+        sizes = {}
+        for prior in ("h", "v", "hv"):
+            run = build(compose(["planner=bwts", f"planner.belief={prior}", "env=pointenv", "env.layout=four_rooms",
+                                 "env.start=[0,0]", "env.goal=[3,1]", "lowlevel=scripted"]))
+            knowledge = learned(run.env.grid_shape, **known)
+            run.planner.reset(knowledge, (0, 0), (3, 1))
+            sizes[prior] = run.planner.decide(knowledge, (0, 0)).belief_size
+            worlds = run.planner.inner.inner.belief.walls  # (the subgoal rule's wrapper, the restarting planner, BWTS)
+            assert len(worlds) == sizes[prior] and not worlds[:, 0, 0].any() and not worlds[:, 1, 3].any(), prior
+        assert sizes["h"] > 1 and sizes["v"] > 1 and sizes["hv"] - 1 == (sizes["h"] - 1) + (sizes["v"] - 1), sizes
+        # the family's own worlds (built here, not by the planner's loop) over the known walls, filtered
+        h, w = run.env.grid_shape
+        wall, free = knowledge.cells == WALL, knowledge.cells == FREE
+        for prior in ("h", "v"):
+            lines, openings = (h, w) if prior == "h" else (w, h)
+            family = [line_world((h, w), prior, line, at) | wall for line in range(1, lines - 1) for at in range(openings)]
+            kept = [x for x in family if not (x & free).any() and not x[1, 3] and distance_field(x, (3, 1))[0, 0] < UNREACHABLE]
+            assert sizes[prior] == 1 + len(kept), (known, prior, sizes[prior], len(kept))
