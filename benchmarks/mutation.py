@@ -264,7 +264,7 @@ def annotation_only(original: str, mutated: str) -> bool:
 
 #: the covering tests' limit: this many seconds plus this many times their baseline's (a mutant that
 #: makes a loop endless is a kill; cosmic-ray's own timeout, minutes, would wait it out)
-HANG_SECONDS, HANG_FACTOR = 60.0, 5.0
+HANG_SECONDS, HANG_FACTOR = 60.0, 3.0
 
 
 def covering_run(tests: list[str], limit: float) -> int:
