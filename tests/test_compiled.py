@@ -101,3 +101,26 @@ def test_the_deterministic_chance_rule_builds_the_same_complete_tree():
             assert bw.search(root, 100_000).complete, (n, rule)
             trees.append(complete_tree(root))
         assert trees[0] == trees[1], n
+
+
+def test_the_python_search_descends_to_the_action_of_least_lower_confidence_bound():
+    """Alg. 1's selection, checked iteration by iteration on a partial tree: once the root's actions
+    are all tried, an iteration visits the incomplete child of least q - c_e sqrt(ln N / n) (N the
+    root's visits, this iteration's included; the first such child on a tie)."""
+    import math
+
+    belief, goal = cyclic(20)
+    bw = BWTS(belief, goal, seed=0, backend="python")
+    root = bw.root(START)
+    checked = 0
+    for _ in range(300):
+        cand = [c for c in root.children if not c.complete] if not root.untried else []
+        before = [c.visits for c in root.children]
+        if cand:
+            log_n = math.log(root.visits + 1)
+            best = min(cand, key=lambda c: c.q - bw.c_e * math.sqrt(log_n / c.visits))
+        bw.search(root, 1)
+        if cand:
+            assert [c for c, b in zip(root.children, before) if c.visits != b] == [best], checked
+            checked += 1
+    assert checked > 200 and not root.complete
