@@ -373,6 +373,40 @@ def forget_survivors(session: Path) -> int:
     return n
 
 
+def split(session: Path, other: Path, seed: int = 1) -> int:
+    """Copy ``session`` to ``other`` (a second clone's ``logs/mutation/GROUP.sqlite``, the clone at the
+    session's commit) and mark half of its pending mutants, a seeded draw, skipped there: that clone
+    runs the other half (``cosmic-ray exec`` on its own config), and :func:`merge` brings its results
+    back. Returns how many it runs."""
+    import shutil
+
+    from cosmic_ray.work_db import use_db
+    from cosmic_ray.work_item import WorkerOutcome, WorkResult
+
+    shutil.copyfile(session, other)
+    with use_db(str(other)) as db:
+        pending = sorted(item.job_id for item in db.pending_work_items)
+        keep = set(random.Random(seed).sample(pending, len(pending) - len(pending) // 2))
+        db.set_multiple_results(sorted(set(pending) - keep),
+                                WorkResult(worker_outcome=WorkerOutcome.SKIPPED, output="the other clone's half"))
+    return len(keep)
+
+
+def merge(session: Path, other: Path) -> int:
+    """The results ``other`` (a copy of ``session`` that another clone ran: :func:`split`) holds for
+    mutants still pending in ``session``, copied in; returns how many. Stop both sessions first."""
+    from cosmic_ray.work_db import use_db
+
+    with use_db(str(other)) as theirs:
+        done = {item.job_id: result for item, result in theirs.completed_work_items
+                if result.worker_outcome.value != "skipped"}
+    with use_db(str(session)) as db:
+        pending = {item.job_id for item in db.pending_work_items}
+        for job in sorted(pending & set(done)):
+            db.set_result(job, done[job])
+    return len(pending & set(done))
+
+
 def run(group: str, n: int | None = None, retest: bool = False) -> None:
     modules = GROUPS[group][0]
     if subprocess.run(["git", "diff", "--quiet", "--", *modules], cwd=ROOT).returncode:
@@ -450,9 +484,21 @@ def main() -> int:
     ap.add_argument("--retest", action="store_true", help="run the survivors of the groups' sessions again")
     ap.add_argument("--run-tests", metavar="GROUP", help=argparse.SUPPRESS)  # the test command cosmic-ray runs
     ap.add_argument("--sample", type=int, metavar="N", help="a new session tests a seeded sample of N mutants per module")
+    ap.add_argument("--split", metavar="OTHER", help="GROUP's session copied to OTHER (another clone's logs/mutation/GROUP.sqlite) "
+                    "with half its pending mutants left there to run")
+    ap.add_argument("--merge", metavar="OTHER", help="the results OTHER holds for GROUP's pending mutants, copied in")
     args = ap.parse_args()
     if args.run_tests:
         return run_tests(args.run_tests)
+    if args.split or args.merge:
+        if len(args.groups) != 1 or args.groups[0] not in GROUPS:
+            ap.error("--split and --merge take one group")
+        session = SESSIONS / f"{args.groups[0]}.sqlite"
+        if args.split:
+            print(f"{args.split}: {split(session, Path(args.split))} pending mutants to run there")
+        else:
+            print(f"{session}: {merge(session, Path(args.merge))} results merged in")
+        return 0
     unknown = [g for g in args.groups if g not in GROUPS]
     if args.sample is not None and args.sample < 1:
         ap.error(f"--sample must be at least 1, got {args.sample}")
