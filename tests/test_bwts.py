@@ -313,3 +313,21 @@ def test_the_optimistic_step_expects_its_paths_length():
     planner.work = 0  # (decide's count of this decision's iterations)
     d = planner._optimistic_step(knowledge, (0, 0))
     assert len(d.path) == 9 and d.expected_cost == 8 and d.subgoal == d.path[1]
+
+
+def test_a_strategys_expected_cost_falls_by_one_a_step_while_no_world_is_ruled_out():
+    """Following a rollout strategy (the tree given 1 iteration never beats it), a step that rules
+    out no world leaves the strategy's mean cost over the possible worlds as it was, one step taken:
+    the expected cost falls by exactly 1 (and the first, 27 steps, is no better than C* = 26.906)."""
+    from ink.build import build
+    from ink.compose import compose
+    from ink.record import execute
+    from ink.trace import Subgoal
+
+    msgs = []
+    execute(build(compose(["planner=bwts", "planner.belief=hv", "env.world=v:4:2", "planner.iterations=1",
+                           "planner.rebuild_iterations=1"])), msgs.append)
+    steps = [m for m in msgs if isinstance(m, Subgoal)]
+    assert all(s.strategy for s in steps) and steps[0].expected_cost >= 26.906
+    same = [(a, b) for a, b in zip(steps, steps[1:]) if a.belief_size == b.belief_size]
+    assert len(same) >= 5 and all(a.expected_cost - b.expected_cost == pytest.approx(1.0) for a, b in same)
