@@ -232,3 +232,20 @@ def test_no_transpose_symmetry_off_a_square_grid():
     for h, w in ((3, 5), (5, 3)):
         assert transpose_permutation(BeliefSet(np.zeros((1, h, w), dtype=bool), ("empty",)), (1, 1)) is None
     assert transpose_permutation(BeliefSet(np.zeros((1, 5, 5), dtype=bool), ("empty",)), (1, 1)).tolist() == [0]
+
+
+@pytest.mark.skipif(not compiled_available(), reason="the compiled exact solver is not built")
+def test_the_python_solvers_choice_is_a_cell_to_walk_to_and_a_neighbour_to_probe():
+    """``choice``: the optimum's first move, a target cell (on the grid) and a neighbour of it to
+    step into; the same value as the compiled solver's, from cells other than the start too."""
+    for shape in ((4, 4), (5, 5), (4, 6)):
+        b, goal = hv(shape)
+        h, w = shape
+        py, c = ExactSolver(b, goal, backend="python"), ExactSolver(b, goal, backend="c")
+        for cell in ((0, 0), (1, 0), (0, 2), (2, 1)):
+            idx = np.flatnonzero(~b.walls[:, cell[1], cell[0]])  # the worlds where the agent can be there
+            mine, theirs = py.choice(cell, idx), c.choice(cell, idx)
+            assert mine.value == pytest.approx(theirs.value, abs=1e-9), (shape, cell)
+            if mine.target is not None:
+                (tx, ty), (px, py_) = mine.target, mine.probe
+                assert 0 <= tx < w and 0 <= ty < h and abs(tx - px) + abs(ty - py_) == 1, (shape, cell, mine)
