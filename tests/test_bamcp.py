@@ -135,3 +135,17 @@ def test_a_simulation_costs_at_most_twice_the_horizon():
     k.set((0, 0), FREE)
     p.reset(k, (0, 0), (9, 9))
     assert 4 < p.decide(k, (0, 0)).expected_cost <= 8
+
+
+def test_a_new_node_is_valued_by_its_rollout():
+    """On a known open 10x10 map with shortest-path rollouts, each new node's value is its exact
+    distance to go: the first move's mean cost is near the 18 steps (above it only by exploration),
+    not the 2 x horizon of simulations that never roll out."""
+    from ink.core.grid import FREE, GridMap
+    from ink.planners import make_planner
+
+    p = make_planner("bamcp", shape=(10, 10), start=(0, 0), goal=(9, 9), horizon=50, simulations=100, rollout="shortest")
+    k = GridMap.unknown((10, 10))
+    k.cells[:] = FREE
+    p.reset(k, (0, 0), (9, 9))
+    assert 18 <= p.decide(k, (0, 0)).expected_cost < 22

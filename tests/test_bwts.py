@@ -331,3 +331,14 @@ def test_a_strategys_expected_cost_falls_by_one_a_step_while_no_world_is_ruled_o
     assert all(s.strategy for s in steps) and steps[0].expected_cost >= 26.906
     same = [(a, b) for a, b in zip(steps, steps[1:]) if a.belief_size == b.belief_size]
     assert len(same) >= 5 and all(a.expected_cost - b.expected_cost == pytest.approx(1.0) for a, b in same)
+
+
+def test_a_complete_tree_is_never_rebuilt():
+    """W_hv on 5x5 searched to completion at the start: every decision of every world's run is in
+    the tree, so no decision searches again (rebuilds count the decisions that left the tree)."""
+    from ink.loop.evaluate import evaluate
+
+    b = one_wall_worlds("h", (5, 5), (0, 0), (4, 4)).union(one_wall_worlds("v", (5, 5), (0, 0), (4, 4)))
+    planner = make_planner("bwts", belief=b, shape=(5, 5), goal=(4, 4), iterations=100_000)
+    ev = evaluate(planner, b, (0, 0), (4, 4))
+    assert len(ev.worlds) == 30 and planner.rebuilds == 0
