@@ -1,6 +1,7 @@
 """The non-InK protocol: the whole graph is learned before the first goal, then shortest paths."""
 
 import numpy as np
+import pytest
 
 from ink.build import build
 from ink.compose import compose
@@ -95,7 +96,8 @@ def test_w_hv_on_a_maze_restarts_from_the_family_at_every_wall():
 
 
 
-def test_w_hv_restarts_over_both_families_and_w_h_or_w_v_over_its_own():
+@pytest.mark.parametrize("layout", ["four_rooms", "gr_large"])  # 11 x 11, and 7 rows of 10
+def test_w_hv_restarts_over_both_families_and_w_h_or_w_v_over_its_own(layout):
     """At a decision the restarted belief set is the family's worlds laid over the known walls that
     the map allows (no known-free cell walled, the start and the goal open and connected) plus "no
     wall beyond the known ones": W_hv's is W_h's and W_v's together. At the first decision, and
@@ -116,7 +118,7 @@ def test_w_hv_restarts_over_both_families_and_w_h_or_w_v_over_its_own():
     for known in maps:
         sizes = {}
         for prior in ("h", "v", "hv"):
-            run = build(compose(["planner=bwts", f"planner.belief={prior}", "env=pointenv", "env.layout=four_rooms",
+            run = build(compose(["planner=bwts", f"planner.belief={prior}", "env=pointenv", f"env.layout={layout}",
                                  "env.start=[0,0]", "env.goal=[3,1]", "lowlevel=scripted"]))
             knowledge = learned(run.env.grid_shape, **known)
             run.planner.reset(knowledge, (0, 0), (3, 1))

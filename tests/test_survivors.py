@@ -308,6 +308,24 @@ def test_a_path_that_does_not_start_at_the_agents_cell_is_passed_on_as_it_is():
     assert planner.decide(known, (3, 0)).subgoal == (1, 0)
     assert planner.decide(known, (0, 1)).subgoal == (4, 5) and planner.skipped == 0
 
+
+def test_a_straight_move_that_arrived_may_be_made_again_from_the_same_cell():
+    """Survivor: an arrived straight move counted as one that did not arrive (so, back at its cell
+    later in the goal, the agent would get one cell instead of the same move)."""
+    from ink.planners.base import Executed
+    from ink.planners.subgoals import LineOfSight
+
+    known = GridMap.unknown((6, 6))
+    known.cells[:] = FREE
+    paths = {(0, 0): [(0, 0), (1, 0), (2, 0), (3, 0), (4, 0), (5, 0)], (5, 0): [(5, 0), (4, 0), (3, 0), (2, 0), (1, 0), (0, 0)]}
+    planner = LineOfSight(_Scripted(paths), reach=10.0, clearance=0.1)
+    planner.reset(known, (0, 0), (5, 5))
+    for there, back in (((0, 0), (5, 0)), ((5, 0), (0, 0)), ((0, 0), (5, 0))):
+        d = planner.decide(known, there)
+        assert d.subgoal == back, (there, d.subgoal)
+        planner.observe(Executed(d.subgoal, back))  # arrived
+    assert planner.fell_back == 0
+
 # -- the ant's controller and the executor ------------------------------------------------------------
 
 
