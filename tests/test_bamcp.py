@@ -149,3 +149,19 @@ def test_a_new_node_is_valued_by_its_rollout():
     k.cells[:] = FREE
     p.reset(k, (0, 0), (9, 9))
     assert 18 <= p.decide(k, (0, 0)).expected_cost < 22
+
+
+def test_a_random_rollout_ends_at_the_goal_on_a_grid_of_more_than_256_cells():
+    """A random rollout from the cell beside the goal (20 x 20: cell indices past CPython's cached
+    small ints) steps onto it a quarter of the time at once: most of 200 rollouts cost less than the
+    horizon (a mutant compared the indices with 'is' and never saw the goal)."""
+    from ink.core.grid import FREE, GridMap
+    from ink.planners import make_planner
+
+    p = make_planner("bamcp", shape=(20, 20), start=(0, 0), goal=(19, 19), horizon=30, rollout="random")
+    k = GridMap.unknown((20, 20))
+    k.cells[:] = FREE
+    p.reset(k, (0, 0), (19, 19))
+    world = [0] * 400
+    costs = [p._rollout(18 * 20 + 19, world, 0) for _ in range(200)]  # from (19, 18)
+    assert sum(c < 30 for c in costs) > 100 and min(costs) == 1
