@@ -342,3 +342,10 @@ def test_a_complete_tree_is_never_rebuilt():
     planner = make_planner("bwts", belief=b, shape=(5, 5), goal=(4, 4), iterations=100_000)
     ev = evaluate(planner, b, (0, 0), (4, 4))
     assert len(ev.worlds) == 30 and planner.rebuilds == 0
+
+
+def test_a_strategy_is_charged_as_failed_past_twice_the_cells_of_a_non_square_grid():
+    from ink.planners.rollouts import RolloutTable
+
+    b = one_wall_worlds("h", (3, 5), (0, 0), (4, 2))
+    assert RolloutTable(b, (4, 2)).max_steps == 2 * 3 * 5
