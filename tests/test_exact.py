@@ -249,3 +249,23 @@ def test_the_python_solvers_choice_is_a_cell_to_walk_to_and_a_neighbour_to_probe
             if mine.target is not None:
                 (tx, ty), (px, py_) = mine.target, mine.probe
                 assert 0 <= tx < w and 0 <= ty < h and abs(tx - px) + abs(ty - py_) == 1, (shape, cell, mine)
+
+
+def test_the_weighted_lower_bound_never_exceeds_the_value():
+    """The search prunes on ``bound``: under a weighting it must stay a lower bound of the weighted
+    optimum for any subset of worlds (the weighted optimum's own solve, the oracle)."""
+    from ink.core.weighting import weigh
+
+    rng = np.random.default_rng(0)
+    checked = 0
+    for shape in ((4, 4), (5, 5)):
+        b, goal = hv(shape)
+        for spec in ("doors_high:4", "doors_low:4", "prefer:h:4"):
+            weighted = weigh(b, spec)
+            solver = ExactSolver(weighted, goal, backend="python")
+            for _ in range(10):
+                idx = np.sort(rng.choice(len(weighted), size=int(rng.integers(1, len(weighted) + 1)), replace=False))
+                if not weighted.walls[idx, 0, 0].any():
+                    assert solver.bound(0, idx) <= solver.value((0, 0), idx) + 1e-9, (shape, spec, idx)
+                    checked += 1
+    assert checked > 40

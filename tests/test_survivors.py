@@ -326,6 +326,24 @@ def test_a_straight_move_that_arrived_may_be_made_again_from_the_same_cell():
         planner.observe(Executed(d.subgoal, back))  # arrived
     assert planner.fell_back == 0
 
+
+def test_a_one_cell_move_that_did_not_arrive_is_no_missed_straight_move():
+    """Survivor: a one-cell move that bumped (no straight move made) counted as a missed straight
+    move, so the next decision fell back to one cell although it could move straight."""
+    from ink.planners.base import Executed
+    from ink.planners.subgoals import LineOfSight
+
+    known = GridMap.unknown((6, 6))
+    known.cells[:] = FREE
+    paths = {(0, 0): [(0, 0), (0, 1)], (0, 1): [(0, 1), (1, 1), (2, 1), (3, 1)]}
+    planner = LineOfSight(_Scripted(paths), reach=10.0, clearance=0.1)
+    planner.reset(known, (0, 0), (3, 1))
+    d = planner.decide(known, (0, 0))
+    assert d.subgoal == (0, 1)  # one cell: no straight move
+    planner.observe(Executed(d.subgoal, (0, 0), ("bump",)))  # it did not arrive
+    paths[(0, 0)] = [(0, 0), (1, 0), (2, 0), (3, 0), (3, 1)]  # the map learned the wall: another way, straight
+    assert planner.decide(known, (0, 0)).subgoal == (3, 1) and planner.fell_back == 0  # the farthest path cell in sight
+
 # -- the ant's controller and the executor ------------------------------------------------------------
 
 
