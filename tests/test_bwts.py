@@ -349,3 +349,13 @@ def test_a_strategy_is_charged_as_failed_past_twice_the_cells_of_a_non_square_gr
 
     b = one_wall_worlds("h", (3, 5), (0, 0), (4, 2))
     assert RolloutTable(b, (4, 2)).max_steps == 2 * 3 * 5
+
+
+def test_the_strategies_targets_are_the_midpoints_of_the_grids_four_borders():
+    from ink.planners.rollouts import _targets
+
+    h, w = 5, 8
+    names = ["goal", "left_mid", "right_mid", "bottom_mid", "top_mid"]
+    got = {n: tuple(int(v) for v in c) for n, c in zip(names, _targets((h, w), (7, 4), names))}
+    assert got == {"goal": (7, 4), "left_mid": (0, 2), "right_mid": (7, 2), "bottom_mid": (4, 0), "top_mid": (4, 4)}
+    assert all(0 <= x < w and 0 <= y < h for x, y in got.values())
