@@ -134,3 +134,18 @@ def test_w_hv_restarts_over_both_families_and_w_h_or_w_v_over_its_own(layout):
             family = [line_world((h, w), prior, line, at) | wall for line in range(1, lines - 1) for at in range(openings)]
             kept = [x for x in family if not (x & free).any() and not x[1, 3] and distance_field(x, (3, 1))[0, 0] < UNREACHABLE]
             assert sizes[prior] == 1 + len(kept), (known, prior, sizes[prior], len(kept))
+
+
+def test_after_exploration_the_path_keeps_to_the_learned_graph_and_its_goal():
+    """Exploration over (a budget of 0), the path runs over the cells learned free and the goal (kept
+    unknown for last), not through the unknown cells of a shorter way."""
+    from ink.core.grid import FREE, GridMap
+    from ink.planners.fullgraph import FullGraphPlanner
+
+    planner = FullGraphPlanner(build(compose(["planner=fullgraph", "planner.explore_budget=0", "env.world=h:3:5"])).config.planner)
+    knowledge = GridMap.unknown((3, 3))
+    for c in ((0, 0), (0, 1), (0, 2), (1, 2), (2, 2), (2, 1)):  # a U around (1, 0), (1, 1), (2, 0); the goal (2, 0)
+        knowledge.set(c, FREE)
+    planner.reset(knowledge, (0, 0), (2, 0))
+    d = planner.decide(knowledge, (0, 0))
+    assert d.path == [(0, 0), (0, 1), (0, 2), (1, 2), (2, 2), (2, 1), (2, 0)] and d.expected_cost == 6
