@@ -124,3 +124,20 @@ def test_the_python_search_descends_to_the_action_of_least_lower_confidence_boun
             assert [c for c, b in zip(root.children, before) if c.visits != b] == [best], checked
             checked += 1
     assert checked > 200 and not root.complete
+
+
+def test_the_python_and_numpy_backends_never_touch_the_compiled_code(monkeypatch):
+    """backend=numpy (rollouts) and backend=python (exact) are the references: they run, and give
+    the values, where the extensions are not built; backend=c is then refused."""
+    import ink.planners.exact as exact
+    import ink.planners.rollouts as rollouts
+
+    belief, goal = cyclic(9)
+    want = ExactSolver(belief, goal, backend="python").value(START)
+    ref = rollouts.simulate(belief.walls, START, goal, backend="numpy")
+    monkeypatch.setattr(rollouts, "compiled", lambda name: (_ for _ in ()).throw(AssertionError(f"{name} touched")))
+    monkeypatch.setattr(exact, "compiled_available", lambda: False)
+    assert np.array_equal(rollouts.simulate(belief.walls, START, goal, backend="numpy"), ref)
+    assert ExactSolver(belief, goal, backend="python").value(START) == want
+    with pytest.raises(Exception, match="not built"):
+        ExactSolver(belief, goal, backend="c")

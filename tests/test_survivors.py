@@ -434,3 +434,20 @@ def test_ink_is_one_regular_package_that_ships_py_typed():
 
     data = tomllib.loads((ROOT / "pyproject.toml").read_text())
     assert "py.typed" in data["tool"]["setuptools"]["package-data"]["ink"]
+
+
+def test_a_polyline_subgoals_target_lies_in_its_cell():
+    """Survivor: the polyline rule's target point with its x taken from its y. A path that turns
+    off the diagonal: the point beyond the farthest cell in sight lies in the subgoal's cell."""
+    from ink.planners.subgoals import LineOfSight
+
+    known = GridMap.unknown((6, 6))
+    known.cells[:] = FREE
+    known.cells[1:, 1:4] = WALL  # a wall the path turns around
+    paths = {(0, 0): [(0, 0), (1, 0), (2, 0), (3, 0), (4, 0), (4, 1), (4, 2), (4, 3)]}
+    planner = LineOfSight(_Scripted(paths), reach=10.0, clearance=0.1, rule="polyline")
+    planner.reset(known, (0, 0), (4, 3))
+    d = planner.decide(known, (0, 0))
+    assert d.target is not None, d
+    (x, y), (tx, ty) = d.subgoal, d.target
+    assert x <= tx <= x + 1 and y <= ty <= y + 1 and tx != ty, d
