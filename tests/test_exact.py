@@ -269,3 +269,15 @@ def test_the_weighted_lower_bound_never_exceeds_the_value():
                     assert solver.bound(0, idx) <= solver.value((0, 0), idx) + 1e-9, (shape, spec, idx)
                     checked += 1
     assert checked > 40
+
+
+def test_the_unweighted_bound_is_the_optimum_on_one_wall_families():
+    """W_h from the start: the bound (the open-world distance, plus the probes a line's k openings
+    cost in expectation, (k - 1) / 2) is exact, as the family's closed form C* = h + w - 2 + (w - 1) / 2 is."""
+    for shape in ((3, 5), (3, 7), (5, 5)):
+        h, w = shape
+        goal = (w - 1, h - 1)
+        b = one_wall_worlds("h", shape, (0, 0), goal)
+        solver = ExactSolver(b, goal, backend="python")
+        idx = np.arange(len(b))
+        assert solver.bound(0, idx) == pytest.approx(solver.value((0, 0), idx)) == pytest.approx(h + w - 2 + (w - 1) / 2)
