@@ -69,3 +69,17 @@ def test_a_path_planner_asked_at_its_goal_stays_there():
         planner.reset(knowledge, (0, 0), (3, 3))
         d = planner.decide(knowledge, (3, 3))
         assert d.subgoal == (3, 3) and d.expected_cost == 0 and d.path == [(3, 3)], (name, d)
+
+
+def test_dstar_lites_heuristic_focuses_its_first_search_on_the_way():
+    """Start and goal 19 cells apart on one row of an open 20 x 20 map: the search from the goal,
+    ordered by g + Manhattan distance to the start, takes only the 20 cells of that row; a search
+    blind to the start (or against it) takes most of the map."""
+    from ink.core.grid import GridMap
+    from ink.planners import make_planner
+
+    planner = make_planner("dstar", shape=(20, 20), start=(0, 10), goal=(19, 10))
+    knowledge = GridMap.unknown((20, 20))
+    planner.reset(knowledge, (0, 10), (19, 10))
+    d = planner.decide(knowledge, (0, 10))
+    assert d.expected_cost == 19 and d.work == 20
