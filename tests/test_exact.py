@@ -281,3 +281,16 @@ def test_the_unweighted_bound_is_the_optimum_on_one_wall_families():
         solver = ExactSolver(b, goal, backend="python")
         idx = np.arange(len(b))
         assert solver.bound(0, idx) == pytest.approx(solver.value((0, 0), idx)) == pytest.approx(h + w - 2 + (w - 1) / 2)
+
+
+@pytest.mark.skipif(not compiled_available(), reason="the compiled exact solver is not built")
+def test_the_compiled_search_reports_progress_when_asked(monkeypatch):
+    """The compiled search calls back every 2^10 nodes and ``progress`` is told every
+    ``PROGRESS_EVERY`` (2^20: set to 2^10 here, so that a small solve reports)."""
+    import ink.planners.exact as exact
+
+    monkeypatch.setattr(exact, "PROGRESS_EVERY", 1024)
+    calls = []
+    solver = ExactSolver(named_belief("hv"), (9, 9), backend="c", progress=lambda nodes, entries: calls.append(nodes))
+    assert solver.value((0, 0)) == pytest.approx(26.90625)
+    assert calls and all(n % 1024 == 0 for n in calls), calls[:5]
