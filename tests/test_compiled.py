@@ -141,3 +141,18 @@ def test_the_python_and_numpy_backends_never_touch_the_compiled_code(monkeypatch
     assert ExactSolver(belief, goal, backend="python").value(START) == want
     with pytest.raises(Exception, match="not built"):
         ExactSolver(belief, goal, backend="c")
+
+
+def test_the_sampled_chance_rule_splits_descents_by_the_worlds_mass():
+    """chance_rule=sample (Python search): while both outcomes of a chance node are open, a descent
+    goes to each with the probability of its worlds' mass, so the visits split as the masses do."""
+    belief, goal = cyclic(40)
+    bw = BWTS(belief, goal, seed=0, backend="python")
+    root = bw.root(START)
+    bw.search(root, 400)
+    open_nodes = [c for c in root.children if c.minus is not None and c.plus is not None and c.visits >= 100
+                  and not c.minus.complete and not c.plus.complete]
+    assert open_nodes
+    for c in open_nodes:
+        share = c.minus.visits / (c.minus.visits + c.plus.visits)
+        assert abs(share - c.minus.mass / (c.minus.mass + c.plus.mass)) < 0.1, (share, c.minus.mass, c.plus.mass)
