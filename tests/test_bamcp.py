@@ -165,3 +165,19 @@ def test_a_random_rollout_ends_at_the_goal_on_a_grid_of_more_than_256_cells():
     world = [0] * 400
     costs = [p._rollout(18 * 20 + 19, world, 0) for _ in range(200)]  # from (19, 18)
     assert sum(c < 30 for c in costs) > 100 and min(costs) == 1
+
+
+def test_a_move_into_cell_zero_is_a_move():
+    """Beside the corner (0, 0), its one open neighbour: the flat index 0 is a cell, not "off the
+    grid" (which successors mark -1); BAMCP steps there rather than saying every move is blocked."""
+    from ink.core.grid import FREE, WALL, GridMap
+    from ink.planners import make_planner
+
+    k = GridMap.unknown((3, 3))
+    k.set((0, 0), FREE)
+    k.set((1, 0), FREE)
+    k.set((2, 0), WALL)
+    k.set((1, 1), WALL)
+    p = make_planner("bamcp", shape=(3, 3), start=(1, 0), goal=(2, 2), simulations=50)
+    p.reset(k, (1, 0), (2, 2))
+    assert p.decide(k, (1, 0)).subgoal == (0, 0)

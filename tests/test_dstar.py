@@ -58,13 +58,13 @@ def test_dstar_does_less_work_than_replanning_on_a_long_corridor():
 
 
 def test_a_path_planner_asked_at_its_goal_stays_there():
-    """A* and D* Lite asked to decide on the goal cell: a path of that one cell, the goal proposed
-    again at cost 0 (not an index past the path's end)."""
+    """A*, D* Lite and the full graph (its exploration over) asked to decide on the goal cell: a path
+    of that one cell, the goal proposed again at cost 0 (not an index past the path's end)."""
     from ink.core.grid import GridMap
     from ink.planners import make_planner
 
-    for name in ("astar", "dstar"):
-        planner = make_planner(name, shape=(4, 4), start=(0, 0), goal=(3, 3))
+    for name, options in (("astar", {}), ("dstar", {}), ("fullgraph", {"explore_budget": 0})):
+        planner = make_planner(name, shape=(4, 4), start=(0, 0), goal=(3, 3), **options)
         knowledge = GridMap.unknown((4, 4))
         planner.reset(knowledge, (0, 0), (3, 3))
         d = planner.decide(knowledge, (3, 3))
