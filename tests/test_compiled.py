@@ -156,3 +156,14 @@ def test_the_sampled_chance_rule_splits_descents_by_the_worlds_mass():
     for c in open_nodes:
         share = c.minus.visits / (c.minus.visits + c.plus.visits)
         assert abs(share - c.minus.mass / (c.minus.mass + c.plus.mass)) < 0.1, (share, c.minus.mass, c.plus.mass)
+
+
+def test_the_goal_node_is_complete_on_a_grid_of_more_than_256_cells():
+    """A node at the goal is solved (complete, value 0) on a 17 x 17 grid too: the goal's flat index,
+    288, is past CPython's cached small ints (a mutant compared the indices with 'is')."""
+    walls = np.zeros((2, 17, 17), dtype=bool)
+    walls[1, 8, :16] = True  # one world with a wall across, open at its right end
+    bw = BWTS(BeliefSet(walls, ("open", "h:8:16")), (16, 16), backend="python")
+    goal = 16 * 17 + 16
+    node = bw.node(int(str(goal)), 0, np.arange(2))  # the index as another int object, as a search computes it
+    assert node.complete and node.rollout == 0.0
