@@ -316,9 +316,13 @@ def run_tests(group: str) -> int:
         own = {f"tests/test_{Path(mod).stem}.py" for mod in changed}
         selected = set() if "-k" in words else own.intersection(words)
     if selected:
-        # quickest first: with -x a kill costs the tests up to the first that fails
-        code = covering_run(sorted(selected, key=lambda t: (seconds.get(t, 0.0), t)),
-                            HANG_SECONDS + HANG_FACTOR * sum(seconds.get(t, 0.0) for t in selected))
+        # quickest first: with -x a kill costs the tests up to the first that fails; the quickest
+        # alone first, under its own limit, so that a hang (which every covering test meets) costs
+        # a minute, not the sum of the others' limits
+        ordered = sorted(selected, key=lambda t: (seconds.get(t, 0.0), t))
+        code = covering_run(ordered[:1], HANG_SECONDS + HANG_FACTOR * seconds.get(ordered[0], 0.0))
+        if code == 0 and len(ordered) > 1:
+            code = covering_run(ordered[1:], HANG_SECONDS + HANG_FACTOR * sum(seconds.get(t, 0.0) for t in ordered[1:]))
         if code == 1:  # a covering test failed, or hung: killed
             return 1
         if code == 0 and not whole:  # only these tests ever reached the mutated statement, and they pass
