@@ -267,13 +267,25 @@ def annotation_only(original: str, mutated: str) -> bool:
 HANG_SECONDS, HANG_FACTOR = 60.0, 3.0
 
 
+def _die_with_parent() -> None:
+    """In the tests' process (Linux): SIGKILL when this script dies, as cosmic-ray's own timeout
+    kills it (the tests run in a session of their own, which that kill would not reach)."""
+    import ctypes
+    import signal
+
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+
+
 def covering_run(tests: list[str], limit: float) -> int:
     """pytest on ``tests``: its exit status, 1 when it runs past ``limit`` seconds (its process group
     ended: the tests' children too)."""
     import signal
 
     proc = subprocess.Popen(shlex.split(PYTEST) + tests, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=_die_with_parent)
     try:
         return proc.wait(timeout=limit)
     except subprocess.TimeoutExpired:
