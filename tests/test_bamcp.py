@@ -181,3 +181,16 @@ def test_a_move_into_cell_zero_is_a_move():
     p = make_planner("bamcp", shape=(3, 3), start=(1, 0), goal=(2, 2), simulations=50)
     p.reset(k, (1, 0), (2, 2))
     assert p.decide(k, (1, 0)).subgoal == (0, 0)
+
+
+def test_a_worlds_prior_of_another_shape_than_the_map_is_refused():
+    from ink.config import planner_conf
+    from ink.core.grid import GridMap
+    from ink.envs.priors import named_belief
+    from ink.planners.bamcp import BAMCPPlanner
+
+    belief = named_belief("h")  # 10 x 10
+    for shape in ((5, 5), (12, 12), (10, 12)):
+        p = BAMCPPlanner(planner_conf("bamcp", transitions="worlds", belief="h"), 0, belief)
+        with pytest.raises(ValueError, match="differs from the belief set's"):
+            p.reset(GridMap.unknown(shape), (0, 0), (shape[1] - 1, shape[0] - 1))
