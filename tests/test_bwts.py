@@ -359,3 +359,18 @@ def test_the_strategies_targets_are_the_midpoints_of_the_grids_four_borders():
     got = {n: tuple(int(v) for v in c) for n, c in zip(names, _targets((h, w), (7, 4), names))}
     assert got == {"goal": (7, 4), "left_mid": (0, 2), "right_mid": (7, 2), "bottom_mid": (4, 0), "top_mid": (4, 4)}
     assert all(0 <= x < w and 0 <= y < h for x, y in got.values())
+
+
+def test_ink_bwts_searches_the_provisional_paths_box_grown_by_its_margin():
+    """Alg. 2: the belief set is generated in the bounding box of A*'s provisional path on the map,
+    grown by ``margin`` cells on every side and clipped to the grid. From (4, 3) to (8, 7) on an
+    unknown 10 x 10 map every cell of the path's box is free: the box is [4 - m, 8 + m] x [3 - m, 7 + m]."""
+    from ink.core.grid import FREE, GridMap
+
+    p = make_planner("bwts", iterations=50, rebuild_iterations=20, margin=2)
+    knowledge = GridMap.unknown((10, 10))
+    knowledge.set((4, 3), FREE)
+    p.reset(knowledge, (4, 3), (8, 7))
+    p.decide(knowledge, (4, 3))
+    box = p.box
+    assert (box.x0, box.y0, box.x1, box.y1) == (2, 1, 9, 9)
