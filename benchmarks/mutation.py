@@ -6,6 +6,11 @@
     python benchmarks/mutation.py --sample 40 core      a seeded random sample of 40 mutants per module
     python benchmarks/mutation.py --retest sight        re-run only the survivors (after writing tests)
     python benchmarks/mutation.py --report              the scores so far, and every survivor's diff
+    python benchmarks/mutation.py planners --split ../mut2/logs/mutation/planners.sqlite
+                                                        half the pending mutants to a second clone (at the
+                                                        same commit; there: cosmic-ray exec on its own config)
+    python benchmarks/mutation.py planners --merge ../mut2/logs/mutation/planners.sqlite
+                                                        its results brought back (both sessions stopped)
 
 Each group mutates its modules one mutant at a time **in place** (cosmic-ray's way: the editable
 install, the compiled extensions and the tests' ``python -m ink.run`` children all run the mutant;
