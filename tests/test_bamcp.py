@@ -123,17 +123,26 @@ def test_bamcps_rollouts_against_the_true_distances_in_a_known_world():
                     assert cost >= min(want, 200.0) and (cost == 0.0) == (d == 0), (goal, v, cost, d)
 
 
+def _reset_on(knowledge: GridMap, start, goal, **options):
+    """planner=bamcp with ``options`` on ``knowledge``'s grid, reset for ``start`` -> ``goal``."""
+    p = make_planner("bamcp", shape=knowledge.shape, start=start, goal=goal, **options)
+    p.reset(knowledge, start, goal)
+    return p
+
+
+def _open(shape) -> GridMap:
+    k = GridMap.unknown(shape)
+    k.cells[:] = FREE
+    return k
+
+
 def test_a_simulation_costs_at_most_twice_the_horizon():
     """The tree is cut at ``horizon`` steps, where a simulation scores the horizon, and a rollout
     scores at most the horizon: a move's mean cost is at most 2 x horizon, however many
     simulations grow the tree (the goal 18 moves off, horizon 4)."""
-    from ink.core.grid import FREE, GridMap
-    from ink.planners import make_planner
-
-    p = make_planner("bamcp", shape=(10, 10), start=(0, 0), goal=(9, 9), horizon=4, simulations=4000, rollout="shortest")
     k = GridMap.unknown((10, 10))
     k.set((0, 0), FREE)
-    p.reset(k, (0, 0), (9, 9))
+    p = _reset_on(k, (0, 0), (9, 9), horizon=4, simulations=4000, rollout="shortest")
     assert 4 < p.decide(k, (0, 0)).expected_cost <= 8
 
 
@@ -141,13 +150,8 @@ def test_a_new_node_is_valued_by_its_rollout():
     """On a known open 10x10 map with shortest-path rollouts, each new node's value is its exact
     distance to go: the first move's mean cost is near the 18 steps (above it only by exploration),
     not the 2 x horizon of simulations that never roll out."""
-    from ink.core.grid import FREE, GridMap
-    from ink.planners import make_planner
-
-    p = make_planner("bamcp", shape=(10, 10), start=(0, 0), goal=(9, 9), horizon=50, simulations=100, rollout="shortest")
-    k = GridMap.unknown((10, 10))
-    k.cells[:] = FREE
-    p.reset(k, (0, 0), (9, 9))
+    k = _open((10, 10))
+    p = _reset_on(k, (0, 0), (9, 9), horizon=50, simulations=100, rollout="shortest")
     assert 18 <= p.decide(k, (0, 0)).expected_cost < 22
 
 
@@ -155,13 +159,7 @@ def test_a_random_rollout_ends_at_the_goal_on_a_grid_of_more_than_256_cells():
     """A random rollout from the cell beside the goal (20 x 20: cell indices past CPython's cached
     small ints) steps onto it a quarter of the time at once: most of 200 rollouts cost less than the
     horizon (a mutant compared the indices with 'is' and never saw the goal)."""
-    from ink.core.grid import FREE, GridMap
-    from ink.planners import make_planner
-
-    p = make_planner("bamcp", shape=(20, 20), start=(0, 0), goal=(19, 19), horizon=30, rollout="random")
-    k = GridMap.unknown((20, 20))
-    k.cells[:] = FREE
-    p.reset(k, (0, 0), (19, 19))
+    p = _reset_on(_open((20, 20)), (0, 0), (19, 19), horizon=30, rollout="random")
     world = [0] * 400
     costs = [p._rollout(18 * 20 + 19, world, 0) for _ in range(200)]  # from (19, 18)
     assert sum(c < 30 for c in costs) > 100 and min(costs) == 1
@@ -170,23 +168,17 @@ def test_a_random_rollout_ends_at_the_goal_on_a_grid_of_more_than_256_cells():
 def test_a_move_into_cell_zero_is_a_move():
     """Beside the corner (0, 0), its one open neighbour: the flat index 0 is a cell, not "off the
     grid" (which successors mark -1); BAMCP steps there rather than saying every move is blocked."""
-    from ink.core.grid import FREE, WALL, GridMap
-    from ink.planners import make_planner
-
     k = GridMap.unknown((3, 3))
     k.set((0, 0), FREE)
     k.set((1, 0), FREE)
     k.set((2, 0), WALL)
     k.set((1, 1), WALL)
-    p = make_planner("bamcp", shape=(3, 3), start=(1, 0), goal=(2, 2), simulations=50)
-    p.reset(k, (1, 0), (2, 2))
+    p = _reset_on(k, (1, 0), (2, 2), simulations=50)
     assert p.decide(k, (1, 0)).subgoal == (0, 0)
 
 
 def test_a_worlds_prior_of_another_shape_than_the_map_is_refused():
     from ink.config import planner_conf
-    from ink.core.grid import GridMap
-    from ink.envs.priors import named_belief
     from ink.planners.bamcp import BAMCPPlanner
 
     belief = named_belief("h")  # 10 x 10
