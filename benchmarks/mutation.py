@@ -311,12 +311,13 @@ def run_tests(group: str) -> int:
     selected: set[str] = set()
     whole = not covered
     changed = mutated_lines(modules)
-    if changed and all(annotation_only(committed(mod), (ROOT / mod).read_text()) for mod in changed):
+    original = {mod: committed(mod) for mod in changed}  # git show: once a module
+    if changed and all(annotation_only(original[mod], (ROOT / mod).read_text()) for mod in changed):
         print("annotations only: never evaluated, an equivalent mutant")
         return 0
     ran_anywhere = False
     for mod, lines in changed.items():
-        for candidates, at_import in statements(committed(mod), lines):
+        for candidates, at_import in statements(original[mod], lines):
             found = [covered.get(mod, {}).get(str(line)) for line in candidates]
             ids = next((i for i in found if i is not None), None)
             if ids is None and children and not at_import:
@@ -422,10 +423,10 @@ def merge(session: Path, other: Path) -> int:
         done = {item.job_id: result for item, result in theirs.completed_work_items
                 if result.worker_outcome.value != "skipped"}
     with use_db(str(session)) as db:
-        pending = {item.job_id for item in db.pending_work_items}
-        for job in sorted(pending & set(done)):
+        ours = {item.job_id for item in db.pending_work_items} & done.keys()
+        for job in sorted(ours):
             db.set_result(job, done[job])
-    return len(pending & set(done))
+    return len(ours)
 
 
 def run(group: str, n: int | None = None, retest: bool = False) -> None:

@@ -44,7 +44,6 @@ BODY = {"point": ["lowlevel=scripted", "env.subgoals=polyline", "env.executor.ha
         "ant": ["lowlevel=policy", "env.executor.handover=0.45"]}
 
 
-
 def overrides(maze: str, body: str, task: int | None, seed: int, planner: str, extra: list[str]) -> list[str]:
     """One run's overrides: task ``task``, or (None) the five in sequence (``env.tasks``)."""
     which = f"env.task={task}" if task is not None else f"env.tasks=[{','.join(map(str, TASKS))}]"
