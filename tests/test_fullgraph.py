@@ -44,10 +44,11 @@ def test_explore_budget_stops_phase_1():
 def test_an_exploration_decisions_work_is_the_cells_its_search_took_from_the_queue():
     """A 4x1 corridor, the agent at (0, 0), (1, 0) known free, (2, 0) unknown, the goal at (3, 0):
     the breadth-first search takes (0, 0), then (1, 0), whose edge to (2, 0) is untried: 2 cells."""
+    from ink.config import planner_conf
     from ink.core.grid import FREE, GridMap
     from ink.planners.fullgraph import FullGraphPlanner
 
-    planner = FullGraphPlanner(build(compose(["planner=fullgraph", "env.world=h:3:5"])).config.planner)
+    planner = FullGraphPlanner(planner_conf("fullgraph"))
     knowledge = GridMap.unknown((1, 4))
     knowledge.set((0, 0), FREE)
     knowledge.set((1, 0), FREE)
@@ -139,10 +140,11 @@ def test_w_hv_restarts_over_both_families_and_w_h_or_w_v_over_its_own(layout):
 def test_after_exploration_the_path_keeps_to_the_learned_graph_and_its_goal():
     """Exploration over (a budget of 0), the path runs over the cells learned free and the goal (kept
     unknown for last), not through the unknown cells of a shorter way."""
+    from ink.config import planner_conf
     from ink.core.grid import FREE, GridMap
     from ink.planners.fullgraph import FullGraphPlanner
 
-    planner = FullGraphPlanner(build(compose(["planner=fullgraph", "planner.explore_budget=0", "env.world=h:3:5"])).config.planner)
+    planner = FullGraphPlanner(planner_conf("fullgraph", explore_budget=0))
     knowledge = GridMap.unknown((3, 3))
     for c in ((0, 0), (0, 1), (0, 2), (1, 2), (2, 2), (2, 1)):  # a U around (1, 0), (1, 1), (2, 0); the goal (2, 0)
         knowledge.set(c, FREE)
