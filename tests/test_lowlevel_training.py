@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ink.lowlevel.policy import goal_observation
-from ink.config import TrainConfig
+from ink.config import ConfigError, TrainConfig
 from ink.lowlevel.arenas import ReachArena
 
 
@@ -56,6 +56,35 @@ def test_progress_shaping_rewards_moving_toward_the_goal():
     sparse = ReachArena(TrainConfig(env="pointenv", arena=4, noise=0.0, seed=3))
     sparse.reset(seed=3)
     assert sparse.step(0.05 * direction)[1] == 0.0
+
+
+def test_the_step_cost_is_paid_every_step_and_only_it_rewards_pace():
+    """Progress sums to the distance however slowly it is covered; the step cost makes a slow walk cost more."""
+    def walk(cost: float, speed: float) -> tuple[list[float], float]:
+        env = ReachArena(TrainConfig(env="pointenv", arena=4, shaping=2.0, noise=0.0, seed=3, step_cost=cost,
+                                     episode_steps=400))
+        env.reset(seed=3)
+        start, rewards = env._distance(), []
+        for _ in range(400):
+            direction = (env.goal - env.raw[:2]) / np.linalg.norm(env.goal - env.raw[:2])
+            _, reward, done, _, _ = env.step(speed * direction)
+            rewards.append(reward)
+            if done:
+                return rewards, start
+        raise AssertionError("the walk never reached its goal")
+
+    free_slow, start = walk(0.0, 0.02)
+    free_fast, _ = walk(0.0, 0.08)
+    paid_slow, _ = walk(0.5, 0.02)
+    paid_fast, _ = walk(0.5, 0.08)
+    goal_radius = TrainConfig().goal_radius
+    for free in (free_slow, free_fast):  # 1 on arrival plus the distance covered, whatever the pace
+        assert sum(free) - 1.0 == pytest.approx(2.0 * (start - goal_radius), abs=2.0 * 0.08)
+    assert len(paid_slow) > len(paid_fast)
+    assert np.allclose(np.array(paid_slow) - np.array(free_slow), -0.5)  # the same walk, 0.5 less a step
+    assert sum(paid_fast) > sum(paid_slow)
+    with pytest.raises(ConfigError, match="step_cost"):
+        TrainConfig(step_cost=-0.1)
 
 
 def test_a_fallen_ant_ends_the_episode_with_the_penalty_and_is_no_success():

@@ -5,7 +5,9 @@ Each episode starts at a random position and draws its goal at a random distance
 grows linearly over training (the paper's curriculum). Reward: 1 on reaching the goal (the
 episode ends), 0 otherwise (sparse, the default), plus optional shaping for the ant: progress
 toward the goal (``shaping``), a penalty for falling that also ends the episode (``fall_penalty``,
-``min_up``, ``max_height``) and a control cost. Observation: :func:`ink.lowlevel.policy.goal_observation`.
+``min_up``, ``max_height``), a control cost and a cost per step (``step_cost``: the progress
+reward sums to the distance covered however slowly, so only this and the discount pay for pace).
+Observation: :func:`ink.lowlevel.policy.goal_observation`.
 No HER: the curriculum keeps early goals close enough for random exploration to find them.
 """
 
@@ -150,7 +152,8 @@ class ReachArena(gym.Env):
         after = self._distance()
         reached = after <= self.cfg.goal_radius
         fell = self.fell()
-        reward = float(reached) + self.cfg.shaping * (before - after) - self.cfg.fall_penalty * fell
+        reward = (float(reached) + self.cfg.shaping * (before - after) - self.cfg.fall_penalty * fell
+                  - self.cfg.step_cost)
         if self.cfg.ctrl_cost:
             reward -= self.cfg.ctrl_cost * float(np.sum(np.square(action)))
         return (self._obs(), reward, reached or fell, self.t >= self.cfg.episode_steps,
