@@ -561,6 +561,8 @@ class TrainConfig:
     min_up: float = 0.0  # ant falls when its torso's up axis has a z below this ...
     max_height: float = float("inf")  # ... or its torso rises above this (a jump), besides flipping
     ctrl_cost: float = 0.0  # weight of the squared action norm, subtracted each step
+    chase: float = 0.0  # chance an episode's goal runs max_goal_end cells ahead of the body along a direction,
+    #                     never reached: the progress reward is then the pace (OGBench's directional expert task)
     step_cost: float = 0.0  # subtracted every step until the goal: the progress reward sums to the distance
     #                         however slowly it is covered, so this is what pays for pace (OGBench's time limits)
     action_scale: float = 1.0  # the env receives this times the policy's action (in [-1, 1]): a weaker ant
@@ -595,6 +597,7 @@ class TrainConfig:
         _check(self.total_steps >= 1, "train.total_steps", f"must be >= 1, got {self.total_steps}")
         _check(0 < self.min_goal <= self.max_goal_end, "train.min_goal", "need 0 < min_goal <= max_goal_end")
         _check(self.episode_steps >= 1 and self.n_envs >= 1, "train.episode_steps", "episode_steps and n_envs must be >= 1")
+        _check(0 <= self.chase <= 1, "train.chase", f"must be a chance in [0, 1], got {self.chase}")
         _check(self.step_cost >= 0, "train.step_cost", f"must be >= 0 (a cost per step), got {self.step_cost}")
         _check(0 < self.action_scale <= 1, "train.action_scale", f"must be in (0, 1], got {self.action_scale}")
         _check(self.arena >= 1 and 0 <= self.arena_walls < self.arena ** 2, "train.arena_walls",

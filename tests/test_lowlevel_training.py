@@ -87,6 +87,34 @@ def test_the_step_cost_is_paid_every_step_and_only_it_rewards_pace():
         TrainConfig(step_cost=-0.1)
 
 
+def test_a_chased_goal_pays_the_way_made_along_its_direction_and_turns_back_from_the_edge():
+    cfg = TrainConfig(env="pointenv", arena=6, shaping=2.0, noise=0.0, seed=4, chase=1.0, max_goal_end=1.0,
+                      episode_steps=300)
+    env = ReachArena(cfg)
+    env.reset(seed=4)
+    edge_turns = 0
+    for t in range(300):
+        heading, pos = env.heading.copy(), env.raw[:2].copy()
+        assert env._distance() == pytest.approx(1.0)  # always a cell ahead: never reached
+        _, reward, terminated, truncated, info = env.step(0.3 * heading)  # straight on, 0.3 units a step
+        made = float(np.dot(env.raw[:2] - pos, heading)) / env.scale
+        assert made == pytest.approx(0.3 / env.scale) and reward == pytest.approx(2.0 * made)
+        assert not terminated and not info["is_success"]
+        if not np.allclose(env.heading, heading) and env.t % 100:  # not the 100-step redraw: the edge
+            edge_turns += 1
+            assert (np.minimum(env.raw[:2] - env.low, env.high - env.raw[:2]) < 1.5 * env.scale).any()
+            assert np.dot((env.low + env.high) / 2 - env.raw[:2], env.heading) > 0  # turned inward
+        if truncated:
+            break
+    assert edge_turns >= 5 and truncated and t == 299  # 12 units across at 0.3 a step: a turn every ~25 steps
+    env.reset(seed=4)
+    _, sideways, *_ = env.step(0.05 * np.array([-env.heading[1], env.heading[0]]))
+    assert sideways == pytest.approx(0.0, abs=1e-2)  # no pay for moving across the direction
+    plain = ReachArena(TrainConfig(env="pointenv", arena=6, seed=4))
+    plain.reset(seed=4)
+    assert plain.heading is None  # train.chase=0: every episode reaches for its goal
+
+
 def test_a_fallen_ant_ends_the_episode_with_the_penalty_and_is_no_success():
     cfg = TrainConfig(env="antmaze", arena=3, fall_penalty=2.0, max_height=0.2)  # any stance is "too high"
     env = ReachArena(cfg)

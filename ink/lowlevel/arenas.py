@@ -73,6 +73,7 @@ class ReachArena(gym.Env):
         self.max_goal = cfg.max_goal_start
         self.t = 0
         self.raw = sample
+        self.heading: np.ndarray | None = None  # a chased goal's direction (train.chase), else None
 
     def _obs(self) -> np.ndarray:
         return goal_observation(self.raw, self.goal, self.scale, self.cfg.obs_frame, self.cfg.max_goal_end)
@@ -91,11 +92,15 @@ class ReachArena(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         rng = self.np_random
+        self.heading = None
         if (seed is None and self.t and not self.fell() and self.cfg.continue_episodes
                 and rng.random() < self.cfg.continue_episodes):
             self.goal, self.t = self._draw_goal(), 0  # the same body, a new goal
+            self._maybe_chase()
             return self._obs(), {}
         self._fresh_body(seed)
+        if self._maybe_chase():
+            return self._obs(), {}
         if self.cfg.env == "pointenv":  # anywhere in the cell, not only its centre
             self.env.pos = self.raw = self.raw + rng.uniform(-0.4, 0.4, size=2) * self.scale
         self.goal, self.t = self._draw_goal(), 0
@@ -104,6 +109,29 @@ class ReachArena(gym.Env):
             y, x = walls[int(rng.integers(len(walls)))]
             self.goal = self.env.abstraction.center((int(x), int(y)))
         return self._obs(), {}
+
+    def _maybe_chase(self) -> bool:
+        """With chance ``train.chase``, this episode's goal runs ahead of the body (:meth:`_lead`)."""
+        if not (self.cfg.chase and self.np_random.random() < self.cfg.chase):
+            return False
+        angle = self.np_random.uniform(0, 2 * np.pi)
+        self.heading = np.array([np.cos(angle), np.sin(angle)])
+        self.t = 0
+        self._lead()
+        return True
+
+    def _lead(self) -> None:
+        """A chased goal: ``max_goal_end`` cells ahead along the episode's direction, which turns toward
+        the arena's middle near its edge and is drawn afresh every 100 steps (as OGBench's directional
+        task for its expert, ``ogbench.online_locomotion.wrappers.GymXYWrapper``)."""
+        pos, rng = self.raw[:2], self.np_random
+        near_edge = ((pos < self.low + 1.5 * self.scale) | (pos > self.high - 1.5 * self.scale)).any()
+        if (self.t and self.t % 100 == 0) or (near_edge and np.dot((self.low + self.high) / 2 - pos, self.heading) < 0):
+            middle = (self.low + self.high) / 2 - pos
+            angle = (np.arctan2(middle[1], middle[0]) + rng.uniform(-np.pi / 4, np.pi / 4) if near_edge
+                     else rng.uniform(0, 2 * np.pi))
+            self.heading = np.array([np.cos(angle), np.sin(angle)])
+        self.goal = pos + self.cfg.max_goal_end * self.scale * self.heading
 
     def _fresh_body(self, seed: int | None) -> None:
         """A new body in a random free cell (the env's own reset noise)."""
@@ -141,6 +169,8 @@ class ReachArena(gym.Env):
         return bool(0 <= gx < w and 0 <= gy < h and self.env.layout.walls[gy, gx])
 
     def step(self, action: np.ndarray):
+        if self.heading is not None:
+            return self._chase_step(action)
         if self.cfg.goal_switch and self.np_random.random() < self.cfg.goal_switch:
             self.goal = self._draw_goal()
         before = self._distance()
@@ -158,6 +188,19 @@ class ReachArena(gym.Env):
             reward -= self.cfg.ctrl_cost * float(np.sum(np.square(action)))
         return (self._obs(), reward, reached or fell, self.t >= self.cfg.episode_steps,
                 {"is_success": reached})
+
+    def _chase_step(self, action: np.ndarray):
+        """A step of a chased goal: the progress reward is the way made along the direction (never
+        reached: the episode ends by time or a fall), less the costs."""
+        before = self._distance()
+        self.raw = self.env.step(self.cfg.action_scale * np.asarray(action))[0]
+        self.t += 1
+        fell = self.fell()
+        reward = self.cfg.shaping * (before - self._distance()) - self.cfg.fall_penalty * fell - self.cfg.step_cost
+        if self.cfg.ctrl_cost:
+            reward -= self.cfg.ctrl_cost * float(np.sum(np.square(action)))
+        self._lead()
+        return self._obs(), reward, fell, self.t >= self.cfg.episode_steps, {"is_success": False}
 
 
 class RightingArena(ReachArena):
@@ -243,7 +286,7 @@ def success_rate(actor: Any, cfg: TrainConfig, distance: float, episodes: int, s
         return righting_rate(actor, cfg, episodes)
     env = ReachArena(cfg)
     env.cfg = TrainConfig(**{**asdict(cfg), "min_goal": distance, "max_goal_start": distance,
-                             "goal_switch": 0.0, "wall_goals": 0.0})  # one free goal per episode
+                             "goal_switch": 0.0, "wall_goals": 0.0, "chase": 0.0})  # one free goal per episode
     env.max_goal = distance
     wins = 0
     for i in range(episodes):
