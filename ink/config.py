@@ -561,6 +561,8 @@ class TrainConfig:
     min_up: float = 0.0  # ant falls when its torso's up axis has a z below this ...
     max_height: float = float("inf")  # ... or its torso rises above this (a jump), besides flipping
     ctrl_cost: float = 0.0  # weight of the squared action norm, subtracted each step
+    renew_goals: bool = False  # a reached goal gives way to a new one in the same episode (no terminal state),
+    #                            so that goals reached sooner leave time for more: what pays for pace in the mazes
     chase: float = 0.0  # chance an episode's goal runs max_goal_end cells ahead of the body along a direction,
     #                     never reached: the progress reward is then the pace (OGBench's directional expert task)
     step_cost: float = 0.0  # subtracted every step until the goal: the progress reward sums to the distance

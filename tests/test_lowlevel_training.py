@@ -5,7 +5,7 @@ import pytest
 
 from ink.lowlevel.policy import goal_observation
 from ink.config import ConfigError, TrainConfig
-from ink.lowlevel.arenas import ReachArena
+from ink.lowlevel.arenas import ReachArena, success_rate
 
 
 def _quat_mul(a, b):
@@ -137,6 +137,32 @@ def test_a_wall_goal_turns_into_a_free_goal_on_contact():
     assert not env._in_wall(env.goal) and not np.allclose(env.goal, wall_goal), "contact switched the goal"
 
 
+def test_renewed_goals_go_on_in_the_episode_so_a_faster_walker_earns_more():
+    def walk(speed: float, renew: bool) -> tuple[float, int, bool]:
+        env = ReachArena(TrainConfig(env="pointenv", arena=4, shaping=2.0, noise=0.0, seed=5, renew_goals=renew,
+                                     episode_steps=200))
+        env.reset(seed=5)
+        total, reached = 0.0, 0
+        for _ in range(200):
+            goal = env.goal.copy()
+            _, reward, terminated, truncated, info = env.step(speed * (goal - env.raw[:2]) / np.linalg.norm(goal - env.raw[:2]))
+            total += reward
+            if info["is_success"]:
+                reached += 1
+                assert reward > 1.0  # the goal's 1 and the last step's progress
+                assert terminated != renew and (not renew or not np.allclose(env.goal, goal))  # a new goal, same episode
+            if terminated or truncated:
+                return total, reached, truncated
+        raise AssertionError("the episode did not end")
+
+    slow, fast = walk(0.05, True), walk(0.15, True)
+    assert slow[2] and fast[2]  # both run to the time limit
+    assert fast[1] > slow[1] >= 2 and fast[0] > slow[0]
+    once_slow, once_fast = walk(0.05, False), walk(0.15, False)
+    assert once_slow[1] == once_fast[1] == 1 and once_fast[0] == pytest.approx(once_slow[0], abs=0.4)
+    toward = lambda obs: 0.1 * obs[:2] / np.linalg.norm(obs[:2])  # toward the relative goal (pointenv: the world frame)
+    assert success_rate(toward, TrainConfig(env="pointenv", arena=4, noise=0.0, renew_goals=True, episode_steps=60),
+                        1.0, 5, seed=0) == 1.0  # the evaluation still ends a goal's episode on reaching it
 
 
 def test_goal_switch_draws_new_goals_mid_episode():

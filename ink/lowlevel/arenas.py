@@ -186,6 +186,9 @@ class ReachArena(gym.Env):
                   - self.cfg.step_cost)
         if self.cfg.ctrl_cost:
             reward -= self.cfg.ctrl_cost * float(np.sum(np.square(action)))
+        if reached and self.cfg.renew_goals and not fell:  # the next goal, in the same episode: pace pays
+            self.goal = self._draw_goal()
+            return self._obs(), reward, False, self.t >= self.cfg.episode_steps, {"is_success": True}
         return (self._obs(), reward, reached or fell, self.t >= self.cfg.episode_steps,
                 {"is_success": reached})
 
@@ -286,7 +289,7 @@ def success_rate(actor: Any, cfg: TrainConfig, distance: float, episodes: int, s
         return righting_rate(actor, cfg, episodes)
     env = ReachArena(cfg)
     env.cfg = TrainConfig(**{**asdict(cfg), "min_goal": distance, "max_goal_start": distance,
-                             "goal_switch": 0.0, "wall_goals": 0.0, "chase": 0.0})  # one free goal per episode
+                             "goal_switch": 0.0, "wall_goals": 0.0, "chase": 0.0, "renew_goals": False})  # one free goal per episode
     env.max_goal = distance
     wins = 0
     for i in range(episodes):
