@@ -137,6 +137,26 @@ def test_the_bench_protocols_agree_on_the_first_task_and_incremental_is_the_user
     assert inc["all"]["successes"] == sum(m.outcome == "reached" and m.samples <= 1000 for m in ends)
 
 
+def test_the_bench_runs_the_seeds_from_seed0():
+    """``--seed0 S --seeds N``: the seeds S .. S + N - 1 of every task, in order (a checkpoint chosen on
+    some seeds is then reported on others)."""
+    from ink.bench.ogbench import evaluate
+
+    class Bar:
+        n = 0
+
+        def update(self, k: int) -> None:
+            self.n += k
+
+    for seed0, protocol in ((7, "unknown"), (0, "unknown"), (3, "incremental")):
+        bar = Bar()
+        rows = evaluate(["medium"], "point", 2, "dstar", [], bar, protocol, seed0=seed0)
+        for row in rows[:-1]:
+            assert [f"seed={seed0}" in r["command"].split() for r in row["runs_detail"]] == [True, False]
+            assert [f"seed={seed0 + 1}" in r["command"].split() for r in row["runs_detail"]] == [False, True]
+        assert bar.n == 10 and rows[-1]["runs"] == 10
+
+
 @pytest.mark.parametrize("maze", ["medium", "large", "giant"])
 def test_the_og_mazes_prior_holds_ogbenchs_maze_every_way_round(maze):
     """planner.belief=og_mazes on an OGBench maze's grid: that maze (from OGBench's own maze_map,

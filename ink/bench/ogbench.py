@@ -56,25 +56,25 @@ def _episode(cmd: str, r: Any) -> dict[str, Any]:
             "success": r.outcome == Outcome.REACHED and r.samples <= LIMIT}
 
 
-def unknown_map(maze: str, body: str, seeds: int, planner: str, extra: list[str], progress: Any) -> dict[int, list[dict]]:
+def unknown_map(maze: str, body: str, seeds: range, planner: str, extra: list[str], progress: Any) -> dict[int, list[dict]]:
     """OGBench's protocol: task -> its episodes, each a fresh run with the map unknown."""
     from ink.bench.continuous import one_run
 
     out: dict[int, list[dict]] = {t: [] for t in TASKS}
     for task in TASKS:
-        for seed in range(seeds):
+        for seed in seeds:
             o = overrides(maze, body, task, seed, planner, extra)
             out[task].append(_episode(command(o), one_run(o).goals[0]))
             progress.update(1)
     return out
 
 
-def incremental(maze: str, body: str, seeds: int, planner: str, extra: list[str], progress: Any) -> dict[int, list[dict]]:
+def incremental(maze: str, body: str, seeds: range, planner: str, extra: list[str], progress: Any) -> dict[int, list[dict]]:
     """InK's protocol: task -> its episodes, the goals of one run per seed over the five tasks in order."""
     from ink.bench.continuous import one_run
 
     out: dict[int, list[dict]] = {t: [] for t in TASKS}
-    for seed in range(seeds):
+    for seed in seeds:
         o = overrides(maze, body, None, seed, planner, extra)
         goals = one_run(o).goals
         for i, task in enumerate(TASKS):
@@ -90,12 +90,13 @@ PROTOCOLS = {"unknown": (unknown_map, "map unknown at each episode's start"),
 
 
 def evaluate(mazes: list[str], body: str, seeds: int, planner: str, extra: list[str], progress: Any,
-             protocol: str = "unknown") -> list[dict]:
-    """A row per maze and task, and one per maze over its five tasks (``progress``: a bar, told of each episode)."""
+             protocol: str = "unknown", seed0: int = 0) -> list[dict]:
+    """A row per maze and task, and one per maze over its five tasks (``progress``: a bar, told of each
+    episode), over seeds ``seed0 .. seed0 + seeds - 1``."""
     episodes = PROTOCOLS[protocol][0]
     rows = []
     for maze in mazes:
-        per_task = episodes(maze, body, seeds, planner, extra, progress)
+        per_task = episodes(maze, body, range(seed0, seed0 + seeds), planner, extra, progress)
         rows += [_row(maze, f"task{t}", runs) for t, runs in per_task.items()]
         rows.append(_row(maze, "all", [r for runs in per_task.values() for r in runs]))
     return rows
@@ -126,7 +127,9 @@ def format_table(rows: list[dict[str, Any]], body: str, protocol: str = "unknown
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--mazes", nargs="+", default=["medium", "large", "giant"], choices=["medium", "large", "giant", "teleport"])
     ap.add_argument("--body", default="point", choices=sorted(BODY))
-    ap.add_argument("--seeds", type=at_least_one, default=10, help="episodes per task (seeds 0 .. N-1)")
+    ap.add_argument("--seeds", type=at_least_one, default=10, help="episodes per task (seeds SEED0 .. SEED0 + N - 1)")
+    ap.add_argument("--seed0", type=int, default=0, help="the first seed (choose a checkpoint on seeds apart from "
+                                                        "the ones it is reported on)")
     ap.add_argument("--planner", default="dstar")
     ap.add_argument("--protocol", default="unknown", choices=list(PROTOCOLS),
                     help="unknown: OGBench's (a fresh run, map unknown, per task and seed); incremental: InK's "
@@ -141,7 +144,7 @@ def main(args: argparse.Namespace) -> list[dict[str, Any]]:
     from ink.output import write_text
 
     with tqdm(total=len(args.mazes) * len(TASKS) * args.seeds, desc="OGBench episodes", unit="run") as bar:
-        rows = evaluate(args.mazes, args.body, args.seeds, args.planner, list(args.set), bar, args.protocol)
+        rows = evaluate(args.mazes, args.body, args.seeds, args.planner, list(args.set), bar, args.protocol, args.seed0)
     print(format_table(rows, args.body, args.protocol))
     if args.out:
         write_text(args.out, json.dumps(rows, indent=1))
