@@ -139,6 +139,8 @@ def open_loop(rec: Recorded, name: str, overrides: list[str], options: dict[str,
             current = ep
             planner.reset(knowledge, ep.start, ep.goal)
             per[ep.goal_index] = {"n": 0, "agree": 0, "first": None, "seconds": 0.0, "costs": []}
+        if d.from_cell == d.cell:  # the goal's last leg again, in the goal cell (an env's own success test): no planner's choice
+            continue
         acc = per[ep.goal_index]
         t0 = time.perf_counter()
         try:

@@ -395,3 +395,54 @@ def test_an_env_with_legs_begins_each_goal_at_its_start_and_keeps_the_map(monkey
     assert legs[0][0] in learned and legs[2][1] == legs[0][0]
     with pytest.raises(ConfigError, match="leave goals=1"):
         B.build(compose([*cfg, "goals=2"]))
+
+
+class Corridor:
+    """A 3 x 1 corridor whose observation is the agent's cell; ``goal_point`` (the mark of an env
+    with a success test of its own, as OGBench's) only where ``own_test``."""
+
+    grid_shape = (1, 3)
+
+    def __init__(self, own_test: bool) -> None:
+        if own_test:
+            self.goal_point = lambda: np.array([2.9, 0.5])
+
+    def cell_of(self, obs):
+        return (int(obs[0]), 0)
+
+
+class ShortOfTheGoalPoint:
+    """Walks a cell a subgoal; the goal's last leg ends ``misses`` times stalled in the goal cell
+    (short of the env's goal point) before the env's success."""
+
+    def __init__(self, misses: int) -> None:
+        self.misses, self.finals = misses, []
+
+    def execute(self, env, obs, subgoal, knowledge=None, final=False, target=None):
+        from ink.lowlevel.monitor import Event, Execution
+        from ink.trace.messages import MonitorEvent
+
+        if final:
+            self.finals.append(tuple(subgoal))
+            if len(self.finals) <= self.misses:
+                return np.array(subgoal), Execution(subgoal, [MonitorEvent(Event.STALLED, subgoal)], [], 30)
+        return np.array(subgoal), Execution(subgoal, [MonitorEvent(Event.REACHED, subgoal)], [], 10)
+
+
+@pytest.mark.parametrize("own_test", [True, False])
+def test_an_env_with_its_own_success_test_ends_a_goal_only_on_that_success(own_test):
+    """OGBench's goal is reached within its goal_tol of its goal point, not on entering the goal
+    cell: a last leg that stops in the cell short of it (a bump in the wall beyond, a stall) is
+    driven again, without the planner, until the env says success. A grid-style env keeps cell arrival."""
+    low = ShortOfTheGoalPoint(misses=2)
+    agent = Agent(Corridor(own_test), make_planner("dstar"), low, GridMap.unknown((1, 3)))
+    _, result = agent.run_goal(np.array([0]), (2, 0))
+    assert result.reached
+    if own_test:
+        assert low.finals == [(2, 0)] * 3 and result.steps == 4 and result.samples == 10 + 30 + 30 + 10
+        assert result.path == [(0, 0), (1, 0), (2, 0), (2, 0), (2, 0)]
+    else:
+        assert low.finals == [(2, 0)] and result.steps == 2 and result.samples == 10 + 30
+    never = Agent(Corridor(True), make_planner("dstar"), ShortOfTheGoalPoint(misses=10 ** 6), GridMap.unknown((1, 3)),
+                  step_cap=20)
+    assert never.run_goal(np.array([0]), (2, 0))[1].outcome == "step_cap"  # never the env's success: never reached

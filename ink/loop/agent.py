@@ -137,21 +137,28 @@ class Agent:
         cell = start = env.cell_of(obs)
         planning, path = 0.0, [cell]
         self._path = []
+        # an env that judges its goal itself (OGBench's success, within its goal_tol of its goal point):
+        # being in the goal cell is not enough, the goal's last leg has to end with the env's success
+        own_test = hasattr(env, "goal_point")
         with episode(emit, lambda: self.t, start, goal, goal_index, knowledge.shape) as ep:
             self._learn([(cell, FREE)])
             planner.reset(knowledge, cell, goal)
-            while cell != goal:
+            arrived = cell == goal and not own_test
+            while not arrived:
                 raise_pending()  # a Ctrl-C or SIGTERM whose exception was lost in C code stops here
                 if ep.steps >= self.step_cap:
                     ep.outcome, ep.message = Outcome.STEP_CAP, f"{self.step_cap} high-level actions without reaching the goal"
                     break
                 t0 = time.perf_counter()
-                try:
-                    decision = planner.decide(knowledge, cell)
-                except NoPathError as exc:
-                    ep.outcome, ep.message = Outcome.NO_PATH, str(exc)
-                    break
-                decision = check_decision(planner.name, knowledge, cell, decision)  # a plug-in's bug is named, never executed
+                if cell == goal:  # in the goal cell short of the env's own success (a bump, a stall): the last leg again
+                    decision = Decision(goal, None, 0.0, 0)
+                else:
+                    try:
+                        decision = planner.decide(knowledge, cell)
+                    except NoPathError as exc:
+                        ep.outcome, ep.message = Outcome.NO_PATH, str(exc)
+                        break
+                    decision = check_decision(planner.name, knowledge, cell, decision)  # a plug-in's bug is named, never executed
                 seconds = time.perf_counter() - t0
                 planning += seconds
                 obs, ex = self.lowlevel.execute(env, obs, decision.subgoal, knowledge, final=decision.subgoal == goal,
@@ -161,10 +168,12 @@ class Agent:
                 self.t += max(ex.samples, 1)
                 ep.samples += ex.samples
                 ep.steps += 1
-                notify(planner, Executed.of(decision.subgoal, ex.cell, ex.events))
+                if decision.subgoal != cell:  # (the planner chose it; the last leg again was not its choice)
+                    notify(planner, Executed.of(decision.subgoal, ex.cell, ex.events))
                 self._learn(observations(ex))
                 cell = ex.cell
                 path.append(cell)
+                arrived = cell == goal and (not own_test or ex.reached)
                 if any(e.kind == Event.FAILED for e in ex.events):
                     ep.outcome, ep.message = Outcome.FAILED, f"the low level cannot go on at {cell} (monitor: failed)"
                     break
