@@ -5,7 +5,7 @@ timed from step 20 until the body is within 1.2 cells of the arena's edge. Print
 and env steps (samples) a 4-unit cell, and the falls. OGBench's 1000-step limit over a 30-cell
 giant task needs well under 33 samples a cell.
 
-    python benchmarks/ant_pace.py ogbench_ant logs/train/og_ant_renew/og_ant_renew.pt
+    python benchmarks/ant_pace.py ogbench_ant ogbench_ant_stage2 logs/train/og_ant_renew8/snapshots/ppo_00300000.pt
 """
 import argparse
 import sys
