@@ -190,3 +190,29 @@ def test_an_ogbench_run_exports_as_a_minari_dataset_step_for_step(tmp_path, monk
     ends = [m for m in read_trace(tmp_path / "run.mcap").on("/episode") if m.outcome != "running"]
     eps = list(minari.load_dataset("ink/og-medium-v0").iterate_episodes())
     assert [len(ep.actions) for ep in eps] == [m.samples for m in ends]
+
+
+def test_a_last_leg_driven_again_in_the_goal_cell_is_no_planners_decision_in_compare(tmp_path):
+    """The shipped ant on giant task 4, seed 0 (the prior) bumps the wall beyond the goal short of
+    OGBench's goal point, so the loop drives the last leg again from the goal cell: the run is
+    reached only on OGBench's success there, and ``replay compare``'s open loop asks its planners
+    at every recorded decision but that one."""
+    import json
+
+    from ink.trace import read_trace
+
+    run = subprocess.run([sys.executable, "-m", "ink.run", "env=ogbench", "env.layout=og_giant", "env.body=ant",
+                          "env.task=4", "seed=0", "planner=bwts", "planner.belief=og_mazes", "lowlevel=policy",
+                          "env.executor.handover=0.45", f"logs_dir={tmp_path}"], cwd=ROOT, capture_output=True,
+                         text=True, timeout=600)
+    assert run.returncode == 0, run.stderr[-2000:]
+    subgoals = read_trace(tmp_path / "run.mcap").on("/subgoal")
+    again = [s for s in subgoals if s.from_cell == s.cell]
+    assert again and all(s.cell == [11, 4] for s in again)  # the goal cell
+    assert [e.kind for e in subgoals[-1].events] == ["reached"] and subgoals[-1].from_cell == [11, 4]
+    res = subprocess.run([sys.executable, "-m", "replay", "compare", str(tmp_path / "run.mcap"), "--planners", "dstar",
+                          "--modes", "open_loop", "--out", str(tmp_path / "rows.json")], cwd=ROOT, capture_output=True,
+                         text=True, timeout=600)
+    assert res.returncode == 0, res.stderr[-2000:]
+    rows = [r for r in json.loads((tmp_path / "rows.json").read_text()) if r["mode"] == "open_loop"]
+    assert [r["decisions"] for r in rows] == [len(subgoals) - len(again)]
