@@ -47,4 +47,11 @@ class MazeEnv(CellEnv, Protocol):
     def failed(self, obs: np.ndarray) -> bool: ...
 
 
-__all__ = ["CellEnv", "MazeEnv"]
+def judges_its_goal(env: Any) -> bool:
+    """The env has a goal point and a success test of its own (OGBench's: ``goal_point()`` and
+    ``info["goal_success"]`` within its ``goal_tol``): its goal's last leg drives to that point, and
+    the goal is reached only when its step says so, not on entering the goal cell."""
+    return hasattr(env, "goal_point")
+
+
+__all__ = ["CellEnv", "MazeEnv", "judges_its_goal"]

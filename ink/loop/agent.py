@@ -20,7 +20,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from ink.core.grid import FREE, VALUE_NAMES, Cell, GridMap
-from ink.envs import CellEnv
+from ink.envs import CellEnv, judges_its_goal
 from ink.lowlevel.monitor import Event, Execution, observations
 from ink.loop.outcome import Outcome, deferred_interrupts, raise_pending
 from ink.planners.base import Decision, Executed, NoPathError, Planner, check_decision, notify
@@ -137,9 +137,9 @@ class Agent:
         cell = start = env.cell_of(obs)
         planning, path = 0.0, [cell]
         self._path = []
-        # an env that judges its goal itself (OGBench's success, within its goal_tol of its goal point):
-        # being in the goal cell is not enough, the goal's last leg has to end with the env's success
-        own_test = hasattr(env, "goal_point")
+        # an env that judges its goal itself (OGBench's): being in the goal cell is not enough, the
+        # goal's last leg has to end with the env's success
+        own_test = judges_its_goal(env)
         with episode(emit, lambda: self.t, start, goal, goal_index, knowledge.shape) as ep:
             self._learn([(cell, FREE)])
             planner.reset(knowledge, cell, goal)

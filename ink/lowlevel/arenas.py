@@ -126,8 +126,8 @@ class ReachArena(gym.Env):
         task for its expert, ``ogbench.online_locomotion.wrappers.GymXYWrapper``)."""
         pos, rng = self.raw[:2], self.np_random
         near_edge = ((pos < self.low + 1.5 * self.scale) | (pos > self.high - 1.5 * self.scale)).any()
-        if (self.t and self.t % 100 == 0) or (near_edge and np.dot((self.low + self.high) / 2 - pos, self.heading) < 0):
-            middle = (self.low + self.high) / 2 - pos
+        middle = (self.low + self.high) / 2 - pos
+        if (self.t and self.t % 100 == 0) or (near_edge and np.dot(middle, self.heading) < 0):
             angle = (np.arctan2(middle[1], middle[0]) + rng.uniform(-np.pi / 4, np.pi / 4) if near_edge
                      else rng.uniform(0, 2 * np.pi))
             self.heading = np.array([np.cos(angle), np.sin(angle)])
@@ -182,15 +182,19 @@ class ReachArena(gym.Env):
         after = self._distance()
         reached = after <= self.cfg.goal_radius
         fell = self.fell()
-        reward = (float(reached) + self.cfg.shaping * (before - after) - self.cfg.fall_penalty * fell
-                  - self.cfg.step_cost)
-        if self.cfg.ctrl_cost:
-            reward -= self.cfg.ctrl_cost * float(np.sum(np.square(action)))
+        reward = self._reward(float(reached), before - after, fell, action)
         if reached and self.cfg.renew_goals and not fell:  # the next goal, in the same episode: pace pays
             self.goal = self._draw_goal()
             return self._obs(), reward, False, self.t >= self.cfg.episode_steps, {"is_success": True}
         return (self._obs(), reward, reached or fell, self.t >= self.cfg.episode_steps,
                 {"is_success": reached})
+
+    def _reward(self, bonus: float, progress: float, fell: bool, action: np.ndarray) -> float:
+        """``bonus`` (1 on reaching), the progress reward, less the fall penalty, the step and control costs."""
+        reward = bonus + self.cfg.shaping * progress - self.cfg.fall_penalty * fell - self.cfg.step_cost
+        if self.cfg.ctrl_cost:
+            reward -= self.cfg.ctrl_cost * float(np.sum(np.square(action)))
+        return reward
 
     def _chase_step(self, action: np.ndarray):
         """A step of a chased goal: the progress reward is the way made along the direction (never
@@ -199,9 +203,7 @@ class ReachArena(gym.Env):
         self.raw = self.env.step(self.cfg.action_scale * np.asarray(action))[0]
         self.t += 1
         fell = self.fell()
-        reward = self.cfg.shaping * (before - self._distance()) - self.cfg.fall_penalty * fell - self.cfg.step_cost
-        if self.cfg.ctrl_cost:
-            reward -= self.cfg.ctrl_cost * float(np.sum(np.square(action)))
+        reward = self._reward(0.0, before - self._distance(), fell, action)
         self._lead()
         return self._obs(), reward, fell, self.t >= self.cfg.episode_steps, {"is_success": False}
 

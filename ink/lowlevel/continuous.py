@@ -20,7 +20,7 @@ from typing import Callable, Protocol
 import numpy as np
 
 from ink.core.grid import WALL, Cell, GridMap
-from ink.envs import MazeEnv
+from ink.envs import MazeEnv, judges_its_goal
 from ink.lowlevel.monitor import Event, Execution, MonitorEvent
 
 
@@ -110,10 +110,11 @@ class MonitoredExecutor:
         ab = env.abstraction
         aim = ab.center(subgoal) if target is None else ab.point(target)
         early = not final and self.handover > 0
-        if final and hasattr(env, "goal_point"):  # an env with a goal point of its own (OGBench's): it is the aim,
-            aim = env.goal_point()                 # and the env's own success test says when it is reached
+        own = final and judges_its_goal(env)
+        if own:  # an env with a goal point of its own (OGBench's): it is the aim,
+            aim = env.goal_point()  # and the env's own success test says when it is reached
         return self.execute_to(env, obs, aim, subgoal, known, early, in_cell=early or target is not None,
-                               env_success=final and hasattr(env, "goal_point"))
+                               env_success=own)
 
     def execute_to(self, env: MazeEnv, obs: np.ndarray, target: np.ndarray, subgoal: Cell,
                    known: GridMap | None = None, early: bool = False,
